@@ -1,0 +1,168 @@
+"""The simulation kernel: SimPy time, phases at equal instants, seeds and trace.
+
+Ordering of events at the same instant
+--------------------------------------
+SimPy orders its queue by (time, priority, insertion). The kernel gives every
+event it schedules a *phase* as its priority, so events at one instant run in
+this fixed order, and in insertion (FIFO) order within a phase:
+
+1. ``PLANT``     process-noise impulses and other changes of the plant itself;
+2. ``COMPLETE``  ends of task segments (outputs of computations that end now);
+3. ``DELIVER``   network deliveries (data arriving now is visible now);
+4. ``RELEASE``   task releases: periodic sensors sample, controllers start;
+5. ``DEADLINE``  deadline checks (a job that ends exactly at its deadline meets it);
+6. ``MEDIUM``    arbitration of shared media (every frame queued at this instant
+   takes part, whatever phase queued it);
+7. ``MONITOR``   observers and loggers, which see the instant's final state.
+
+Consequences of an event (SimPy callbacks, ``succeed()``) run before the next
+phase. So at one instant a disturbance lands before the sensor samples, a
+sample is taken before the controller that it releases computes, and the
+controller computes before the actuator acts.
+"""
+from __future__ import annotations
+
+from enum import IntEnum
+from typing import Any, Callable, Iterable
+
+import numpy as np
+import simpy
+from simpy.events import Event
+
+from .seeding import SeedBank
+from .trace import Trace, to_ns
+
+
+class Phase(IntEnum):
+    """Order of kernel events that fall on the same instant (lower runs first)."""
+
+    PLANT = 10
+    COMPLETE = 20
+    DELIVER = 30
+    RELEASE = 40
+    DEADLINE = 50
+    MEDIUM = 60
+    MONITOR = 70
+
+
+class _Call(Event):
+    """A scheduled function call: an already-triggered SimPy event."""
+
+    __slots__ = ("fn", "args")
+
+    def __init__(self, env: simpy.Environment, fn: Callable[..., Any], args: tuple) -> None:
+        # Inlined Event.__init__ (like simpy.Timeout) to keep scheduling cheap.
+        self.env = env
+        self.callbacks = [self._fire]
+        self._value = None
+        self._ok = True
+        self.fn = fn
+        self.args = args
+
+    def _fire(self, _event: Event) -> None:
+        self.fn(*self.args)
+
+
+class Simulation:
+    """A run: SimPy environment, seeded random streams and the trace.
+
+    Parameters
+    ----------
+    seed : int
+        Root seed; every component draws from its own stream derived from it.
+    trace : bool or Trace
+        Record a trace (default) or not, or use the given :class:`Trace`.
+
+    Notes
+    -----
+    Time is a float in seconds (``now``); logs also carry integer nanoseconds
+    (``now_ns``). Components register themselves with :meth:`add` so that
+    they can be found by name.
+    """
+
+    def __init__(self, seed: int = 0, trace: bool | Trace = True) -> None:
+        self.env = simpy.Environment()
+        self.seeds = SeedBank(seed)
+        self.trace = trace if isinstance(trace, Trace) else Trace(enabled=bool(trace))
+        self.components: dict[str, Any] = {}
+
+    # -- time -------------------------------------------------------------
+    @property
+    def now(self) -> float:
+        """Simulated time in seconds."""
+        return self.env.now
+
+    @property
+    def now_ns(self) -> int:
+        """Simulated time in integer nanoseconds."""
+        return to_ns(self.env.now)
+
+    @property
+    def seed(self) -> int:
+        """The run's root seed."""
+        return self.seeds.root_seed
+
+    # -- scheduling -------------------------------------------------------
+    def call_at(self, time_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> Event:
+        """Call ``fn(*args)`` at absolute time ``time_s`` in ``phase``."""
+        delay = time_s - self.env._now
+        if delay < 0.0:
+            if delay < -1e-9:
+                raise ValueError(f"cannot schedule at {time_s} s: it is already {self.env.now} s")
+            delay = 0.0
+        ev = _Call(self.env, fn, args)
+        self.env.schedule(ev, phase, delay)
+        return ev
+
+    def call_in(self, delay_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> Event:
+        """Call ``fn(*args)`` after ``delay_s`` seconds in ``phase``."""
+        if delay_s < 0.0:
+            raise ValueError(f"negative delay {delay_s} s")
+        ev = _Call(self.env, fn, args)
+        self.env.schedule(ev, phase, delay_s)
+        return ev
+
+    def every(self, period_s: float, phase: Phase, fn: Callable[[int], Any],
+              offset_s: float = 0.0, until_s: float = float("inf")) -> None:
+        """Call ``fn(k)`` at ``offset_s + k * period_s`` for k = 0, 1, ...
+
+        Times are computed from k, not accumulated, so they do not drift.
+        """
+        if period_s <= 0:
+            raise ValueError(f"period must be positive, got {period_s} s")
+
+        def tick(k: int) -> None:
+            fn(k)
+            t_next = offset_s + (k + 1) * period_s
+            if t_next <= until_s:
+                self.call_at(t_next, phase, tick, k + 1)
+
+        self.call_at(offset_s, phase, tick, 0)
+
+    # -- components -------------------------------------------------------
+    def rng(self, key: str) -> np.random.Generator:
+        """The random stream of component ``key`` (see :mod:`netsim.seeding`)."""
+        return self.seeds.stream(key)
+
+    def add(self, name: str, component: Any) -> Any:
+        """Register a named component (a node, network, plant)."""
+        if name in self.components:
+            raise ValueError(f"a component named {name!r} already exists")
+        self.components[name] = component
+        return component
+
+    def record(self, kind: str, source: str, **data: Any) -> None:
+        """Append a trace record stamped with the current time."""
+        trace = self.trace
+        if trace.enabled:
+            trace.record(self.env._now, kind, source, **data)
+
+    # -- running ----------------------------------------------------------
+    def run(self, until_s: float) -> None:
+        """Advance the simulation to ``until_s`` seconds (events at exactly
+        ``until_s`` are not processed, as in SimPy)."""
+        self.env.run(until=until_s)
+
+    def observers(self) -> Iterable[Any]:
+        """Registered components, in registration order."""
+        return self.components.values()

@@ -1,0 +1,104 @@
+"""Noise models for sensors and process disturbances."""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .registry import Registry
+
+noise_registry: Registry["NoiseModel"] = Registry("noise model")
+
+
+class NoiseModel(ABC):
+    """Contract: ``sample(rng)`` returns one noise vector of length ``dim``."""
+
+    dim: int
+
+    @abstractmethod
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        """One draw."""
+
+
+@noise_registry.register("gaussian")
+class GaussianNoise(NoiseModel):
+    """Zero-mean (or ``mean``) Gaussian noise with covariance ``cov``,
+    optionally truncated to the box ``[low, high]`` by redrawing.
+
+    Parameters
+    ----------
+    cov : array (d, d) or (d,) or float
+        Covariance (a vector or number means a diagonal).
+    mean : array (d,), optional
+    low, high : array (d,), optional
+        Box bounds; draws outside it are rejected and redrawn, as the thesis
+        does for w and v (3.3), (3.6).
+    """
+
+    def __init__(self, cov: Any, mean: Any = None, low: Any = None, high: Any = None) -> None:
+        cov = np.atleast_1d(np.asarray(cov, dtype=float))
+        if cov.ndim == 1:
+            cov = np.diag(cov)
+        if cov.shape[0] != cov.shape[1]:
+            raise ValueError(f"covariance must be square, got shape {cov.shape}")
+        if not np.allclose(cov, cov.T):
+            raise ValueError("covariance must be symmetric")
+        eig = np.linalg.eigvalsh(cov)
+        if eig.min() < -1e-12 * max(1.0, eig.max()):
+            raise ValueError(f"covariance must be positive semidefinite (eigenvalue {eig.min():g})")
+        self.dim = cov.shape[0]
+        self.cov = cov
+        self.mean = np.zeros(self.dim) if mean is None else np.asarray(mean, dtype=float)
+        # A square root that works for singular covariances too.
+        w, v = np.linalg.eigh(cov)
+        self._sqrt = v * np.sqrt(np.clip(w, 0.0, None))
+        self.low = None if low is None else np.broadcast_to(np.asarray(low, float), (self.dim,)).copy()
+        self.high = None if high is None else np.broadcast_to(np.asarray(high, float), (self.dim,)).copy()
+        if self.low is not None and self.high is not None and np.any(self.low > self.high):
+            raise ValueError("noise box: low must be <= high")
+
+    def _inside(self, x: np.ndarray) -> bool:
+        return ((self.low is None or bool(np.all(x >= self.low)))
+                and (self.high is None or bool(np.all(x <= self.high))))
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        for _ in range(100_000):
+            x = self.mean + self._sqrt @ rng.standard_normal(self.dim)
+            if self._inside(x):
+                return x
+        raise RuntimeError("truncated Gaussian: the box has (almost) no probability mass")
+
+    def sample_many(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` draws as an (n, d) array (vectorised rejection)."""
+        out = np.empty((0, self.dim))
+        while len(out) < n:
+            m = max(16, int(1.2 * (n - len(out))))
+            x = self.mean + rng.standard_normal((m, self.dim)) @ self._sqrt.T
+            ok = np.ones(m, bool)
+            if self.low is not None:
+                ok &= np.all(x >= self.low, axis=1)
+            if self.high is not None:
+                ok &= np.all(x <= self.high, axis=1)
+            out = np.vstack([out, x[ok]])
+        return out[:n]
+
+
+def as_noise(value: NoiseModel | Mapping[str, Any] | None) -> NoiseModel | None:
+    """A noise model from an instance, ``{"model": name, **params}`` or None."""
+    if value is None or isinstance(value, NoiseModel):
+        return value
+    params = dict(value)
+    name = params.pop("model", "gaussian")
+    return noise_registry.create(name, **params)
+
+
+def as_vector(value: Sequence[float] | np.ndarray | float, dim: int, what: str) -> np.ndarray:
+    """A float vector of length ``dim`` (scalars broadcast), or a clear error."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(dim, float(arr))
+    if arr.shape != (dim,):
+        raise ValueError(f"{what}: expected {dim} values, got shape {arr.shape}")
+    return arr

@@ -1,0 +1,56 @@
+"""CPU scheduling policies of a node: fixed priority, deadline monotonic, EDF.
+
+A policy is a key function on ready jobs: the job with the smallest key runs.
+All policies are preemptive, as in TrueTime's kernel block. Ties go to the job
+released first, then to the one created first, so schedules are deterministic.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import TYPE_CHECKING, Any
+
+from .registry import Registry
+
+if TYPE_CHECKING:
+    from .tasks import Job
+
+scheduler_registry: Registry["Scheduler"] = Registry("scheduler")
+
+
+class Scheduler(ABC):
+    """Contract: ``key(job)`` orders ready jobs; the smallest runs."""
+
+    @abstractmethod
+    def key(self, job: "Job") -> tuple[Any, ...]:
+        """Sort key of a ready job."""
+
+
+@scheduler_registry.register("fixed_priority")
+class FixedPriority(Scheduler):
+    """Preemptive fixed priority: smaller ``task.priority`` is more urgent."""
+
+    def key(self, job: "Job") -> tuple[Any, ...]:
+        return (job.task.priority, job.release_s, job.seq)
+
+
+@scheduler_registry.register("deadline_monotonic")
+class DeadlineMonotonic(Scheduler):
+    """Fixed priority by relative deadline: the shortest deadline runs first."""
+
+    def key(self, job: "Job") -> tuple[Any, ...]:
+        return (job.task.deadline_s, job.task.priority, job.release_s, job.seq)
+
+
+@scheduler_registry.register("edf")
+class EarliestDeadlineFirst(Scheduler):
+    """Earliest absolute deadline first."""
+
+    def key(self, job: "Job") -> tuple[Any, ...]:
+        return (job.deadline_abs_s, job.task.priority, job.release_s, job.seq)
+
+
+def as_scheduler(value: "Scheduler | str") -> Scheduler:
+    """A scheduler instance from an instance or a registry name."""
+    if isinstance(value, Scheduler):
+        return value
+    return scheduler_registry.create(value)

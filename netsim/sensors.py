@@ -1,0 +1,96 @@
+"""Sensor tasks: sample a plant, add noise, send the measurement."""
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any, Callable, Iterable
+
+import numpy as np
+
+from .blocks import Measurement, deliver
+from .exectime import ExecutionTime
+from .noise import NoiseModel, as_noise
+from .tasks import EventTask, Job, PeriodicTask, Segment, Task
+
+if TYPE_CHECKING:
+    from .networks import Network
+    from .node import Node
+    from .plants import Plant
+
+OutputMap = Callable[[np.ndarray], np.ndarray]
+
+
+def as_output_map(output: Any, n_states: int) -> OutputMap:
+    """``y = output(x)`` from a callable, a list of state indices, a matrix C,
+    or None (the whole state)."""
+    if output is None:
+        return lambda x: x
+    if callable(output):
+        return output
+    arr = np.asarray(output)
+    if arr.ndim == 1 and arr.dtype.kind in "iu":
+        idx = arr.copy()
+        return lambda x: x[idx]
+    C = np.atleast_2d(arr.astype(float))
+    if C.shape[1] != n_states:
+        raise ValueError(f"output matrix C has {C.shape[1]} columns, the plant {n_states} states")
+    return lambda x: C @ x
+
+
+class Sensor:
+    """A sensor task on ``node``: samples ``plant`` and sends the measurement.
+
+    The task has two segments: the sample (at the segment's start, then
+    ``exec_time`` of conversion), and the send.
+
+    Parameters
+    ----------
+    node : Node
+    plant : Plant
+    dst : Node or str
+        Receiver; the measurement goes to its mailbox ``port``.
+    network : Network, optional
+        Carrier; None posts straight into the receiver's mailbox.
+    period_s : float, optional
+        Periodic sampling; otherwise the sensor samples when released by a
+        post to one of ``triggers`` (or by ``sensor.task.trigger()``).
+    output : callable, index list or matrix, optional
+        ``y = output(x)``.
+    noise : NoiseModel or dict, optional
+        Additive measurement noise, from stream ``sensor/<node>/<name>``.
+    """
+
+    def __init__(self, node: "Node", plant: "Plant", dst: "Node | str", *,
+                 network: "Network | None" = None, port: str = "meas",
+                 name: str = "sensor", period_s: float | None = None,
+                 offset_s: float = 0.0, triggers: Iterable[str] = (),
+                 output: Any = None, noise: NoiseModel | dict | None = None,
+                 priority: int = 0, deadline_s: float | None = None,
+                 exec_time: ExecutionTime | float = 0.0, size_bits: int = 64) -> None:
+        self.plant = plant
+        self.output = as_output_map(output, plant.n_states)
+        self.noise = as_noise(noise)
+        self._rng = node.sim.rng(f"sensor/{node.name}/{name}")
+        self._dst, self._network, self._port = dst, network, port
+        self._size_bits, self._priority = size_bits, priority
+        segments = [Segment(self._sample, exec_time), Segment(self._send)]
+        task: Task
+        if period_s is not None:
+            task = PeriodicTask(name, segments, period_s, offset_s, priority, deadline_s)
+        else:
+            task = EventTask(name, segments, triggers, priority,
+                             math.inf if deadline_s is None else deadline_s)
+        self.task = node.add_task(task)
+        self.samples = 0
+
+    def _sample(self, job: Job) -> None:
+        y = np.asarray(self.output(self.plant.state), dtype=float)
+        if self.noise is not None:
+            y = y + self.noise.sample(self._rng)
+        sim = job.node.sim
+        job.data["measurement"] = Measurement(y, sim.env._now, self.task.source, self.samples)
+        sim.record("sample", self.task.source, index=self.samples, y=y.tolist())
+        self.samples += 1
+
+    def _send(self, job: Job) -> None:
+        deliver(job.node, self._network, self._dst, self._port,
+                job.data["measurement"], self._size_bits, self._priority)
