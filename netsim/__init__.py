@@ -23,6 +23,7 @@ from .packets import Packet
 from .plants import LTIPlant, ODEPlant, PeriodicDisturbance, Plant, plant_registry
 from .registry import Registry
 from .scheduling import (DeadlineMonotonic, EarliestDeadlineFirst, FixedPriority, Scheduler,
+                         response_time_analysis,
                          scheduler_registry)
 from .sensors import Sensor
 from .tasks import EventTask, Job, PeriodicTask, Segment, Task, TaskStats

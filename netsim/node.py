@@ -95,6 +95,13 @@ class Node:
         self._ready.append(job)
         self._dispatch()
 
+    def _ends_within(self, job: Job, slack_s: float) -> bool:
+        """Whether ``job`` is running its last segment and ends within ``slack_s``."""
+        if job is not self._running or job.segment != len(job.task.segments) - 1:
+            return False
+        left = job.remaining_s - (self.sim.env._now - self._run_start)
+        return left <= slack_s
+
     def _on_segment_end(self, token: int) -> None:
         if token != self._token:
             return  # the job was preempted since this end was scheduled

@@ -129,7 +129,7 @@ class Task:
     Parameters
     ----------
     name : str
-    segments : sequence of Segment, or a single callable
+    segments : sequence of Segment, a Segment, or a callable
         The task's code. A callable becomes one segment with ``exec_time``.
     priority : int
         Fixed priority (smaller is more urgent); tie-breaker for other policies.
@@ -142,10 +142,12 @@ class Task:
         job is queued behind it (TrueTime's behaviour) or skipped.
     """
 
-    def __init__(self, name: str, segments: Sequence[Segment] | SegmentCode,
+    def __init__(self, name: str, segments: Sequence[Segment] | Segment | SegmentCode,
                  priority: int = 0, deadline_s: float = math.inf,
                  exec_time: ExecutionTime | float = 0.0, on_overrun: str = "queue") -> None:
-        if callable(segments):
+        if isinstance(segments, Segment):
+            segments = [segments]
+        elif callable(segments):
             segments = [Segment(segments, exec_time)]
         self.segments: tuple[Segment, ...] = tuple(segments)
         if not self.segments:
@@ -202,7 +204,8 @@ class Task:
         return job
 
     def _check_deadline(self, job: Job) -> None:
-        if not job.finished:
+        # A job that float round-off makes end a picosecond late meets it.
+        if not job.finished and not self.node._ends_within(job, 1e-12):
             job.missed = True
             self.stats.deadline_misses += 1
             self.node.sim.record("deadline_miss", self.source, job=job.index,
@@ -237,7 +240,7 @@ class PeriodicTask(Task):
     The relative deadline defaults to the period.
     """
 
-    def __init__(self, name: str, segments: Sequence[Segment] | SegmentCode,
+    def __init__(self, name: str, segments: Sequence[Segment] | Segment | SegmentCode,
                  period_s: float, offset_s: float = 0.0, priority: int = 0,
                  deadline_s: float | None = None,
                  exec_time: ExecutionTime | float = 0.0, on_overrun: str = "queue",
@@ -282,7 +285,7 @@ class EventTask(Task):
         Names of mailboxes (network ports) of its node that release it.
     """
 
-    def __init__(self, name: str, segments: Sequence[Segment] | SegmentCode,
+    def __init__(self, name: str, segments: Sequence[Segment] | Segment | SegmentCode,
                  triggers: Iterable[str] = (), priority: int = 0,
                  deadline_s: float = math.inf,
                  exec_time: ExecutionTime | float = 0.0, on_overrun: str = "queue") -> None:
