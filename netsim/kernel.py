@@ -22,6 +22,7 @@ controller computes before the actuator acts.
 """
 from __future__ import annotations
 
+import gc
 from enum import IntEnum
 from typing import Any, Callable, Iterable
 
@@ -153,15 +154,25 @@ class Simulation:
 
     def record(self, kind: str, source: str, **data: Any) -> None:
         """Append a trace record stamped with the current time."""
-        trace = self.trace
-        if trace.enabled:
-            trace.record(self.env._now, kind, source, **data)
+        if self.trace.enabled:
+            self.trace.record(self.env._now, kind, source, data)
 
     # -- running ----------------------------------------------------------
-    def run(self, until_s: float) -> None:
+    def run(self, until_s: float | None = None) -> None:
         """Advance the simulation to ``until_s`` seconds (events at exactly
-        ``until_s`` are not processed, as in SimPy)."""
-        self.env.run(until=until_s)
+        ``until_s`` are not processed, as in SimPy), or until no events are left.
+
+        While running, CPython's youngest GC generation is collected every
+        50,000 allocations instead of 700: a run allocates many small,
+        long-lived objects (trace records) that the default threshold would
+        rescan over and over. The previous thresholds are restored after.
+        """
+        thresholds = gc.get_threshold()
+        gc.set_threshold(max(thresholds[0], 50_000), *thresholds[1:])
+        try:
+            self.env.run(until=until_s)
+        finally:
+            gc.set_threshold(*thresholds)
 
     def observers(self) -> Iterable[Any]:
         """Registered components, in registration order."""

@@ -249,13 +249,17 @@ class Network(ABC):
     def send(self, src: "Node", dst: "Node | str", port: str, payload: Any,
              size_bits: int = 0, priority: int = 0) -> Packet:
         """Send ``payload`` from ``src`` to mailbox ``port`` of ``dst``."""
-        dst_node = self._node(dst)
+        dst_name = dst if isinstance(dst, str) else dst.name
+        if dst_name not in self.sim.components:
+            self._node(dst_name)  # raises the clear error
         self._seq += 1
-        packet = Packet(self._seq, self.name, src.name, dst_node.name, port, payload,
-                        size_bits, priority, self.sim.env._now)
+        sim = self.sim
+        packet = Packet(self._seq, self.name, src.name, dst_name, port, payload,
+                        size_bits, priority, sim.env._now)
         self.stats.sent += 1
-        self.sim.record("sent", self._source, seq=packet.seq, src=packet.src,
-                        dst=packet.dst, port=port, size_bits=size_bits, priority=priority)
+        if sim.trace.enabled:
+            sim.record("sent", self._source, seq=packet.seq, src=packet.src, dst=dst_name,
+                       port=port, size_bits=size_bits, priority=priority)
         self._transmit(packet)
         return packet
 
@@ -268,14 +272,16 @@ class Network(ABC):
 
     def _deliver(self, packet: Packet) -> None:
         """Hand ``packet`` to its destination mailbox (now)."""
-        now = self.sim.env._now
+        sim = self.sim
+        now = sim.env._now
         packet.arrival_s = now
         delay = now - packet.send_time_s
         self.stats.delivered += 1
         self.delays_s.append(delay)
-        self.sim.record("delivered", self._source, seq=packet.seq, src=packet.src,
-                        dst=packet.dst, sent_s=packet.send_time_s, delay_s=delay)
-        self.sim.components[packet.dst].mailbox(packet.port).post(packet)
+        if sim.trace.enabled:
+            sim.record("delivered", self._source, seq=packet.seq, src=packet.src,
+                       dst=packet.dst, sent_s=packet.send_time_s, delay_s=delay)
+        sim.components[packet.dst].mailbox(packet.port).post(packet)
 
     def _drop(self, packet: Packet, reason: str) -> None:
         self.stats.dropped += 1

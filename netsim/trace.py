@@ -37,6 +37,10 @@ class TraceRecord(NamedTuple):
         return to_ns(self.time_s)
 
 
+# NamedTuple's generated __new__ is a Python function; tuple.__new__ is not.
+_new_record = tuple.__new__
+
+
 def to_ns(time_s: float) -> int:
     """Seconds to integer nanoseconds, rounded to nearest."""
     return int(round(time_s * 1e9))
@@ -59,14 +63,15 @@ class Trace:
         self.records: list[TraceRecord] = []
         self._listeners: list[Any] = []
 
-    def record(self, time_s: float, kind: str, source: str, **data: Any) -> None:
+    def record(self, time_s: float, kind: str, source: str, data: dict[str, Any]) -> None:
         """Append a record (if enabled and of a wanted kind)."""
         if not self.enabled or (self.kinds is not None and kind not in self.kinds):
             return
-        rec = TraceRecord(time_s, kind, source, data)
+        rec = _new_record(TraceRecord, (time_s, kind, source, data))
         self.records.append(rec)
-        for listener in self._listeners:
-            listener(rec)
+        if self._listeners:
+            for listener in self._listeners:
+                listener(rec)
 
     def subscribe(self, listener: Any) -> None:
         """Call ``listener(record)`` for every new record (e.g. a live logger)."""
