@@ -16,7 +16,6 @@ import argparse
 import gc
 import time
 
-import numpy as np
 import simpy
 
 import netsim as ns

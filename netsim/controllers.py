@@ -8,6 +8,7 @@ wall-clock time of ``compute`` itself) delaying the output.
 from __future__ import annotations
 
 import math
+
 from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING, Any, Callable
 
@@ -16,7 +17,7 @@ import numpy as np
 from .blocks import Measurement, deliver, unwrap
 from .exectime import ExecutionTime
 from .registry import Registry
-from .tasks import EventTask, Job, PeriodicTask, Segment, Task
+from .tasks import Job, Segment, make_task
 
 if TYPE_CHECKING:
     from .networks import Network
@@ -139,13 +140,9 @@ class ControlTask:
         self._dst, self._network, self._dst_port = dst, network, dst_port
         self._size_bits, self._priority = size_bits, priority
         segments = [Segment(self._compute, exec_time), Segment(self._output)]
-        task: Task
-        if period_s is not None:
-            task = PeriodicTask(name, segments, period_s, offset_s, priority, deadline_s)
-        else:
-            task = EventTask(name, segments, [port], priority,
-                             math.inf if deadline_s is None else deadline_s)
-        self.task = node.add_task(task)
+        self.task = node.add_task(make_task(name, segments, period_s=period_s, offset_s=offset_s,
+                                            triggers=[port], priority=priority,
+                                            deadline_s=deadline_s))
         controller.reset()
 
     def _compute(self, job: Job) -> None:

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -54,8 +53,8 @@ class GaussianNoise(NoiseModel):
         # A square root that works for singular covariances too.
         w, v = np.linalg.eigh(cov)
         self._sqrt = v * np.sqrt(np.clip(w, 0.0, None))
-        self.low = None if low is None else np.broadcast_to(np.asarray(low, float), (self.dim,)).copy()
-        self.high = None if high is None else np.broadcast_to(np.asarray(high, float), (self.dim,)).copy()
+        self.low = None if low is None else as_vector(low, self.dim, "noise box low")
+        self.high = None if high is None else as_vector(high, self.dim, "noise box high")
         if self.low is not None and self.high is not None and np.any(self.low > self.high):
             raise ValueError("noise box: low must be <= high")
 

@@ -48,7 +48,8 @@ class Plant(ABC):
         self.x = np.array(x0, dtype=float).reshape(-1)
         self.n_states = self.x.size
         self.n_inputs = int(n_inputs)
-        self.u = np.zeros(self.n_inputs) if u0 is None else as_vector(u0, self.n_inputs, f"{name}: u0")
+        self.u = (np.zeros(self.n_inputs) if u0 is None
+                  else as_vector(u0, self.n_inputs, f"{name}: u0"))
         self.t = sim.now
         sim.add(name, self)
 

@@ -1,7 +1,6 @@
 """Sensor tasks: sample a plant, add noise, send the measurement."""
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any, Callable, Iterable
 
 import numpy as np
@@ -9,7 +8,7 @@ import numpy as np
 from .blocks import Measurement, deliver
 from .exectime import ExecutionTime
 from .noise import NoiseModel, as_noise
-from .tasks import EventTask, Job, PeriodicTask, Segment, Task
+from .tasks import Job, Segment, make_task
 
 if TYPE_CHECKING:
     from .networks import Network
@@ -73,13 +72,9 @@ class Sensor:
         self._dst, self._network, self._port = dst, network, port
         self._size_bits, self._priority = size_bits, priority
         segments = [Segment(self._sample, exec_time), Segment(self._send)]
-        task: Task
-        if period_s is not None:
-            task = PeriodicTask(name, segments, period_s, offset_s, priority, deadline_s)
-        else:
-            task = EventTask(name, segments, triggers, priority,
-                             math.inf if deadline_s is None else deadline_s)
-        self.task = node.add_task(task)
+        self.task = node.add_task(make_task(name, segments, period_s=period_s, offset_s=offset_s,
+                                            triggers=triggers, priority=priority,
+                                            deadline_s=deadline_s))
         self.samples = 0
 
     def _sample(self, job: Job) -> None:

@@ -299,3 +299,15 @@ class EventTask(Task):
     def trigger(self, message: Any = None) -> Job | None:
         """Release a job now (from another task's code, say)."""
         return self.release(message)
+
+
+def make_task(name: str, segments: Sequence[Segment], *, period_s: float | None,
+              offset_s: float = 0.0, triggers: Iterable[str] = (), priority: int = 0,
+              deadline_s: float | None = None) -> Task:
+    """A :class:`PeriodicTask` if ``period_s`` is given, else an
+    :class:`EventTask` released by posts to ``triggers`` (the building
+    blocks' two modes)."""
+    if period_s is not None:
+        return PeriodicTask(name, segments, period_s, offset_s, priority, deadline_s)
+    return EventTask(name, segments, triggers, priority,
+                     math.inf if deadline_s is None else deadline_s)

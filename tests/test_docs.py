@@ -1,0 +1,43 @@
+"""docs/api.md: its code blocks run, and it quotes the example file as it is."""
+import re
+import sys
+import types
+from pathlib import Path
+
+import pytest
+
+import netsim
+from netsim.examples import servo_can
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def python_blocks(path):
+    return re.findall(r"```python\n(.*?)```", path.read_text(), flags=re.S)
+
+
+def test_api_page_quotes_the_example_file_verbatim():
+    text = (ROOT / "docs" / "api.md").read_text()
+    assert Path(servo_can.__file__).read_text() in text
+
+
+def test_api_page_code_blocks_run(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    module = types.ModuleType("docs_api")
+    monkeypatch.setitem(sys.modules, "docs_api", module)
+    namespace = module.__dict__
+    blocks = python_blocks(ROOT / "docs" / "api.md")
+    assert len(blocks) >= 4
+    for block in blocks:
+        exec(compile(block, "docs/api.md", "exec"), namespace)
+    # the response-time block: measured maxima equal the analysis
+    assert [t.stats.max_response_s for t in (namespace["hi"], namespace["mid"], namespace["lo"])] \
+        == pytest.approx(netsim.response_time_analysis([0.003, 0.003, 0.005],
+                                                       [0.007, 0.012, 0.020]), abs=1e-12)
+    netsim.controller_registry._entries.pop("bang_bang", None)
+
+
+def test_readme_snippet_runs(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    for block in python_blocks(ROOT / "README.md"):
+        exec(compile(block, "README.md", "exec"), {"__name__": "readme"})
