@@ -188,3 +188,37 @@ def test_unknown_network_name_is_a_clear_error():
     sim = ns.Simulation()
     with pytest.raises(KeyError, match="unknown network 'wifi'; known: can, constant"):
         ns.make_network(sim, "x", "wifi")
+
+
+def test_tdma_frame_that_does_not_fit_the_rest_of_its_slot_waits():
+    sim = ns.Simulation()
+    bus = ns.TDMABus(sim, "tdma", rate_bps=100_000, slot_s=0.001, schedule=["a", "b"])
+    a, _, _ = ns.Node(sim, "a"), ns.Node(sim, "b"), ns.Node(sim, "rx")
+    # 80 bits = 0.8 ms: queued 0.3 ms into a's slot, it waits for a's next slot (2 ms)
+    sim.call_at(0.0003, ns.Phase.RELEASE, bus.send, a, "rx", "in", None, 80)
+    # 20 bits = 0.2 ms queued at 2.5 ms: fits at once
+    sim.call_at(0.0025, ns.Phase.RELEASE, bus.send, a, "rx", "in", None, 20)
+    sim.run(0.01)
+    starts = [r.time_s for r in sim.trace.of_kind("tx_start")]
+    assert starts == pytest.approx([0.002, 0.0028])
+    delivered = [r.time_s for r in sim.trace.of_kind("delivered")]
+    assert delivered == pytest.approx([0.0028, 0.003])
+
+
+def test_actuator_ignores_stale_inputs():
+    sim = ns.Simulation()
+    plant = ns.LTIPlant(sim, "p", [[0.0]], [[1.0]], x0=[0.0])
+    act_node = ns.Node(sim, "act")
+    ctrl = ns.Node(sim, "ctrl")
+    act = ns.Actuator(act_node, plant)
+    net = ns.DelayNetwork(sim, "net", ns.ConstantDelay(0.0))
+    # the input sent first arrives last: a reordering network, by hand
+    first = ns.Packet(1, "net", "ctrl", "act", "u", [1.0], send_time_s=0.0)
+    second = ns.Packet(2, "net", "ctrl", "act", "u", [2.0], send_time_s=0.1)
+    sim.call_at(0.2, ns.Phase.DELIVER, net._deliver, second)
+    sim.call_at(0.3, ns.Phase.DELIVER, net._deliver, first)
+    sim.run(1.0)
+    assert act.applied == 1
+    assert plant.u.tolist() == [2.0]
+    assert act_node.mailbox("u").rejected_stale == 1
+    assert ctrl.name == "ctrl"

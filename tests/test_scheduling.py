@@ -146,3 +146,37 @@ def test_random_execution_times_come_from_the_task_stream():
     assert a == b and a != c
     assert 0.001 <= min(a) and max(a) <= 0.003
     assert np.mean(a) == pytest.approx(0.002, abs=2e-4)
+
+
+def test_delivery_is_visible_to_a_release_at_the_same_instant():
+    """Phase order DELIVER < RELEASE: a periodic controller released at t sees
+    the packet delivered at t; the segment ending at t (COMPLETE) comes first."""
+    sim = ns.Simulation()
+    net = ns.ConstantDelayNetwork(sim, "net", 0.1)
+    src, dst = ns.Node(sim, "src"), ns.Node(sim, "dst")
+    seen = []
+    dst.add_task(ns.PeriodicTask("ctrl", lambda j: seen.append(
+        None if dst.mailbox("in").latest is None else dst.mailbox("in").latest.payload),
+        period_s=0.1))
+    src.add_task(ns.PeriodicTask("tx", lambda j: net.send(j.node, dst, "in", j.index),
+                                 period_s=0.1))
+    sim.run(0.35)
+    assert seen == [None, 0, 1, 2]
+    order = [r.kind for r in sim.trace if r.time_s == pytest.approx(0.1)
+             and r.kind in ("delivered", "release")]
+    assert order[:2] == ["delivered", "release"]
+
+
+def test_missing_node_and_bad_task_are_clear_errors():
+    sim = ns.Simulation()
+    net = ns.IdealNetwork(sim, "net")
+    a = ns.Node(sim, "a")
+    with pytest.raises(KeyError, match="network 'net': no node named 'ghost'"):
+        net.send(a, "ghost", "in", 1)
+    with pytest.raises(ValueError, match="period must be positive"):
+        ns.PeriodicTask("t", lambda j: None, period_s=0.0)
+    with pytest.raises(KeyError, match="unknown scheduler 'rr'"):
+        ns.Node(sim, "b", scheduler="rr")
+    a.add_task(ns.EventTask("t", lambda j: None))
+    with pytest.raises(ValueError, match="already has a task 't'"):
+        a.add_task(ns.EventTask("t", lambda j: None))
