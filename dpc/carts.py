@@ -64,7 +64,8 @@ class SpringGraph:
 
     def neighbours(self, i: int) -> list[int]:
         """Carts sharing a spring with cart ``i`` (its dynamic neighbours, 4.3)."""
-        return sorted({s.j for s in self.springs if s.i == i} | {s.i for s in self.springs if s.j == i})
+        out = {s.j for s in self.springs if s.i == i} | {s.i for s in self.springs if s.j == i}
+        return sorted(out)
 
     @classmethod
     def chain(cls, case: CaseStudy | None = None) -> "SpringGraph":
@@ -153,7 +154,8 @@ def linearize(graph: SpringGraph, positions: np.ndarray,
         proj = np.eye(2) - nn
         dv = velocities[s.j] - velocities[s.i]
         k, h, l0 = s.params.k_el, s.params.h, s.params.l0_mm
-        J_d = k * (nn + (1 - l0 / length) * proj) + (h / length) * ((nv @ dv) * proj + np.outer(nv, dv @ proj))
+        J_d = (k * (nn + (1 - l0 / length) * proj)
+               + (h / length) * ((nv @ dv) * proj + np.outer(nv, dv @ proj)))
         J_dv = h * nn
         # F_i depends on d = p_j - p_i: +J wrt p_j, -J wrt p_i; F_j = -F_i.
         for a, sign_a in ((s.i, 1.0), (s.j, -1.0)):
@@ -179,7 +181,10 @@ def linearize(graph: SpringGraph, positions: np.ndarray,
     return A, B
 
 
-def partition(M: np.ndarray, row_sizes: Sequence[int], col_sizes: Sequence[int]) -> list[list[np.ndarray]]:
+Blocks = list[list[np.ndarray]]
+
+
+def partition(M: np.ndarray, row_sizes: Sequence[int], col_sizes: Sequence[int]) -> Blocks:
     """Blocks M_ij of a matrix partitioned by agents (3.10)."""
     rows = np.cumsum([0, *row_sizes])
     cols = np.cumsum([0, *col_sizes])
@@ -189,7 +194,7 @@ def partition(M: np.ndarray, row_sizes: Sequence[int], col_sizes: Sequence[int])
             for i in range(len(row_sizes))]
 
 
-def cart_blocks(graph: SpringGraph, A: np.ndarray, B: np.ndarray) -> tuple[list[list[np.ndarray]], list[list[np.ndarray]]]:
+def cart_blocks(graph: SpringGraph, A: np.ndarray, B: np.ndarray) -> tuple[Blocks, Blocks]:
     """(A_ij, B_ij) of (3.10): 4-state, 2-input blocks per cart."""
     xs = [STATES_PER_CART] * graph.n_carts
     us = [INPUTS_PER_CART] * graph.n_carts
@@ -217,7 +222,8 @@ class SpringCarts(ODEPlant):
                  equilibrium_positions: np.ndarray | None = None, name: str = "carts",
                  rtol: float = 1e-9, atol: float = 1e-9) -> None:
         self.graph = graph
-        eq_pos = graph.chain_equilibrium() if equilibrium_positions is None else np.asarray(equilibrium_positions, float)
+        eq_pos = (graph.chain_equilibrium() if equilibrium_positions is None
+                  else np.asarray(equilibrium_positions, float))
         self.equilibrium = pack_state(eq_pos, np.zeros_like(eq_pos))
         dev = np.zeros(graph.n_states) if x0_deviation is None else np.asarray(x0_deviation, float)
         super().__init__(sim, name, self.equilibrium + dev, graph.n_inputs, rtol=rtol, atol=atol)

@@ -10,6 +10,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import block_diag
+
+from netsim import GaussianNoise
 
 #: Sampling time of the controllers and of the disturbance w (3.1.1, 5.1).
 TAU_S = 0.2
@@ -64,6 +67,24 @@ class NoiseParams:
     R: tuple = ((845.0, 360.0), (360.0, 566.0))
     v_low: tuple = (-95.0, -75.0)
     v_high: tuple = (90.0, 80.0)
+    match_moments: bool = True
+
+    def process_noise(self, n_robots: int = 1) -> GaussianNoise:
+        """w for ``n_robots`` robots (independent), in its box W (3.6).
+
+        With ``match_moments`` the truncated draws have covariance exactly Q
+        (Q was measured on bounded disturbances); otherwise a Gaussian of
+        covariance Q is truncated, which shrinks it by about 2 %.
+        """
+        return GaussianNoise(block_diag(*[np.asarray(self.Q)] * n_robots),
+                             low=np.tile(self.w_low, n_robots),
+                             high=np.tile(self.w_high, n_robots),
+                             match_moments=self.match_moments)
+
+    def measurement_noise(self) -> GaussianNoise:
+        """v of one UWB tag, in its box V (3.3), with covariance R (3.1.2)."""
+        return GaussianNoise(np.asarray(self.R), low=self.v_low, high=self.v_high,
+                             match_moments=self.match_moments)
 
 
 @dataclass(frozen=True)

@@ -15,6 +15,10 @@ this fixed order, and in insertion (FIFO) order within a phase:
    takes part, whatever phase queued it);
 7. ``MONITOR``   observers and loggers, which see the instant's final state.
 
+Event times are snapped to whole nanoseconds (the resolution of the logs), so
+grids computed in different ways, ``0.2 + 2 * 0.2`` and ``3 * 0.2``, fall on
+the same instant and the phase order between them holds.
+
 Consequences of an event (SimPy callbacks, ``succeed()``) run before the next
 phase. So at one instant a disturbance lands before the sensor samples, a
 sample is taken before the controller that it releases computes, and the
@@ -105,22 +109,25 @@ class Simulation:
 
     # -- scheduling -------------------------------------------------------
     def call_at(self, time_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> Event:
-        """Call ``fn(*args)`` at absolute time ``time_s`` in ``phase``."""
-        delay = time_s - self.env._now
-        if delay < 0.0:
-            if delay < -1e-9:
-                raise ValueError(f"cannot schedule at {time_s} s: it is already {self.env.now} s")
-            delay = 0.0
+        """Call ``fn(*args)`` at absolute time ``time_s`` (snapped to the
+        nanosecond grid) in ``phase``."""
+        now = self.env._now
+        if time_s < now - 1e-9:
+            raise ValueError(f"cannot schedule at {time_s} s: it is already {now} s")
+        delay = round(time_s * 1e9) / 1e9 - now
         ev = _Call(self.env, fn, args)
-        self.env.schedule(ev, phase, delay)
+        self.env.schedule(ev, phase, delay if delay > 0.0 else 0.0)
         return ev
 
     def call_in(self, delay_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> Event:
-        """Call ``fn(*args)`` after ``delay_s`` seconds in ``phase``."""
+        """Call ``fn(*args)`` after ``delay_s`` seconds (the time snapped to
+        the nanosecond grid) in ``phase``."""
         if delay_s < 0.0:
             raise ValueError(f"negative delay {delay_s} s")
+        now = self.env._now
+        delay = round((now + delay_s) * 1e9) / 1e9 - now
         ev = _Call(self.env, fn, args)
-        self.env.schedule(ev, phase, delay_s)
+        self.env.schedule(ev, phase, delay if delay > 0.0 else 0.0)
         return ev
 
     def every(self, period_s: float, phase: Phase, fn: Callable[[int], Any],

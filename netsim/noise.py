@@ -10,6 +10,9 @@ from .registry import Registry
 
 noise_registry: Registry["NoiseModel"] = Registry("noise model")
 
+#: Moment-matched parameters already computed (they are deterministic).
+_MATCHED: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
 
 class NoiseModel(ABC):
     """Contract: ``sample(rng)`` returns one noise vector of length ``dim``."""
@@ -34,9 +37,13 @@ class GaussianNoise(NoiseModel):
     low, high : array (d,), optional
         Box bounds; draws outside it are rejected and redrawn, as the thesis
         does for w and v (3.3), (3.6).
+    match_moments : bool
+        Make the truncated draws have mean ``mean`` and covariance ``cov``
+        (instead of truncating a Gaussian with those moments).
     """
 
-    def __init__(self, cov: Any, mean: Any = None, low: Any = None, high: Any = None) -> None:
+    def __init__(self, cov: Any, mean: Any = None, low: Any = None, high: Any = None,
+                 match_moments: bool = False) -> None:
         cov = np.atleast_1d(np.asarray(cov, dtype=float))
         if cov.ndim == 1:
             cov = np.diag(cov)
@@ -57,6 +64,50 @@ class GaussianNoise(NoiseModel):
         self.high = None if high is None else as_vector(high, self.dim, "noise box high")
         if self.low is not None and self.high is not None and np.any(self.low > self.high):
             raise ValueError("noise box: low must be <= high")
+        #: The mean and covariance the draws should have.
+        self.target_mean = self.mean.copy()
+        self.target_cov = cov.copy()
+        if match_moments and (self.low is not None or self.high is not None):
+            self._match_moments()
+
+    def _match_moments(self, n: int = 400_000, iterations: int = 30) -> None:
+        """Choose the untruncated mean and covariance so that the *truncated*
+        draws have ``target_mean`` and ``target_cov`` (a measured covariance,
+        such as the thesis's Q and R, is that of already bounded noise).
+
+        Fixed-point iteration on Monte-Carlo moments with common random
+        numbers from a fixed internal seed, so the result is deterministic.
+        """
+        key = (self.target_mean.tobytes(), self.target_cov.tobytes(),
+               None if self.low is None else self.low.tobytes(),
+               None if self.high is None else self.high.tobytes())
+        hit = _MATCHED.get(key)
+        if hit is not None:
+            self.mean, self.cov, self._sqrt = (a.copy() for a in hit)
+            return
+        z = np.random.default_rng(20210901).standard_normal((n, self.dim))
+        mean, cov = self.target_mean.copy(), self.target_cov.copy()
+        for it in range(iterations):
+            w, v = np.linalg.eigh(cov)
+            x = mean + z @ (v * np.sqrt(np.clip(w, 0, None))).T
+            ok = np.ones(n, bool)
+            if self.low is not None:
+                ok &= np.all(x >= self.low, axis=1)
+            if self.high is not None:
+                ok &= np.all(x <= self.high, axis=1)
+            xs = x[ok]
+            m_err = self.target_mean - xs.mean(axis=0)
+            c_err = self.target_cov - np.cov(xs.T).reshape(self.dim, self.dim)
+            mean = mean + m_err
+            cov = cov + c_err
+            if np.max(np.abs(c_err)) < 1e-5 * np.max(np.abs(self.target_cov)) and \
+                    np.max(np.abs(m_err)) < 1e-5 * np.sqrt(np.max(np.diag(self.target_cov))):
+                break
+        self.mean = mean
+        self.cov = cov
+        w, v = np.linalg.eigh(cov)
+        self._sqrt = v * np.sqrt(np.clip(w, 0.0, None))
+        _MATCHED[key] = (self.mean.copy(), self.cov.copy(), self._sqrt.copy())
 
     def _inside(self, x: np.ndarray) -> bool:
         return ((self.low is None or bool(np.all(x >= self.low)))

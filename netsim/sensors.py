@@ -56,6 +56,9 @@ class Sensor:
         ``y = output(x)``.
     noise : NoiseModel or dict, optional
         Additive measurement noise, from stream ``sensor/<node>/<name>``.
+    transform : callable, optional
+        Applied to the noisy reading (a calibration, a quantiser): the signal
+        chain is ``transform(output(x) + noise)``.
     """
 
     def __init__(self, node: "Node", plant: "Plant", dst: "Node | str", *,
@@ -63,11 +66,13 @@ class Sensor:
                  name: str = "sensor", period_s: float | None = None,
                  offset_s: float = 0.0, triggers: Iterable[str] = (),
                  output: Any = None, noise: NoiseModel | dict | None = None,
+                 transform: Callable[[np.ndarray], np.ndarray] | None = None,
                  priority: int = 0, deadline_s: float | None = None,
                  exec_time: ExecutionTime | float = 0.0, size_bits: int = 64) -> None:
         self.plant = plant
         self.output = as_output_map(output, plant.n_states)
         self.noise = as_noise(noise)
+        self.transform = transform
         self._rng = node.sim.rng(f"sensor/{node.name}/{name}")
         self._dst, self._network, self._port = dst, network, port
         self._size_bits, self._priority = size_bits, priority
@@ -81,6 +86,8 @@ class Sensor:
         y = np.asarray(self.output(self.plant.state), dtype=float)
         if self.noise is not None:
             y = y + self.noise.sample(self._rng)
+        if self.transform is not None:
+            y = np.asarray(self.transform(y), dtype=float)
         sim = job.node.sim
         job.data["measurement"] = Measurement(y, sim.env._now, self.task.source, self.samples)
         sim.record("sample", self.task.source, index=self.samples, y=y.tolist())

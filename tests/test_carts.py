@@ -3,7 +3,6 @@ vs linear model."""
 import math
 
 import numpy as np
-import pytest
 
 import netsim as ns
 from dpc import carts, discretization

@@ -114,7 +114,7 @@ def test_clock_offset_and_drift_shift_periodic_releases():
     rel = [r.time_s for r in sim.trace.of_kind("release")]
     expected = [(0.01 + k * 0.1 - 0.003) / 1.001 for k in range(len(rel))]
     assert len(rel) == 10
-    assert rel == pytest.approx(expected, abs=1e-12)
+    assert rel == pytest.approx(expected, abs=1e-9)  # event times are on the ns grid
 
 
 def test_measured_execution_time_scales_wall_clock():
