@@ -154,3 +154,22 @@ def test_uwb_calibration_removes_the_bias():
     y = np.array([s.data["y"] for s in sim.trace.of_kind("sample")])
     err = y.mean(axis=0) - r.p_positions()[1]
     assert np.all(np.abs(err) < 10.0)
+
+
+def test_lab_wires_robots_tags_and_actuators():
+    """The replica laboratory: forces sent to robot<i>/u move the robots;
+    tags report both robots at 10 Hz to the host; Bluetooth adds its delay."""
+    sim = ns.Simulation(seed=9)
+    from dpc.lab import build_lab
+    lab = build_lab(sim, p0_deviation=[[0, 0], [0, 0]], theta0=(0.0, 0.0), bluetooth=True,
+                    process_noise=False)
+    host = lab.host
+    sim.call_at(1.0, ns.Phase.RELEASE, lab.bluetooth.send, host, "robot1", "u", [20.0, 0.0])
+    sim.run(3.0)
+    # 10 Hz from each tag (samples at 0.0 ... 2.9 s)
+    assert len([s for s in sim.trace.of_kind("sample") if s.source == "robot1/uwb"]) == 30
+    act = sim.trace.of_kind("actuate")
+    assert len(act) == 1 and 1.0 < act[0].time_s < 1.1
+    # robot 1 was pushed along +x and the spring dragged robot 2 along
+    v = lab.robots.commanded_velocity()
+    assert v[0, 0] > 0 and v[1, 0] > 0
