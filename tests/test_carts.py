@@ -137,3 +137,12 @@ def test_nonlinear_vs_linear_for_the_thesis_initial_displacement():
     # A 340 mm displacement across the spring is not small: the models differ
     # by tens of mm (the linear model has no restoring force across the spring).
     assert 10.0 < err < 400.0
+
+
+def test_model_comparison_prints_and_draws(tmp_path, capsys):
+    from dpc import model_comparison
+    out = tmp_path / "cmp.png"
+    assert model_comparison.main(["--out", str(out), "--duration", "4"]) == 0
+    text = capsys.readouterr().out
+    assert "initial deviation (240, -240) mm" in text
+    assert out.stat().st_size > 10_000
