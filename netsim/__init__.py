@@ -20,7 +20,8 @@ from .networks import (BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwor
 from .node import Node
 from .noise import GaussianNoise, NoiseModel, noise_registry
 from .packets import Packet
-from .plants import LTIPlant, ODEPlant, PeriodicDisturbance, Plant, plant_registry
+from .plants import (DiscreteLTIPlant, LTIPlant, ODEPlant, PeriodicDisturbance, Plant,
+                     plant_registry)
 from .registry import Registry
 from .scheduling import (DeadlineMonotonic, EarliestDeadlineFirst, FixedPriority, Scheduler,
                          response_time_analysis,

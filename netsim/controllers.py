@@ -37,6 +37,16 @@ class Controller(ABC):
     def reset(self) -> None:
         """Forget all internal state (called before a run)."""
 
+    def attach(self, task: "ControlTask") -> None:
+        """Called once with the task that runs the controller (its node gives
+        access to mailboxes other than the measurement port, and to the trace)."""
+
+    def outbox(self) -> list[tuple[str, str, Any]]:
+        """Messages to send after the input, as (node, port, payload); sent
+        over the task's ``peer_network`` (distributed controllers exchange
+        plans this way)."""
+        return []
+
     @abstractmethod
     def compute(self, t_s: float, measurement: Measurement) -> np.ndarray | None:
         """The input for ``measurement``."""
@@ -126,6 +136,8 @@ class ControlTask:
         otherwise released by every measurement that arrives.
     drop_stale : bool
         Reject measurements older than one already received.
+    peer_network : Network, optional
+        Carries the controller's :meth:`Controller.outbox` messages.
     """
 
     def __init__(self, node: "Node", controller: Controller, dst: "Node | str", *,
@@ -134,8 +146,10 @@ class ControlTask:
                  period_s: float | None = None, offset_s: float = 0.0,
                  priority: int = 0, deadline_s: float | None = None,
                  exec_time: ExecutionTime | float = 0.0, size_bits: int = 64,
-                 drop_stale: bool = True) -> None:
+                 drop_stale: bool = True, peer_network: "Network | None" = None) -> None:
         self.controller = controller
+        self.node = node
+        self.peer_network = peer_network
         self._mailbox = node.mailbox(port, drop_stale=drop_stale)
         self._dst, self._network, self._dst_port = dst, network, dst_port
         self._size_bits, self._priority = size_bits, priority
@@ -144,6 +158,7 @@ class ControlTask:
                                             triggers=[port], priority=priority,
                                             deadline_s=deadline_s))
         controller.reset()
+        controller.attach(self)
 
     def _compute(self, job: Job) -> None:
         item = job.message if job.message is not None else self._mailbox.latest
@@ -161,3 +176,6 @@ class ControlTask:
         if u is not None:
             deliver(job.node, self._network, self._dst, self._dst_port, u,
                     self._size_bits, self._priority)
+        for dst, port, payload in self.controller.outbox():
+            deliver(job.node, self.peer_network, dst, port, payload, self._size_bits,
+                    self._priority)

@@ -223,3 +223,31 @@ class PeriodicDisturbance:
         w = self.noise.sample(self._rng)
         self.plant.disturb(self.G @ w)
         self.plant.sim.record("disturbance", self.source, k=k, w=w.tolist())
+
+
+@plant_registry.register("discrete_lti")
+class DiscreteLTIPlant(Plant):
+    """x(k+1) = A x(k) + B u(k) at t = (k+1) period_s: a sampled-data model
+    used as the plant itself (the state jumps at the sampling instants, in the
+    ``PLANT`` phase, with the input held since the previous instant).
+
+    Between instants the state is constant; a sample at k period_s sees
+    x(k), and an input applied at k period_s acts on x(k+1).
+    """
+
+    def __init__(self, sim: Simulation, name: str, A: Any, B: Any, x0: Any, period_s: float,
+                 u0: Any = None) -> None:
+        self.A = np.atleast_2d(np.asarray(A, dtype=float))
+        self.B = np.atleast_2d(np.asarray(B, dtype=float))
+        super().__init__(sim, name, x0, self.B.shape[1], u0)
+        self.period_s = period_s
+        self.steps = 0
+        sim.every(period_s, Phase.PLANT, self._step, offset_s=period_s)
+
+    def flow(self, t0: float, x0: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+        return x0
+
+    def _step(self, k: int) -> None:
+        self.advance()
+        self.x = self.A @ self.x + self.B @ self.u
+        self.steps += 1
