@@ -4,6 +4,7 @@ The thesis has two carts and one spring; its future work asks for more, so the
 model takes any graph. Per cart the state is ordered as in (3.9):
 ``[x, x_dot, y, y_dot]`` (mm, mm/s), and the input is ``[F_x, F_y]`` (mN).
 """
+
 from __future__ import annotations
 
 import math
@@ -127,8 +128,9 @@ def derivative(graph: SpringGraph, x: np.ndarray, u: np.ndarray) -> np.ndarray:
     return pack_state(v, acc)
 
 
-def linearize(graph: SpringGraph, positions: np.ndarray,
-              velocities: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+def linearize(
+    graph: SpringGraph, positions: np.ndarray, velocities: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Continuous-time (A^c, B^c) of (3.9): the Jacobian of (3.7) at a state.
 
     Derived for any graph and any point, including springs not at rest length
@@ -154,8 +156,9 @@ def linearize(graph: SpringGraph, positions: np.ndarray,
         proj = np.eye(2) - nn
         dv = velocities[s.j] - velocities[s.i]
         k, h, l0 = s.params.k_el, s.params.h, s.params.l0_mm
-        J_d = (k * (nn + (1 - l0 / length) * proj)
-               + (h / length) * ((nv @ dv) * proj + np.outer(nv, dv @ proj)))
+        J_d = k * (nn + (1 - l0 / length) * proj) + (h / length) * (
+            (nv @ dv) * proj + np.outer(nv, dv @ proj)
+        )
         J_dv = h * nn
         # F_i depends on d = p_j - p_i: +J wrt p_j, -J wrt p_i; F_j = -F_i.
         for a, sign_a in ((s.i, 1.0), (s.j, -1.0)):
@@ -190,8 +193,10 @@ def partition(M: np.ndarray, row_sizes: Sequence[int], col_sizes: Sequence[int])
     cols = np.cumsum([0, *col_sizes])
     if rows[-1] != M.shape[0] or cols[-1] != M.shape[1]:
         raise ValueError(f"block sizes {list(row_sizes)} x {list(col_sizes)} do not fit {M.shape}")
-    return [[M[rows[i]:rows[i + 1], cols[j]:cols[j + 1]] for j in range(len(col_sizes))]
-            for i in range(len(row_sizes))]
+    return [
+        [M[rows[i] : rows[i + 1], cols[j] : cols[j + 1]] for j in range(len(col_sizes))]
+        for i in range(len(row_sizes))
+    ]
 
 
 def cart_blocks(graph: SpringGraph, A: np.ndarray, B: np.ndarray) -> tuple[Blocks, Blocks]:
@@ -218,12 +223,22 @@ class SpringCarts(ODEPlant):
         Rest positions (default: the chain at 45 degrees, 3.3).
     """
 
-    def __init__(self, sim: Simulation, graph: SpringGraph, x0_deviation: Any = None,
-                 equilibrium_positions: np.ndarray | None = None, name: str = "carts",
-                 rtol: float = 1e-9, atol: float = 1e-9) -> None:
+    def __init__(
+        self,
+        sim: Simulation,
+        graph: SpringGraph,
+        x0_deviation: Any = None,
+        equilibrium_positions: np.ndarray | None = None,
+        name: str = "carts",
+        rtol: float = 1e-9,
+        atol: float = 1e-9,
+    ) -> None:
         self.graph = graph
-        eq_pos = (graph.chain_equilibrium() if equilibrium_positions is None
-                  else np.asarray(equilibrium_positions, float))
+        eq_pos = (
+            graph.chain_equilibrium()
+            if equilibrium_positions is None
+            else np.asarray(equilibrium_positions, float)
+        )
         self.equilibrium = pack_state(eq_pos, np.zeros_like(eq_pos))
         dev = np.zeros(graph.n_states) if x0_deviation is None else np.asarray(x0_deviation, float)
         super().__init__(sim, name, self.equilibrium + dev, graph.n_inputs, rtol=rtol, atol=atol)

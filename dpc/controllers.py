@@ -6,6 +6,7 @@ from a delayed measurement), solves its i-DPC problem, applies (4.12) /
 (5.7), extends its reference trajectory by x~_i(k+N) = xhat_i(k+N|k) and
 sends that to its neighbours as a message over the kernel's network.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -37,7 +38,9 @@ class MeasuredState:
     """The agent's state is the measurement as received (chapter 4's DPC,
     which ignores any delay)."""
 
-    def state(self, agent: "DPCAgent", t_s: float, measurement: Measurement | None) -> np.ndarray | None:
+    def state(
+        self, agent: "DPCAgent", t_s: float, measurement: Measurement | None
+    ) -> np.ndarray | None:
         return None if measurement is None else np.asarray(measurement.value, float)
 
 
@@ -61,8 +64,14 @@ class DelayCompensation:
         Control period tau; the control instant is k tau (offset excluded).
     """
 
-    def __init__(self, origin: Any, step_s: float, velocity_port: str = "vel",
-                 position_port: str = "meas", rule: str = "trapezoid") -> None:
+    def __init__(
+        self,
+        origin: Any,
+        step_s: float,
+        velocity_port: str = "vel",
+        position_port: str = "meas",
+        rule: str = "trapezoid",
+    ) -> None:
         if rule not in ("euler", "trapezoid"):
             raise ValueError("rule must be 'euler' or 'trapezoid'")
         self.origin = np.asarray(origin, float)
@@ -73,7 +82,9 @@ class DelayCompensation:
         self._vel: dict[int, np.ndarray] = {}
         self._vel_period: float | None = None
 
-    def state(self, agent: "DPCAgent", t_s: float, measurement: Measurement | None) -> np.ndarray | None:
+    def state(
+        self, agent: "DPCAgent", t_s: float, measurement: Measurement | None
+    ) -> np.ndarray | None:
         node = agent.task.node
         box = node.mailbox(self.velocity_port)
         while len(box):
@@ -89,8 +100,11 @@ class DelayCompensation:
         if meas is None or self._vel_period is None:
             return None
         h = self._vel_period
-        t_c = round(t_s / self.step_s) * self.step_s if agent.periodic_offset_s is None else \
-            t_s - agent.periodic_offset_s
+        t_c = (
+            round(t_s / self.step_s) * self.step_s
+            if agent.periodic_offset_s is None
+            else t_s - agent.periodic_offset_s
+        )
         i0 = int(round(meas.sample_time_s / h))
         i1 = int(round(t_c / h))
         v_now = self._velocity(i1)
@@ -136,9 +150,16 @@ class DPCAgent(Controller):
         Mailbox where neighbours' reference updates arrive.
     """
 
-    def __init__(self, design: Design, init: InitialReferences, index: int,
-                 peers: dict[int, str] | None = None, state_source: Any = None,
-                 ref_port: str = "refs", periodic_offset_s: float | None = None) -> None:
+    def __init__(
+        self,
+        design: Design,
+        init: InitialReferences,
+        index: int,
+        peers: dict[int, str] | None = None,
+        state_source: Any = None,
+        ref_port: str = "refs",
+        periodic_offset_s: float | None = None,
+    ) -> None:
         design.require_feasible()
         self.design = design
         self.index = index
@@ -204,20 +225,33 @@ class DPCAgent(Controller):
                 sol = self._candidate_from_references(c)
                 fallback = True
                 self.stats.fallbacks += 1
-        u = sol.u_plan[0] + a.K @ (x - sol.x_hat0)                # (4.12) / (5.7)
-        self._record("qp", step=k, status=sol.status if not fallback else f"{sol.status}->candidate",
-                     iterations=sol.iterations, solve_time_s=sol.solve_time_s, cost=sol.cost,
-                     fallback=fallback)
-        self._record("plan", step=k, x=x.tolist(), x_hat=sol.x_hat0.tolist(),
-                     u_hat=sol.u_plan[0].tolist(), x_ref=self.x_ref[0].tolist(),
-                     x_plan=sol.x_plan[:, [0, 2]].tolist())
+        u = sol.u_plan[0] + a.K @ (x - sol.x_hat0)  # (4.12) / (5.7)
+        self._record(
+            "qp",
+            step=k,
+            status=sol.status if not fallback else f"{sol.status}->candidate",
+            iterations=sol.iterations,
+            solve_time_s=sol.solve_time_s,
+            cost=sol.cost,
+            fallback=fallback,
+        )
+        self._record(
+            "plan",
+            step=k,
+            x=x.tolist(),
+            x_hat=sol.x_hat0.tolist(),
+            u_hat=sol.u_plan[0].tolist(),
+            x_ref=self.x_ref[0].tolist(),
+            x_plan=sol.x_plan[:, [0, 2]].tolist(),
+        )
         # the reference trajectories move one step (4.4)
         x_new = sol.x_plan[N]
         self.x_ref = np.vstack([self.x_ref[1:], x_new])
         self.u_ref = np.vstack([self.u_ref[1:], a.K @ x_new])
-        self._out = [(node_name, self.ref_port, {"agent": self.index, "step": k + N,
-                                                  "x": x_new.tolist()})
-                     for node_name in self.peers.values()]
+        self._out = [
+            (node_name, self.ref_port, {"agent": self.index, "step": k + N, "x": x_new.tolist()})
+            for node_name in self.peers.values()
+        ]
         self.prev = sol
         self.last_x = x
         self.k += 1
@@ -237,6 +271,13 @@ class DPCAgent(Controller):
         return self.qp.unpack(chi, False, "reference", 0.0, 0, 0.0, c)
 
 
-controller_registry.register("robust_dpc")(type("RobustDPCAgent", (DPCAgent,), {
-    "__doc__": "Robust networked DPC (chapter 5): a DPCAgent with a robust design and "
-               ":class:`DelayCompensation` as its state source."}))
+controller_registry.register("robust_dpc")(
+    type(
+        "RobustDPCAgent",
+        (DPCAgent,),
+        {
+            "__doc__": "Robust networked DPC (chapter 5): a DPCAgent with a robust design and "
+            ":class:`DelayCompensation` as its state source."
+        },
+    )
+)

@@ -16,6 +16,7 @@ Xhat_i = X_i - (Z_i (+) D).
 calE_i = {Xi_i d : |d|_inf <= l_i} (boxes of shape Xi_i), with l from M^P
 (4.6), solved as an LP/LMI by :func:`dpc.lmi.scaling_factors`.
 """
+
 from __future__ import annotations
 
 import math
@@ -162,8 +163,9 @@ class DesignError(RuntimeError):
     """The design is infeasible; the message says which set and by how much."""
 
 
-def _template_rpi(Zset: sets.ConvexSet, F: np.ndarray, W: sets.ConvexSet,
-                  depth_max: int, tolerance: float) -> sets.HPolytope:
+def _template_rpi(
+    Zset: sets.ConvexSet, F: np.ndarray, W: sets.ConvexSet, depth_max: int, tolerance: float
+) -> sets.HPolytope:
     """Template polytope {z : T z <= c}, rows +-e_m F^k for k <= K, proven RPI
     for (F, W): the smallest K whose set is within ``tolerance`` (relative,
     along the axes) of the Rakovic approximation ``Zset``, else the tightest."""
@@ -190,8 +192,13 @@ def _template_rpi(Zset: sets.ConvexSet, F: np.ndarray, W: sets.ConvexSet,
     return best
 
 
-def _series_support(F_ii: np.ndarray, normals: np.ndarray, W: sets.ConvexSet,
-                    tol: float = 1e-12, k_max: int = 20_000) -> np.ndarray:
+def _series_support(
+    F_ii: np.ndarray,
+    normals: np.ndarray,
+    W: sets.ConvexSet,
+    tol: float = 1e-12,
+    k_max: int = 20_000,
+) -> np.ndarray:
     """sum_k h_W((F^k)^T f_r) for each normal f_r: the support of the minimal
     RPI set (+)_k F^k W along f_r."""
     total, Fk = np.zeros(len(normals)), np.eye(F_ii.shape[0])
@@ -204,8 +211,13 @@ def _series_support(F_ii: np.ndarray, normals: np.ndarray, W: sets.ConvexSet,
     return total
 
 
-def _mu(F_ii: np.ndarray, Xi_i: np.ndarray, coupling: sets.ConvexSet, tol: float = 1e-12,
-        k_max: int = 20_000) -> float:
+def _mu(
+    F_ii: np.ndarray,
+    Xi_i: np.ndarray,
+    coupling: sets.ConvexSet,
+    tol: float = 1e-12,
+    k_max: int = 20_000,
+) -> float:
     """The thesis's mu_ij (4.6): sum_k || (T_i^k)^T A_ij Xi_j ||_inf, written as
     support functions: sum_k max_r h_{coupling}((F^k)^T f_r), f_r = +-e/Xi_i."""
     normals = sets.box_directions(F_ii.shape[0]) / np.concatenate([Xi_i, Xi_i])[:, None]
@@ -251,21 +263,37 @@ def design(case: CaseStudy | None = None, settings: DesignSettings | None = None
     agents: list[AgentDesign] = []
     for i in range(M):
         nb = [j for j in range(M) if j != i and np.any(Ab[i][j] != 0)]
-        F_ii = kres.F[4 * i:4 * i + 4, 4 * i:4 * i + 4]
-        agents.append(AgentDesign(i, Ab[i][i], Bb[i][i], {j: Ab[i][j] for j in nb},
-                                  kres.K_blocks[i], F_ii, term.P_blocks[i], st.q0 * np.eye(4),
-                                  st.r0 * np.eye(2), sets.Box.symmetric(Xi), sets.Box.symmetric(Xi)))
+        F_ii = kres.F[4 * i : 4 * i + 4, 4 * i : 4 * i + 4]
+        agents.append(
+            AgentDesign(
+                i,
+                Ab[i][i],
+                Bb[i][i],
+                {j: Ab[i][j] for j in nb},
+                kres.K_blocks[i],
+                F_ii,
+                term.P_blocks[i],
+                st.q0 * np.eye(4),
+                st.r0 * np.eye(2),
+                sets.Box.symmetric(Xi),
+                sets.Box.symmetric(Xi),
+            )
+        )
     # noise part of the robust tube (5.8): fixed, does not scale with l
     Wd = sets.Box.symmetric(st.w_bound)
     Vd = sets.Box.symmetric(st.v_bound)
     A_ep = np.eye(2)
     noise_parts: list[sets.ConvexSet | None] = []
     for a in agents:
-        a.noise_tube_shape = (Wd.linear_map(P_SELECT) + Vd.linear_map(-P_SELECT @ A_ep)
-                              if st.robust else None)
+        a.noise_tube_shape = (
+            Wd.linear_map(P_SELECT) + Vd.linear_map(-P_SELECT @ A_ep) if st.robust else None
+        )
         if st.robust:
-            noise_parts.append(Wd.linear_map(a.A_ii @ P_SELECT) + Vd.linear_map(-a.A_ii @ P_SELECT @ A_ep)
-                               + Vd.linear_map(P_SELECT @ A_ep))
+            noise_parts.append(
+                Wd.linear_map(a.A_ii @ P_SELECT)
+                + Vd.linear_map(-a.A_ii @ P_SELECT @ A_ep)
+                + Vd.linear_map(P_SELECT @ A_ep)
+            )
         else:
             noise_parts.append(None)
     # scaling factors l (4.6): the thesis's M^P, and per-facet rows that are tighter
@@ -275,12 +303,17 @@ def design(case: CaseStudy | None = None, settings: DesignSettings | None = None
     gain = 1.0 / (1.0 - st.alpha)
     rows_C, rows_o, owner = [], [], []
     for a in agents:
-        per_facet = {j: gain * _series_support(a.F_ii, normals, sets.box_hull(unit.linear_map(Aij)))
-                     for j, Aij in a.A_ij.items()}
+        per_facet = {
+            j: gain * _series_support(a.F_ii, normals, sets.box_hull(unit.linear_map(Aij)))
+            for j, Aij in a.A_ij.items()
+        }
         for j in per_facet:
             M_P[a.index, j] = gain * _mu(a.F_ii, Xi, sets.box_hull(unit.linear_map(a.A_ij[j])))
-        noise = (gain * _series_support(a.F_ii, normals, noise_parts[a.index])
-                 if noise_parts[a.index] is not None else np.zeros(len(normals)))
+        noise = (
+            gain * _series_support(a.F_ii, normals, noise_parts[a.index])
+            if noise_parts[a.index] is not None
+            else np.zeros(len(normals))
+        )
         if a.noise_tube_shape is not None:
             noise = noise + np.asarray(a.noise_tube_shape.support(normals))
         for r in range(len(normals)):
@@ -293,21 +326,29 @@ def design(case: CaseStudy | None = None, settings: DesignSettings | None = None
     problems: list[str] = []
     notes: list[str] = []
     if np.max(np.real(np.linalg.eigvals(M_P))) >= 0:
-        notes.append(f"M^P = {np.round(M_P, 4).tolist()} is not Hurwitz: the thesis's sufficient "
-                     "test fails; the per-facet test decides")
+        notes.append(
+            f"M^P = {np.round(M_P, 4).tolist()} is not Hurwitz: the thesis's sufficient "
+            "test fails; the per-facet test decides"
+        )
     try:
         l = lmi.scaling_factors(np.array(rows_C), owner, np.array(rows_o), st.l_margin)
     except lmi.LMIError as exc:
-        problems.append(f"{exc}: with K_aux and the calE shape {Xi.tolist()} the tubes grow "
-                        "faster than calE (coupling) or the noise alone overflows it")
+        problems.append(
+            f"{exc}: with K_aux and the calE shape {Xi.tolist()} the tubes grow "
+            "faster than calE (coupling) or the noise alone overflows it"
+        )
         l = np.ones(M)
     for a in agents:
         a.cal_e = sets.Box.symmetric(l[a.index] * Xi)
     xbox = sets.Box.symmetric(st.x_max)
     ubox = sets.Box.symmetric(st.u_max)
     for a in agents:
-        coupling = sets.box_hull(sum((agents[j].cal_e.linear_map(Aij) for j, Aij in a.A_ij.items()),
-                                     start=sets.Zonotope(np.zeros(4), np.zeros((4, 0)))))
+        coupling = sets.box_hull(
+            sum(
+                (agents[j].cal_e.linear_map(Aij) for j, Aij in a.A_ij.items()),
+                start=sets.Zonotope(np.zeros(4), np.zeros((4, 0))),
+            )
+        )
         W = coupling.as_zonotope()
         if noise_parts[a.index] is not None:
             W = W + noise_parts[a.index]
@@ -322,7 +363,11 @@ def design(case: CaseStudy | None = None, settings: DesignSettings | None = None
         tube = a.Z if a.noise_tube is None else sets.SumSet((a.Z, a.noise_tube))
         a.E = a.cal_e.minus(tube)
         KZ = a.Z.linear_map(a.K)
-        a.U = sets.HPolytope(*_zonotope_hrep(a.E.as_zonotope().linear_map(a.K))) if not a.E.is_empty else None
+        a.U = (
+            sets.HPolytope(*_zonotope_hrep(a.E.as_zonotope().linear_map(a.K)))
+            if not a.E.is_empty
+            else None
+        )
         a.X, a.U_bounds = xbox, ubox
         a.X_hat = xbox.minus(tube)
         a.U_hat = ubox.minus(KZ)
@@ -330,13 +375,16 @@ def design(case: CaseStudy | None = None, settings: DesignSettings | None = None
         for label, box in (("E", a.E), ("Xhat", a.X_hat), ("Uhat", a.U_hat)):
             if box.is_empty:
                 k = int(np.argmax(box.lower - box.upper))
-                problems.append(f"{name}: {label} is empty: coordinate {k} needs "
-                                f"{box.lower[k] - box.upper[k]:.3g} more (lower {box.lower[k]:.3g} > "
-                                f"upper {box.upper[k]:.3g})")
+                problems.append(
+                    f"{name}: {label} is empty: coordinate {k} needs "
+                    f"{box.lower[k] - box.upper[k]:.3g} more (lower {box.lower[k]:.3g} > "
+                    f"upper {box.upper[k]:.3g})"
+                )
         margin = a.Z.subset_margin(a.cal_e.as_hpolytope())
         if margin <= 0:
             problems.append(f"{name}: Z is not inside calE (margin {margin:.3g})")
-    # terminal sets: the largest common lambda <= 1 with lambda Z_i in Xhat_i and K_i lambda Z_i in Uhat_i
+    # terminal sets: the largest common lambda <= 1 with lambda Z_i in Xhat_i
+    # and K_i lambda Z_i in Uhat_i
     lam = 1.0
     for a in agents:
         if a.Z is None or a.X_hat.is_empty or a.U_hat.is_empty:
@@ -349,7 +397,9 @@ def design(case: CaseStudy | None = None, settings: DesignSettings | None = None
                 ratios = np.where(h > 0, poly.b / h, np.inf)
             lam = min(lam, float(np.min(ratios)))
     if lam <= 0:
-        problems.append(f"terminal sets: no positive scaling of Z fits in Xhat and Uhat (lambda = {lam:.3g})")
+        problems.append(
+            f"terminal sets: no positive scaling of Z fits in Xhat and Uhat (lambda = {lam:.3g})"
+        )
     for a in agents:
         a.X_f = a.Z.scaled(lam) if lam > 0 and a.Z is not None else None
     return Design(st, case, A, B, Ac, Bc, kres, term, l, M_P, agents, lam, problems, notes)
@@ -366,29 +416,43 @@ def report(d: Design) -> str:
     """The design report: sizes (support values along the axes) of every set,
     K_aux and spectral radii, s and alpha; problems first."""
     st = d.settings
-    lines = [f"DPC design ({'robust networked, chapter 5' if st.robust else 'nominal, chapter 4'}), "
-             f"{len(d.agents)} agents, tau = {d.case.tau_s} s"]
+    lines = [
+        f"DPC design ({'robust networked, chapter 5' if st.robust else 'nominal, chapter 4'}), "
+        f"{len(d.agents)} agents, tau = {d.case.tau_s} s"
+    ]
     if d.problems:
         lines.append("INFEASIBLE:")
         lines += [f"  - {p}" for p in d.problems]
     else:
         lines.append("feasible: every set non-empty")
     lines += [f"note: {n}" for n in d.notes]
-    lines.append(f"K_aux ({st.kaux}): rho(F) = {d.kaux.rho_F:.4f}, rho(F_ii) = "
-                 + ", ".join(f"{r:.4f}" for r in d.kaux.rho_Fii)
-                 + (f", LMI margin {d.kaux.lmi_min_eig:.2e}" if d.kaux.lmi_min_eig is not None else ""))
-    lines.append(f"P0 (4.15) margin {d.terminal.margin:.2e}; M^P = {np.round(d.M_P, 4).tolist()}, "
-                 f"l = {np.round(d.l, 4).tolist()}; terminal scale lambda = {d.terminal_scale:.4f}")
+    lines.append(
+        f"K_aux ({st.kaux}): rho(F) = {d.kaux.rho_F:.4f}, rho(F_ii) = "
+        + ", ".join(f"{r:.4f}" for r in d.kaux.rho_Fii)
+        + (f", LMI margin {d.kaux.lmi_min_eig:.2e}" if d.kaux.lmi_min_eig is not None else "")
+    )
+    lines.append(
+        f"P0 (4.15) margin {d.terminal.margin:.2e}; M^P = {np.round(d.M_P, 4).tolist()}, "
+        f"l = {np.round(d.l, 4).tolist()}; terminal scale lambda = {d.terminal_scale:.4f}"
+    )
     if st.robust:
         lines.append(f"design bounds: |w| <= {list(st.w_bound)} mm, |v| <= {list(st.v_bound)} mm")
     header = f"  {'set':8s} {'x [mm]':>10s} {'vx [mm/s]':>10s} {'y [mm]':>10s} {'vy [mm/s]':>10s}"
     for a in d.agents:
         lines.append(f"agent {a.index + 1}: K = {np.round(a.K, 4).tolist()}")
-        lines.append(f"  Rakovic: alpha = {a.mrpi.alpha}, s = {a.mrpi.s}, epsilon = {a.mrpi.epsilon:.3g}; "
-                     f"Z template: {a.Z.A.shape[0]} facets")
+        lines.append(
+            f"  Rakovic: alpha = {a.mrpi.alpha}, s = {a.mrpi.s}, epsilon = {a.mrpi.epsilon:.3g}; "
+            f"Z template: {a.Z.A.shape[0]} facets"
+        )
         lines.append(header)
-        rows = [("W", a.W), ("Z", a.Z), ("calE", a.cal_e), ("E", a.E), ("Xhat", a.X_hat),
-                ("Xf", a.X_f)]
+        rows = [
+            ("W", a.W),
+            ("Z", a.Z),
+            ("calE", a.cal_e),
+            ("E", a.E),
+            ("Xhat", a.X_hat),
+            ("Xf", a.X_f),
+        ]
         if a.noise_tube is not None:
             rows.insert(2, ("D", a.noise_tube))
         for label, S in rows:
@@ -397,11 +461,16 @@ def report(d: Design) -> str:
                 continue
             hi = S.axis_extents()[1]
             empty = isinstance(S, sets.Box) and S.is_empty
-            lines.append(f"  {label:8s} " + " ".join(f"{v:10.3f}" for v in hi) + ("  EMPTY" if empty else ""))
+            lines.append(
+                f"  {label:8s} " + " ".join(f"{v:10.3f}" for v in hi) + ("  EMPTY" if empty else "")
+            )
         ub = lambda S: S.axis_extents()[1] if S is not None else [float("nan")] * 2  # noqa: E731
-        lines.append(f"  {'KZ':8s} Fx {ub(a.Z.linear_map(a.K))[0]:9.3f}  Fy {ub(a.Z.linear_map(a.K))[1]:9.3f} mN")
-        lines.append(f"  {'Uhat':8s} Fx {a.U_hat.upper[0]:9.3f}  Fy {a.U_hat.upper[1]:9.3f} mN"
-                     + ("  EMPTY" if a.U_hat.is_empty else ""))
+        kz = ub(a.Z.linear_map(a.K))
+        lines.append(f"  {'KZ':8s} Fx {kz[0]:9.3f}  Fy {kz[1]:9.3f} mN")
+        lines.append(
+            f"  {'Uhat':8s} Fx {a.U_hat.upper[0]:9.3f}  Fy {a.U_hat.upper[1]:9.3f} mN"
+            + ("  EMPTY" if a.U_hat.is_empty else "")
+        )
         if a.U is not None:
             lines.append(f"  {'U=KE':8s} Fx {ub(a.U)[0]:9.3f}  Fy {ub(a.U)[1]:9.3f} mN")
     return "\n".join(lines)

@@ -1,5 +1,6 @@
 """Discretisation of the partitioned model: mixed Euler-ZOH (3.11) and the
 exact ZOH of the whole system, for comparison."""
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -28,8 +29,13 @@ def exact_zoh(A: np.ndarray, B: np.ndarray, tau_s: float) -> tuple[np.ndarray, n
     return Phi, S @ B
 
 
-def me_zoh(A: np.ndarray, B: np.ndarray, state_sizes: Sequence[int],
-           input_sizes: Sequence[int], tau_s: float) -> tuple[np.ndarray, np.ndarray]:
+def me_zoh(
+    A: np.ndarray,
+    B: np.ndarray,
+    state_sizes: Sequence[int],
+    input_sizes: Sequence[int],
+    tau_s: float,
+) -> tuple[np.ndarray, np.ndarray]:
     """Mixed Euler-ZOH (3.11), Farina et al.: for each agent i,
 
     A_ii^d = e^{A_ii tau},  A_ij^d = S_i A_ij (j != i),  B_ij^d = S_i B_ij,

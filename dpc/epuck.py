@@ -21,6 +21,7 @@ State per robot (8 entries): x, y (axle centre, mm), theta (rad), the
 firmware's heading estimate theta_est, the commanded P velocity vPx, vPy
 (mm/s), and the current wheel speeds s_L, s_R (steps/s).
 """
+
 from __future__ import annotations
 
 import math
@@ -63,10 +64,20 @@ class EpuckReplica(Plant):
         Time of the first firmware tick (ticks at offset + k * inner_loop_s).
     """
 
-    def __init__(self, sim: Simulation, graph: SpringGraph, p0: Any,
-                 theta0: Sequence[float], epuck: EpuckParams | None = None,
-                 mode: str = "force", heading: str = "firmware", v0: Any = None,
-                 u0: Any = None, tick_offset_s: float = 0.0, name: str = "epucks") -> None:
+    def __init__(
+        self,
+        sim: Simulation,
+        graph: SpringGraph,
+        p0: Any,
+        theta0: Sequence[float],
+        epuck: EpuckParams | None = None,
+        mode: str = "force",
+        heading: str = "firmware",
+        v0: Any = None,
+        u0: Any = None,
+        tick_offset_s: float = 0.0,
+        name: str = "epucks",
+    ) -> None:
         if mode not in ("force", "velocity"):
             raise ValueError(f"mode must be 'force' or 'velocity', got {mode!r}")
         if heading not in ("firmware", "true"):
@@ -85,15 +96,16 @@ class EpuckReplica(Plant):
         x0[:, Y] = p0[:, 1] - eps * np.sin(theta0)
         x0[:, TH] = theta0
         x0[:, TH_EST] = theta0
-        x0[:, VPX:VPY + 1] = v0
+        x0[:, VPX : VPY + 1] = v0
         self.tick_offset_s = tick_offset_s
         self.ticks = 0
         self.saturated_ticks = 0
         self.max_abs_steps_s = 0.0
         super().__init__(sim, name, x0.reshape(-1), 2 * self.n_robots, u0)
         self._masses = list(graph.masses_kg)
-        self._springs = [(sp.i, sp.j, sp.params.k_el, sp.params.h, sp.params.l0_mm)
-                         for sp in graph.springs]
+        self._springs = [
+            (sp.i, sp.j, sp.params.k_el, sp.params.h, sp.params.l0_mm) for sp in graph.springs
+        ]
         # The robots' wheel speeds for the state at t = 0 come from a first tick.
         self.x = self._tick(self.x, self.u)
 
@@ -109,8 +121,9 @@ class EpuckReplica(Plant):
         s = (self.state if x is None else x).reshape(self.n_robots, STATE_PER_ROBOT)
         v, w = self._body_speeds(s[:, SL], s[:, SR])
         th, eps = s[:, TH], self.epuck.eps_mm
-        return np.column_stack([v * np.cos(th) - eps * w * np.sin(th),
-                                v * np.sin(th) + eps * w * np.cos(th)])
+        return np.column_stack(
+            [v * np.cos(th) - eps * w * np.sin(th), v * np.sin(th) + eps * w * np.cos(th)]
+        )
 
     def commanded_velocity(self) -> np.ndarray:
         """Commanded P velocities (N, 2), mm/s."""
@@ -159,7 +172,7 @@ class EpuckReplica(Plant):
                 nx, ny = dx / length, dy / length
                 dvx = s[8 * b + VPX] - s[8 * a + VPX]
                 dvy = s[8 * b + VPY] - s[8 * a + VPY]
-                f = k * (length - l0) + h * (nx * dvx + ny * dvy)     # (3.7), (3.13)
+                f = k * (length - l0) + h * (nx * dvx + ny * dvy)  # (3.7), (3.13)
                 fx[a] += f * nx
                 fy[a] += f * ny
                 fx[b] -= f * nx
@@ -182,14 +195,14 @@ class EpuckReplica(Plant):
             th = s[b + TH_EST]
             c, sn = cos(th), sin(th)
             vpx, vpy = s[b + VPX], s[b + VPY]
-            v = vpx * c + vpy * sn                      # (2.3)
+            v = vpx * c + vpy * sn  # (2.3)
             w = (vpy * c - vpx * sn) / eps
-            s[b + TH_EST] = th + dt * w                 # line 108
-            s_r = k_steps * (v + half_axle * w)         # lines 111-118
+            s[b + TH_EST] = th + dt * w  # line 108
+            s_r = k_steps * (v + half_axle * w)  # lines 111-118
             s_l = k_steps * (v - half_axle * w)
             if ep.quantize:
                 s_r, s_l = float(floor(s_r)), float(floor(s_l))
-            if abs(s_r) > limit or abs(s_l) > limit:    # lines 120-123
+            if abs(s_r) > limit or abs(s_l) > limit:  # lines 120-123
                 self.saturated_ticks += 1
                 s_r = min(max(s_r, -limit), limit)
                 s_l = min(max(s_l, -limit), limit)
@@ -211,7 +224,7 @@ class EpuckReplica(Plant):
             w = (wheel_r - wheel_l) / ep.axle_mm
             th = s[b + TH]
             turn = w * dt
-            if abs(turn) < 1e-9:   # straight (the midpoint heading keeps O(turn^2))
+            if abs(turn) < 1e-9:  # straight (the midpoint heading keeps O(turn^2))
                 mid = th + 0.5 * turn
                 s[b + X] += v * dt * cos(mid)
                 s[b + Y] += v * dt * sin(mid)

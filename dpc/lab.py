@@ -5,6 +5,7 @@ measured delay, and an actuator per robot, reached over Bluetooth if wanted.
 Controllers (the DPC issue) run on the host, read ``host.mailbox("meas<i>")``
 and send forces to ``robot<i>``'s mailbox ``"u"``.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -12,8 +13,7 @@ from typing import Sequence
 
 import numpy as np
 
-from netsim import (Actuator, GaussianDelayNetwork, Network, Node, PeriodicDisturbance,
-                    Simulation)
+from netsim import Actuator, GaussianDelayNetwork, Network, Node, PeriodicDisturbance, Simulation
 
 from .carts import SpringGraph
 from .epuck import EpuckReplica
@@ -38,12 +38,18 @@ class Lab:
     equilibrium: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
 
-def build_lab(sim: Simulation, case: CaseStudy | None = None,
-              p0_deviation: Sequence[Sequence[float]] | None = None,
-              theta0: Sequence[float] | None = None, *, bluetooth: bool = False,
-              process_noise: bool = True, bias: BiasField | None = None,
-              calibration: PolynomialCalibration | None = None,
-              heading: str = "firmware") -> Lab:
+def build_lab(
+    sim: Simulation,
+    case: CaseStudy | None = None,
+    p0_deviation: Sequence[Sequence[float]] | None = None,
+    theta0: Sequence[float] | None = None,
+    *,
+    bluetooth: bool = False,
+    process_noise: bool = True,
+    bias: BiasField | None = None,
+    calibration: PolynomialCalibration | None = None,
+    heading: str = "firmware",
+) -> Lab:
     """Build the replica laboratory.
 
     Parameters
@@ -67,20 +73,39 @@ def build_lab(sim: Simulation, case: CaseStudy | None = None,
     eq = graph.chain_equilibrium()
     dev = np.zeros((n, 2)) if p0_deviation is None else np.asarray(p0_deviation, float)
     theta0 = [0.0] * n if theta0 is None else list(theta0)
-    robots = EpuckReplica(sim, graph, p0=eq + dev, theta0=theta0, epuck=case.epuck,
-                          mode="force", heading=heading)
-    disturbance = (PeriodicDisturbance(robots, case.noise.process_noise(n), case.tau_s,
-                                       G=robots.disturbance_matrix())
-                   if process_noise else None)
+    robots = EpuckReplica(
+        sim, graph, p0=eq + dev, theta0=theta0, epuck=case.epuck, mode="force", heading=heading
+    )
+    disturbance = (
+        PeriodicDisturbance(
+            robots, case.noise.process_noise(n), case.tau_s, G=robots.disturbance_matrix()
+        )
+        if process_noise
+        else None
+    )
     host = Node(sim, "host")
     net = uwb_network(sim)
-    bt = (GaussianDelayNetwork(sim, "bluetooth", BLUETOOTH_DELAY_MEAN_S, BLUETOOTH_DELAY_STD_S)
-          if bluetooth else None)
+    bt = (
+        GaussianDelayNetwork(sim, "bluetooth", BLUETOOTH_DELAY_MEAN_S, BLUETOOTH_DELAY_STD_S)
+        if bluetooth
+        else None
+    )
     nodes, tags, acts = [], [], []
     for i in range(n):
         node = Node(sim, f"robot{i + 1}")
         nodes.append(node)
-        tags.append(UwbTag(node, robots, robots.p_output(i), host, net, port=f"meas{i + 1}",
-                           noise=case.noise, bias=bias, calibration=calibration))
+        tags.append(
+            UwbTag(
+                node,
+                robots,
+                robots.p_output(i),
+                host,
+                net,
+                port=f"meas{i + 1}",
+                noise=case.noise,
+                bias=bias,
+                calibration=calibration,
+            )
+        )
         acts.append(Actuator(node, robots, port="u", channels=slice(2 * i, 2 * i + 2)))
     return Lab(sim, case, robots, host, nodes, net, bt, tags, acts, disturbance, eq)

@@ -8,6 +8,7 @@ thesis does; :class:`SDP` turns them into Clarabel's conic form, whose PSD
 triangle is the upper triangle stacked column by column with off-diagonals
 scaled by sqrt(2).
 """
+
 from __future__ import annotations
 
 import math
@@ -83,20 +84,30 @@ class Affine:
 
 def block(rows: Sequence[Sequence[Affine | np.ndarray]]) -> Affine:
     """Assemble an affine block matrix."""
-    items = [[r if isinstance(r, Affine) else Affine(np.asarray(r, float)) for r in row]
-             for row in rows]
+    items = [
+        [r if isinstance(r, Affine) else Affine(np.asarray(r, float)) for r in row] for row in rows
+    ]
     const = np.block([[a.const for a in row] for row in items])
     keys = {k for row in items for a in row for k in a.coeffs}
-    coeffs = {k: np.block([[a.coeffs.get(k, np.zeros_like(a.const)) for a in row]
-                           for row in items]) for k in keys}
+    coeffs = {
+        k: np.block([[a.coeffs.get(k, np.zeros_like(a.const)) for a in row] for row in items])
+        for k in keys
+    }
     return Affine(const, coeffs)
 
 
 def blkdiag(parts: Sequence[Affine]) -> Affine:
     """Block-diagonal affine matrix."""
     n = len(parts)
-    return block([[parts[i] if i == j else np.zeros((parts[i].shape[0], parts[j].shape[1]))
-                   for j in range(n)] for i in range(n)])
+    return block(
+        [
+            [
+                parts[i] if i == j else np.zeros((parts[i].shape[0], parts[j].shape[1]))
+                for j in range(n)
+            ]
+            for i in range(n)
+        ]
+    )
 
 
 def svec(M: np.ndarray) -> np.ndarray:
@@ -182,9 +193,14 @@ class SDP:
         settings.verbose = False
         settings.tol_gap_abs = settings.tol_gap_rel = tol
         settings.tol_feas = tol
-        solver = clarabel.DefaultSolver(sparse.csc_matrix((self.n, self.n)), q,
-                                        sparse.csc_matrix(np.vstack(rows_A)),
-                                        np.concatenate(b), cones, settings)
+        solver = clarabel.DefaultSolver(
+            sparse.csc_matrix((self.n, self.n)),
+            q,
+            sparse.csc_matrix(np.vstack(rows_A)),
+            np.concatenate(b),
+            cones,
+            settings,
+        )
         sol = solver.solve()
         status = str(sol.status)
         if "Solved" not in status:
@@ -205,9 +221,15 @@ class KauxResult:
     lmi_min_eig: float | None
 
 
-def kaux_lmi(A: np.ndarray, B: np.ndarray, state_sizes: Sequence[int],
-             input_sizes: Sequence[int], decay: float = 1.0, margin: float = 1e-6,
-             objective: str = "min_trace") -> KauxResult:
+def kaux_lmi(
+    A: np.ndarray,
+    B: np.ndarray,
+    state_sizes: Sequence[int],
+    input_sizes: Sequence[int],
+    decay: float = 1.0,
+    margin: float = 1e-6,
+    objective: str = "min_trace",
+) -> KauxResult:
     """Block-diagonal K_aux = L P^-1 with F = A + B K_aux Schur (Assumption 1).
 
     LMI (thesis 4.3, with P and L block diagonal):
@@ -222,38 +244,55 @@ def kaux_lmi(A: np.ndarray, B: np.ndarray, state_sizes: Sequence[int],
     P = blkdiag(Ps)
     L = blkdiag(Ls)
     APBL = A @ P + B @ L
-    sdp.psd(block([[decay ** 2 * P, APBL], [APBL.T, P]]), margin)
+    sdp.psd(block([[decay**2 * P, APBL], [APBL.T, P]]), margin)
     for Pi in Ps:
         sdp.psd(Pi - np.eye(Pi.shape[0]))
     if objective == "min_trace":
-        sdp.minimize(Affine(np.zeros((1, 1)), {k: np.trace(c).reshape(1, 1)
-                                               for Pi in Ps for k, c in Pi.coeffs.items()}))
+        sdp.minimize(
+            Affine(
+                np.zeros((1, 1)),
+                {k: np.trace(c).reshape(1, 1) for Pi in Ps for k, c in Pi.coeffs.items()},
+            )
+        )
     x = sdp.solve()
     K_blocks = [Li.value(x) @ np.linalg.inv(Pi.value(x)) for Li, Pi in zip(Ls, Ps)]
-    lmi_val = block([[decay ** 2 * P, APBL], [APBL.T, P]]).value(x)
+    lmi_val = block([[decay**2 * P, APBL], [APBL.T, P]]).value(x)
     res = verify_kaux(A, B, K_blocks, state_sizes, input_sizes)
     res.lmi_min_eig = float(np.linalg.eigvalsh(0.5 * (lmi_val + lmi_val.T)).min())
     return res
 
 
-def verify_kaux(A: np.ndarray, B: np.ndarray, K_blocks: Sequence[np.ndarray],
-                state_sizes: Sequence[int], input_sizes: Sequence[int]) -> KauxResult:
+def verify_kaux(
+    A: np.ndarray,
+    B: np.ndarray,
+    K_blocks: Sequence[np.ndarray],
+    state_sizes: Sequence[int],
+    input_sizes: Sequence[int],
+) -> KauxResult:
     """Check Assumption 1 for given blocks; raises :class:`LMIError` if it fails."""
     K = block_diag(*K_blocks)
     F = A + B @ K
     rho = float(np.max(np.abs(np.linalg.eigvals(F))))
     offs = np.cumsum([0, *state_sizes])
-    rho_ii = [float(np.max(np.abs(np.linalg.eigvals(F[offs[i]:offs[i + 1], offs[i]:offs[i + 1]]))))
-              for i in range(len(state_sizes))]
+    rho_ii = [
+        float(np.max(np.abs(np.linalg.eigvals(F[offs[i] : offs[i + 1], offs[i] : offs[i + 1]]))))
+        for i in range(len(state_sizes))
+    ]
     if rho >= 1 or max(rho_ii) >= 1:
-        raise LMIError(f"Assumption 1 fails: rho(F) = {rho:.6f}, rho(F_ii) = "
-                       f"{[round(r, 6) for r in rho_ii]}")
+        raise LMIError(
+            f"Assumption 1 fails: rho(F) = {rho:.6f}, rho(F_ii) = {[round(r, 6) for r in rho_ii]}"
+        )
     return KauxResult(list(K_blocks), K, F, rho, rho_ii, None)
 
 
-def kaux_lqr(A: np.ndarray, B: np.ndarray, state_sizes: Sequence[int],
-             input_sizes: Sequence[int], q_weights: Sequence[float],
-             r_weight: float) -> KauxResult:
+def kaux_lqr(
+    A: np.ndarray,
+    B: np.ndarray,
+    state_sizes: Sequence[int],
+    input_sizes: Sequence[int],
+    q_weights: Sequence[float],
+    r_weight: float,
+) -> KauxResult:
     """Decentralised K_aux: each agent's discrete LQR on (A_ii, B_ii), then
     Assumption 1 checked on the coupled F."""
     from scipy.linalg import solve_discrete_are
@@ -261,8 +300,8 @@ def kaux_lqr(A: np.ndarray, B: np.ndarray, state_sizes: Sequence[int],
     xs, us = np.cumsum([0, *state_sizes]), np.cumsum([0, *input_sizes])
     blocks = []
     for i in range(len(state_sizes)):
-        Aii = A[xs[i]:xs[i + 1], xs[i]:xs[i + 1]]
-        Bii = B[xs[i]:xs[i + 1], us[i]:us[i + 1]]
+        Aii = A[xs[i] : xs[i + 1], xs[i] : xs[i + 1]]
+        Bii = B[xs[i] : xs[i + 1], us[i] : us[i + 1]]
         Qw = np.diag(q_weights)
         Rw = r_weight * np.eye(Bii.shape[1])
         X = solve_discrete_are(Aii, Bii, Qw, Rw)
@@ -278,9 +317,15 @@ class TerminalWeight:
     margin: float
 
 
-def terminal_weight(F: np.ndarray, K: np.ndarray, Q: np.ndarray, R: np.ndarray,
-                    state_sizes: Sequence[int], kappa: float = 0.0,
-                    margin: float = 1e-6) -> TerminalWeight:
+def terminal_weight(
+    F: np.ndarray,
+    K: np.ndarray,
+    Q: np.ndarray,
+    R: np.ndarray,
+    state_sizes: Sequence[int],
+    kappa: float = 0.0,
+    margin: float = 1e-6,
+) -> TerminalWeight:
     """Block-diagonal P^0 with (4.15):
     P^0 - F^T P^0 F - (1 + kappa)(Q + K^T R K) > 0, minimising trace P^0."""
     sdp = SDP()
@@ -289,8 +334,12 @@ def terminal_weight(F: np.ndarray, K: np.ndarray, Q: np.ndarray, R: np.ndarray,
     S = (1 + kappa) * (Q + K.T @ R @ K)
     lhs = P - F.T @ P @ F - S
     sdp.psd(lhs, margin)
-    sdp.minimize(Affine(np.zeros((1, 1)), {k: np.trace(c).reshape(1, 1)
-                                           for Pi in Ps for k, c in Pi.coeffs.items()}))
+    sdp.minimize(
+        Affine(
+            np.zeros((1, 1)),
+            {k: np.trace(c).reshape(1, 1) for Pi in Ps for k, c in Pi.coeffs.items()},
+        )
+    )
     x = sdp.solve()
     blocks = [Pi.value(x) for Pi in Ps]
     P0 = block_diag(*blocks)
@@ -301,8 +350,13 @@ def terminal_weight(F: np.ndarray, K: np.ndarray, Q: np.ndarray, R: np.ndarray,
     return TerminalWeight(blocks, m)
 
 
-def scaling_factors(C: np.ndarray, owner: Sequence[int], offset: np.ndarray | None = None,
-                    margin: float = 0.05, l_min: float = 1.0) -> np.ndarray:
+def scaling_factors(
+    C: np.ndarray,
+    owner: Sequence[int],
+    offset: np.ndarray | None = None,
+    margin: float = 0.05,
+    l_min: float = 1.0,
+) -> np.ndarray:
     """Strictly positive l with C l + offset <= (1 - margin) l_owner, row by row,
     minimising sum(l) (thesis 4.6).
 
@@ -317,7 +371,7 @@ def scaling_factors(C: np.ndarray, owner: Sequence[int], offset: np.ndarray | No
     offset = np.zeros(R) if offset is None else np.asarray(offset, float)
     S = np.zeros((R, n))
     S[np.arange(R), list(owner)] = 1.0 - margin
-    G = S - C   # G l - offset >= 0
+    G = S - C  # G l - offset >= 0
     sdp = SDP()
     ls = [sdp.scalar() for _ in range(n)]
     l_vec = block([[li] for li in ls])

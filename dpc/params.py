@@ -4,6 +4,7 @@ choices for what the thesis leaves out (see ``shared/reference/case-study.md``).
 Units throughout the case study (thesis 4.3): mm, mm/s, mN, kg, s. With F in mN
 and m in kg, F/m is in mm/s^2; a spring constant in mN/mm is numerically N/m.
 """
+
 from __future__ import annotations
 
 import math
@@ -76,15 +77,18 @@ class NoiseParams:
         (Q was measured on bounded disturbances); otherwise a Gaussian of
         covariance Q is truncated, which shrinks it by about 2 %.
         """
-        return GaussianNoise(block_diag(*[np.asarray(self.Q)] * n_robots),
-                             low=np.tile(self.w_low, n_robots),
-                             high=np.tile(self.w_high, n_robots),
-                             match_moments=self.match_moments)
+        return GaussianNoise(
+            block_diag(*[np.asarray(self.Q)] * n_robots),
+            low=np.tile(self.w_low, n_robots),
+            high=np.tile(self.w_high, n_robots),
+            match_moments=self.match_moments,
+        )
 
     def measurement_noise(self) -> GaussianNoise:
         """v of one UWB tag, in its box V (3.3), with covariance R (3.1.2)."""
-        return GaussianNoise(np.asarray(self.R), low=self.v_low, high=self.v_high,
-                             match_moments=self.match_moments)
+        return GaussianNoise(
+            np.asarray(self.R), low=self.v_low, high=self.v_high, match_moments=self.match_moments
+        )
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,7 @@ cost (4.14)/(4.18) is chi' H chi + 2 q' chi + const with q linear in c, and
 every constraint is G chi <= g0 + Gx x + Gxt xtilde + Gut utilde + Gc c:
 only q and b change from step to step, so the solver is built once.
 """
+
 from __future__ import annotations
 
 import time
@@ -27,9 +28,9 @@ class QPSolution:
     ok: bool
     status: str
     x_hat0: np.ndarray
-    u_plan: np.ndarray      # (N, m)
-    x_plan: np.ndarray      # (N + 1, n)
-    cost: float             # full (4.18) cost, constant included
+    u_plan: np.ndarray  # (N, m)
+    x_plan: np.ndarray  # (N + 1, n)
+    cost: float  # full (4.18) cost, constant included
     iterations: int
     solve_time_s: float
     chi: np.ndarray
@@ -49,10 +50,18 @@ class AgentQP:
         Drop (4.8) at h = 0 (Algorithm 4.1's first step picks u~(0) itself).
     """
 
-    def __init__(self, agent: AgentDesign, horizon: int, terminal: bool = True,
-                 tol: float = 1e-9, free_first_input: bool = False) -> None:
+    def __init__(
+        self,
+        agent: AgentDesign,
+        horizon: int,
+        terminal: bool = True,
+        tol: float = 1e-9,
+        free_first_input: bool = False,
+    ) -> None:
         if agent.Z is None or agent.E is None or agent.U is None or agent.X_f is None:
-            raise ValueError(f"agent {agent.index + 1}: its design has empty sets; see the design report")
+            raise ValueError(
+                f"agent {agent.index + 1}: its design has empty sets; see the design report"
+            )
         self.agent = agent
         self.N = N = horizon
         n, m = agent.n, agent.m
@@ -66,13 +75,13 @@ class AgentQP:
         Phi[0, :, :n] = np.eye(n)
         for h in range(1, N + 1):
             Phi[h] = A @ Phi[h - 1]
-            Phi[h, :, n + m * (h - 1): n + m * h] += B
+            Phi[h, :, n + m * (h - 1) : n + m * h] += B
             Gam[h] = A @ Gam[h - 1]
-            Gam[h, :, n * (h - 1): n * h] += np.eye(n)
+            Gam[h, :, n * (h - 1) : n * h] += np.eye(n)
         self._Phi, self._Gam = Phi, Gam
         Sel_u = np.zeros((N, m, nv))
         for h in range(N):
-            Sel_u[h, :, n + m * h: n + m * (h + 1)] = np.eye(m)
+            Sel_u[h, :, n + m * h : n + m * (h + 1)] = np.eye(m)
         # cost: sum_{h<N} |xhat_h|_Q^2 + |uhat_h|_R^2 + |xhat_N|_P^2
         H = np.zeros((nv, nv))
         Mq = np.zeros((nv, n * N))
@@ -108,9 +117,9 @@ class AgentQP:
         last = N + (0 if terminal else 1)
         for h in range(N):
             sel_xt = np.zeros((n, nxt))
-            sel_xt[:, n * h: n * (h + 1)] = np.eye(n)
+            sel_xt[:, n * h : n * (h + 1)] = np.eye(n)
             sel_ut = np.zeros((m, nut))
-            sel_ut[:, m * h: m * (h + 1)] = np.eye(m)
+            sel_ut[:, m * h : m * (h + 1)] = np.eye(m)
             # (4.7): xhat_h - xt_h in E
             add(Ebox.A @ Phi[h], Ebox.b, gxt=Ebox.A @ sel_xt, gc=-Ebox.A @ Gam[h])
             # (4.8): uhat_h - ut_h in U
@@ -123,7 +132,7 @@ class AgentQP:
             add(Xbox.A @ Phi[h], Xbox.b, gc=-Xbox.A @ Gam[h])
         if terminal:
             Tf, cf = agent.X_f.A, agent.X_f.b
-            add(Tf @ Phi[N], cf, gc=-Tf @ Gam[N])        # (4.11)
+            add(Tf @ Phi[N], cf, gc=-Tf @ Gam[N])  # (4.11)
         self.G = np.vstack(rows_G)
         self._g0 = np.concatenate(g0)
         self._Gx, self._Gxt = np.vstack(Gx), np.vstack(Gxt)
@@ -131,28 +140,40 @@ class AgentQP:
         self.n_constraints = self.G.shape[0]
         settings = clarabel.DefaultSettings()
         settings.verbose = False
-        settings.presolve_enable = False   # required for data updates
+        settings.presolve_enable = False  # required for data updates
         settings.tol_gap_abs = settings.tol_gap_rel = tol
         settings.tol_feas = tol
         self._P_csc = sparse.triu(sparse.csc_matrix(2 * H), format="csc")
         self._A_csc = sparse.csc_matrix(self.G)
-        self._solver = clarabel.DefaultSolver(self._P_csc, np.zeros(nv), self._A_csc,
-                                              self._g0.copy(), [clarabel.NonnegativeConeT(self.n_constraints)],
-                                              settings)
+        self._solver = clarabel.DefaultSolver(
+            self._P_csc,
+            np.zeros(nv),
+            self._A_csc,
+            self._g0.copy(),
+            [clarabel.NonnegativeConeT(self.n_constraints)],
+            settings,
+        )
 
     # -- data of one step ------------------------------------------------------
-    def data(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
-             coupling: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    def data(
+        self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray, coupling: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, float]:
         """(q, b, const) of the step: linear cost (chi' H chi + 2 q' chi), the
         constraint right-hand side, and the cost's constant."""
         c = np.asarray(coupling, float).reshape(-1)
         q = self._Mq @ c
-        b = (self._g0 + self._Gx @ x + self._Gxt @ np.asarray(x_ref).reshape(-1)
-             + self._Gut @ np.asarray(u_ref).reshape(-1) + self._Gc @ c)
+        b = (
+            self._g0
+            + self._Gx @ x
+            + self._Gxt @ np.asarray(x_ref).reshape(-1)
+            + self._Gut @ np.asarray(u_ref).reshape(-1)
+            + self._Gc @ c
+        )
         return q, b, float(c @ self._Mc @ c)
 
-    def solve(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
-              coupling: np.ndarray) -> QPSolution:
+    def solve(
+        self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray, coupling: np.ndarray
+    ) -> QPSolution:
         """Solve for measured (or predicted) state ``x``, own reference
         trajectories ``x_ref`` (N, n) and ``u_ref`` (N, m), and coupling inputs
         ``coupling`` (N, n) = sum_j A_ij xtilde_j(k + h)."""
@@ -166,14 +187,31 @@ class AgentQP:
         chi = np.asarray(sol.x)
         return self.unpack(chi, ok, status, const, int(sol.iterations), dt, coupling)
 
-    def unpack(self, chi: np.ndarray, ok: bool, status: str, const: float, iterations: int,
-               solve_time_s: float, coupling: np.ndarray) -> QPSolution:
+    def unpack(
+        self,
+        chi: np.ndarray,
+        ok: bool,
+        status: str,
+        const: float,
+        iterations: int,
+        solve_time_s: float,
+        coupling: np.ndarray,
+    ) -> QPSolution:
         n, m, N = self.n, self.m, self.N
         c = np.asarray(coupling, float).reshape(-1)
         x_plan = np.array([self._Phi[h] @ chi + self._Gam[h] @ c for h in range(N + 1)])
         cost = float(chi @ self.H @ chi + 2 * (self._Mq @ c) @ chi + const)
-        return QPSolution(ok, status, chi[:n].copy(), chi[n:].reshape(N, m), x_plan, cost,
-                          iterations, solve_time_s, chi)
+        return QPSolution(
+            ok,
+            status,
+            chi[:n].copy(),
+            chi[n:].reshape(N, m),
+            x_plan,
+            cost,
+            iterations,
+            solve_time_s,
+            chi,
+        )
 
     def cost_of(self, chi: np.ndarray, coupling: np.ndarray) -> float:
         c = np.asarray(coupling, float).reshape(-1)

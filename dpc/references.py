@@ -1,6 +1,7 @@
 """Reference trajectories of DPC: Algorithm 4.1 (initial trajectories and the
 horizon N) and the per-agent bookkeeping of the trajectories received from
 neighbours (4.4)."""
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -16,8 +17,8 @@ class InitialReferences:
     """Result of Algorithm 4.1: the horizon and each agent's x~(0..N-1), u~(0..N-1)."""
 
     horizon: int
-    x_ref: list[np.ndarray]    # per agent (N, 4)
-    u_ref: list[np.ndarray]    # per agent (N, 2)
+    x_ref: list[np.ndarray]  # per agent (N, 4)
+    u_ref: list[np.ndarray]  # per agent (N, 2)
 
 
 def coupling_inputs(design: Design, i: int, x_refs: dict[int, np.ndarray]) -> np.ndarray:
@@ -32,7 +33,9 @@ def coupling_inputs(design: Design, i: int, x_refs: dict[int, np.ndarray]) -> np
     return out
 
 
-def algorithm_4_1(design: Design, x0: np.ndarray, horizon_max: int | None = None) -> InitialReferences:
+def algorithm_4_1(
+    design: Design, x0: np.ndarray, horizon_max: int | None = None
+) -> InitialReferences:
     """Algorithm 4.1: start with N = 1, x~(0) = x(0), u~(0) = K x(0); while some
     x~_i(N-1) is outside its terminal set, solve every i-DPC problem of horizon
     N without terminal constraint (bounding h = N by Xhat), append x~_i(N) =
@@ -44,7 +47,7 @@ def algorithm_4_1(design: Design, x0: np.ndarray, horizon_max: int | None = None
     design.require_feasible()
     horizon_max = horizon_max or design.settings.horizon_max
     M = len(design.agents)
-    xs = [np.asarray(x0, float)[4 * i:4 * i + 4] for i in range(M)]
+    xs = [np.asarray(x0, float)[4 * i : 4 * i + 4] for i in range(M)]
     x_ref = [x[None, :].copy() for x in xs]
     u_ref = [(a.K @ x)[None, :] for a, x in zip(design.agents, xs)]
     # Step 1 asks for "a feasible value" of u~(0): K x(0) may not be (it can
@@ -55,22 +58,28 @@ def algorithm_4_1(design: Design, x0: np.ndarray, horizon_max: int | None = None
         c0 = coupling_inputs(design, a.index, {j: x_ref[j] for j in a.A_ij})
         sol0 = qp0.solve(xs[a.index], x_ref[a.index], u_ref[a.index], c0)
         if not sol0.ok:
-            raise DesignError(f"Algorithm 4.1: agent {a.index + 1} has no feasible first input "
-                              f"at x(0) ({sol0.status}): x(0) is outside the feasible region")
+            raise DesignError(
+                f"Algorithm 4.1: agent {a.index + 1} has no feasible first input "
+                f"at x(0) ({sol0.status}): x(0) is outside the feasible region"
+            )
         u_ref[a.index] = sol0.u_plan[:1].copy()
     N = 1
     while not all(a.X_f.contains(x_ref[a.index][N - 1]) for a in design.agents):
         if N >= horizon_max:
-            raise DesignError(f"Algorithm 4.1: the reference trajectories have not reached the "
-                              f"terminal sets within N = {horizon_max}")
+            raise DesignError(
+                f"Algorithm 4.1: the reference trajectories have not reached the "
+                f"terminal sets within N = {horizon_max}"
+            )
         new_x, new_u = [], []
         for a in design.agents:
             qp = AgentQP(a, N, terminal=False)
             c = coupling_inputs(design, a.index, {j: x_ref[j] for j in a.A_ij})
             sol = qp.solve(xs[a.index], x_ref[a.index], u_ref[a.index], c)
             if not sol.ok:
-                raise DesignError(f"Algorithm 4.1: agent {a.index + 1}'s i-DPC problem is "
-                                  f"{sol.status} at N = {N}: x(0) is outside the feasible region")
+                raise DesignError(
+                    f"Algorithm 4.1: agent {a.index + 1}'s i-DPC problem is "
+                    f"{sol.status} at N = {N}: x(0) is outside the feasible region"
+                )
             new_x.append(sol.x_plan[N])
             new_u.append(a.K @ sol.x_plan[N])
         for i in range(M):
@@ -87,7 +96,8 @@ class NeighbourReferences:
         self.design = design
         self.i = i
         self.known: dict[int, dict[int, np.ndarray]] = {
-            j: {h: init.x_ref[j][h] for h in range(init.horizon)} for j in design.agents[i].A_ij}
+            j: {h: init.x_ref[j][h] for h in range(init.horizon)} for j in design.agents[i].A_ij
+        }
         self.missing = 0
 
     def receive(self, j: int, step: int, x: np.ndarray) -> None:

@@ -10,6 +10,7 @@ difference of an H-polytope by any set is exact by support functions:
 H-polytope is exact the same way. No H-representation of a large zonotope is
 ever built.
 """
+
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
@@ -81,8 +82,9 @@ class Zonotope(ConvexSet):
 
     def __add__(self, other: ConvexSet) -> ConvexSet:
         if isinstance(other, Zonotope):
-            return Zonotope(self.center + other.center,
-                            np.hstack([self.generators, other.generators]))
+            return Zonotope(
+                self.center + other.center, np.hstack([self.generators, other.generators])
+            )
         if isinstance(other, Box):
             return self + other.as_zonotope()
         return SumSet((self, other))
@@ -177,8 +179,9 @@ class HPolytope(ConvexSet):
         d = np.asarray(d, float)
         if d.ndim == 2:
             return np.array([self.support(row) for row in d])
-        res = linprog(-d, A_ub=self.A, b_ub=self.b, bounds=[(None, None)] * self.dim,
-                      method="highs")
+        res = linprog(
+            -d, A_ub=self.A, b_ub=self.b, bounds=[(None, None)] * self.dim, method="highs"
+        )
         if res.status == 2:
             return -np.inf
         if res.status == 3:
@@ -201,8 +204,9 @@ class HPolytope(ConvexSet):
         c = np.zeros(self.dim + 1)
         c[-1] = -1.0
         A = np.hstack([self.A, norms[:, None]])
-        res = linprog(c, A_ub=A, b_ub=self.b, bounds=[(None, None)] * self.dim + [(None, 1e9)],
-                      method="highs")
+        res = linprog(
+            c, A_ub=A, b_ub=self.b, bounds=[(None, None)] * self.dim + [(None, 1e9)], method="highs"
+        )
         if res.status != 0:
             raise RuntimeError(f"Chebyshev LP failed: {res.message}")
         return res.x[:-1], float(res.x[-1])
@@ -218,8 +222,13 @@ class HPolytope(ConvexSet):
         for r in range(len(self.b)):
             keep[r] = False
             rest = HPolytope(self.A[keep], self.b[keep])
-            res = linprog(-self.A[r], A_ub=rest.A, b_ub=rest.b,
-                          bounds=[(None, None)] * self.dim, method="highs")
+            res = linprog(
+                -self.A[r],
+                A_ub=rest.A,
+                b_ub=rest.b,
+                bounds=[(None, None)] * self.dim,
+                method="highs",
+            )
             if res.status != 0 or -res.fun > self.b[r] + tol * max(1.0, abs(self.b[r])):
                 keep[r] = True
         return HPolytope(self.A[keep], self.b[keep])
@@ -289,8 +298,9 @@ class MinimalRPI:
     epsilon: float
 
 
-def minimal_rpi(F: np.ndarray, W: Zonotope | Box, alpha: float = 0.01,
-                max_s: int = 10_000) -> MinimalRPI:
+def minimal_rpi(
+    F: np.ndarray, W: Zonotope | Box, alpha: float = 0.01, max_s: int = 10_000
+) -> MinimalRPI:
     """Outer approximation of the minimal RPI set (thesis 4.4, [14]).
 
     ``W`` must contain the origin in its interior (a full-dimensional box or
@@ -367,8 +377,9 @@ def rpi_violation(Z: ConvexSet, F: np.ndarray, W: ConvexSet, directions: np.ndar
     return float(np.max(lhs - np.asarray(Z.support(d))))
 
 
-def rpi_template(Z: ConvexSet, F: np.ndarray, W: ConvexSet, T: np.ndarray,
-                 max_iter: int = 200, tol: float = 1e-9) -> HPolytope:
+def rpi_template(
+    Z: ConvexSet, F: np.ndarray, W: ConvexSet, T: np.ndarray, max_iter: int = 200, tol: float = 1e-9
+) -> HPolytope:
     """A template polytope {z : T z <= c} that contains ``Z`` and is proven RPI
     for z+ = F z + w, w in W.
 
@@ -396,7 +407,9 @@ def rpi_template(Z: ConvexSet, F: np.ndarray, W: ConvexSet, T: np.ndarray,
                 break
             c = np.maximum(c, needed)
         else:
-            raise RuntimeError("template RPI iteration did not converge; use more template directions")
+            raise RuntimeError(
+                "template RPI iteration did not converge; use more template directions"
+            )
     P = HPolytope(T, c)
     if rpi_violation_exact(P, F, W) > tol * max(1.0, float(np.max(np.abs(c)))):
         raise RuntimeError("template polytope failed its RPI check")

@@ -3,6 +3,7 @@ position of P at 10 Hz with noise v, over a network with the measured delay;
 optionally the position-dependent bias of the raw system and its
 least-squares polynomial calibration (3.1.2, (3.2)).
 """
+
 from __future__ import annotations
 
 import itertools
@@ -16,8 +17,12 @@ from netsim import GaussianDelayNetwork, Network, Node, Sensor, Simulation
 from .params import UWB_DELAY_MEAN_S, UWB_DELAY_STD_S, UWB_RATE_HZ, NoiseParams
 
 
-def uwb_network(sim: Simulation, name: str = "uwb", mean_s: float = UWB_DELAY_MEAN_S,
-                std_s: float = UWB_DELAY_STD_S) -> Network:
+def uwb_network(
+    sim: Simulation,
+    name: str = "uwb",
+    mean_s: float = UWB_DELAY_MEAN_S,
+    std_s: float = UWB_DELAY_STD_S,
+) -> Network:
     """The measurement path: Gaussian delay, 206.2 ms mean, 41.4 ms std (3.1.1)."""
     return GaussianDelayNetwork(sim, name, mean_s=mean_s, std_s=std_s)
 
@@ -40,17 +45,19 @@ class BiasField:
         x, y = p[:, 0] / 1000.0, p[:, 1] / 1000.0
         a = self.amplitude_mm
         window = self.window_mm / (1.0 + np.exp(-8.0 * (x - 0.6)))
-        bx = a * (0.5 * x + 0.3 * x * y - 0.4 * y ** 2) + window
-        by = a * (-0.6 * y + 0.5 * x ** 2 - 0.2 * x * y) - 0.5 * window
+        bx = a * (0.5 * x + 0.3 * x * y - 0.4 * y**2) + window
+        by = a * (-0.6 * y + 0.5 * x**2 - 0.2 * x * y) - 0.5 * window
         return np.column_stack([bx, by])
 
 
 def monomials(p: np.ndarray, degree: int) -> np.ndarray:
     """Regressors of (3.2): all x^a y^b with a + b <= degree, shape (n, terms)."""
     p = np.atleast_2d(p) / 1000.0  # metres keep the LS problem well conditioned
-    cols = [p[:, 0] ** a * p[:, 1] ** b
-            for total in range(degree + 1) for a, b in
-            ((a, total - a) for a in range(total, -1, -1))]
+    cols = [
+        p[:, 0] ** a * p[:, 1] ** b
+        for total in range(degree + 1)
+        for a, b in ((a, total - a) for a in range(total, -1, -1))
+    ]
     return np.column_stack(cols)
 
 
@@ -78,9 +85,14 @@ class PolynomialCalibration:
         return out[0] if np.ndim(raw) == 1 else out
 
 
-def calibration_survey(noise: NoiseParams, bias: BiasField, rng: np.random.Generator,
-                       n_side: int = 7, samples: int = 500,
-                       half_width_mm: float = 900.0) -> tuple[np.ndarray, np.ndarray]:
+def calibration_survey(
+    noise: NoiseParams,
+    bias: BiasField,
+    rng: np.random.Generator,
+    n_side: int = 7,
+    samples: int = 500,
+    half_width_mm: float = 900.0,
+) -> tuple[np.ndarray, np.ndarray]:
     """The survey of 3.1.2: a grid of test points (the thesis used 50, ~30 cm
     apart), ``samples`` raw readings at each; returns (raw, true) arrays."""
     v = noise.measurement_noise()
@@ -107,22 +119,43 @@ class UwbTag:
         Applied to the raw reading (3.2).
     """
 
-    def __init__(self, node: Node, plant, output: Callable[[np.ndarray], np.ndarray],
-                 dst: Node | str, network: Network | None, *, name: str = "uwb",
-                 port: str = "meas", noise: NoiseParams | None = None,
-                 rate_hz: float = UWB_RATE_HZ, offset_s: float = 0.0,
-                 bias: BiasField | None = None,
-                 calibration: Callable[[np.ndarray], np.ndarray] | None = None) -> None:
+    def __init__(
+        self,
+        node: Node,
+        plant,
+        output: Callable[[np.ndarray], np.ndarray],
+        dst: Node | str,
+        network: Network | None,
+        *,
+        name: str = "uwb",
+        port: str = "meas",
+        noise: NoiseParams | None = None,
+        rate_hz: float = UWB_RATE_HZ,
+        offset_s: float = 0.0,
+        bias: BiasField | None = None,
+        calibration: Callable[[np.ndarray], np.ndarray] | None = None,
+    ) -> None:
         noise = noise or NoiseParams()
         if bias is None:
             raw = output
         else:
+
             def raw(x: np.ndarray) -> np.ndarray:
                 p = output(x)
                 return p + bias(p)[0]
-        self.calibration = calibration
-        self.sensor = Sensor(node, plant, dst, network=network, port=port, name=name,
-                             period_s=1.0 / rate_hz, offset_s=offset_s, output=raw,
-                             noise=noise.measurement_noise(), transform=calibration)
-        self.task = self.sensor.task
 
+        self.calibration = calibration
+        self.sensor = Sensor(
+            node,
+            plant,
+            dst,
+            network=network,
+            port=port,
+            name=name,
+            period_s=1.0 / rate_hz,
+            offset_s=offset_s,
+            output=raw,
+            noise=noise.measurement_noise(),
+            transform=calibration,
+        )
+        self.task = self.sensor.task
