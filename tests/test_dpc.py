@@ -58,8 +58,9 @@ def test_nominal_dpc_recursive_feasibility_constraints_convergence(closed_loop):
     assert np.abs(pos).max() <= 1000 and np.abs(vel).max() <= 80 + 1e-9
     assert np.abs(inputs).max() <= 160 + 1e-9
     print(
-        f"\nnominal DPC, {STEPS} steps, N = {loop.init.horizon}: max |v| = {np.abs(vel).max():.2f} mm/s, "
-        f"max |F| = {np.abs(inputs).max():.2f} mN, |x(60 s)| = {np.linalg.norm(states[-1]):.2e}"
+        f"\nnominal DPC, {STEPS} steps, N = {loop.init.horizon}: "
+        f"max |v| = {np.abs(vel).max():.2f} mm/s, max |F| = {np.abs(inputs).max():.2f} mN, "
+        f"|x(60 s)| = {np.linalg.norm(states[-1]):.2e}"
     )
     assert np.linalg.norm(states[-1]) < 1e-3
     assert np.linalg.norm(states[0]) > 300
