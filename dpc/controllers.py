@@ -71,6 +71,7 @@ class DelayCompensation:
         velocity_port: str = "vel",
         position_port: str = "meas",
         rule: str = "trapezoid",
+        velocity_period_s: float = 0.1,
     ) -> None:
         if rule not in ("euler", "trapezoid"):
             raise ValueError("rule must be 'euler' or 'trapezoid'")
@@ -80,7 +81,8 @@ class DelayCompensation:
         self.position_port = position_port
         self.rule = rule
         self._vel: dict[int, np.ndarray] = {}
-        self._vel_period: float | None = None
+        self._vel_period = velocity_period_s
+        self._last_pos: Measurement | None = None
 
     def state(
         self, agent: "DPCAgent", t_s: float, measurement: Measurement | None
@@ -96,8 +98,8 @@ class DelayCompensation:
             newest = unwrap(pos_box.fetch())
         if newest is not None:
             self._last_pos = newest
-        meas = getattr(self, "_last_pos", None)
-        if meas is None or self._vel_period is None:
+        meas = self._last_pos
+        if meas is None:
             return None
         h = self._vel_period
         t_c = (
@@ -120,8 +122,6 @@ class DelayCompensation:
         return np.array([d[0], v_now[0], d[1], v_now[1]])
 
     def _store_velocity(self, m: Measurement) -> None:
-        if self._vel_period is None:
-            self._vel_period = getattr(m, "period_s", None) or 0.1
         idx = int(round(m.sample_time_s / self._vel_period))
         self._vel[idx] = np.asarray(m.value, float)
         for old in [k for k in self._vel if k < idx - 200]:
@@ -263,12 +263,12 @@ class DPCAgent(Controller):
         p = self.prev
         a = self.agent
         u = np.vstack([p.u_plan[1:], a.K @ p.x_plan[self.N]])
-        chi = np.concatenate([p.x_plan[1], u.reshape(-1)])
-        return self.qp.unpack(chi, False, "candidate", 0.0, 0, 0.0, c)
+        z = self.qp.plan_from(p.x_plan[1], u, c)
+        return self.qp.unpack(z, False, "candidate", 0, 0.0)
 
     def _candidate_from_references(self, c: np.ndarray) -> QPSolution:
-        chi = np.concatenate([self.x_ref[0], self.u_ref.reshape(-1)])
-        return self.qp.unpack(chi, False, "reference", 0.0, 0, 0.0, c)
+        z = self.qp.plan_from(self.x_ref[0], self.u_ref, c)
+        return self.qp.unpack(z, False, "reference", 0, 0.0)
 
 
 controller_registry.register("robust_dpc")(

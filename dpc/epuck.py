@@ -261,6 +261,15 @@ class EpuckReplica(Plant):
             self._move_list(s, t_end - t)
         return np.array(s)
 
+    def velocity_output(self, robot: int):
+        """Output map x -> commanded (virtual) velocity of P of ``robot``."""
+        base = STATE_PER_ROBOT * robot
+
+        def out(x: np.ndarray) -> np.ndarray:
+            return np.array([x[base + VPX], x[base + VPY]])
+
+        return out
+
     def disturbance_matrix(self) -> np.ndarray:
         """G (8N, 2N): how w (2 per robot, mm) shifts each robot's position."""
         G = np.zeros((self.n_states, 2 * self.n_robots))

@@ -13,11 +13,12 @@ from typing import Sequence
 
 import numpy as np
 
-from netsim import Actuator, GaussianDelayNetwork, Network, Node, PeriodicDisturbance, Simulation
+from netsim import (Actuator, GaussianDelayNetwork, Network, Node, PeriodicDisturbance, Sensor,
+                    Simulation)
 
 from .carts import SpringGraph
 from .epuck import EpuckReplica
-from .params import BLUETOOTH_DELAY_MEAN_S, BLUETOOTH_DELAY_STD_S, CaseStudy
+from .params import BLUETOOTH_DELAY_MEAN_S, BLUETOOTH_DELAY_STD_S, UWB_RATE_HZ, CaseStudy
 from .uwb import BiasField, PolynomialCalibration, UwbTag, uwb_network
 
 
@@ -49,6 +50,8 @@ def build_lab(
     bias: BiasField | None = None,
     calibration: PolynomialCalibration | None = None,
     heading: str = "firmware",
+    receivers: Sequence[str] | None = None,
+    telemetry: bool = False,
 ) -> Lab:
     """Build the replica laboratory.
 
@@ -66,6 +69,13 @@ def build_lab(
     bias, calibration :
         Raw UWB bias and its correction (3.1.2); both off by default (the
         tags then report calibrated-quality data with noise v).
+    receivers : sequence of node names, optional
+        Robot i's tag reports to ``receivers[i]``'s mailbox ``"meas"`` (one
+        controller node per agent); by default to the host's ``"meas<i>"``.
+    telemetry : bool
+        Each robot also reports its commanded (virtual) velocity of P at the
+        UWB rate to the receiver's mailbox ``"vel"``, over Bluetooth when
+        ``bluetooth`` is on: the velocities the controllers know (5.1).
     """
     case = case or CaseStudy()
     n = case.n_agents
@@ -94,18 +104,11 @@ def build_lab(
     for i in range(n):
         node = Node(sim, f"robot{i + 1}")
         nodes.append(node)
-        tags.append(
-            UwbTag(
-                node,
-                robots,
-                robots.p_output(i),
-                host,
-                net,
-                port=f"meas{i + 1}",
-                noise=case.noise,
-                bias=bias,
-                calibration=calibration,
-            )
-        )
+        dst, port = (receivers[i], "meas") if receivers else (host, f"meas{i + 1}")
+        tags.append(UwbTag(node, robots, robots.p_output(i), dst, net, port=port,
+                           noise=case.noise, bias=bias, calibration=calibration))
+        if telemetry:
+            Sensor(node, robots, dst, network=bt, port="vel", name="telemetry",
+                   period_s=1.0 / UWB_RATE_HZ, output=robots.velocity_output(i))
         acts.append(Actuator(node, robots, port="u", channels=slice(2 * i, 2 * i + 2)))
     return Lab(sim, case, robots, host, nodes, net, bt, tags, acts, disturbance, eq)

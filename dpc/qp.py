@@ -1,14 +1,15 @@
 """The i-DPC quadratic program (thesis (4.5)-(4.11), (5.11)-(5.12)), built
 once per agent and re-solved each step with Clarabel's data update.
 
-Decision variables chi = [xhat(k|k), uhat(k..k+N-1|k)]. The nominal model
-(4.2) is condensed: xhat(k+h) = Phi_h chi + psi_h, where psi_h collects the
-neighbours' known reference states, c(l) = sum_j A_ij xtilde_j(k+l). Then the
-cost (4.14)/(4.18) is chi' H chi + 2 q' chi + const with q linear in c, and
-every constraint is G chi <= g0 + Gx x + Gxt xtilde + Gut utilde + Gc c:
-only q and b change from step to step, so the solver is built once.
+The problem is kept sparse (not condensed): the variables are the nominal
+states and inputs z = [xhat(k..k+N), uhat(k..k+N-1)], the nominal model (4.2)
+enters as equalities xhat(h+1) - A_ii xhat(h) - B_ii uhat(h) = c(h) with the
+neighbours' known references c(h) = sum_j A_ij xtilde_j(k+h), and every set
+constraint touches one stage. The cost (4.14)/(4.18) has no linear term, so
+from step to step only the right-hand side b changes (the state, the own
+references and the coupling): the KKT matrix keeps its sparsity pattern
+and Clarabel is updated in place, never rebuilt.
 """
-
 from __future__ import annotations
 
 import time
@@ -30,10 +31,10 @@ class QPSolution:
     x_hat0: np.ndarray
     u_plan: np.ndarray  # (N, m)
     x_plan: np.ndarray  # (N + 1, n)
-    cost: float  # full (4.18) cost, constant included
+    cost: float  # the (4.18) cost of the plan
     iterations: int
     solve_time_s: float
-    chi: np.ndarray
+    z: np.ndarray
 
 
 class AgentQP:
@@ -50,173 +51,136 @@ class AgentQP:
         Drop (4.8) at h = 0 (Algorithm 4.1's first step picks u~(0) itself).
     """
 
-    def __init__(
-        self,
-        agent: AgentDesign,
-        horizon: int,
-        terminal: bool = True,
-        tol: float = 1e-9,
-        free_first_input: bool = False,
-    ) -> None:
+    def __init__(self, agent: AgentDesign, horizon: int, terminal: bool = True,
+                 tol: float = 1e-9, free_first_input: bool = False) -> None:
         if agent.Z is None or agent.E is None or agent.U is None or agent.X_f is None:
             raise ValueError(
-                f"agent {agent.index + 1}: its design has empty sets; see the design report"
-            )
+                f"agent {agent.index + 1}: its design has empty sets; see the design report")
         self.agent = agent
         self.N = N = horizon
         n, m = agent.n, agent.m
         self.n, self.m = n, m
-        nv = n + m * N
-        self.nv = nv
+        nx, nu = n * (N + 1), m * N
+        self.nz = nz = nx + nu
         A, B = agent.A_ii, agent.B_ii
-        # Phi_h (n x nv) and Gamma_h (n x nN): xhat_h = Phi_h chi + Gamma_h c
-        Phi = np.zeros((N + 1, n, nv))
-        Gam = np.zeros((N + 1, n, n * N))
-        Phi[0, :, :n] = np.eye(n)
-        for h in range(1, N + 1):
-            Phi[h] = A @ Phi[h - 1]
-            Phi[h, :, n + m * (h - 1) : n + m * h] += B
-            Gam[h] = A @ Gam[h - 1]
-            Gam[h, :, n * (h - 1) : n * h] += np.eye(n)
-        self._Phi, self._Gam = Phi, Gam
-        Sel_u = np.zeros((N, m, nv))
-        for h in range(N):
-            Sel_u[h, :, n + m * h : n + m * (h + 1)] = np.eye(m)
-        # cost: sum_{h<N} |xhat_h|_Q^2 + |uhat_h|_R^2 + |xhat_N|_P^2
-        H = np.zeros((nv, nv))
-        Mq = np.zeros((nv, n * N))
-        Mc = np.zeros((n * N, n * N))
-        for h in range(N + 1):
-            W = agent.P0 if h == N else agent.Q0
-            H += Phi[h].T @ W @ Phi[h]
-            Mq += Phi[h].T @ W @ Gam[h]
-            Mc += Gam[h].T @ W @ Gam[h]
-        for h in range(N):
-            H += Sel_u[h].T @ agent.R0 @ Sel_u[h]
-        self.H, self._Mq, self._Mc = H, Mq, Mc
-        # constraints G chi <= g0 + Gx x + Gxt xt + Gut ut + Gc c
-        rows_G, g0, Gx, Gxt, Gut, Gc = [], [], [], [], [], []
-        nxt, nut, nc = n * N, m * N, n * N
 
-        def add(G_rows, const, gx=None, gxt=None, gut=None, gc=None):
-            r = G_rows.shape[0]
-            rows_G.append(G_rows)
-            g0.append(const)
-            Gx.append(np.zeros((r, n)) if gx is None else gx)
-            Gxt.append(np.zeros((r, nxt)) if gxt is None else gxt)
-            Gut.append(np.zeros((r, nut)) if gut is None else gut)
-            Gc.append(np.zeros((r, nc)) if gc is None else gc)
+        def xs(h: int) -> slice:
+            return slice(n * h, n * (h + 1))
+
+        def us(h: int) -> slice:
+            return slice(nx + m * h, nx + m * (h + 1))
+
+        self._xs, self._us = xs, us
+        # cost: sum_{h<N} |xhat_h|_Q^2 + |uhat_h|_R^2 + |xhat_N|_P^2
+        H = sparse.block_diag([agent.Q0] * N + [agent.P0] + [agent.R0] * N, format="csc")
+        self.H = H
+        # equalities (ZeroCone): xhat_{h+1} - A xhat_h - B uhat_h = c_h
+        Aeq = sparse.lil_matrix((n * N, nz))
+        for h in range(N):
+            Aeq[n * h:n * (h + 1), xs(h + 1)] = np.eye(n)
+            Aeq[n * h:n * (h + 1), xs(h)] = -A
+            Aeq[n * h:n * (h + 1), us(h)] = -B
+        # inequalities: rows acting on one stage, rhs = const + linear in data
+        rows: list[sparse.spmatrix] = []
+        self._rhs_parts: list[tuple[str, int, np.ndarray, np.ndarray]] = []
+
+        def add(block: np.ndarray, where: slice, const: np.ndarray, kind: str = "", h: int = 0,
+                gain: np.ndarray | None = None) -> None:
+            M = sparse.lil_matrix((block.shape[0], nz))
+            M[:, where] = block
+            rows.append(M)
+            self._rhs_parts.append((kind, h, const, gain if gain is not None else np.zeros(0)))
 
         Tz, cz = agent.Z.A, agent.Z.b
-        # (4.6)/(5.11): x - xhat0 in Z  ->  -Tz xhat0 <= cz - Tz x
-        add(-Tz @ Phi[0], cz, gx=-Tz)
+        add(-Tz, xs(0), cz, "x", 0, -Tz)  # (4.6): x - xhat_0 in Z
         Ebox = agent.E.as_hpolytope()
         Xbox = agent.X_hat.as_hpolytope()
         Ubox = agent.U_hat.as_hpolytope()
         Upoly = agent.U
-        last = N + (0 if terminal else 1)
         for h in range(N):
-            sel_xt = np.zeros((n, nxt))
-            sel_xt[:, n * h : n * (h + 1)] = np.eye(n)
-            sel_ut = np.zeros((m, nut))
-            sel_ut[:, m * h : m * (h + 1)] = np.eye(m)
-            # (4.7): xhat_h - xt_h in E
-            add(Ebox.A @ Phi[h], Ebox.b, gxt=Ebox.A @ sel_xt, gc=-Ebox.A @ Gam[h])
-            # (4.8): uhat_h - ut_h in U
+            add(Ebox.A, xs(h), Ebox.b, "xt", h, Ebox.A)  # (4.7)
             if not (free_first_input and h == 0):
-                add(Upoly.A @ Sel_u[h], Upoly.b, gut=Upoly.A @ sel_ut)
-            # (4.10): uhat_h in Uhat
-            add(Ubox.A @ Sel_u[h], Ubox.b)
-        for h in range(last):
-            # (4.9): xhat_h in Xhat (h = 0..N-1, and h = N without terminal set)
-            add(Xbox.A @ Phi[h], Xbox.b, gc=-Xbox.A @ Gam[h])
+                add(Upoly.A, us(h), Upoly.b, "ut", h, Upoly.A)  # (4.8)
+            add(Ubox.A, us(h), Ubox.b)  # (4.10)
+        for h in range(N + (0 if terminal else 1)):
+            add(Xbox.A, xs(h), Xbox.b)  # (4.9)
         if terminal:
-            Tf, cf = agent.X_f.A, agent.X_f.b
-            add(Tf @ Phi[N], cf, gc=-Tf @ Gam[N])  # (4.11)
-        self.G = np.vstack(rows_G)
-        self._g0 = np.concatenate(g0)
-        self._Gx, self._Gxt = np.vstack(Gx), np.vstack(Gxt)
-        self._Gut, self._Gc = np.vstack(Gut), np.vstack(Gc)
-        self.n_constraints = self.G.shape[0]
+            add(agent.X_f.A, xs(N), agent.X_f.b)  # (4.11)
+        G = sparse.vstack(rows, format="csc")
+        self.n_eq = n * N
+        self.n_ineq = G.shape[0]
+        self.n_constraints = self.n_eq + self.n_ineq
+        self.A_all = sparse.vstack([Aeq.tocsc(), G], format="csc")
+        self._G = G
+        self._Aeq = Aeq.tocsc()
         settings = clarabel.DefaultSettings()
         settings.verbose = False
         settings.presolve_enable = False  # required for data updates
         settings.tol_gap_abs = settings.tol_gap_rel = tol
         settings.tol_feas = tol
-        self._P_csc = sparse.triu(sparse.csc_matrix(2 * H), format="csc")
-        self._A_csc = sparse.csc_matrix(self.G)
-        self._solver = clarabel.DefaultSolver(
-            self._P_csc,
-            np.zeros(nv),
-            self._A_csc,
-            self._g0.copy(),
-            [clarabel.NonnegativeConeT(self.n_constraints)],
-            settings,
-        )
+        cones = [clarabel.ZeroConeT(self.n_eq), clarabel.NonnegativeConeT(self.n_ineq)]
+        self._solver = clarabel.DefaultSolver(sparse.triu(2 * H, format="csc"), np.zeros(nz),
+                                              self.A_all, np.zeros(self.n_constraints), cones,
+                                              settings)
 
     # -- data of one step ------------------------------------------------------
-    def data(
-        self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray, coupling: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, float]:
-        """(q, b, const) of the step: linear cost (chi' H chi + 2 q' chi), the
-        constraint right-hand side, and the cost's constant."""
-        c = np.asarray(coupling, float).reshape(-1)
-        q = self._Mq @ c
-        b = (
-            self._g0
-            + self._Gx @ x
-            + self._Gxt @ np.asarray(x_ref).reshape(-1)
-            + self._Gut @ np.asarray(u_ref).reshape(-1)
-            + self._Gc @ c
-        )
-        return q, b, float(c @ self._Mc @ c)
+    def rhs(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
+            coupling: np.ndarray) -> np.ndarray:
+        """The right-hand side b = [c(0..N-1); inequality bounds] of the step."""
+        parts = [np.asarray(coupling, float).reshape(-1)]
+        for kind, h, const, gain in self._rhs_parts:
+            if kind == "x":
+                parts.append(const + gain @ x)
+            elif kind == "xt":
+                parts.append(const + gain @ x_ref[h])
+            elif kind == "ut":
+                parts.append(const + gain @ u_ref[h])
+            else:
+                parts.append(const)
+        return np.concatenate(parts)
 
-    def solve(
-        self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray, coupling: np.ndarray
-    ) -> QPSolution:
+    def dense_problem(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
+                      coupling: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                     np.ndarray, np.ndarray]:
+        """(H, f, A, upper, lower) of min 1/2 z'Hz + f'z, lower <= A z <= upper:
+        the same problem for an independent solver."""
+        b = self.rhs(x, x_ref, u_ref, coupling)
+        lower = np.concatenate([b[:self.n_eq], np.full(self.n_ineq, -1e30)])
+        return (2 * self.H.toarray(), np.zeros(self.nz), self.A_all.toarray(), b, lower)
+
+    def solve(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
+              coupling: np.ndarray) -> QPSolution:
         """Solve for measured (or predicted) state ``x``, own reference
         trajectories ``x_ref`` (N, n) and ``u_ref`` (N, m), and coupling inputs
         ``coupling`` (N, n) = sum_j A_ij xtilde_j(k + h)."""
-        q, b, const = self.data(x, x_ref, u_ref, coupling)
+        b = self.rhs(x, x_ref, u_ref, coupling)
         t0 = time.perf_counter()
-        self._solver.update(q=2 * q, b=b)
+        self._solver.update(b=b)
         sol = self._solver.solve()
         dt = time.perf_counter() - t0
         status = str(sol.status).split(".")[-1]
         ok = status in ("Solved", "AlmostSolved")
-        chi = np.asarray(sol.x)
-        return self.unpack(chi, ok, status, const, int(sol.iterations), dt, coupling)
+        return self.unpack(np.asarray(sol.x), ok, status, int(sol.iterations), dt)
 
-    def unpack(
-        self,
-        chi: np.ndarray,
-        ok: bool,
-        status: str,
-        const: float,
-        iterations: int,
-        solve_time_s: float,
-        coupling: np.ndarray,
-    ) -> QPSolution:
+    def unpack(self, z: np.ndarray, ok: bool, status: str, iterations: int,
+               solve_time_s: float) -> QPSolution:
         n, m, N = self.n, self.m, self.N
-        c = np.asarray(coupling, float).reshape(-1)
-        x_plan = np.array([self._Phi[h] @ chi + self._Gam[h] @ c for h in range(N + 1)])
-        cost = float(chi @ self.H @ chi + 2 * (self._Mq @ c) @ chi + const)
-        return QPSolution(
-            ok,
-            status,
-            chi[:n].copy(),
-            chi[n:].reshape(N, m),
-            x_plan,
-            cost,
-            iterations,
-            solve_time_s,
-            chi,
-        )
+        x_plan = z[: n * (N + 1)].reshape(N + 1, n)
+        u_plan = z[n * (N + 1):].reshape(N, m)
+        return QPSolution(ok, status, x_plan[0].copy(), u_plan.copy(), x_plan.copy(),
+                          self.cost_of(z), iterations, solve_time_s, z)
 
-    def cost_of(self, chi: np.ndarray, coupling: np.ndarray) -> float:
-        c = np.asarray(coupling, float).reshape(-1)
-        q = self._Mq @ c
-        return float(chi @ self.H @ chi + 2 * q @ chi + c @ self._Mc @ c)
+    def cost_of(self, z: np.ndarray) -> float:
+        return float(z @ (self.H @ z))
 
-    def max_violation(self, chi: np.ndarray, b: np.ndarray) -> float:
-        return float(np.max(self.G @ chi - b))
+    def plan_from(self, x_hat0: np.ndarray, u_plan: np.ndarray, coupling: np.ndarray) -> np.ndarray:
+        """z of the nominal trajectory from ``x_hat0`` under ``u_plan`` (4.2)."""
+        A, B = self.agent.A_ii, self.agent.B_ii
+        xs = [np.asarray(x_hat0, float)]
+        for h in range(self.N):
+            xs.append(A @ xs[-1] + B @ u_plan[h] + coupling[h])
+        return np.concatenate([np.concatenate(xs), np.asarray(u_plan, float).reshape(-1)])
+
+    def max_violation(self, z: np.ndarray, b: np.ndarray) -> float:
+        r = self.A_all @ z - b
+        return float(max(np.max(np.abs(r[:self.n_eq])), np.max(r[self.n_eq:], initial=0.0)))

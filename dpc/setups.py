@@ -82,3 +82,92 @@ def carts_dpc(
         )
         agents.append(agent)
     return CartsLoop(sim, design, init, p, agents, nodes, sensor_network, peer_network)
+
+
+@dataclass
+class ReplicaLoop:
+    """What :func:`replica_dpc` built."""
+
+    sim: ns.Simulation
+    design: Design
+    init: InitialReferences
+    lab: Any
+    agents: list[DPCAgent]
+    nodes: list[ns.Node]
+
+
+def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: Any = None, *,
+                robust: bool = True, bluetooth: bool = True, process_noise: bool = True,
+                control_offset_s: float = 0.03, rule: str = "trapezoid",
+                init: InitialReferences | None = None, case: Any = None) -> ReplicaLoop:
+    """DPC on the E-PUCK replica laboratory (chapter 7): UWB positions with
+    noise and the Gaussian delay, velocities by telemetry, forces over
+    Bluetooth, one controller node per agent.
+
+    With ``robust`` each agent runs robust networked DPC: every tau, at
+    ``k tau + control_offset_s``, it predicts its state at k tau from the
+    newest position and the known velocities (5.2) and solves (5.11)-(5.12).
+    Otherwise chapter 4's DPC uses the newest measurement as if it were the
+    current state (velocities from telemetry), as 6.2-6.3 do.
+    """
+    from .controllers import DelayCompensation, MeasuredState
+    from .lab import build_lab
+
+    case = case or design.case
+    tau = case.tau_s
+    M = len(design.agents)
+    names = [f"ctrl{i + 1}" for i in range(M)]
+    nodes = [ns.Node(sim, n) for n in names]
+    for node in nodes:
+        # the predictor needs every velocity sample and the newest positions
+        node.mailbox("vel", capacity=64)
+        node.mailbox("meas", capacity=64)
+    lab = build_lab(sim, case, p0_deviation, theta0, bluetooth=bluetooth,
+                    process_noise=process_noise, receivers=names, telemetry=True)
+    x0 = np.zeros(4 * M)
+    dev = np.asarray(p0_deviation, float).reshape(M, 2)
+    x0[0::4], x0[2::4] = dev[:, 0], dev[:, 1]
+    init = init or algorithm_4_1(design, x0)
+    peers_net = ns.IdealNetwork(sim, "peers")
+    agents = []
+    for i, node in enumerate(nodes):
+        origin = lab.equilibrium[i]
+        source = (DelayCompensation(origin, tau, rule=rule) if robust
+                  else _NewestState(origin))
+        peers = {j: names[j] for j in design.agents[i].A_ij}
+        agent = DPCAgent(design, init, i, peers=peers, state_source=source,
+                         periodic_offset_s=control_offset_s)
+        ns.ControlTask(node, agent, f"robot{i + 1}", network=lab.bluetooth, port="meas",
+                       dst_port="u", period_s=tau, offset_s=control_offset_s,
+                       peer_network=peers_net)
+        agents.append(agent)
+    del MeasuredState
+    return ReplicaLoop(sim, design, init, lab, agents, nodes)
+
+
+class _NewestState:
+    """Chapter 4's DPC on the replica: the newest position and velocity as if
+    they were the state now (no delay compensation)."""
+
+    def __init__(self, origin: Any) -> None:
+        self.origin = np.asarray(origin, float)
+        self._pos = None
+        self._vel = None
+
+    def state(self, agent: DPCAgent, t_s: float, measurement: Any) -> np.ndarray | None:
+        from netsim.blocks import unwrap
+
+        node = agent.task.node
+        for port in ("meas", "vel"):
+            box = node.mailbox(port)
+            while len(box):
+                m = unwrap(box.fetch())
+                if port == "meas":
+                    self._pos = m
+                else:
+                    self._vel = m
+        if self._pos is None or self._vel is None:
+            return None
+        d = np.asarray(self._pos.value, float)[:2] - self.origin
+        v = np.asarray(self._vel.value, float)
+        return np.array([d[0], v[0], d[1], v[1]])

@@ -71,11 +71,12 @@ def test_every_qp_matches_an_independent_daqp_solve(closed_loop):
     assert len(calls) == 2 * (STEPS + 1)
     worst = 0.0
     for Q, x, xr, ur, c, sol in calls:
-        q, b, const = Q.data(x, xr, ur, c)
-        H = 2 * Q.H
-        chi, fval, exitflag, info = daqp.solve(H, 2 * q, Q.G, b, primal_tol=1e-10)
+        H, f, A, upper, lower = Q.dense_problem(x, xr, ur, c)
+        sense = np.zeros(len(upper), dtype=np.int32)
+        sense[: Q.n_eq] = 5  # equality constraints
+        z, fval, exitflag, info = daqp.solve(H, f, A, upper, lower, sense, primal_tol=1e-10)
         assert exitflag == 1
-        cost_daqp = Q.cost_of(np.asarray(chi), c)
+        cost_daqp = Q.cost_of(np.asarray(z))
         worst = max(worst, abs(cost_daqp - sol.cost) / max(1.0, abs(cost_daqp)))
     print(f"\nClarabel vs DAQP over {len(calls)} QPs: worst relative cost difference {worst:.2e}")
     assert worst < 1e-5
