@@ -52,7 +52,7 @@ class AgentQP:
     """
 
     def __init__(self, agent: AgentDesign, horizon: int, terminal: bool = True,
-                 tol: float = 1e-9, free_first_input: bool = False) -> None:
+                 tol: float = 1e-8, free_first_input: bool = False) -> None:
         if agent.Z is None or agent.E is None or agent.U is None or agent.X_f is None:
             raise ValueError(
                 f"agent {agent.index + 1}: its design has empty sets; see the design report")
@@ -93,19 +93,29 @@ class AgentQP:
 
         Tz, cz = agent.Z.A, agent.Z.b
         add(-Tz, xs(0), cz, "x", 0, -Tz)  # (4.6): x - xhat_0 in Z
-        Ebox = agent.E.as_hpolytope()
-        Xbox = agent.X_hat.as_hpolytope()
+        # (4.7) and (4.9) are both boxes on xhat_h: one box, their intersection,
+        # whose bounds move with the reference (half the rows of two boxes)
+        self._E_lo, self._E_hi = agent.E.lower, agent.E.upper
+        self._X_lo, self._X_hi = agent.X_hat.lower, agent.X_hat.upper
+        eye = np.eye(n)
+        box_rows = np.vstack([eye, -eye])
         Ubox = agent.U_hat.as_hpolytope()
         Upoly = agent.U
         for h in range(N):
-            add(Ebox.A, xs(h), Ebox.b, "xt", h, Ebox.A)  # (4.7)
+            add(box_rows, xs(h), np.zeros(2 * n), "xbox", h)  # (4.7) and (4.9)
             if not (free_first_input and h == 0):
                 add(Upoly.A, us(h), Upoly.b, "ut", h, Upoly.A)  # (4.8)
             add(Ubox.A, us(h), Ubox.b)  # (4.10)
-        for h in range(N + (0 if terminal else 1)):
-            add(Xbox.A, xs(h), Xbox.b)  # (4.9)
+        if not terminal:
+            add(agent.X_hat.as_hpolytope().A, xs(N), agent.X_hat.as_hpolytope().b)  # (4.9), h = N
         if terminal:
             add(agent.X_f.A, xs(N), agent.X_f.b)  # (4.11)
+        # fast right-hand side for the standard problem (see rhs)
+        self._fast = terminal and not free_first_input
+        self._Tz, self._cz = Tz, cz
+        self._U_A, self._U_b = Upoly.A, Upoly.b
+        self._Uh = np.tile(Ubox.b, (N, 1))
+        self._cf = agent.X_f.b
         G = sparse.vstack(rows, format="csc")
         self.n_eq = n * N
         self.n_ineq = G.shape[0]
@@ -118,6 +128,8 @@ class AgentQP:
         settings.presolve_enable = False  # required for data updates
         settings.tol_gap_abs = settings.tol_gap_rel = tol
         settings.tol_feas = tol
+        # the data are well scaled (mm, mm/s, mN); equilibration only costs time
+        settings.equilibrate_enable = False
         cones = [clarabel.ZeroConeT(self.n_eq), clarabel.NonnegativeConeT(self.n_ineq)]
         self._solver = clarabel.DefaultSolver(sparse.triu(2 * H, format="csc"), np.zeros(nz),
                                               self.A_all, np.zeros(self.n_constraints), cones,
@@ -127,12 +139,21 @@ class AgentQP:
     def rhs(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
             coupling: np.ndarray) -> np.ndarray:
         """The right-hand side b = [c(0..N-1); inequality bounds] of the step."""
+        if self._fast:
+            # every stage has the same rows [box, U, Uhat]: one array operation each
+            hi = np.minimum(self._E_hi + x_ref, self._X_hi)
+            lo = np.maximum(self._E_lo + x_ref, self._X_lo)
+            stage = np.hstack([hi, -lo, self._U_b + u_ref @ self._U_A.T, self._Uh])
+            return np.concatenate([np.asarray(coupling, float).reshape(-1), self._cz - self._Tz @ x,
+                                   stage.reshape(-1), self._cf])
         parts = [np.asarray(coupling, float).reshape(-1)]
         for kind, h, const, gain in self._rhs_parts:
-            if kind == "x":
+            if kind == "xbox":
+                hi = np.minimum(self._E_hi + x_ref[h], self._X_hi)
+                lo = np.maximum(self._E_lo + x_ref[h], self._X_lo)
+                parts.append(np.concatenate([hi, -lo]))
+            elif kind == "x":
                 parts.append(const + gain @ x)
-            elif kind == "xt":
-                parts.append(const + gain @ x_ref[h])
             elif kind == "ut":
                 parts.append(const + gain @ u_ref[h])
             else:
