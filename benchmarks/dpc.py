@@ -128,9 +128,11 @@ def main() -> None:
     dq, c2 = time_daqp(problems)
     gap_cvx = max(abs(a - b) / max(1, abs(a)) for a, b in zip(c0, c1))
     gap_dq = max(abs(a - b) / max(1, abs(a)) for a, b in zip(c0, c2))
-    for label, t in (("netsim/dpc (Clarabel, updated)", ours), ("cvxpy (parametrised, Clarabel)", cvx),
-                     ("DAQP (model reused)", dq)):
-        print(f"{label:32s}: median {1e3 * np.median(t):7.3f} ms, p95 {1e3 * np.percentile(t, 95):7.3f} ms")
+    rows = (("netsim/dpc (Clarabel, updated)", ours), ("cvxpy (parametrised, Clarabel)", cvx),
+            ("DAQP (model reused)", dq))
+    for label, t in rows:
+        print(f"{label:32s}: median {1e3 * np.median(t):7.3f} ms, "
+              f"p95 {1e3 * np.percentile(t, 95):7.3f} ms")
     print(f"speed-up over cvxpy: median {np.median(cvx) / np.median(ours):.2f}x, "
           f"p95 {np.percentile(cvx, 95) / np.percentile(ours, 95):.2f}x (target >= 3x)")
     print(f"DAQP vs ours: DAQP is {np.median(ours) / np.median(dq):.2f}x faster at the median")
