@@ -159,6 +159,7 @@ class DPCAgent(Controller):
         state_source: Any = None,
         ref_port: str = "refs",
         periodic_offset_s: float | None = None,
+        goals: Any = None,
     ) -> None:
         design.require_feasible()
         self.design = design
@@ -170,6 +171,7 @@ class DPCAgent(Controller):
         self.state_source = state_source or MeasuredState()
         self.ref_port = ref_port
         self.periodic_offset_s = periodic_offset_s
+        self.goals = goals
         self.qp = AgentQP(self.agent, self.N)
         self.task: Any = None
         self.reset()
@@ -211,7 +213,11 @@ class DPCAgent(Controller):
         a, N, k = self.agent, self.N, self.k
         window = self.neighbours.window(k, N)
         c = coupling_inputs(self.design, self.index, window)
-        sol = self.qp.solve(x, self.x_ref, self.u_ref, c)
+        goal = None
+        if self.goals is not None:
+            t_c = t_s - (self.periodic_offset_s or 0.0)
+            goal = self.goals.goal(t_c, self.index)
+        sol = self.qp.solve(x, self.x_ref, self.u_ref, c, goal)
         self.stats.solve_times_s.append(sol.solve_time_s)
         fallback = False
         if not sol.ok:
@@ -247,7 +253,8 @@ class DPCAgent(Controller):
         # the reference trajectories move one step (4.4)
         x_new = sol.x_plan[N]
         self.x_ref = np.vstack([self.x_ref[1:], x_new])
-        self.u_ref = np.vstack([self.u_ref[1:], a.K @ x_new])
+        tail = x_new if goal is None else x_new - goal
+        self.u_ref = np.vstack([self.u_ref[1:], a.K @ tail])
         self._out = [
             (node_name, self.ref_port, {"agent": self.index, "step": k + N, "x": x_new.tolist()})
             for node_name in self.peers.values()

@@ -116,6 +116,7 @@ class AgentQP:
         self._U_A, self._U_b = Upoly.A, Upoly.b
         self._Uh = np.tile(Ubox.b, (N, 1))
         self._cf = agent.X_f.b
+        self._goal: np.ndarray | None = None
         G = sparse.vstack(rows, format="csc")
         self.n_eq = n * N
         self.n_ineq = G.shape[0]
@@ -170,18 +171,36 @@ class AgentQP:
         return (2 * self.H.toarray(), np.zeros(self.nz), self.A_all.toarray(), b, lower)
 
     def solve(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
-              coupling: np.ndarray) -> QPSolution:
+              coupling: np.ndarray, goal: np.ndarray | None = None) -> QPSolution:
         """Solve for measured (or predicted) state ``x``, own reference
         trajectories ``x_ref`` (N, n) and ``u_ref`` (N, m), and coupling inputs
-        ``coupling`` (N, n) = sum_j A_ij xtilde_j(k + h)."""
+        ``coupling`` (N, n) = sum_j A_ij xtilde_j(k + h).
+
+        ``goal`` (n,) shifts the costs and the terminal constraint to
+        xhat - x_goal (path tracking, thesis 6.5); other constraints stay.
+        """
         b = self.rhs(x, x_ref, u_ref, coupling)
         t0 = time.perf_counter()
-        self._solver.update(b=b)
+        if goal is None and self._goal is None:
+            self._solver.update(b=b)
+        else:
+            g = np.zeros(self.n) if goal is None else np.asarray(goal, float)
+            b[-len(self._cf):] += self.agent.X_f.A @ g       # xhat_N - goal in X_f
+            q = np.zeros(self.nz)
+            xg = np.tile(g, self.N + 1)
+            q[: self.n * (self.N + 1)] = -2.0 * (self.H[: len(xg), : len(xg)] @ xg)
+            self._solver.update(q=q, b=b)
+            self._goal = None if goal is None else g
         sol = self._solver.solve()
         dt = time.perf_counter() - t0
         status = str(sol.status).split(".")[-1]
         ok = status in ("Solved", "AlmostSolved")
-        return self.unpack(np.asarray(sol.x), ok, status, int(sol.iterations), dt)
+        out = self.unpack(np.asarray(sol.x), ok, status, int(sol.iterations), dt)
+        if self._goal is not None:
+            xg = np.tile(self._goal, self.N + 1)
+            out.cost = out.cost - 2 * float(xg @ (self.H[: len(xg), : len(xg)] @ out.z[: len(xg)])) \
+                + float(xg @ (self.H[: len(xg), : len(xg)] @ xg))
+        return out
 
     def unpack(self, z: np.ndarray, ok: bool, status: str, iterations: int,
                solve_time_s: float) -> QPSolution:

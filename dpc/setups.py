@@ -40,6 +40,7 @@ def carts_dpc(
     peer_network: ns.Network | None = None,
     measurement_noise: Any = None,
     init: InitialReferences | None = None,
+    goals: Any = None,
 ) -> CartsLoop:
     """Nominal DPC (chapter 4) on the linear carts, as in 6.1-6.3.
 
@@ -67,7 +68,7 @@ def carts_dpc(
         nodes.append(node)
         ns.Actuator(node, p, port="u", channels=slice(2 * i, 2 * i + 2))
         peers = {j: f"agent{j + 1}" for j in design.agents[i].A_ij}
-        agent = DPCAgent(design, init, i, peers=peers)
+        agent = DPCAgent(design, init, i, peers=peers, goals=goals)
         ns.ControlTask(node, agent, node, port="meas", dst_port="u", peer_network=peer_network)
         ns.Sensor(
             node,
