@@ -197,9 +197,10 @@ class AgentQP:
         ok = status in ("Solved", "AlmostSolved")
         out = self.unpack(np.asarray(sol.x), ok, status, int(sol.iterations), dt)
         if self._goal is not None:
+            # report the shifted cost: |xhat - goal|^2 terms, not |xhat|^2
             xg = np.tile(self._goal, self.N + 1)
-            out.cost = out.cost - 2 * float(xg @ (self.H[: len(xg), : len(xg)] @ out.z[: len(xg)])) \
-                + float(xg @ (self.H[: len(xg), : len(xg)] @ xg))
+            Hx = self.H[: len(xg), : len(xg)]
+            out.cost += float(xg @ (Hx @ xg)) - 2 * float(xg @ (Hx @ out.z[: len(xg)]))
         return out
 
     def unpack(self, z: np.ndarray, ok: bool, status: str, iterations: int,

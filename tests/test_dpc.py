@@ -25,8 +25,8 @@ def closed_loop(nominal):
     calls = []
     original = qp.AgentQP.solve
 
-    def recording(self, x, x_ref, u_ref, coupling):
-        sol = original(self, x, x_ref, u_ref, coupling)
+    def recording(self, x, x_ref, u_ref, coupling, goal=None):
+        sol = original(self, x, x_ref, u_ref, coupling, goal)
         calls.append((self, np.array(x), np.array(x_ref), np.array(u_ref), np.array(coupling), sol))
         return sol
 
