@@ -116,11 +116,47 @@ def noise_outside_fraction(bound: tuple[float, float], n: int = 200_000, seed: i
     return float(np.mean(np.any(np.abs(v) > np.asarray(bound), axis=1)))
 
 
+#: The grid of :func:`scan_designs`: K_aux choices and calE shapes.
+SCAN_KAUX: tuple[dict, ...] = (
+    {"kaux": "lmi", "kaux_decay": 0.9}, {"kaux": "lmi", "kaux_decay": 0.95},
+    {"kaux": "lmi", "kaux_decay": 0.98}, {"kaux": "lmi", "kaux_decay": 0.99},
+    {"kaux": "lqr", "lqr_q": (1.0, 1.0, 1.0, 1.0), "lqr_r": 1.0},
+    {"kaux": "lqr", "lqr_q": (0.1, 1.0, 0.1, 1.0), "lqr_r": 1.0},
+    {"kaux": "lqr", "lqr_q": (1.0, 0.1, 1.0, 0.1), "lqr_r": 0.1})
+SCAN_SHAPES: tuple[tuple[float, float], ...] = ((50, 20), (100, 40), (200, 40), (300, 60), (500, 80))
+
+
+def scan_designs(v_bound: tuple[float, float]) -> list[tuple[dict, tuple, bool, str]]:
+    """Robust designs over the grid for one design bound on v: (K_aux choice,
+    calE shape, feasible, first problem)."""
+    out = []
+    for kaux in SCAN_KAUX:
+        for pos, vel in SCAN_SHAPES:
+            st = dataclasses.replace(ROBUST_SETTINGS, v_bound=v_bound,
+                                     cal_e_shape=(pos, vel, pos, vel), **kaux)
+            try:
+                d = dsg.design(settings=st)
+                out.append((kaux, (pos, vel), d.feasible, d.problems[0] if d.problems else ""))
+            except Exception as exc:  # Assumption 1 can fail for an LQR choice
+                out.append((kaux, (pos, vel), False, str(exc)))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=20)
     parser.add_argument("--duration", type=float, default=60.0)
+    parser.add_argument("--scan", action="store_true",
+                        help="only scan K_aux choices and calE shapes at |v| <= 2 mm "
+                             "and at the thesis's bounds")
     args = parser.parse_args(argv)
+    if args.scan:
+        for vb in ((2.0, 2.0), (95.0, 80.0)):
+            rows = scan_designs(vb)
+            print(f"|v| <= {list(vb)} mm: {sum(r[2] for r in rows)} feasible of {len(rows)}")
+            for kaux, shape, ok, problem in rows:
+                print(f"   {kaux} calE {shape}: {'feasible' if ok else problem[:90]}")
+        return 0
     thesis = dsg.design(settings=dataclasses.replace(ROBUST_SETTINGS, v_bound=(95.0, 80.0)))
     print("1. robust design with the thesis's bounds (|v| <= 95 / 80 mm, |w| <= 2 mm):")
     print(dsg.report(thesis))

@@ -37,6 +37,17 @@ def test_api_page_code_blocks_run(monkeypatch):
     netsim.controller_registry._entries.pop("bang_bang", None)
 
 
+def test_dpc_page_code_block_runs(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    blocks = python_blocks(ROOT / "docs" / "dpc.md")
+    assert blocks
+    namespace = {"__name__": "docs_dpc"}
+    for block in blocks:
+        exec(compile(block, "docs/dpc.md", "exec"), namespace)
+    assert all(a.stats.qp_failures == 0 for a in namespace["loop"].agents)
+    assert abs(namespace["loop"].plant.state).max() < 1.0
+
+
 def test_readme_snippet_runs(monkeypatch):
     monkeypatch.chdir(ROOT)
     for block in python_blocks(ROOT / "README.md"):
