@@ -123,7 +123,8 @@ SCAN_KAUX: tuple[dict, ...] = (
     {"kaux": "lqr", "lqr_q": (1.0, 1.0, 1.0, 1.0), "lqr_r": 1.0},
     {"kaux": "lqr", "lqr_q": (0.1, 1.0, 0.1, 1.0), "lqr_r": 1.0},
     {"kaux": "lqr", "lqr_q": (1.0, 0.1, 1.0, 0.1), "lqr_r": 0.1})
-SCAN_SHAPES: tuple[tuple[float, float], ...] = ((50, 20), (100, 40), (200, 40), (300, 60), (500, 80))
+SCAN_SHAPES: tuple[tuple[float, float], ...] = (
+    (50, 20), (100, 40), (200, 40), (300, 60), (500, 80))
 
 
 def scan_designs(v_bound: tuple[float, float]) -> list[tuple[dict, tuple, bool, str]]:
