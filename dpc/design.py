@@ -47,7 +47,8 @@ class DesignSettings:
         Rakovic's alpha for every agent (thesis: 0.01).
     kaux : {"lmi", "lqr"}
         How K_aux is found: the LMI of 4.3 (with ``kaux_decay`` the bound on
-        rho(F)), or each agent's LQR with ``lqr_q``, ``lqr_r``.
+        rho(F) and ``kaux_objective`` "min_trace" or "feasibility"), or each
+        agent's LQR with ``lqr_q``, ``lqr_r``.
     x_max, u_max :
         State and input bounds (4.3): +-1000 mm, +-80 mm/s, +-160 mN.
     q0, r0 : float
@@ -74,6 +75,7 @@ class DesignSettings:
     alpha: float = 0.01
     kaux: str = "lmi"
     kaux_decay: float = 0.95
+    kaux_objective: str = "min_trace"
     lqr_q: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0)
     lqr_r: float = 1.0
     x_max: tuple[float, ...] = (1000.0, 80.0, 1000.0, 80.0)
@@ -251,7 +253,7 @@ def design(case: CaseStudy | None = None, settings: DesignSettings | None = None
             if i != j and np.any(Bb[i][j] != 0):
                 raise ValueError("DPC here assumes B_ij = 0 for i != j (4.4)")
     if st.kaux == "lmi":
-        kres = lmi.kaux_lmi(A, B, xs, us, decay=st.kaux_decay)
+        kres = lmi.kaux_lmi(A, B, xs, us, decay=st.kaux_decay, objective=st.kaux_objective)
     elif st.kaux == "lqr":
         kres = lmi.kaux_lqr(A, B, xs, us, st.lqr_q, st.lqr_r)
     else:
