@@ -239,7 +239,8 @@ def kaux_lmi(
     (well-conditioned P) or "feasibility".
     """
     if objective not in ("min_trace", "feasibility"):
-        raise ValueError(f"K_aux LMI objective must be 'min_trace' or 'feasibility', got {objective!r}")
+        raise ValueError(
+            f"K_aux LMI objective must be 'min_trace' or 'feasibility', got {objective!r}")
     sdp = SDP()
     Ps = [sdp.symmetric(n) for n in state_sizes]
     Ls = [sdp.matrix(m, n) for m, n in zip(input_sizes, state_sizes)]
