@@ -194,43 +194,31 @@ def _template_rpi(
     return best
 
 
-def _series_support(
-    F_ii: np.ndarray,
-    normals: np.ndarray,
-    W: sets.ConvexSet,
-    tol: float = 1e-12,
-    k_max: int = 20_000,
-) -> np.ndarray:
-    """sum_k h_W((F^k)^T f_r) for each normal f_r: the support of the minimal
-    RPI set (+)_k F^k W along f_r."""
-    total, Fk = np.zeros(len(normals)), np.eye(F_ii.shape[0])
+def _series_terms(F_ii: np.ndarray, normals: np.ndarray, W: sets.ConvexSet,
+                  tol: float = 1e-12, k_max: int = 20_000):
+    """h_W((F^k)^T f_r) for k = 0, 1, ... (one array per k) until the terms
+    are negligible: the terms of the minimal RPI set's support along f_r."""
+    total, Fk = 0.0, np.eye(F_ii.shape[0])
     for _ in range(k_max):
         term = np.asarray(W.support(normals @ Fk))
-        total += term
-        if np.max(term) < tol * max(float(np.max(total)), 1e-300):
-            break
+        yield term
+        total += float(np.max(term))
+        if np.max(term) < tol * max(total, 1e-300):
+            return
         Fk = F_ii @ Fk
-    return total
 
 
-def _mu(
-    F_ii: np.ndarray,
-    Xi_i: np.ndarray,
-    coupling: sets.ConvexSet,
-    tol: float = 1e-12,
-    k_max: int = 20_000,
-) -> float:
+def _series_support(F_ii: np.ndarray, normals: np.ndarray, W: sets.ConvexSet) -> np.ndarray:
+    """sum_k h_W((F^k)^T f_r) for each normal f_r: the support of the minimal
+    RPI set (+)_k F^k W along f_r."""
+    return sum(_series_terms(F_ii, normals, W))
+
+
+def _mu(F_ii: np.ndarray, Xi_i: np.ndarray, coupling: sets.ConvexSet) -> float:
     """The thesis's mu_ij (4.6): sum_k || (T_i^k)^T A_ij Xi_j ||_inf, written as
     support functions: sum_k max_r h_{coupling}((F^k)^T f_r), f_r = +-e/Xi_i."""
     normals = sets.box_directions(F_ii.shape[0]) / np.concatenate([Xi_i, Xi_i])[:, None]
-    total, Fk = 0.0, np.eye(F_ii.shape[0])
-    for _ in range(k_max):
-        term = float(np.max(coupling.support(normals @ Fk)))
-        total += term
-        if term < tol * max(total, 1e-300):
-            break
-        Fk = F_ii @ Fk
-    return total
+    return float(sum(np.max(term) for term in _series_terms(F_ii, normals, coupling)))
 
 
 def design(case: CaseStudy | None = None, settings: DesignSettings | None = None) -> Design:

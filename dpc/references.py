@@ -53,16 +53,17 @@ def algorithm_4_1(
     # Step 1 asks for "a feasible value" of u~(0): K x(0) may not be (it can
     # ask for more than Uhat or push the velocity out of Xhat), so the first
     # solve leaves u(0) free and u~(0) takes its value.
+    def plan(a, N: int, free_first_input: bool = False):
+        qp = AgentQP(a, N, terminal=False, free_first_input=free_first_input)
+        c = coupling_inputs(design, a.index, {j: x_ref[j] for j in a.A_ij})
+        sol = qp.solve(xs[a.index], x_ref[a.index], u_ref[a.index], c)
+        if not sol.ok:
+            raise DesignError(f"Algorithm 4.1: agent {a.index + 1}'s i-DPC problem is "
+                              f"{sol.status} at N = {N}: x(0) is outside the feasible region")
+        return sol
+
     for a in design.agents:
-        qp0 = AgentQP(a, 1, terminal=False, free_first_input=True)
-        c0 = coupling_inputs(design, a.index, {j: x_ref[j] for j in a.A_ij})
-        sol0 = qp0.solve(xs[a.index], x_ref[a.index], u_ref[a.index], c0)
-        if not sol0.ok:
-            raise DesignError(
-                f"Algorithm 4.1: agent {a.index + 1} has no feasible first input "
-                f"at x(0) ({sol0.status}): x(0) is outside the feasible region"
-            )
-        u_ref[a.index] = sol0.u_plan[:1].copy()
+        u_ref[a.index] = plan(a, 1, free_first_input=True).u_plan[:1].copy()
     N = 1
     while not all(a.X_f.contains(x_ref[a.index][N - 1]) for a in design.agents):
         if N >= horizon_max:
@@ -72,14 +73,7 @@ def algorithm_4_1(
             )
         new_x, new_u = [], []
         for a in design.agents:
-            qp = AgentQP(a, N, terminal=False)
-            c = coupling_inputs(design, a.index, {j: x_ref[j] for j in a.A_ij})
-            sol = qp.solve(xs[a.index], x_ref[a.index], u_ref[a.index], c)
-            if not sol.ok:
-                raise DesignError(
-                    f"Algorithm 4.1: agent {a.index + 1}'s i-DPC problem is "
-                    f"{sol.status} at N = {N}: x(0) is outside the feasible region"
-                )
+            sol = plan(a, N)
             new_x.append(sol.x_plan[N])
             new_u.append(a.K @ sol.x_plan[N])
         for i in range(M):
