@@ -10,13 +10,9 @@ Target: at least 3x faster than cvxpy.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from pathlib import Path
 
-# This file is named like the package it measures: keep its own folder off
-# the import path so that "import dpc" finds the package.
-sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != Path(__file__).parent.resolve()]
+import _path  # noqa: F401  (must come before "import dpc")
 
 import cvxpy as cp  # noqa: E402
 import daqp  # noqa: E402

@@ -15,6 +15,8 @@ import argparse
 import math
 import time
 
+import _path  # noqa: F401  (benchmarks/dpc.py must not shadow the dpc package)
+
 import numpy as np
 
 import netsim as ns

@@ -1,0 +1,21 @@
+"""The benchmark scripts run (small sizes, no timing asserted: speed targets
+are read from their output, never asserted in tests)."""
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+@pytest.mark.parametrize("script, args, expected", [
+    ("kernel.py", ["--messages", "2000", "--periods", "200", "--repeat", "1"], "overhead bare/netsim"),
+    ("plants.py", ["--duration", "5", "--repeat", "1"], "sim-s/s (target >= 200)"),
+    ("dpc.py", ["--steps", "20"], "speed-up over cvxpy"),
+])
+def test_benchmark_script_runs(script, args, expected):
+    out = subprocess.run([sys.executable, str(BENCH / script), *args], capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert expected in out.stdout
