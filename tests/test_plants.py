@@ -111,3 +111,16 @@ def test_bad_plant_inputs_are_clear_errors():
     plant = ns.LTIPlant(sim, "q", A, B, x0=[0, 0])
     with pytest.raises(ValueError, match="expected 1 values"):
         plant.set_input([1.0, 2.0])
+
+
+def test_triggered_sensor_samples_when_released():
+    """A sensor without a period samples each time its trigger mailbox gets a post."""
+    sim = ns.Simulation()
+    plant = ns.LTIPlant(sim, "p", [[0.0]], [[1.0]], x0=[0.0], u0=[2.0])   # x = 2 t
+    node, sink = ns.Node(sim, "n"), ns.Node(sim, "sink")
+    ns.Sensor(node, plant, sink, triggers=["go"], name="probe")
+    for t in (0.5, 1.25, 3.0):
+        sim.call_at(t, ns.Phase.RELEASE, node.mailbox("go").post, t)
+    sim.run(4.0)
+    ys = [(r.time_s, r.data["y"][0]) for r in sim.trace.of_kind("sample")]
+    assert ys == [(0.5, 1.0), (1.25, 2.5), (3.0, 6.0)]
