@@ -1,0 +1,159 @@
+"""MCAP logs of a run: every trace record (and any extra series) as a JSON
+message with a JSON-schema schema, zstd-compressed chunks, log time =
+simulated time in ns, topics named like Rerun entity paths.
+
+A chunk is finished every ``flush_period_s`` of simulated time, so a run
+that is killed keeps everything up to its last flush; :func:`read_log` reads
+such a file with a non-seeking reader.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any, Callable, Iterator
+
+import numpy as np
+from mcap.reader import NonSeekingReader
+from mcap.writer import CompressionType, Writer
+
+from .kernel import Phase, Simulation
+from .trace import TraceRecord, to_ns
+
+TASK_KINDS = {"release", "start", "finish", "preempt", "resume", "deadline_miss", "overrun"}
+PACKET_KINDS = {"sent", "tx_start", "tx_end", "delivered", "dropped"}
+
+
+def default_topic(record: TraceRecord) -> str:
+    """Topic of a trace record: ``/tasks/<node>/<task>`` for task events,
+    ``/net/<name>/packets`` for packets, ``/<source>/<kind>`` otherwise
+    (``/robot1/uwb/sample``, ``/ctrl1/controller/qp``, ...)."""
+    if record.kind in TASK_KINDS:
+        return f"/tasks/{record.source}"
+    if record.kind in PACKET_KINDS:
+        return f"/{record.source}/packets"
+    return f"/{record.source}/{record.kind}"
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer, np.bool_)):
+        return value.item()
+    raise TypeError(f"cannot log a {type(value).__name__}")
+
+
+def _schema(name: str) -> bytes:
+    return json.dumps({"title": name, "type": "object",
+                       "properties": {"t_s": {"type": "number"}, "kind": {"type": "string"}},
+                       "required": ["t_s"], "additionalProperties": True},
+                      sort_keys=True).encode()
+
+
+class McapLogger:
+    """Write ``sim``'s trace to an MCAP file as it happens.
+
+    Parameters
+    ----------
+    sim : Simulation
+    path : str or Path
+    metadata : dict of str -> str
+        Stored as the MCAP metadata record ``run`` (seed, versions, revision, ...).
+    attachments : dict of str -> bytes
+        Files to attach (the resolved experiment file, say).
+    flush_period_s : float
+        Finish a chunk every this many simulated seconds.
+    topic_for : callable(record) -> str
+        Topic naming.
+    """
+
+    def __init__(self, sim: Simulation, path: str | Path, metadata: dict[str, str] | None = None,
+                 attachments: dict[str, bytes] | None = None, flush_period_s: float = 1.0,
+                 topic_for: Callable[[TraceRecord], str] = default_topic) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._stream = self.path.open("wb")
+        self._writer = Writer(self._stream, compression=CompressionType.ZSTD,
+                              chunk_size=1 << 30)   # chunks end at flushes, not by size
+        self._writer.start(profile="", library="netsim")
+        self._channels: dict[str, int] = {}
+        self._schemas: dict[str, int] = {}
+        self._seq = 0
+        self._topic_for = topic_for
+        self.messages = 0
+        self.closed = False
+        self._writer.add_metadata("run", {k: str(v) for k, v in (metadata or {}).items()})
+        for name, data in (attachments or {}).items():
+            self._writer.add_attachment(0, 0, name, "application/octet-stream", data)
+        sim.trace.subscribe(self._on_record)
+        sim.every(flush_period_s, Phase.MONITOR, lambda k: self.flush(), offset_s=flush_period_s)
+
+    def _channel(self, topic: str, schema_name: str) -> int:
+        ch = self._channels.get(topic)
+        if ch is None:
+            sid = self._schemas.get(schema_name)
+            if sid is None:
+                sid = self._writer.register_schema(schema_name, "jsonschema", _schema(schema_name))
+                self._schemas[schema_name] = sid
+            ch = self._writer.register_channel(topic, "json", sid)
+            self._channels[topic] = ch
+        return ch
+
+    def _on_record(self, record: TraceRecord) -> None:
+        schema = ("netsim.TaskEvent" if record.kind in TASK_KINDS else
+                  "netsim.PacketEvent" if record.kind in PACKET_KINDS else
+                  f"netsim.{record.kind}")
+        self.write(self._topic_for(record), record.time_s,
+                   {"t_s": record.time_s, "kind": record.kind, **record.data}, schema)
+
+    def write(self, topic: str, time_s: float, payload: dict[str, Any],
+              schema: str = "netsim.Series") -> None:
+        """Log one message on ``topic`` at simulated time ``time_s``."""
+        if self.closed:
+            return
+        data = json.dumps(payload, default=_json_default, separators=(",", ":")).encode()
+        t = to_ns(time_s)
+        self._writer.add_message(self._channel(topic, schema), log_time=t, data=data,
+                                 publish_time=t, sequence=self._seq)
+        self._seq += 1
+        self.messages += 1
+
+    def flush(self) -> None:
+        """Finish the current chunk and write it out."""
+        if not self.closed:
+            self._writer.flush()
+
+    def close(self) -> None:
+        """Write the summary and close the file (safe to call twice)."""
+        if not self.closed:
+            self._writer.finish()
+            self._stream.close()
+            self.closed = True
+
+
+def read_log(path: str | Path) -> Iterator[tuple[str, int, dict[str, Any]]]:
+    """(topic, log_time_ns, payload) of every message, in file order; works on
+    a file whose writer was killed (no summary: a non-seeking read that stops
+    at the first incomplete record)."""
+    with Path(path).open("rb") as fh:
+        reader = NonSeekingReader(fh, record_size_limit=None)
+        try:
+            for _schema_rec, channel, message in reader.iter_messages(log_time_order=False):
+                yield channel.topic, message.log_time, json.loads(message.data)
+        except Exception as exc:   # a truncated tail: stop at the last whole chunk
+            if not _is_truncation(exc):
+                raise
+
+
+def _is_truncation(exc: Exception) -> bool:
+    name = type(exc).__name__
+    return name in ("EndOfFile", "RecordLengthLimitExceeded", "InvalidMagic") or \
+        "end of file" in str(exc).lower() or isinstance(exc, (EOFError, ValueError))
+
+
+def read_metadata(path: str | Path) -> dict[str, str]:
+    """The ``run`` metadata record."""
+    with Path(path).open("rb") as fh:
+        for record in NonSeekingReader(fh).iter_metadata():
+            if record.name == "run":
+                return dict(record.metadata)
+    return {}

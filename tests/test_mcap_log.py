@@ -1,0 +1,65 @@
+"""MCAP logs: read back, byte-identical for the same seed, readable after a kill."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from netsim.examples import servo_can
+from netsim.mcap_log import McapLogger, read_log, read_metadata
+
+
+def logged_run(path, seed, duration_s=0.5):
+    sim, _ = servo_can.build(seed=seed)
+    log = McapLogger(sim, path, metadata={"seed": seed},
+                     attachments={"experiment.yaml": b"x: 1\n"})
+    sim.run(duration_s)
+    log.close()
+    return sim
+
+
+def test_log_reads_back_every_record(tmp_path):
+    sim = logged_run(tmp_path / "run.mcap", seed=3)
+    msgs = list(read_log(tmp_path / "run.mcap"))
+    assert len(msgs) == len(sim.trace) > 1000
+    for (topic, t_ns, payload), rec in zip(msgs, sim.trace.records):
+        assert t_ns == rec.time_ns and payload["kind"] == rec.kind
+    topics = {m[0] for m in msgs}
+    assert {"/net/can/packets", "/sensor/sensor/sample", "/tasks/controller/hog"} <= topics
+    assert read_metadata(tmp_path / "run.mcap") == {"seed": "3"}
+
+
+def test_same_seed_gives_byte_identical_logs(tmp_path):
+    logged_run(tmp_path / "a.mcap", seed=5)
+    logged_run(tmp_path / "b.mcap", seed=5)
+    logged_run(tmp_path / "c.mcap", seed=6)
+    a, b, c = ((tmp_path / n).read_bytes() for n in ("a.mcap", "b.mcap", "c.mcap"))
+    assert a == b and a != c
+
+
+def test_a_killed_run_keeps_its_flushed_chunks(tmp_path):
+    path = tmp_path / "killed.mcap"
+    code = ("from netsim.examples import servo_can\n"
+            "from netsim.mcap_log import McapLogger\n"
+            "sim, _ = servo_can.build(seed=1)\n"
+            f"log = McapLogger(sim, r'{path}', flush_period_s=0.5)\n"
+            "sim.run(10_000.0)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    deadline = time.time() + 60
+    while time.time() < deadline and (not path.exists() or path.stat().st_size < 200_000):
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    msgs = list(read_log(path))
+    assert len(msgs) > 1000
+    # the file holds exactly the records up to one of the flushes (every 0.5 s) ...
+    last_s = msgs[-1][1] / 1e9
+    sim, _ = servo_can.build(seed=1)
+    sim.run(last_s + 1.0)
+    ref = sim.trace.records
+    flush_counts = {sum(1 for r in ref if r.time_s <= 0.5 * k + 1e-12)
+                    for k in range(1, 2 * int(last_s) + 4)}
+    assert len(msgs) in flush_counts
+    # ... and they are the run's records, in order
+    for (topic, t_ns, payload), rec in zip(msgs, ref):
+        assert t_ns == rec.time_ns and payload["kind"] == rec.kind
