@@ -15,12 +15,44 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--seed", type=int, default=0)
     ex.add_argument("--no-interference", action="store_true",
                     help="servo-can: leave the interfering node out")
+    va = sub.add_parser("validate", help="check experiment files; exit 1 with every error")
+    va.add_argument("files", nargs="+")
+    de = sub.add_parser("design", help="print the DPC design report of an experiment file")
+    de.add_argument("file")
+    de.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI with ``argv``; returns the exit code."""
     args = build_parser().parse_args(argv)
+    if args.command in ("validate", "design"):
+        from .experiment import ExperimentError, parse_override, validate
+
+        files = args.files if args.command == "validate" else [args.file]
+        failed = False
+        for path in files:
+            try:
+                overrides = dict(parse_override(s) for s in getattr(args, "set", []))
+                exp, plugin, params = validate(path, overrides)
+            except ExperimentError as exc:
+                print(str(exc), file=sys.stderr)
+                failed = True
+                continue
+            except (OSError, ValueError) as exc:
+                print(f"{path}: {exc}", file=sys.stderr)
+                failed = True
+                continue
+            if args.command == "validate":
+                print(f"{path}: ok ({exp.name})")
+            elif hasattr(plugin, "design"):
+                from dpc.design import report   # the design report belongs to the plug-in
+                print(report(plugin.design(params)))
+            else:
+                print(f"{path}: setup {type(plugin).__name__} has no design report",
+                      file=sys.stderr)
+                failed = True
+        return 1 if failed else 0
     if args.command == "example":
         from .examples import servo_can
         result = servo_can.run(duration_s=args.duration, seed=args.seed,

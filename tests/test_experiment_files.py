@@ -1,0 +1,63 @@
+"""Experiment files: validation errors name file, line, column and field,
+several at once; the thesis's files validate."""
+from pathlib import Path
+
+import pytest
+
+from netsim.cli import main
+from netsim.experiment import ExperimentError, parse_override, validate
+
+ROOT = Path(__file__).resolve().parents[1]
+
+BROKEN = {
+    "wrong_type.yaml": ("name: t\nduration_s: sixty\nsetup:\n  kind: dpc_carts\n",
+                        [(2, "duration_s", "number")]),
+    "unknown_key.yaml": ("name: t\nduration_s: 10\nsetup:\n  kind: dpc_carts\n  horizn: 3\n",
+                         [(5, "setup.horizn", "unknown key")]),
+    "missing_field.yaml": ("name: t\nsetup:\n  kind: dpc_carts\n",
+                           [(1, "duration_s", "required")]),
+    "negative_delay.yaml": ("name: t\nduration_s: 10\nnetworks:\n  uwb:\n    model: constant\n"
+                            "    delay_s: -0.2\nsetup:\n  kind: dpc_carts\n",
+                            [(6, "networks.uwb.delay_s", "delay must be >= 0")]),
+    "bad_syntax.yaml": ("name: t\nduration_s: [10\nsetup: {kind: dpc_carts}\n",
+                        [(3, "(syntax)", "bad YAML")]),
+}
+
+
+@pytest.mark.parametrize("fname", sorted(BROKEN))
+def test_broken_files_report_line_and_field(tmp_path, fname, capsys):
+    text, expected = BROKEN[fname]
+    path = tmp_path / fname
+    path.write_text(text)
+    with pytest.raises(ExperimentError) as err:
+        validate(path)
+    issues = err.value.issues
+    for line, field, words in expected:
+        found = [i for i in issues if i.line == line and i.field == field and words in i.message]
+        assert found, issues
+    assert all(str(i).startswith(f"{path}:{i.line}:{i.column}: ") for i in issues)
+    before = sorted(tmp_path.iterdir())
+    assert main(["validate", str(path)]) == 1
+    assert f"{path}:{expected[0][0]}:" in capsys.readouterr().err
+    assert sorted(tmp_path.iterdir()) == before      # nothing written
+
+
+def test_several_errors_are_reported_at_once(tmp_path):
+    path = tmp_path / "many.yaml"
+    path.write_text("name: t\nduration_s: -1\nseed: x\ncolour: red\nnetworks:\n  n: {model: wifi}\n"
+                    "setup:\n  kind: dpc_carts\n  design: {alpha: 2}\n")
+    with pytest.raises(ExperimentError) as err:
+        validate(path)
+    fields = {i.field for i in err.value.issues}
+    assert {"duration_s", "seed", "colour", "networks.n.model", "setup.design.alpha"} <= fields
+    lines = [i.line for i in err.value.issues]
+    assert lines == sorted(lines) and lines[0] == 2
+
+
+def test_thesis_files_validate_and_overrides_apply():
+    files = sorted((ROOT / "experiments" / "thesis").glob("*.yaml"))
+    assert len(files) >= 2
+    assert main(["validate", *map(str, files)]) == 0
+    loc, value = parse_override("setup.design.kaux_decay=0.98")
+    exp, plugin, params = validate(files[0], {loc: value})
+    assert params.design.kaux_decay == 0.98 and exp.seed == 0
