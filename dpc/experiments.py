@@ -71,4 +71,81 @@ class CartsSetup(Setup):
 
         p: CartsParams = params  # type: ignore[assignment]
         net = networks.get(p.sensor_network) if p.sensor_network else None
-        return carts_dpc(sim, self.design(p), p.x0_deviation, plant=p.plant, sensor_network=net)
+        d = self.design(p)
+        loop = carts_dpc(sim, d, p.x0_deviation, plant=p.plant, sensor_network=net)
+        return CartsRun(sim, loop, d)
+
+
+class CartsRun:
+    """A built carts experiment: metrics and figures from the trace."""
+
+    def __init__(self, sim: Any, loop: Any, design: dsg.Design) -> None:
+        from netsim import record_states
+
+        self.sim, self.loop, self.design = sim, loop, design
+        record_states(loop.plant, design.case.tau_s)
+
+    def attachments(self) -> dict[str, bytes]:
+        return {"design_report.txt": dsg.report(self.design).encode()}
+
+    def series(self) -> tuple[Any, Any, Any]:
+        import numpy as np
+
+        recs = [r for r in self.sim.trace.of_kind("state") if r.source == self.loop.plant.name]
+        t = np.array([r.time_s for r in recs])
+        x = np.array([r.data["x"] for r in recs])
+        u = np.array([r.data["u"] for r in recs])
+        return t, x, u
+
+    def metrics(self) -> dict[str, Any]:
+        return run_metrics(self.sim, self.series(), self.loop.agents, self.design)
+
+    def figures(self, folder: Any) -> list[Any]:
+        from .figures import thesis_figures
+
+        t, x, u = self.series()
+        eq = self.loop.plant.equilibrium if hasattr(self.loop.plant, "equilibrium") else None
+        return thesis_figures(folder, t, x, u, self.design, eq)
+
+
+def run_metrics(sim: Any, series: tuple, agents: list, design: dsg.Design) -> dict[str, Any]:
+    """Settling time, overshoot and IAE per agent and axis, the largest
+    constraint violations, QP and packet statistics."""
+    import numpy as np
+
+    from netsim import metrics as m
+
+    t, x, u = series
+    st = design.settings
+    ref = float(np.max(np.abs(x[0]))) or 1.0
+    out: dict[str, Any] = {"agents": {}}
+    for i in range(len(design.agents)):
+        axes = {}
+        for name, col in (("x", 4 * i), ("y", 4 * i + 2)):
+            y = x[:, col]
+            axes[name] = {
+                "initial_mm": float(y[0]),
+                "settling_time_s": m.settling_time(t, y, band=0.02, reference=ref),
+                "overshoot_mm": float(m.overshoot(y) * abs(y[0])) if y[0] != 0 else 0.0,
+                "max_excursion_mm": float(np.max(np.abs(y))),
+                "iae_mm_s": m.iae(t, y),
+            }
+        agent = agents[i] if i < len(agents) else None
+        stats = getattr(agent, "stats", None)
+        out["agents"][f"agent{i + 1}"] = {
+            "axes": axes,
+            "qp_infeasible": stats.qp_failures if stats else 0,
+            "fallbacks": stats.fallbacks if stats else 0,
+            "missing_references": agent.neighbours.missing if stats else 0,
+            "qp_time": m.timing_stats(stats.solve_times_s if stats else []),
+        }
+    pos = x[:, [c for i in range(len(design.agents)) for c in (4 * i, 4 * i + 2)]]
+    vel = x[:, [c for i in range(len(design.agents)) for c in (4 * i + 1, 4 * i + 3)]]
+    out["max_violation"] = {"position_mm": m.max_violation(pos, st.x_max[0]),
+                            "velocity_mm_s": m.max_violation(vel, st.x_max[1]),
+                            "force_mN": m.max_violation(u, st.u_max[0])}
+    out["settling_time_s"] = max(a["axes"][k]["settling_time_s"] for a in out["agents"].values()
+                                 for k in ("x", "y"))
+    nets = sorted({r.source[4:] for r in sim.trace.of_kind("sent")})
+    out["packets"] = {name: m.packet_stats(sim.trace, name) for name in nets}
+    return out

@@ -21,7 +21,7 @@ from .node import Node
 from .noise import GaussianNoise, NoiseModel, noise_registry
 from .packets import Packet
 from .plants import (DiscreteLTIPlant, LTIPlant, ODEPlant, PeriodicDisturbance, Plant,
-                     plant_registry)
+                     plant_registry, record_states)
 from .registry import Registry
 from .scheduling import (DeadlineMonotonic, EarliestDeadlineFirst, FixedPriority, Scheduler,
                          response_time_analysis,

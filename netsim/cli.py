@@ -17,6 +17,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help="servo-can: leave the interfering node out")
     va = sub.add_parser("validate", help="check experiment files; exit 1 with every error")
     va.add_argument("files", nargs="+")
+    ru = sub.add_parser("run", help="run an experiment: DIR/run.mcap, metrics.json, figures/")
+    ru.add_argument("file")
+    ru.add_argument("--out", required=True, help="output folder")
+    ru.add_argument("--seed", type=int, default=None)
+    ru.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    ru.add_argument("--quiet", action="store_true", help="no progress bar")
     de = sub.add_parser("design", help="print the DPC design report of an experiment file")
     de.add_argument("file")
     de.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
@@ -26,6 +32,21 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI with ``argv``; returns the exit code."""
     args = build_parser().parse_args(argv)
+    if args.command == "run":
+        from .experiment import ExperimentError, parse_override
+        from .runner import run_experiment
+
+        try:
+            overrides = dict(parse_override(s) for s in args.set)
+            metrics = run_experiment(args.file, args.out, args.seed, overrides,
+                                     progress=not args.quiet)
+        except ExperimentError as exc:
+            print(str(exc), file=sys.stderr)
+            return 1
+        run = metrics["run"]
+        print(f"{args.file}: {run['simulated_s']:g} simulated s in {run['wall_s']:.1f} s, "
+              f"{run['log_messages']} log messages -> {args.out}")
+        return 130 if run["interrupted"] else 0
     if args.command in ("validate", "design"):
         from .experiment import ExperimentError, parse_override, validate
 

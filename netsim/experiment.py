@@ -197,7 +197,7 @@ def validate(path: str | Path, overrides: dict[tuple, Any] | None = None,
     file = str(path)
     data, marks = loader(path)
     for loc, value in (overrides or {}).items():
-        _set_path(data, loc, value)
+        set_path(data, loc, value)
     if not isinstance(data, dict):
         raise ExperimentError([Issue(file, 1, 1, "(top level)", "expected a mapping of fields")])
     issues: list[Issue] = []
@@ -242,7 +242,8 @@ def parse_override(text: str) -> tuple[tuple, Any]:
     return loc, yaml.safe_load(value)
 
 
-def _set_path(data: Any, loc: tuple, value: Any) -> None:
+def set_path(data: Any, loc: tuple, value: Any) -> None:
+    """Set ``data[loc[0]][loc[1]]... = value``, creating mappings on the way."""
     node = data
     for p in loc[:-1]:
         node = node.setdefault(p, {}) if isinstance(node, dict) else node[p]

@@ -64,11 +64,16 @@ class McapLogger:
         Finish a chunk every this many simulated seconds.
     topic_for : callable(record) -> str
         Topic naming.
+    wall_clock_fields : set of str
+        Fields measured on the wall clock (a QP's ``solve_time_s``): they differ
+        from run to run, so they go to the side file ``<log>.wallclock.jsonl``
+        and the MCAP itself stays byte-identical for the same seed.
     """
 
     def __init__(self, sim: Simulation, path: str | Path, metadata: dict[str, str] | None = None,
                  attachments: dict[str, bytes] | None = None, flush_period_s: float = 1.0,
-                 topic_for: Callable[[TraceRecord], str] = default_topic) -> None:
+                 topic_for: Callable[[TraceRecord], str] = default_topic,
+                 wall_clock_fields: frozenset[str] = frozenset({"solve_time_s"})) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._stream = self.path.open("wb")
@@ -79,6 +84,8 @@ class McapLogger:
         self._schemas: dict[str, int] = {}
         self._seq = 0
         self._topic_for = topic_for
+        self._wall_fields = wall_clock_fields
+        self._side = None
         self.messages = 0
         self.closed = False
         self._writer.add_metadata("run", {k: str(v) for k, v in (metadata or {}).items()})
@@ -102,8 +109,17 @@ class McapLogger:
         schema = ("netsim.TaskEvent" if record.kind in TASK_KINDS else
                   "netsim.PacketEvent" if record.kind in PACKET_KINDS else
                   f"netsim.{record.kind}")
-        self.write(self._topic_for(record), record.time_s,
-                   {"t_s": record.time_s, "kind": record.kind, **record.data}, schema)
+        topic = self._topic_for(record)
+        data = record.data
+        wall = {k: data[k] for k in self._wall_fields if k in data}
+        if wall:
+            data = {k: v for k, v in data.items() if k not in wall}
+            if self._side is None:
+                self._side = self.path.with_suffix(".wallclock.jsonl").open("w")
+            self._side.write(json.dumps({"topic": topic, "t_ns": record.time_ns, **wall},
+                                        default=_json_default) + "\n")
+        self.write(topic, record.time_s, {"t_s": record.time_s, "kind": record.kind, **data},
+                   schema)
 
     def write(self, topic: str, time_s: float, payload: dict[str, Any],
               schema: str = "netsim.Series") -> None:
@@ -121,12 +137,16 @@ class McapLogger:
         """Finish the current chunk and write it out."""
         if not self.closed:
             self._writer.flush()
+            if self._side is not None:
+                self._side.flush()
 
     def close(self) -> None:
         """Write the summary and close the file (safe to call twice)."""
         if not self.closed:
             self._writer.finish()
             self._stream.close()
+            if self._side is not None:
+                self._side.close()
             self.closed = True
 
 

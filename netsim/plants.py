@@ -251,3 +251,15 @@ class DiscreteLTIPlant(Plant):
         self.advance()
         self.x = self.A @ self.x + self.B @ self.u
         self.steps += 1
+
+
+def record_states(plant: Plant, period_s: float, offset_s: float = 0.0) -> None:
+    """Trace the plant's state and held input every ``period_s`` (kind
+    ``state``, in the ``MONITOR`` phase, so after everything else at that
+    instant): the true-state series of logs, metrics and figures."""
+    sim = plant.sim
+
+    def sample(k: int) -> None:
+        sim.record("state", plant.name, x=plant.state.tolist(), u=plant.u.tolist())
+
+    sim.every(period_s, Phase.MONITOR, sample, offset_s=offset_s)

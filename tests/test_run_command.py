@@ -1,0 +1,49 @@
+"""netsim run: an experiment file to run.mcap, metrics.json and figures."""
+import json
+from pathlib import Path
+
+from netsim.cli import main
+from netsim.mcap_log import read_log, read_metadata
+
+ROOT = Path(__file__).resolve().parents[1]
+THESIS = ROOT / "experiments" / "thesis"
+
+
+def run(tmp_path, name, *extra):
+    out = tmp_path / name
+    assert main(["run", str(THESIS / name), "--out", str(out), "--quiet", *extra]) == 0
+    return out, json.loads((out / "metrics.json").read_text())
+
+
+def test_run_writes_log_metrics_and_figures(tmp_path):
+    out, metrics = run(tmp_path, "6_1_nominal_dpc.yaml")
+    assert {p.name for p in (out / "figures").iterdir()} == {
+        "tracking_2d.png", "tracking_xy.png", "inputs.png"}
+    msgs = list(read_log(out / "run.mcap"))
+    assert len(msgs) == metrics["run"]["log_messages"] > 1000
+    topics = {m[0] for m in msgs}
+    assert {"/carts/state", "/agent1/controller/qp", "/agent2/controller/plan"} <= topics
+    side = (out / "run.wallclock.jsonl").read_text().splitlines()
+    assert len(side) == sum(1 for m in msgs if m[2]["kind"] == "qp")   # solve times, aside
+    meta = read_metadata(out / "run.mcap")
+    assert meta["seed"] == "0" and meta["experiment"] == "6.1 nominal DPC"
+    assert "version.numpy" in meta and meta["git_revision"]
+
+
+def test_6_1_settles_without_overshoot_and_6_2_overshoots_and_settles_later(tmp_path):
+    _, m61 = run(tmp_path, "6_1_nominal_dpc.yaml")
+    axes61 = m61["agents"]["agent2"]["axes"]
+    assert axes61["x"]["overshoot_mm"] == 0.0 and axes61["y"]["overshoot_mm"] == 0.0
+    assert m61["max_violation"] == {"position_mm": 0.0, "velocity_mm_s": 0.0, "force_mN": 0.0}
+    for seed in range(3):
+        _, m62 = run(tmp_path, "6_2_dpc_with_delay.yaml", "--seed", str(seed))
+        axes62 = m62["agents"]["agent2"]["axes"]
+        assert axes62["x"]["overshoot_mm"] > 1.0
+        assert m62["settling_time_s"] > m61["settling_time_s"]
+        assert m62["packets"]["uwb"]["delay_mean_ms"] > 150
+
+
+def test_same_seed_same_log_bytes(tmp_path):
+    a, _ = run(tmp_path / "a", "6_2_dpc_with_delay.yaml", "--seed", "4")
+    b, _ = run(tmp_path / "b", "6_2_dpc_with_delay.yaml", "--seed", "4")
+    assert (a / "run.mcap").read_bytes() == (b / "run.mcap").read_bytes()
