@@ -50,10 +50,16 @@ class DesignModel(Strict):
 class CartsParams(Strict):
     """Chapter 6's simulations: DPC agents on the linear carts."""
 
-    controller: Literal["dpc", "centralized_mpc"] = "dpc"
+    controller: Literal["dpc", "robust_dpc"] = "dpc"
     plant: Literal["discrete", "continuous"] = "discrete"
     x0_deviation: list[float] = Field(default_factory=lambda: [0, 0, 0, 0, 240, 0, -240, 0])
     sensor_network: str | None = None
+    measurement_noise: bool = False
+    process_noise: bool = False
+    control_offset_s: float = Field(0.03, ge=0)
+    settling_band_mm: float | None = Field(None, gt=0)
+    """Settling means staying within this distance of the equilibrium (default:
+    2 % of the largest initial deviation; with noise, a band above the noise)."""
     design: DesignModel = Field(default_factory=DesignModel)
 
 
@@ -72,17 +78,22 @@ class CartsSetup(Setup):
         p: CartsParams = params  # type: ignore[assignment]
         net = networks.get(p.sensor_network) if p.sensor_network else None
         d = self.design(p)
-        loop = carts_dpc(sim, d, p.x0_deviation, plant=p.plant, sensor_network=net)
-        return CartsRun(sim, loop, d)
+        loop = carts_dpc(sim, d, p.x0_deviation, plant=p.plant, sensor_network=net,
+                         measurement_noise=p.measurement_noise, process_noise=p.process_noise,
+                         robust=p.controller == "robust_dpc",
+                         control_offset_s=p.control_offset_s)
+        return CartsRun(sim, loop, d, p.settling_band_mm)
 
 
 class CartsRun:
     """A built carts experiment: metrics and figures from the trace."""
 
-    def __init__(self, sim: Any, loop: Any, design: dsg.Design) -> None:
+    def __init__(self, sim: Any, loop: Any, design: dsg.Design,
+                 settling_band_mm: float | None = None) -> None:
         from netsim import record_states
 
         self.sim, self.loop, self.design = sim, loop, design
+        self.settling_band_mm = settling_band_mm
         record_states(loop.plant, design.case.tau_s)
 
     def attachments(self) -> dict[str, bytes]:
@@ -98,7 +109,8 @@ class CartsRun:
         return t, x, u
 
     def metrics(self) -> dict[str, Any]:
-        return run_metrics(self.sim, self.series(), self.loop.agents, self.design)
+        return run_metrics(self.sim, self.series(), self.loop.agents, self.design,
+                           self.settling_band_mm)
 
     def figures(self, folder: Any) -> list[Any]:
         from .figures import thesis_figures
@@ -108,7 +120,8 @@ class CartsRun:
         return thesis_figures(folder, t, x, u, self.design, eq)
 
 
-def run_metrics(sim: Any, series: tuple, agents: list, design: dsg.Design) -> dict[str, Any]:
+def run_metrics(sim: Any, series: tuple, agents: list, design: dsg.Design,
+                settling_band_mm: float | None = None) -> dict[str, Any]:
     """Settling time, overshoot and IAE per agent and axis, the largest
     constraint violations, QP and packet statistics."""
     import numpy as np
@@ -118,6 +131,7 @@ def run_metrics(sim: Any, series: tuple, agents: list, design: dsg.Design) -> di
     t, x, u = series
     st = design.settings
     ref = float(np.max(np.abs(x[0]))) or 1.0
+    band = 0.02 if settling_band_mm is None else settling_band_mm / ref
     out: dict[str, Any] = {"agents": {}}
     for i in range(len(design.agents)):
         axes = {}
@@ -125,7 +139,7 @@ def run_metrics(sim: Any, series: tuple, agents: list, design: dsg.Design) -> di
             y = x[:, col]
             axes[name] = {
                 "initial_mm": float(y[0]),
-                "settling_time_s": m.settling_time(t, y, band=0.02, reference=ref),
+                "settling_time_s": m.settling_time(t, y, band=band, reference=ref),
                 "overshoot_mm": float(m.overshoot(y) * abs(y[0])) if y[0] != 0 else 0.0,
                 "max_excursion_mm": float(np.max(np.abs(y))),
                 "iae_mm_s": m.iae(t, y),

@@ -38,19 +38,31 @@ def carts_dpc(
     plant: str = "discrete",
     sensor_network: ns.Network | None = None,
     peer_network: ns.Network | None = None,
-    measurement_noise: Any = None,
+    measurement_noise: bool = False,
+    process_noise: bool = False,
+    robust: bool = False,
+    control_offset_s: float = 0.03,
     init: InitialReferences | None = None,
     goals: Any = None,
 ) -> CartsLoop:
-    """Nominal DPC (chapter 4) on the linear carts, as in 6.1-6.3.
+    """DPC on the linear carts, as in 6.1-6.5.
 
     ``plant`` is ``"discrete"`` (the ME-ZOH model (3.12) itself, DPC's own
     assumption) or ``"continuous"`` (the linearised ODE (3.9), integrated
-    exactly). Each agent's sensor samples its 4 states every tau and sends
-    them over ``sensor_network`` (None: no delay); the controller runs when a
-    measurement arrives, as in the thesis's TrueTime model, with the actuator
-    on the same node.
+    exactly). Each agent's sensor samples its state every tau and sends it over
+    ``sensor_network`` (None: no delay); with ``measurement_noise`` the
+    positions carry v (R, in its box (3.3)); with ``process_noise`` w (Q, in
+    its box (3.6)) shifts the positions every tau.
+
+    Chapter 4's DPC (``robust=False``) runs when a measurement arrives, as in
+    the thesis's TrueTime model, and takes it as the current state. Robust
+    networked DPC runs every tau at ``k tau + control_offset_s`` with the
+    predictor (5.2): the newest (delayed, noisy) position plus the integral of
+    the known velocities, which a telemetry task reports without delay (5.1).
     """
+    from .controllers import DelayCompensation
+    from .design import P_SELECT
+
     x0 = np.asarray(x0, float)
     tau = design.case.tau_s
     init = init or algorithm_4_1(design, x0)
@@ -60,29 +72,57 @@ def carts_dpc(
         p = ns.LTIPlant(sim, "carts", design.A_cont, design.B_cont, x0)
     else:
         raise ValueError(f"plant must be 'discrete' or 'continuous', got {plant!r}")
+    M = len(design.agents)
+    noise = design.case.noise
+    if process_noise:
+        G = np.zeros((4 * M, 2 * M))
+        for i in range(M):
+            G[4 * i:4 * i + 4, 2 * i:2 * i + 2] = P_SELECT
+        ns.PeriodicDisturbance(p, noise.process_noise(M), tau, G=G)
     peer_network = peer_network or ns.IdealNetwork(sim, "peers")
     agents, nodes = [], []
-    M = len(design.agents)
     for i in range(M):
         node = ns.Node(sim, f"agent{i + 1}")
         nodes.append(node)
         ns.Actuator(node, p, port="u", channels=slice(2 * i, 2 * i + 2))
         peers = {j: f"agent{j + 1}" for j in design.agents[i].A_ij}
-        agent = DPCAgent(design, init, i, peers=peers, goals=goals)
-        ns.ControlTask(node, agent, node, port="meas", dst_port="u", peer_network=peer_network)
-        ns.Sensor(
-            node,
-            p,
-            node,
-            network=sensor_network,
-            port="meas",
-            period_s=tau,
-            output=list(range(4 * i, 4 * i + 4)),
-            noise=measurement_noise,
-            name="sensor",
-        )
+        v = noise.measurement_noise() if measurement_noise else None
+        if robust:
+            node.mailbox("vel", capacity=64)
+            node.mailbox("meas", capacity=64)
+            agent = DPCAgent(design, init, i, peers=peers, goals=goals,
+                             state_source=DelayCompensation(np.zeros(2), tau),
+                             periodic_offset_s=control_offset_s)
+            ns.ControlTask(node, agent, node, port="meas", dst_port="u", period_s=tau,
+                           offset_s=control_offset_s, peer_network=peer_network)
+            ns.Sensor(node, p, node, network=sensor_network, port="meas", period_s=0.1,
+                      output=[4 * i, 4 * i + 2], noise=v, name="sensor")
+            ns.Sensor(node, p, node, port="vel", period_s=0.1,
+                      output=[4 * i + 1, 4 * i + 3], name="telemetry")
+        else:
+            agent = DPCAgent(design, init, i, peers=peers, goals=goals)
+            ns.ControlTask(node, agent, node, port="meas", dst_port="u",
+                           peer_network=peer_network)
+            full = _padded_noise(v)
+            ns.Sensor(node, p, node, network=sensor_network, port="meas", period_s=tau,
+                      output=list(range(4 * i, 4 * i + 4)), noise=full, name="sensor")
         agents.append(agent)
     return CartsLoop(sim, design, init, p, agents, nodes, sensor_network, peer_network)
+
+
+def _padded_noise(v: Any) -> Any:
+    """v on the positions of a full-state measurement [x, vx, y, vy]."""
+    if v is None:
+        return None
+
+    class PositionNoise(ns.NoiseModel):
+        dim = 4
+
+        def sample(self, rng: Any) -> np.ndarray:
+            d = v.sample(rng)
+            return np.array([d[0], 0.0, d[1], 0.0])
+
+    return PositionNoise()
 
 
 @dataclass

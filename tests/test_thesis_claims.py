@@ -1,0 +1,63 @@
+"""The thesis's chapter-6 claims from its experiment files, over 20 seeds
+where noise is present (paired where two controllers share seeds)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from netsim.runner import run_experiment
+
+THESIS = Path(__file__).resolve().parents[1] / "experiments" / "thesis"
+QUIET = {("outputs", "mcap"): False, ("outputs", "figures"): False}
+SEEDS = range(20)
+
+
+def metrics(tmp_path, name, seed=0):
+    return run_experiment(THESIS / name, tmp_path / f"{name}-{seed}", seed, dict(QUIET),
+                          progress=False)
+
+
+def worst_overshoot(m):
+    return max(ax["overshoot_mm"] for a in m["agents"].values() for ax in a["axes"].values())
+
+
+def test_6_1_settles_without_overshoot(tmp_path):
+    m = metrics(tmp_path, "6_1_nominal_dpc.yaml")
+    assert worst_overshoot(m) == 0.0
+    assert m["settling_time_s"] < 10.0
+    assert all(a["qp_infeasible"] == 0 for a in m["agents"].values())
+
+
+@pytest.mark.slow
+def test_6_2_overshoots_and_settles_later_than_6_1(tmp_path):
+    m61 = metrics(tmp_path, "6_1_nominal_dpc.yaml")
+    runs = [metrics(tmp_path, "6_2_dpc_with_delay.yaml", s) for s in SEEDS]
+    over = np.array([worst_overshoot(m) for m in runs])
+    settle = np.array([m["settling_time_s"] for m in runs])
+    t61 = m61["settling_time_s"]
+    print(f"\n6.1: overshoot 0, settling {t61:.1f} s; 6.2 over 20 seeds: overshoot "
+          f"{over.min():.2f}-{over.max():.1f} mm (mean {over.mean():.1f}, > 0.05 mm on "
+          f"{int(np.sum(over > 0.05))}), settling {settle.min():.1f}-{settle.max():.1f} s "
+          f"(mean {settle.mean():.1f}, later than 6.1 on {int(np.sum(settle > t61))})")
+    # a random delay does not hurt every realisation: the claim holds in the mean
+    # and on nearly every seed
+    assert np.sum(over > 0.05) >= 18 and over.mean() > 2.0
+    assert np.sum(settle > t61) >= 18 and settle.mean() > t61 + 2.0
+
+
+@pytest.mark.slow
+def test_6_4_beats_6_3_on_the_same_seeds(tmp_path):
+    pairs = [(metrics(tmp_path, "6_3_dpc_delay_noise.yaml", s),
+              metrics(tmp_path, "6_4_robust_dpc.yaml", s)) for s in SEEDS]
+    d_over = np.array([worst_overshoot(a) - worst_overshoot(b) for a, b in pairs])
+    t3 = np.array([a["settling_time_s"] for a, _ in pairs])
+    t4 = np.array([b["settling_time_s"] for _, b in pairs])
+    inf3 = sum(x["qp_infeasible"] for a, _ in pairs for x in a["agents"].values())
+    inf4 = sum(x["qp_infeasible"] for _, b in pairs for x in b["agents"].values())
+    print(f"\n6.3 vs 6.4, 20 paired seeds: overshoot difference {d_over.min():.1f}-"
+          f"{d_over.max():.1f} mm (mean {d_over.mean():.1f}); settling 6.3 median "
+          f"{np.nanmedian(t3):.1f} s, 6.4 median {np.median(t4):.1f} s; infeasible QPs "
+          f"6.3 {inf3}, 6.4 {inf4}")
+    assert np.all(d_over > 0)
+    assert np.all(np.nan_to_num(t3, nan=1e9) > t4)
+    assert inf4 == 0
