@@ -47,6 +47,15 @@ class DesignModel(Strict):
         return dataclasses.replace(_DEFAULTS, **self.model_dump())
 
 
+class GoalsModel(Strict):
+    """Waypoints in time for path tracking (6.5): P positions of every agent
+    (deviations, mm) from each time on, optionally approached at a bounded speed."""
+
+    times_s: list[float]
+    positions: list[list[tuple[float, float]]]
+    max_rate_mm_s: float | None = Field(None, gt=0)
+
+
 class CartsParams(Strict):
     """Chapter 6's simulations: DPC agents on the linear carts."""
 
@@ -57,6 +66,7 @@ class CartsParams(Strict):
     measurement_noise: bool = False
     process_noise: bool = False
     control_offset_s: float = Field(0.03, ge=0)
+    goals: GoalsModel | None = None
     settling_band_mm: float | None = Field(None, gt=0)
     """Settling means staying within this distance of the equilibrium (default:
     2 % of the largest initial deviation; with noise, a band above the noise)."""
@@ -78,22 +88,28 @@ class CartsSetup(Setup):
         p: CartsParams = params  # type: ignore[assignment]
         net = networks.get(p.sensor_network) if p.sensor_network else None
         d = self.design(p)
-        loop = carts_dpc(sim, d, p.x0_deviation, plant=p.plant, sensor_network=net,
+        goals = None
+        if p.goals is not None:
+            from .paths import Waypoints
+
+            goals = Waypoints.of(p.goals.times_s, p.goals.positions, p.goals.max_rate_mm_s)
+        loop = carts_dpc(sim, d, p.x0_deviation, plant=p.plant, sensor_network=net, goals=goals,
                          measurement_noise=p.measurement_noise, process_noise=p.process_noise,
                          robust=p.controller == "robust_dpc",
                          control_offset_s=p.control_offset_s)
-        return CartsRun(sim, loop, d, p.settling_band_mm)
+        return CartsRun(sim, loop, d, p.settling_band_mm, goals)
 
 
 class CartsRun:
     """A built carts experiment: metrics and figures from the trace."""
 
     def __init__(self, sim: Any, loop: Any, design: dsg.Design,
-                 settling_band_mm: float | None = None) -> None:
+                 settling_band_mm: float | None = None, goals: Any = None) -> None:
         from netsim import record_states
 
         self.sim, self.loop, self.design = sim, loop, design
         self.settling_band_mm = settling_band_mm
+        self.goals = goals
         record_states(loop.plant, design.case.tau_s)
 
     def attachments(self) -> dict[str, bytes]:
@@ -109,8 +125,11 @@ class CartsRun:
         return t, x, u
 
     def metrics(self) -> dict[str, Any]:
-        return run_metrics(self.sim, self.series(), self.loop.agents, self.design,
-                           self.settling_band_mm)
+        out = run_metrics(self.sim, self.series(), self.loop.agents, self.design,
+                          self.settling_band_mm)
+        if self.goals is not None:
+            out["waypoints"] = waypoint_metrics(self.series(), self.goals, len(self.design.agents))
+        return out
 
     def figures(self, folder: Any) -> list[Any]:
         from .figures import thesis_figures
@@ -162,4 +181,21 @@ def run_metrics(sim: Any, series: tuple, agents: list, design: dsg.Design,
                                  for k in ("x", "y"))
     nets = sorted({r.source[4:] for r in sim.trace.of_kind("sent")})
     out["packets"] = {name: m.packet_stats(sim.trace, name) for name in nets}
+    return out
+
+
+def waypoint_metrics(series: tuple, goals: Any, n_agents: int) -> list[dict[str, Any]]:
+    """For each waypoint: the largest distance of any agent from its goal at the
+    end of the waypoint's interval (just before the next one starts)."""
+    import numpy as np
+
+    t, x, _ = series
+    out = []
+    ends = list(goals.times_s[1:]) + [float(t[-1]) + 1e-9]
+    for k, (t0, t_end) in enumerate(zip(goals.times_s, ends)):
+        idx = int(np.searchsorted(t, t_end, side="left")) - 1
+        dist = max(float(np.hypot(x[idx, 4 * i] - goals.positions[k][i][0],
+                                  x[idx, 4 * i + 2] - goals.positions[k][i][1]))
+                   for i in range(n_agents))
+        out.append({"time_s": t0, "checked_at_s": float(t[idx]), "max_distance_mm": dist})
     return out

@@ -61,3 +61,15 @@ def test_6_4_beats_6_3_on_the_same_seeds(tmp_path):
     assert np.all(d_over > 0)
     assert np.all(np.nan_to_num(t3, nan=1e9) > t4)
     assert inf4 == 0
+
+
+@pytest.mark.slow
+def test_6_5_reaches_every_waypoint(tmp_path):
+    runs = [metrics(tmp_path, "6_5_robust_path_tracking.yaml", s) for s in SEEDS]
+    dist = np.array([[w["max_distance_mm"] for w in m["waypoints"]] for m in runs])
+    inf = sum(a["qp_infeasible"] for m in runs for a in m["agents"].values())
+    print(f"\n6.5, 20 seeds: distance to each waypoint at the end of its interval, worst "
+          f"{dist.max():.1f} mm (per waypoint {np.round(dist.max(axis=0), 1).tolist()}); "
+          f"infeasible QPs {inf}")
+    assert dist.shape[1] == 4 and dist.max() < 25.0
+    assert inf == 0
