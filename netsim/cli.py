@@ -23,6 +23,9 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("--seed", type=int, default=None)
     ru.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
     ru.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp = sub.add_parser("replay", help="convert an MCAP log to Rerun; open it or write an .rrd")
+    rp.add_argument("log")
+    rp.add_argument("--rrd", default=None, help="only write this .rrd file")
     de = sub.add_parser("design", help="print the DPC design report of an experiment file")
     de.add_argument("file")
     de.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
@@ -47,6 +50,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{args.file}: {run['simulated_s']:g} simulated s in {run['wall_s']:.1f} s, "
               f"{run['log_messages']} log messages -> {args.out}")
         return 130 if run["interrupted"] else 0
+    if args.command == "replay":
+        from .rerun_replay import mcap_to_rrd
+
+        rows = mcap_to_rrd(args.log, args.rrd, spawn=args.rrd is None)
+        print(f"{args.log}: {len(rows)} series, {sum(rows.values())} rows"
+              + (f" -> {args.rrd}" if args.rrd else ""))
+        return 0
     if args.command in ("validate", "design"):
         from .experiment import ExperimentError, parse_override, validate
 
