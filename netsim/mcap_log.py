@@ -9,6 +9,7 @@ such a file with a non-seeking reader.
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
@@ -87,6 +88,7 @@ class McapLogger:
         self._wall_fields = wall_clock_fields
         self._side = None
         self.messages = 0
+        self.wall_s = 0.0   # wall time spent logging (the cost of the log)
         self.closed = False
         self._writer.add_metadata("run", {k: str(v) for k, v in (metadata or {}).items()})
         for name, data in (attachments or {}).items():
@@ -106,6 +108,11 @@ class McapLogger:
         return ch
 
     def _on_record(self, record: TraceRecord) -> None:
+        t0 = time.perf_counter()
+        self._log_record(record)
+        self.wall_s += time.perf_counter() - t0
+
+    def _log_record(self, record: TraceRecord) -> None:
         schema = ("netsim.TaskEvent" if record.kind in TASK_KINDS else
                   "netsim.PacketEvent" if record.kind in PACKET_KINDS else
                   f"netsim.{record.kind}")

@@ -53,6 +53,7 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
     overrides = dict(overrides or {})
     if seed is not None:
         overrides[("seed",)] = seed
+    t_setup = time.perf_counter()
     exp, plugin, params = validate(path, overrides)     # raises with every error first
     data, _ = load_yaml(path)
     for loc, value in overrides.items():
@@ -71,6 +72,7 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
             attachments[name] = blob
         log = McapLogger(sim, out / "run.mcap", metadata=meta, attachments=attachments,
                          flush_period_s=exp.outputs.flush_period_s)
+    setup_wall = time.perf_counter() - t_setup
     wall0 = time.perf_counter()
     if progress:
         _progress(sim, exp.duration_s, wall0)
@@ -80,13 +82,16 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        run_wall = time.perf_counter() - wall0
         if log is not None:
             log.close()
     if progress:
         print(file=sys.stderr)
     metrics = built.metrics()
     metrics["run"] = {"experiment": exp.name, "seed": exp.seed, "simulated_s": sim.now,
-                      "wall_s": time.perf_counter() - wall0, "interrupted": interrupted,
+                      "wall_s": run_wall, "setup_wall_s": setup_wall,
+                      "logging_wall_s": log.wall_s if log is not None else 0.0,
+                      "interrupted": interrupted,
                       "log_messages": log.messages if log is not None else 0}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))
     if exp.outputs.figures:
