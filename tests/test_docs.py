@@ -52,3 +52,24 @@ def test_readme_snippet_runs(monkeypatch):
     monkeypatch.chdir(ROOT)
     for block in python_blocks(ROOT / "README.md"):
         exec(compile(block, "README.md", "exec"), {"__name__": "readme"})
+
+
+def test_tutorial_experiment_validates_runs_and_its_log_reads(tmp_path, monkeypatch):
+    from netsim.experiment import validate
+    from netsim.runner import run_experiment
+
+    text = (ROOT / "docs" / "tutorial.md").read_text()
+    yaml_blocks = re.findall(r"```yaml\n(.*?)```", text, flags=re.S)
+    assert len(yaml_blocks) == 1
+    mine = tmp_path / "my.yaml"
+    mine.write_text(yaml_blocks[0])
+    exp, plugin, params = validate(mine)
+    assert exp.networks["radio"]["loss"]["p"] == 0.1 and params.design.kaux_decay == 0.97
+    m = run_experiment(mine, tmp_path / "mine", progress=False)
+    assert m["packets"]["radio"]["dropped"] > 0
+    # the tutorial's Python reads a 6.4 run in runs/6_4
+    monkeypatch.chdir(tmp_path)
+    run_experiment(ROOT / "experiments/thesis/6_4_robust_dpc.yaml", tmp_path / "runs/6_4",
+                   overrides={("outputs", "figures"): False}, progress=False)
+    for block in python_blocks(ROOT / "docs" / "tutorial.md"):
+        exec(compile(block, "docs/tutorial.md", "exec"), {"__name__": "tutorial"})
