@@ -47,3 +47,30 @@ def test_same_seed_same_log_bytes(tmp_path):
     a, _ = run(tmp_path / "a", "6_2_dpc_with_delay.yaml", "--seed", "4")
     b, _ = run(tmp_path / "b", "6_2_dpc_with_delay.yaml", "--seed", "4")
     assert (a / "run.mcap").read_bytes() == (b / "run.mcap").read_bytes()
+
+
+def test_ctrl_c_stops_cleanly_with_the_log_finished(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    from mcap.reader import make_reader
+
+    out = tmp_path / "interrupted"
+    proc = subprocess.Popen([sys.executable, "-m", "netsim.cli", "run",
+                             str(THESIS / "6_2_dpc_with_delay.yaml"), "--out", str(out),
+                             "--quiet", "--set", "duration_s=100000"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    log = out / "run.mcap"
+    while time.time() < deadline and (not log.exists() or log.stat().st_size < 100_000):
+        time.sleep(0.1)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    with log.open("rb") as fh:
+        summary = make_reader(fh).get_summary()      # a finished file has its summary
+    assert summary is not None and summary.statistics.message_count > 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["run"]["interrupted"] and 0 < metrics["run"]["simulated_s"] < 100000
