@@ -26,6 +26,8 @@ from typing import Sequence
 import numpy as np
 from scipy.linalg import block_diag
 
+from netsim.experiment import SetupError
+
 from . import lmi, sets
 from .carts import SpringGraph, cart_blocks, linearize
 from .discretization import me_zoh
@@ -161,7 +163,7 @@ class Design:
             raise DesignError("infeasible DPC design:\n  " + "\n  ".join(self.problems))
 
 
-class DesignError(RuntimeError):
+class DesignError(SetupError):
     """The design is infeasible; the message says which set and by how much."""
 
 

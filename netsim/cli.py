@@ -36,7 +36,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI with ``argv``; returns the exit code."""
     args = build_parser().parse_args(argv)
     if args.command == "run":
-        from .experiment import ExperimentError, parse_override
+        from .experiment import ExperimentError, SetupError, parse_override
         from .runner import run_experiment
 
         try:
@@ -45,6 +45,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                                      progress=not args.quiet)
         except ExperimentError as exc:
             print(str(exc), file=sys.stderr)
+            return 1
+        except SetupError as exc:
+            print(f"{args.file}: cannot run: {exc}", file=sys.stderr)
             return 1
         run = metrics["run"]
         print(f"{args.file}: {run['simulated_s']:g} simulated s in {run['wall_s']:.1f} s, "

@@ -138,6 +138,11 @@ class ExperimentFile(Strict):
 
 
 # -- setup plug-ins -----------------------------------------------------------------------
+class SetupError(RuntimeError):
+    """A setup cannot be built for a stated reason (an infeasible design, an
+    initial state outside the feasible region): reported, not a traceback."""
+
+
 class Setup:
     """Contract of a setup plug-in: ``Params`` (a pydantic model of the
     ``setup`` section without ``kind``) and ``build``."""

@@ -58,11 +58,11 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
     data, _ = load_yaml(path)
     for loc, value in overrides.items():
         set_path(data, loc, value)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
     sim = Simulation(seed=exp.seed)
     networks = {name: make_network(sim, name, **spec) for name, spec in exp.networks.items()}
-    built = plugin.build(sim, params, networks)
+    built = plugin.build(sim, params, networks)     # SetupError: nothing written yet
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
     log = None
     if exp.outputs.mcap:
         meta = {"experiment": exp.name, "seed": str(exp.seed), "git_revision": git_revision(),

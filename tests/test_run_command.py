@@ -74,3 +74,13 @@ def test_ctrl_c_stops_cleanly_with_the_log_finished(tmp_path):
     assert summary is not None and summary.statistics.message_count > 0
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["run"]["interrupted"] and 0 < metrics["run"]["simulated_s"] < 100000
+
+
+def test_infeasible_design_is_reported_not_a_traceback(tmp_path, capsys):
+    out = tmp_path / "never"
+    code = main(["run", str(THESIS / "6_4_robust_dpc.yaml"), "--out", str(out), "--quiet",
+                 "--set", "setup.design.v_bound=[95,80]"])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert "cannot run: infeasible DPC design" in err and "Xhat is empty" in err
+    assert "Traceback" not in err and not out.exists()
