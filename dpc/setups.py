@@ -151,7 +151,7 @@ def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: A
     Otherwise chapter 4's DPC uses the newest measurement as if it were the
     current state (velocities from telemetry), as 6.2-6.3 do.
     """
-    from .controllers import DelayCompensation, MeasuredState
+    from .controllers import DelayCompensation
     from .lab import build_lab
 
     case = case or design.case
@@ -182,7 +182,6 @@ def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: A
                        dst_port="u", period_s=tau, offset_s=control_offset_s,
                        peer_network=peers_net)
         agents.append(agent)
-    del MeasuredState
     return ReplicaLoop(sim, design, init, lab, agents, nodes)
 
 
