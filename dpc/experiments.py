@@ -113,7 +113,19 @@ class CartsRun:
         record_states(loop.plant, design.case.tau_s)
 
     def attachments(self) -> dict[str, bytes]:
-        return {"design_report.txt": dsg.report(self.design).encode()}
+        """The design report, and the arena view for ``netsim replay``."""
+        import json
+
+        from .carts import SpringGraph
+
+        graph = SpringGraph.chain(self.design.case)
+        eq = graph.chain_equilibrium()
+        arena = {"topic": f"/{self.loop.plant.name}/state", "field": "x", "half_size": 1000.0,
+                 "bodies": [{"name": f"cart{i + 1}", "x": 4 * i, "y": 4 * i + 2,
+                             "offset": eq[i].tolist()} for i in range(graph.n_carts)],
+                 "links": [[s.i, s.j] for s in graph.springs]}
+        return {"design_report.txt": dsg.report(self.design).encode(),
+                "rerun_arena.json": json.dumps(arena).encode()}
 
     def series(self) -> tuple[Any, Any, Any]:
         import numpy as np

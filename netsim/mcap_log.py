@@ -184,3 +184,14 @@ def read_metadata(path: str | Path) -> dict[str, str]:
             if record.name == "run":
                 return dict(record.metadata)
     return {}
+
+
+def read_attachments(path: str | Path) -> dict[str, bytes]:
+    """The attached files (the resolved experiment file, view descriptions, ...)."""
+    with Path(path).open("rb") as fh:
+        try:
+            return {a.name: bytes(a.data) for a in NonSeekingReader(fh).iter_attachments()}
+        except Exception as exc:
+            if not _is_truncation(exc):
+                raise
+            return {}

@@ -5,13 +5,19 @@ simulated-time timeline (a duration, not wall clock), sent column-wise with
 packets, failed QPs) become a text log."""
 from __future__ import annotations
 
+import json
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .mcap_log import read_log
+from .mcap_log import read_attachments, read_log
+
+#: Attachment describing the 2-D arena view: which topic and field hold the
+#: bodies' positions (index of x and y, offset added), which bodies are linked,
+#: and the arena's half-size. Setups attach it; replay draws it.
+ARENA_ATTACHMENT = "rerun_arena.json"
 
 TIMELINE = "sim_time"
 EVENT_KINDS = {"deadline_miss", "overrun", "dropped", "stale", "overflow"}
@@ -77,7 +83,60 @@ def mcap_to_rrd(path: str | Path, rrd: str | Path | None = None, spawn: bool = F
         rec.send_columns("/events", indexes=[rr.TimeColumn(TIMELINE, duration=t)],
                          columns=rr.TextLog.columns(text=[f"{e[1]}: {e[2]}" for e in events]))
         rows["/events"] = len(events)
+    arena = read_attachments(path).get(ARENA_ATTACHMENT)
+    if arena is not None:
+        rows.update(_send_arena(rec, path, json.loads(arena)))
+    _send_blueprint(rec, series, arena is not None)
     rec.flush()
     if rrd is not None:
         rec.disconnect()
     return rows
+
+
+def _send_arena(rec: Any, path: str | Path, spec: dict[str, Any]) -> dict[str, int]:
+    """Bodies as points, links (springs) as segments, trajectories, the arena box."""
+    import rerun as rr
+
+    times, states = [], []
+    for topic, t_ns, payload in read_log(path):
+        if topic == spec["topic"]:
+            times.append(t_ns)
+            states.append(payload[spec["field"]])
+    if not times:
+        return {}
+    t = np.asarray(times, dtype="timedelta64[ns]")
+    x = np.asarray(states, dtype=float)
+    pos = {}
+    rows = {}
+    for body in spec["bodies"]:
+        p = np.column_stack([x[:, body["x"]], x[:, body["y"]]]) + np.asarray(body["offset"])
+        pos[body["name"]] = p
+        entity = f"/arena/{body['name']}"
+        rec.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=t)],
+                         columns=rr.Points2D.columns(positions=p, radii=np.full(len(p), 20.0)))
+        rec.log(f"/arena/{body['name']}_path", rr.LineStrips2D([p]), static=True)
+        rows[entity] = len(p)
+    for a, b in spec.get("links", []):
+        na, nb = spec["bodies"][a]["name"], spec["bodies"][b]["name"]
+        strips = [np.stack([pa, pb]) for pa, pb in zip(pos[na], pos[nb])]
+        entity = f"/arena/link_{na}_{nb}"
+        rec.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=t)],
+                         columns=rr.LineStrips2D.columns(strips=strips))
+        rows[entity] = len(strips)
+    h = float(spec.get("half_size", 1000.0))
+    rec.log("/arena/limits", rr.LineStrips2D([[[-h, -h], [h, -h], [h, h], [-h, h], [-h, -h]]]),
+            static=True)
+    return rows
+
+
+def _send_blueprint(rec: Any, series: dict[str, Any], arena: bool) -> None:
+    """The default layout: the arena (if any), the state series, network and QP
+    series, the event log."""
+    import rerun.blueprint as rrb
+
+    roots = sorted({"/" + e.split("/")[1] for e in series})
+    plots = [rrb.TimeSeriesView(origin=r, name=r) for r in roots]
+    right = rrb.Vertical(*plots[:4], rrb.TextLogView(origin="/events", name="events"))
+    layout = rrb.Horizontal(rrb.Spatial2DView(origin="/arena", name="arena"), right) \
+        if arena else right
+    rec.send_blueprint(rrb.Blueprint(layout))

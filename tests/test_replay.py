@@ -43,3 +43,12 @@ def test_series_rows_equal_mcap_messages(run_dir):
     qp_rows = len(series["/agent2/controller/qp/iterations"][0])
     assert qp_rows == counts["/agent2/controller/qp"]
     assert any("fallback" in e[2] or "candidate" in e[2] for e in events)
+
+
+def test_the_arena_is_drawn_from_the_state(run_dir):
+    from netsim.rerun_replay import mcap_to_rrd
+
+    rows = mcap_to_rrd(run_dir / "run.mcap", run_dir / "arena.rrd")
+    counts = Counter(topic for topic, _, _ in read_log(run_dir / "run.mcap"))
+    assert rows["/arena/cart1"] == rows["/arena/cart2"] == counts["/carts/state"]
+    assert rows["/arena/link_cart1_cart2"] == counts["/carts/state"]
