@@ -24,7 +24,8 @@ from dpc.params import THESIS_X0_DEVIATION  # noqa: E402
 
 
 #: cvxpy gets the solver settings ours uses, so only the modelling layer differs.
-CLARABEL_SETTINGS = {"equilibrate_enable": False, "tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8,
+CLARABEL_SETTINGS = {"equilibrate_enable": False, "iterative_refinement_enable": False,
+                     "tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8,
                      "tol_feas": 1e-8}
 
 

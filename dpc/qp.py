@@ -129,8 +129,10 @@ class AgentQP:
         settings.presolve_enable = False  # required for data updates
         settings.tol_gap_abs = settings.tol_gap_rel = tol
         settings.tol_feas = tol
-        # the data are well scaled (mm, mm/s, mN); equilibration only costs time
+        # the data are well scaled (mm, mm/s, mN): equilibration and iterative
+        # refinement only cost time (every QP is cross-checked with DAQP in the tests)
         settings.equilibrate_enable = False
+        settings.iterative_refinement_enable = False
         cones = [clarabel.ZeroConeT(self.n_eq), clarabel.NonnegativeConeT(self.n_ineq)]
         self._solver = clarabel.DefaultSolver(sparse.triu(2 * H, format="csc"), np.zeros(nz),
                                               self.A_all, np.zeros(self.n_constraints), cones,
