@@ -249,6 +249,7 @@ class DPCAgent(Controller):
             u_hat=sol.u_plan[0].tolist(),
             x_ref=self.x_ref[0].tolist(),
             x_plan=sol.x_plan[:, [0, 2]].tolist(),
+            x_ref_plan=self.x_ref[:, [0, 2]].tolist(),
         )
         # the reference trajectories move one step (4.4)
         x_new = sol.x_plan[N]

@@ -19,6 +19,8 @@ calE_i = {Xi_i d : |d|_inf <= l_i} (boxes of shape Xi_i), with l from M^P
 
 from __future__ import annotations
 
+import functools
+
 import math
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -221,6 +223,14 @@ def _mu(F_ii: np.ndarray, Xi_i: np.ndarray, coupling: sets.ConvexSet) -> float:
     support functions: sum_k max_r h_{coupling}((F^k)^T f_r), f_r = +-e/Xi_i."""
     normals = sets.box_directions(F_ii.shape[0]) / np.concatenate([Xi_i, Xi_i])[:, None]
     return float(sum(np.max(term) for term in _series_terms(F_ii, normals, coupling)))
+
+
+@functools.lru_cache(maxsize=16)
+def cached_design(settings: DesignSettings) -> Design:
+    """:func:`design` of the default case study, computed once per process for
+    each settings value (runs of a sweep share it; a design is never modified
+    after it is built)."""
+    return design(settings=settings)
 
 
 def design(case: CaseStudy | None = None, settings: DesignSettings | None = None) -> Design:

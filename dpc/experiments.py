@@ -80,7 +80,7 @@ class CartsSetup(Setup):
     Params = CartsParams
 
     def design(self, params: CartsParams) -> dsg.Design:
-        return dsg.design(settings=params.design.settings())
+        return dsg.cached_design(params.design.settings())
 
     def build(self, sim: Any, params: BaseModel, networks: dict[str, Any]) -> Any:
         from .setups import carts_dpc
@@ -101,7 +101,14 @@ class CartsSetup(Setup):
 
 
 class CartsRun:
-    """A built carts experiment: metrics and figures from the trace."""
+    """A built carts experiment: metrics and figures from the trace.
+
+    The true state is traced per robot (``/robot<i>/state``: x = [p_x, v_x,
+    p_y, v_y] deviations in mm and mm/s, u = forces in mN), and the log's
+    topics are named after what they carry: ``/robot<i>/meas`` (positions
+    received, with sample, send and arrival times), ``/ctrl<i>/plan``,
+    ``/ctrl<i>/qp``.
+    """
 
     def __init__(self, sim: Any, loop: Any, design: dsg.Design,
                  settling_band_mm: float | None = None, goals: Any = None) -> None:
@@ -110,30 +117,71 @@ class CartsRun:
         self.sim, self.loop, self.design = sim, loop, design
         self.settling_band_mm = settling_band_mm
         self.goals = goals
-        record_states(loop.plant, design.case.tau_s)
+        self.robots = [f"robot{i + 1}" for i in range(len(design.agents))]
+        record_states(loop.plant, design.case.tau_s, parts={
+            name: (range(4 * i, 4 * i + 4), range(2 * i, 2 * i + 2))
+            for i, name in enumerate(self.robots)})
+
+    def topic_aliases(self) -> dict[str, str]:
+        """Log topics by meaning: sensors under the robot, controllers as ``ctrl<i>``."""
+        out = {}
+        for i, robot in enumerate(self.robots):
+            node = f"agent{i + 1}"
+            out.update({f"{node}/controller": f"ctrl{i + 1}", f"{node}/sensor": robot,
+                        f"{node}/telemetry": f"{robot}/telemetry",
+                        f"{node}/actuator": f"{robot}/actuator"})
+        return out
 
     def attachments(self) -> dict[str, bytes]:
-        """The design report, and the arena view for ``netsim replay``."""
+        """The design report, and the arena view for ``netsim replay`` and ``--live``."""
         import json
 
+        return {"design_report.txt": dsg.report(self.design).encode(),
+                "rerun_arena.json": json.dumps(self.arena()).encode()}
+
+    def arena(self) -> dict[str, Any]:
+        """Bodies, the spring, each agent's tube Z around its nominal state, plans,
+        goals and limits (see :class:`netsim.rerun_view.RerunConverter`)."""
         from .carts import SpringGraph
 
         graph = SpringGraph.chain(self.design.case)
         eq = graph.chain_equilibrium()
-        arena = {"topic": f"/{self.loop.plant.name}/state", "field": "x", "half_size": 1000.0,
-                 "bodies": [{"name": f"cart{i + 1}", "x": 4 * i, "y": 4 * i + 2,
-                             "offset": eq[i].tolist()} for i in range(graph.n_carts)],
-                 "links": [[s.i, s.j] for s in graph.springs]}
-        return {"design_report.txt": dsg.report(self.design).encode(),
-                "rerun_arena.json": json.dumps(arena).encode()}
+        st = self.design.settings
+        spec: dict[str, Any] = {
+            "half_size": float(st.x_max[0]),
+            "bodies": [{"name": robot, "topic": f"/{robot}/state", "field": "x", "x": 0,
+                        "y": 2, "offset": eq[i].tolist()} for i, robot in enumerate(self.robots)],
+            "links": [[s.i, s.j] for s in graph.springs], "tubes": [], "plans": [],
+            "goals": [], "limits": {"position_mm": float(st.x_max[0]),
+                                    "velocity_mm_s": float(st.x_max[1]),
+                                    "force_mN": float(st.u_max[0])}}
+        for i, a in enumerate(self.design.agents):
+            ctrl = f"/ctrl{i + 1}/plan"
+            if a.Z is not None:
+                spec["tubes"].append({"name": f"tube{i + 1}", "topic": ctrl, "field": "x_hat",
+                                      "x": 0, "y": 2, "offset": eq[i].tolist(),
+                                      "polygon": a.Z.projection_polygon(0, 2).tolist()})
+            spec["plans"].append({"name": f"plan{i + 1}", "topic": ctrl, "field": "x_plan",
+                                  "offset": eq[i].tolist()})
+            if self.goals is not None:
+                spec["goals"].append({"name": f"goal{i + 1}",
+                                      "times_s": list(self.goals.times_s),
+                                      "positions": [(eq[i] + p[i]).tolist()
+                                                    for p in self.goals.positions]})
+        return spec
 
     def series(self) -> tuple[Any, Any, Any]:
+        """(t, x, u) of the whole plant, stacked from the robots' records."""
         import numpy as np
 
-        recs = [r for r in self.sim.trace.of_kind("state") if r.source == self.loop.plant.name]
-        t = np.array([r.time_s for r in recs])
-        x = np.array([r.data["x"] for r in recs])
-        u = np.array([r.data["u"] for r in recs])
+        per = {name: [] for name in self.robots}
+        for r in self.sim.trace.of_kind("state"):
+            if r.source in per:
+                per[r.source].append(r)
+        first = per[self.robots[0]]
+        t = np.array([r.time_s for r in first])
+        x = np.hstack([np.array([r.data["x"] for r in per[n]]) for n in self.robots])
+        u = np.hstack([np.array([r.data["u"] for r in per[n]]) for n in self.robots])
         return t, x, u
 
     def metrics(self) -> dict[str, Any]:
@@ -147,8 +195,102 @@ class CartsRun:
         from .figures import thesis_figures
 
         t, x, u = self.series()
-        eq = self.loop.plant.equilibrium if hasattr(self.loop.plant, "equilibrium") else None
-        return thesis_figures(folder, t, x, u, self.design, eq)
+        return thesis_figures(folder, t, x, u, self.design, self.equilibrium())
+
+    def equilibrium(self) -> Any:
+        """Absolute equilibrium [x, vx, y, vy] per agent (mm): figures draw
+        deviations around it; None draws deviations from 0."""
+        return None
+
+
+class ReplicaParams(Strict):
+    """Chapter 7's experiments on the E-PUCK replica (firmware loop, wheel
+    saturation, UWB noise and delay, Bluetooth, telemetry)."""
+
+    controller: Literal["dpc", "robust_dpc"] = "robust_dpc"
+    p0_deviation: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (120.0, -120.0))
+    """Initial P positions of the robots, deviations from the equilibria (mm)."""
+    theta0: tuple[float, float] = (1.5707963267948966, 0.0)
+    """Initial headings (rad); 7.1 faces the robots at pi/2 and 0, 7.2 both at 0."""
+    uwb_network: str | None = None
+    """The tags' network (a name in ``networks``); default the Gaussian 206.2 / 41.4 ms."""
+    bluetooth: bool = True
+    process_noise: bool = True
+    control_offset_s: float = Field(0.03, ge=0)
+    predictor: Literal["trapezoid", "euler"] = "trapezoid"
+    record_period_s: float = Field(0.1, gt=0)
+    settling_band_mm: float | None = Field(None, gt=0)
+    design: DesignModel = Field(default_factory=lambda: DesignModel(
+        robust=True, kaux_decay=0.95, cal_e_shape=(100, 40, 100, 40), v_bound=(0.5, 0.5)))
+    """Default: the robust design of docs/robust-design.md."""
+
+
+@setup_registry.register("dpc_replica")
+class ReplicaSetup(CartsSetup):
+    """Robust networked DPC (or chapter 4's DPC) on the E-PUCK replica (thesis 7.1, 7.2)."""
+
+    Params = ReplicaParams
+
+    def build(self, sim: Any, params: BaseModel, networks: dict[str, Any]) -> Any:
+        from .setups import replica_dpc
+
+        p: ReplicaParams = params  # type: ignore[assignment]
+        d = self.design(p)
+        d.require_feasible()
+        loop = replica_dpc(sim, d, p.p0_deviation, p.theta0,
+                           robust=p.controller == "robust_dpc", bluetooth=p.bluetooth,
+                           process_noise=p.process_noise, control_offset_s=p.control_offset_s,
+                           rule=p.predictor,
+                           uwb=networks.get(p.uwb_network) if p.uwb_network else None)
+        return ReplicaRun(sim, loop, d, p.settling_band_mm, record_period_s=p.record_period_s)
+
+
+class ReplicaRun(CartsRun):
+    """A built replica experiment. ``/robot<i>/state`` holds P's deviation and
+    true velocity (x = [p_x, v_x, p_y, v_y], mm and mm/s, the velocity from the
+    wheel speeds, so with saturation), the commanded velocity (v_cmd), the
+    force (u, mN) and the heading (theta_rad)."""
+
+    def __init__(self, sim: Any, loop: Any, design: dsg.Design,
+                 settling_band_mm: float | None = None, record_period_s: float = 0.1) -> None:
+        import numpy as np
+
+        from netsim import Phase
+
+        from .epuck import STATE_PER_ROBOT, TH
+
+        self.sim, self.loop, self.design = sim, loop, design
+        self.settling_band_mm = settling_band_mm
+        self.goals = None
+        robots = loop.lab.robots
+        self.robots = [f"robot{i + 1}" for i in range(len(design.agents))]
+        eq = np.asarray(loop.lab.equilibrium, float)
+
+        def sample(k: int) -> None:
+            state = robots.state
+            p = robots.p_positions(state) - eq
+            v = robots.p_velocity(state)
+            v_cmd = robots.commanded_velocity()
+            theta = state.reshape(len(self.robots), STATE_PER_ROBOT)[:, TH]
+            u = robots.u
+            for i, name in enumerate(self.robots):
+                sim.record("state", name, x=[p[i, 0], v[i, 0], p[i, 1], v[i, 1]],
+                           u=u[2 * i:2 * i + 2].tolist(), v_cmd=v_cmd[i].tolist(),
+                           theta_rad=float(theta[i]))
+
+        sim.every(record_period_s, Phase.MONITOR, sample)
+
+    def topic_aliases(self) -> dict[str, str]:
+        """The tags' samples and arrivals on ``/robot<i>/sample`` and ``/robot<i>/meas``."""
+        return {f"{robot}/uwb": robot for robot in self.robots}
+
+    def equilibrium(self) -> Any:
+        import numpy as np
+
+        eq = np.zeros(4 * len(self.robots))
+        e = np.asarray(self.loop.lab.equilibrium, float)
+        eq[0::4], eq[2::4] = e[:, 0], e[:, 1]
+        return eq
 
 
 def run_metrics(sim: Any, series: tuple, agents: list, design: dsg.Design,

@@ -52,6 +52,7 @@ def build_lab(
     heading: str = "firmware",
     receivers: Sequence[str] | None = None,
     telemetry: bool = False,
+    uwb: Network | None = None,
 ) -> Lab:
     """Build the replica laboratory.
 
@@ -76,6 +77,9 @@ def build_lab(
         Each robot also reports its commanded (virtual) velocity of P at the
         UWB rate to the receiver's mailbox ``"vel"``, over Bluetooth when
         ``bluetooth`` is on: the velocities the controllers know (5.1).
+    uwb : Network, optional
+        The tags' network (an experiment file's); by default the Gaussian
+        delay of 3.1.1 (206.2 / 41.4 ms).
     """
     case = case or CaseStudy()
     n = case.n_agents
@@ -94,7 +98,7 @@ def build_lab(
         else None
     )
     host = Node(sim, "host")
-    net = uwb_network(sim)
+    net = uwb if uwb is not None else uwb_network(sim)
     bt = (
         GaussianDelayNetwork(sim, "bluetooth", BLUETOOTH_DELAY_MEAN_S, BLUETOOTH_DELAY_STD_S)
         if bluetooth

@@ -47,6 +47,24 @@ class ConvexSet(ABC):
         eye = np.eye(self.dim)
         return np.vstack([-np.asarray(self.support(-eye)), np.asarray(self.support(eye))])
 
+    def projection_polygon(self, i: int, j: int, n_directions: int = 64) -> np.ndarray:
+        """Outer polygon of the projection on axes (i, j): the intersection of
+        the supporting half-planes in ``n_directions`` evenly spaced directions,
+        as its vertices (n_directions, 2), counter-clockwise. Exact for a
+        polytope whose facet normals are among the directions; otherwise
+        within a factor 1/cos(pi/n_directions) of the projection."""
+        theta = 2 * np.pi * np.arange(n_directions) / n_directions
+        d2 = np.column_stack([np.cos(theta), np.sin(theta)])
+        d = np.zeros((n_directions, self.dim))
+        d[:, i], d[:, j] = d2[:, 0], d2[:, 1]
+        h = np.asarray(self.support(d), float)
+        # vertex k: the corner of half-planes k and k+1
+        nxt = np.roll(np.arange(n_directions), -1)
+        out = np.empty((n_directions, 2))
+        for k, m in enumerate(nxt):
+            out[k] = np.linalg.solve(np.vstack([d2[k], d2[m]]), [h[k], h[m]])
+        return out
+
     def is_subset_of(self, poly: "HPolytope", tol: float = 1e-9) -> bool:
         """Exact test S subset of {A x <= b} by support functions."""
         return bool(np.all(np.asarray(self.support(poly.A)) <= poly.b + tol))

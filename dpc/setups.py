@@ -140,7 +140,8 @@ class ReplicaLoop:
 def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: Any = None, *,
                 robust: bool = True, bluetooth: bool = True, process_noise: bool = True,
                 control_offset_s: float = 0.03, rule: str = "trapezoid",
-                init: InitialReferences | None = None, case: Any = None) -> ReplicaLoop:
+                init: InitialReferences | None = None, case: Any = None,
+                uwb: ns.Network | None = None) -> ReplicaLoop:
     """DPC on the E-PUCK replica laboratory (chapter 7): UWB positions with
     noise and the Gaussian delay, velocities by telemetry, forces over
     Bluetooth, one controller node per agent.
@@ -164,7 +165,7 @@ def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: A
         node.mailbox("vel", capacity=64)
         node.mailbox("meas", capacity=64)
     lab = build_lab(sim, case, p0_deviation, theta0, bluetooth=bluetooth,
-                    process_noise=process_noise, receivers=names, telemetry=True)
+                    process_noise=process_noise, receivers=names, telemetry=True, uwb=uwb)
     x0 = np.zeros(4 * M)
     dev = np.asarray(p0_deviation, float).reshape(M, 2)
     x0[0::4], x0[2::4] = dev[:, 0], dev[:, 1]

@@ -23,6 +23,13 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("--seed", type=int, default=None)
     ru.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
     ru.add_argument("--quiet", action="store_true", help="no progress bar")
+    ru.add_argument("--live", action="store_true",
+                    help="stream to a Rerun viewer while running (spawned unless --connect)")
+    ru.add_argument("--connect", default=None, metavar="URL",
+                    help="stream live to this viewer or proxy, e.g. "
+                         "rerun+http://127.0.0.1:9876/proxy (implies --live)")
+    ru.add_argument("--live-rrd", default=None, metavar="FILE",
+                    help="save the live stream to this .rrd (implies --live)")
     rp = sub.add_parser("replay", help="convert an MCAP log to Rerun; open it or write an .rrd")
     rp.add_argument("log")
     rp.add_argument("--rrd", default=None, help="only write this .rrd file")
@@ -42,7 +49,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         try:
             overrides = dict(parse_override(s) for s in args.set)
             metrics = run_experiment(args.file, args.out, args.seed, overrides,
-                                     progress=not args.quiet)
+                                     progress=not args.quiet, live=args.live,
+                                     live_url=args.connect, live_rrd=args.live_rrd)
         except ExperimentError as exc:
             print(str(exc), file=sys.stderr)
             return 1
@@ -54,7 +62,7 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{run['log_messages']} log messages -> {args.out}")
         return 130 if run["interrupted"] else 0
     if args.command == "replay":
-        from .rerun_replay import mcap_to_rrd
+        from .rerun_view import mcap_to_rrd
 
         rows = mcap_to_rrd(args.log, args.rrd, spawn=args.rrd is None)
         print(f"{args.log}: {len(rows)} series, {sum(rows.values())} rows"

@@ -8,6 +8,7 @@ from __future__ import annotations
 from collections import deque
 from typing import TYPE_CHECKING, Any
 
+from .blocks import Measurement
 from .packets import Packet
 
 if TYPE_CHECKING:
@@ -28,6 +29,9 @@ class Mailbox:
     drop_stale : bool
         Reject a :class:`Packet` sent earlier than one already accepted from
         the same source node (out-of-order arrivals are recorded as ``stale``).
+
+    Every accepted :class:`~netsim.blocks.Measurement` is traced as ``meas``
+    under its sensor's name, with its sample, send and arrival times.
     """
 
     def __init__(self, sim: "Simulation", source: str, capacity: int = 1,
@@ -68,6 +72,15 @@ class Mailbox:
         items.append(item)
         self.latest = item
         self.accepted += 1
+        payload = item.payload if isinstance(item, Packet) else item
+        if isinstance(payload, Measurement):
+            # one record per received measurement, on the sensor's topic, with the
+            # three instants a delay study needs: sampled, sent, arrived
+            sent = item.send_time_s if isinstance(item, Packet) else payload.sample_time_s
+            now = self.sim.env._now
+            self.sim.record("meas", payload.sensor, index=payload.index, y=payload.value,
+                            sample_s=payload.sample_time_s, sent_s=sent, arrival_s=now,
+                            age_s=now - payload.sample_time_s, receiver=self.source)
         for task in self._subscribers:
             task.release(item)
         return True

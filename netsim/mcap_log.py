@@ -35,6 +35,20 @@ def default_topic(record: TraceRecord) -> str:
     return f"/{record.source}/{record.kind}"
 
 
+def aliased_topics(aliases: dict[str, str]) -> Callable[[TraceRecord], str]:
+    """:func:`default_topic` with some sources renamed: a setup can name its
+    topics after what they mean (``{"agent1/controller": "ctrl1"}`` puts the
+    plans on ``/ctrl1/plan``) without renaming components, whose names key the
+    random streams."""
+    def topic(record: TraceRecord) -> str:
+        alias = aliases.get(record.source)
+        if alias is None or record.kind in TASK_KINDS:   # /tasks/<node>/<task> stays
+            return default_topic(record)
+        return default_topic(record._replace(source=alias))
+
+    return topic
+
+
 def _json_default(value: Any) -> Any:
     if isinstance(value, np.ndarray):
         return value.tolist()

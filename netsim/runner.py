@@ -15,7 +15,7 @@ import yaml
 
 from .experiment import load_yaml, set_path, validate
 from .kernel import Phase, Simulation
-from .mcap_log import McapLogger
+from .mcap_log import McapLogger, aliased_topics, default_topic
 from .networks import make_network
 
 PACKAGES = ("netsim", "numpy", "scipy", "simpy", "clarabel", "mcap", "pydantic")
@@ -47,9 +47,15 @@ def git_revision() -> str:
 
 def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = None,
                    overrides: dict[tuple, Any] | None = None,
-                   progress: bool = True) -> dict[str, Any]:
+                   progress: bool = True, live: bool = False, live_url: str | None = None,
+                   live_rrd: str | Path | None = None) -> dict[str, Any]:
     """Run an experiment file; writes ``run.mcap``, ``metrics.json`` and
-    ``figures/*.png`` into ``out_dir`` and returns the metrics."""
+    ``figures/*.png`` into ``out_dir`` and returns the metrics.
+
+    With ``live`` the run is also streamed to a Rerun viewer: spawned, or the
+    one at ``live_url``; ``live_rrd`` also saves the stream (or alone is a
+    live stream to a file, for tests and headless machines).
+    """
     overrides = dict(overrides or {})
     if seed is not None:
         overrides[("seed",)] = seed
@@ -63,15 +69,24 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
     built = plugin.build(sim, params, networks)     # SetupError: nothing written yet
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    aliases = getattr(built, "topic_aliases", dict)()
+    topic_for = aliased_topics(aliases) if aliases else default_topic
+    attached = getattr(built, "attachments", dict)()
     log = None
     if exp.outputs.mcap:
         meta = {"experiment": exp.name, "seed": str(exp.seed), "git_revision": git_revision(),
                 **{f"version.{k}": v for k, v in versions().items()}}
         attachments = {"experiment.yaml": yaml.safe_dump(data, sort_keys=False).encode()}
-        for name, blob in getattr(built, "attachments", lambda: {})().items():
-            attachments[name] = blob
+        attachments.update(attached)
         log = McapLogger(sim, out / "run.mcap", metadata=meta, attachments=attachments,
-                         flush_period_s=exp.outputs.flush_period_s)
+                         flush_period_s=exp.outputs.flush_period_s, topic_for=topic_for)
+    view = None
+    if live or live_url or live_rrd:
+        from .rerun_view import ARENA_ATTACHMENT, LiveView
+
+        arena = attached.get(ARENA_ATTACHMENT)
+        view = LiveView(sim, topic_for, json.loads(arena) if arena else None, url=live_url,
+                        rrd=live_rrd)
     setup_wall = time.perf_counter() - t_setup
     wall0 = time.perf_counter()
     if progress:
@@ -85,12 +100,16 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
         run_wall = time.perf_counter() - wall0
         if log is not None:
             log.close()
+        if view is not None:
+            view.close()
     if progress:
         print(file=sys.stderr)
     metrics = built.metrics()
     metrics["run"] = {"experiment": exp.name, "seed": exp.seed, "simulated_s": sim.now,
                       "wall_s": run_wall, "setup_wall_s": setup_wall,
                       "logging_wall_s": log.wall_s if log is not None else 0.0,
+                      "live_wall_s": view.wall_s if view is not None else 0.0,
+                      "live_rows": sum(view.converter.rows.values()) if view is not None else 0,
                       "interrupted": interrupted,
                       "log_messages": log.messages if log is not None else 0}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))

@@ -18,8 +18,8 @@ class TraceRecord(NamedTuple):
     kind : str
         What happened: ``release``, ``start``, ``preempt``, ``resume``,
         ``finish``, ``deadline_miss``, ``overrun``, ``sent``, ``tx_start``,
-        ``delivered``, ``dropped``, ``stale``, ``sample``, ``actuate``,
-        ``disturbance``.
+        ``delivered``, ``dropped``, ``stale``, ``sample``, ``meas`` (a
+        measurement received), ``actuate``, ``disturbance``.
     source : str
         The component it happened in (``node/task``, a network name, a plant).
     data : dict

@@ -1,4 +1,5 @@
 """netsim replay: MCAP to Rerun, series with as many rows as messages."""
+import json
 import os
 import subprocess
 from collections import Counter
@@ -24,31 +25,87 @@ def test_replay_writes_an_rrd_that_verifies(run_dir, capsys):
     rrd = run_dir / "run.rrd"
     assert main(["replay", str(run_dir / "run.mcap"), "--rrd", str(rrd)]) == 0
     assert "series" in capsys.readouterr().out
+    _verify(rrd)
+
+
+def test_series_rows_equal_mcap_messages(run_dir):
+    from netsim.rerun_view import series_of
+
+    series, events = series_of(run_dir / "run.mcap")
+    counts = Counter(topic for topic, _, _ in read_log(run_dir / "run.mcap"))
+    assert len(series["/robot1/state/x"][0]) == counts["/robot1/state"] == 300
+    assert len(series["/robot2/meas/arrival_s"][0]) == counts["/robot2/meas"]
+    assert len(series["/net/uwb/packets/sent/seq"][0]) + \
+        len(series["/net/uwb/packets/delivered/seq"][0]) == counts["/net/uwb/packets"]
+    qp_rows = len(series["/ctrl2/qp/iterations"][0])
+    assert qp_rows == counts["/ctrl2/qp"]
+    assert any("fallback" in e[1] or "candidate" in e[1] for e in events)
+
+
+def test_the_arena_is_drawn_from_the_state(run_dir):
+    from netsim.rerun_view import mcap_to_rrd
+
+    rows = mcap_to_rrd(run_dir / "run.mcap", run_dir / "arena.rrd")
+    counts = Counter(topic for topic, _, _ in read_log(run_dir / "run.mcap"))
+    assert rows["/arena/robot1"] == rows["/arena/robot2"] == counts["/robot1/state"]
+    assert rows["/arena/link_robot1_robot2"] == counts["/robot1/state"]
+    # a tube and a planned path around every nominal state the controllers logged
+    assert rows["/arena/tube2"] == rows["/arena/plan2"] == counts["/ctrl2/plan"]
+    # QP solve times come from the wall-clock side file, one per QP
+    assert rows["/ctrl2/qp/solve_time_s"] == counts["/ctrl2/qp"]
+
+
+def test_live_stream_matches_the_log(tmp_path):
+    """``--live`` (here to a file sink: no viewer on a test machine) streams the
+    same rows as the replay of the run's log, and the stream verifies."""
+    from netsim.rerun_view import mcap_to_rrd
+
+    out = tmp_path / "live"
+    live = tmp_path / "live.rrd"
+    assert main(["run", str(ROOT / "experiments/thesis/6_5_robust_path_tracking.yaml"), "--out",
+                 str(out), "--quiet", "--set", "outputs.figures=false", "--set",
+                 "duration_s=20", "--live-rrd", str(live)]) == 0
+    _verify(live)
+    counts = Counter(topic for topic, _, _ in read_log(out / "run.mcap"))
+    replayed = mcap_to_rrd(out / "run.mcap", tmp_path / "replay.rrd")
+    assert replayed["/arena/goal1"] == 4        # the four waypoints of 6.5
+    assert replayed["/arena/tube1"] == counts["/ctrl1/plan"] == 98
+    # live skips only the routine task events (releases, completions)
+    live_rows = json.loads((out / "metrics.json").read_text())["run"]["live_rows"]
+    assert live_rows == sum(n for e, n in replayed.items() if not e.startswith("/tasks"))
+
+
+def test_live_stream_to_a_grpc_proxy(tmp_path):
+    """``--connect URL`` to a headless Rerun gRPC server (what a viewer connects to)."""
+    import socket
+    import time
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    server = subprocess.Popen(["rerun", "--serve-grpc", "--port", str(port)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        for _ in range(100):
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.1)
+        out = tmp_path / "grpc"
+        assert main(["run", str(ROOT / "experiments/thesis/6_1_nominal_dpc.yaml"), "--out",
+                     str(out), "--quiet", "--set", "outputs.figures=false", "--set",
+                     "duration_s=10", "--connect",
+                     f"rerun+http://127.0.0.1:{port}/proxy"]) == 0
+        assert server.poll() is None
+    finally:
+        server.terminate()
+        server.wait(timeout=30)
+
+
+def _verify(rrd):
     env = dict(os.environ)
     subprocess.run(["rerun", "analytics", "disable"], capture_output=True, env=env, timeout=60)
     out = subprocess.run(["rerun", "rrd", "verify", str(rrd)], capture_output=True, text=True,
                          env=env, timeout=120)
     assert out.returncode == 0, out.stderr
     assert "verified without error" in (out.stdout + out.stderr)
-
-
-def test_series_rows_equal_mcap_messages(run_dir):
-    from netsim.rerun_replay import series_of
-
-    series, events = series_of(run_dir / "run.mcap")
-    counts = Counter(topic for topic, _, _ in read_log(run_dir / "run.mcap"))
-    assert len(series["/carts/state/x"][0]) == counts["/carts/state"]
-    assert len(series["/net/uwb/packets/sent/seq"][0]) + \
-        len(series["/net/uwb/packets/delivered/seq"][0]) == counts["/net/uwb/packets"]
-    qp_rows = len(series["/agent2/controller/qp/iterations"][0])
-    assert qp_rows == counts["/agent2/controller/qp"]
-    assert any("fallback" in e[2] or "candidate" in e[2] for e in events)
-
-
-def test_the_arena_is_drawn_from_the_state(run_dir):
-    from netsim.rerun_replay import mcap_to_rrd
-
-    rows = mcap_to_rrd(run_dir / "run.mcap", run_dir / "arena.rrd")
-    counts = Counter(topic for topic, _, _ in read_log(run_dir / "run.mcap"))
-    assert rows["/arena/cart1"] == rows["/arena/cart2"] == counts["/carts/state"]
-    assert rows["/arena/link_cart1_cart2"] == counts["/carts/state"]

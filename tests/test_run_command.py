@@ -22,7 +22,13 @@ def test_run_writes_log_metrics_and_figures(tmp_path):
     msgs = list(read_log(out / "run.mcap"))
     assert len(msgs) == metrics["run"]["log_messages"] > 1000
     topics = {m[0] for m in msgs}
-    assert {"/carts/state", "/agent1/controller/qp", "/agent2/controller/plan"} <= topics
+    assert {"/robot1/state", "/robot2/state", "/robot1/meas", "/robot2/meas", "/ctrl1/qp",
+            "/ctrl2/plan", "/net/peers/packets", "/tasks/agent1/controller"} <= topics
+    meas = [m[2] for m in msgs if m[0] == "/robot2/meas"]
+    assert len(meas) == metrics["run"]["simulated_s"] / 0.2    # no delay: one per period
+    assert all(m["sample_s"] == m["sent_s"] == m["arrival_s"] for m in meas)
+    plan = next(m[2] for m in msgs if m[0] == "/ctrl2/plan")
+    assert {"x_hat", "x_ref", "x_plan", "x_ref_plan", "u_hat"} <= set(plan)
     side = (out / "run.wallclock.jsonl").read_text().splitlines()
     assert len(side) == sum(1 for m in msgs if m[2]["kind"] == "qp")   # solve times, aside
     meta = read_metadata(out / "run.mcap")
@@ -41,6 +47,13 @@ def test_6_1_settles_without_overshoot_and_6_2_overshoots_and_settles_later(tmp_
         assert axes62["x"]["overshoot_mm"] > 1.0
         assert m62["settling_time_s"] > m61["settling_time_s"]
         assert m62["packets"]["uwb"]["delay_mean_ms"] > 150
+    # with the delay, a measurement arrives (arrival - sent) after it is sent,
+    # and its topic carries all three instants
+    out, _ = run(tmp_path / "log", "6_2_dpc_with_delay.yaml", "--seed", "1")
+    meas = [m[2] for m in read_log(out / "run.mcap") if m[0] == "/robot1/meas"]
+    delays = [m["arrival_s"] - m["sent_s"] for m in meas]
+    assert all(m["sent_s"] == m["sample_s"] for m in meas)
+    assert 0.18 < sum(delays) / len(delays) < 0.23 and min(delays) > 0
 
 
 def test_same_seed_same_log_bytes(tmp_path):

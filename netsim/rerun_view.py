@@ -1,0 +1,363 @@
+"""Rerun views of a run: our own conversion of log messages to Rerun columns
+(Rerun does not plot JSON MCAP channels), used for replaying an MCAP log and
+for streaming a running simulation live.
+
+Every numeric field of every topic becomes a scalar series on the
+simulated-time timeline (a duration, not wall clock), sent column-wise with
+``send_columns``; events (deadline misses, overruns, dropped and stale
+packets, failed QPs) become a text log; a setup's arena description (an
+attachment of the log) adds the 2-D view: bodies, links (springs),
+trajectories, the tube around each nominal state, planned paths, goals and
+limits.
+"""
+from __future__ import annotations
+
+import json
+import time
+from collections import Counter, defaultdict
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import numpy as np
+
+from .kernel import Phase, Simulation
+from .mcap_log import read_attachments, read_log
+from .trace import TraceRecord, to_ns
+
+#: Attachment describing the 2-D arena view (see :class:`RerunConverter`).
+ARENA_ATTACHMENT = "rerun_arena.json"
+
+TIMELINE = "sim_time"
+EVENT_KINDS = {"deadline_miss", "overrun", "dropped", "stale", "overflow"}
+ROUTINE_TASK_KINDS = {"release", "start", "finish", "preempt", "resume"}
+
+
+def _numeric_fields(payload: dict[str, Any]) -> dict[str, list[float]]:
+    """Flatten the numeric fields of a message: scalars, and vectors by index."""
+    out: dict[str, list[float]] = {}
+    for key, value in payload.items():
+        if key in ("t_s", "kind") or isinstance(value, bool):
+            continue
+        if isinstance(value, (int, float)):
+            out[key] = [float(value)]
+        elif isinstance(value, np.ndarray):
+            if value.ndim == 1 and value.size and value.dtype.kind in "fiu":
+                out[key] = value.astype(float).tolist()
+        elif isinstance(value, list) and value and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+            out[key] = [float(v) for v in value]
+    return out
+
+
+def _entity(topic: str, kind: str, field: str) -> str:
+    return f"{topic}/{kind}/{field}" if kind and not topic.endswith(kind) else f"{topic}/{field}"
+
+
+class RerunConverter:
+    """Log messages in, Rerun columns out.
+
+    :meth:`add` takes messages (topic, log time in ns, payload) in time order;
+    :meth:`send` sends what was added since the last call, so the same
+    converter serves a replay (one send at the end) and a live view (a send
+    every so often).
+
+    Parameters
+    ----------
+    arena : dict, optional
+        The 2-D view, as a setup attaches it: ``half_size`` (mm);
+        ``bodies`` [{name, topic, field, x, y, offset}]: a body's position is
+        ``payload[field][x], payload[field][y]`` plus ``offset``; ``links``
+        [[i, j]] between bodies; ``tubes`` [{name, topic, field, x, y, offset,
+        polygon}]: the polygon (the tube's cross-section) drawn around the
+        nominal state; ``plans`` [{name, topic, field, offset}]: a list of
+        planned positions; ``goals`` [{name, times_s, positions}]: absolute
+        goal positions from each time on; ``limits`` {name: value}: constant
+        ±limit series under ``/limits``.
+    """
+
+    def __init__(self, arena: dict[str, Any] | None = None) -> None:
+        self.arena = arena
+        self.rows: Counter[str] = Counter()
+        self._series: dict[str, tuple[list[int], list[list[float]]]] = defaultdict(
+            lambda: ([], []))
+        self._width: dict[str, int] = {}
+        self._events: list[tuple[int, str]] = []
+        self._by_topic: dict[str, list[tuple[str, dict[str, Any]]]] = defaultdict(list)
+        self._items: dict[str, tuple[list[int], list[Any]]] = defaultdict(lambda: ([], []))
+        self._bodies_at: dict[int, dict[str, np.ndarray]] = {}
+        self._first_ns: int | None = None
+        self._last_ns = 0
+        self._static_sent = False
+        self._paths: dict[str, list[np.ndarray]] = {}
+        if arena:
+            for role in ("bodies", "tubes", "plans"):
+                for spec in arena.get(role, []):
+                    self._by_topic[spec["topic"]].append((role, spec))
+
+    # -- input -------------------------------------------------------------------
+    def add(self, topic: str, t_ns: int, payload: dict[str, Any]) -> None:
+        """One message."""
+        if self._first_ns is None:
+            self._first_ns = t_ns
+        self._last_ns = max(self._last_ns, t_ns)
+        kind = payload.get("kind", "")
+        if kind in EVENT_KINDS or (kind == "qp" and payload.get("fallback")):
+            self._events.append((t_ns, f"{topic}: {kind}: " + ", ".join(
+                f"{k}={v}" for k, v in payload.items() if k not in ("t_s", "kind"))))
+        for field, values in _numeric_fields(payload).items():
+            entity = _entity(topic, kind, field)
+            width = self._width.setdefault(entity, len(values))
+            if width != len(values):
+                continue
+            times, rows = self._series[entity]
+            times.append(t_ns)
+            rows.append(values)
+        for role, spec in self._by_topic.get(topic, ()):
+            value = payload.get(spec["field"])
+            if value is None:
+                continue
+            if role == "bodies":
+                p = np.array([value[spec["x"]], value[spec["y"]]], float) + spec["offset"]
+                self._bodies_at.setdefault(t_ns, {})[spec["name"]] = p
+                self._item(f"/arena/{spec['name']}", t_ns, p)
+            elif role == "tubes":
+                c = np.array([value[spec["x"]], value[spec["y"]]], float) + spec["offset"]
+                poly = np.asarray(spec["polygon"], float)
+                self._item(f"/arena/{spec['name']}", t_ns, np.vstack([poly, poly[:1]]) + c)
+            else:
+                self._item(f"/arena/{spec['name']}", t_ns,
+                           np.asarray(value, float).reshape(-1, 2) + spec["offset"])
+
+    def add_records(self, records: Iterable[tuple[str, int, dict[str, Any]]]) -> None:
+        for topic, t_ns, payload in records:
+            self.add(topic, t_ns, payload)
+
+    def _item(self, entity: str, t_ns: int, value: Any) -> None:
+        times, values = self._items[entity]
+        times.append(t_ns)
+        values.append(value)
+
+    # -- output ------------------------------------------------------------------
+    def send(self, rec: Any, final: bool = False) -> None:
+        """Send everything added since the last call to the recording ``rec``."""
+        import rerun as rr
+
+        def index(times: list[int]) -> list[Any]:
+            return [rr.TimeColumn(TIMELINE, duration=np.asarray(times, "timedelta64[ns]"))]
+
+        for entity, (times, rows) in self._series.items():
+            if times:
+                rec.send_columns(entity, indexes=index(times),
+                                 columns=rr.Scalars.columns(scalars=np.asarray(rows, float)))
+                self.rows[entity] += len(times)
+                times.clear()
+                rows.clear()
+        if self._events:
+            rec.send_columns("/events", indexes=index([e[0] for e in self._events]),
+                             columns=rr.TextLog.columns(text=[e[1] for e in self._events]))
+            self.rows["/events"] += len(self._events)
+            self._events.clear()
+        if self.arena:
+            self._send_arena(rec, index, final)
+
+    def _send_arena(self, rec: Any, index: Callable, final: bool) -> None:
+        import rerun as rr
+
+        spec = self.arena
+        bodies = {b["name"]: b for b in spec.get("bodies", [])}
+        links: dict[str, tuple[list[int], list[Any]]] = defaultdict(lambda: ([], []))
+        complete = sorted(t for t, at in self._bodies_at.items() if len(at) == len(bodies)
+                          or final)
+        names = list(bodies)
+        for t in complete:
+            at = self._bodies_at.pop(t)
+            for a, b in spec.get("links", []):
+                na, nb = names[a], names[b]
+                if na in at and nb in at:
+                    links[f"/arena/link_{na}_{nb}"][0].append(t)
+                    links[f"/arena/link_{na}_{nb}"][1].append(np.stack([at[na], at[nb]]))
+        for entity, (times, values) in list(self._items.items()) + list(links.items()):
+            if not times:
+                continue
+            name = entity.rsplit("/", 1)[1]
+            if name in bodies:
+                p = np.asarray(values)
+                rec.send_columns(entity, indexes=index(times), columns=rr.Points2D.columns(
+                    positions=p, radii=np.full(len(p), 20.0)))
+                # the trajectory so far, growing with every row
+                rec.send_columns(entity + "_path", indexes=index(times),
+                                 columns=rr.LineStrips2D.columns(strips=[
+                                     self._trail(entity, p_k) for p_k in p]))
+                self.rows[entity + "_path"] += len(times)
+            else:
+                rec.send_columns(entity, indexes=index(times),
+                                 columns=rr.LineStrips2D.columns(strips=list(values)))
+            self.rows[entity] += len(times)
+            times.clear()
+            values.clear()
+        if not self._static_sent:
+            h = float(spec.get("half_size", 1000.0))
+            rec.log("/arena/limits", rr.LineStrips2D(
+                [[[-h, -h], [h, -h], [h, h], [-h, h], [-h, -h]]]), static=True)
+            for goal in spec.get("goals", []):
+                t = [to_ns(s) for s in goal["times_s"]]
+                rec.send_columns(f"/arena/{goal['name']}", indexes=index(t),
+                                 columns=rr.Points2D.columns(
+                                     positions=np.asarray(goal["positions"], float),
+                                     radii=np.full(len(t), 12.0)))
+                self.rows[f"/arena/{goal['name']}"] += len(t)
+            self._static_sent = True
+        for name, value in spec.get("limits", {}).items():
+            t = [self._first_ns or 0, self._last_ns]
+            rec.send_columns(f"/limits/{name}", indexes=index(t), columns=rr.Scalars.columns(
+                scalars=np.array([[value, -value], [value, -value]], float)))
+
+    def _trail(self, entity: str, point: np.ndarray) -> np.ndarray:
+        """The path of a body up to ``point`` (thinned to at most 2000 points)."""
+        path = self._paths.setdefault(entity, [])
+        path.append(point)
+        if len(path) > 2000:
+            del path[1::2]
+        return np.asarray(path)
+
+    def blueprint(self) -> Any:
+        """The default layout: the arena (if any), a time-series view per
+        top-level entity (robots, controllers, networks), the event log."""
+        import rerun.blueprint as rrb
+
+        roots = sorted({"/" + e.split("/")[1] for e in self.rows if not e.startswith(
+            ("/arena", "/events"))})
+        plots = [rrb.TimeSeriesView(origin=r, name=r) for r in roots if r != "/tasks"]
+        right = rrb.Vertical(*plots[:6], rrb.TextLogView(origin="/events", name="events"))
+        if self.arena:
+            return rrb.Blueprint(rrb.Horizontal(
+                rrb.Spatial2DView(origin="/arena", name="arena"), right))
+        return rrb.Blueprint(right)
+
+
+def wall_clock_rows(path: str | Path) -> list[tuple[str, int, dict[str, Any]]]:
+    """The wall-clock fields of a log (QP solve times), from its side file."""
+    side = Path(path).with_suffix(".wallclock.jsonl")
+    if not side.exists():
+        return []
+    out = []
+    for line in side.read_text().splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:   # a torn last line of a killed run
+            break
+        topic, t_ns = row.pop("topic"), row.pop("t_ns")
+        out.append((topic, t_ns, row))
+    return out
+
+
+def series_of(path: str | Path) -> tuple[dict[str, tuple[list[int], list[list[float]]]],
+                                          list[tuple[int, str]]]:
+    """(series, events) of a log without sending anything: series keyed by
+    entity path ``topic/kind/field`` with log times (ns) and values."""
+    conv = RerunConverter()
+    conv.add_records(read_log(path))
+    return {k: (list(t), list(v)) for k, (t, v) in conv._series.items()}, list(conv._events)
+
+
+def mcap_to_rrd(path: str | Path, rrd: str | Path | None = None, spawn: bool = False,
+                application_id: str = "netsim") -> dict[str, int]:
+    """Convert an MCAP log; write ``rrd`` and/or spawn a viewer. Returns the
+    number of rows sent on each entity."""
+    import rerun as rr
+
+    arena = read_attachments(path).get(ARENA_ATTACHMENT)
+    conv = RerunConverter(json.loads(arena) if arena else None)
+    conv.add_records(read_log(path))
+    rec = rr.RecordingStream(application_id)
+    if rrd is not None:
+        rec.save(str(rrd))
+    if spawn:
+        rec.spawn()
+    conv.send(rec, final=True)
+    # wall-clock fields (QP solve times) live beside the log; they have their own entities
+    wall = RerunConverter()
+    wall.add_records(wall_clock_rows(path))
+    wall.send(rec)
+    conv.rows.update(wall.rows)
+    rec.send_blueprint(conv.blueprint())
+    rec.flush()
+    if rrd is not None:
+        rec.disconnect()
+    return dict(conv.rows)
+
+
+class LiveView:
+    """Stream a running simulation to a Rerun viewer.
+
+    Trace records are buffered as they happen and converted and sent at most
+    every ``period_wall_s`` of wall time (checked every ``check_period_s`` of
+    simulated time), so the viewer's cost stays a small share of the run.
+
+    Parameters
+    ----------
+    sim : Simulation
+    topic_for : callable(record) -> str
+        The log's topic naming, so live and replayed views have the same entities.
+    arena : dict, optional
+        The arena description (see :class:`RerunConverter`).
+    url : str, optional
+        A running viewer or proxy (``rerun+http://127.0.0.1:9876/proxy``);
+        None spawns a viewer.
+    rrd : path, optional
+        Also save the stream to this file.
+    """
+
+    def __init__(self, sim: Simulation, topic_for: Callable[[TraceRecord], str],
+                 arena: dict[str, Any] | None = None, url: str | None = None,
+                 rrd: str | Path | None = None, period_wall_s: float = 0.5,
+                 check_period_s: float = 0.1, application_id: str = "netsim") -> None:
+        import rerun as rr
+
+        self.rec = rr.RecordingStream(application_id)
+        sinks = []
+        if url is not None:
+            sinks.append(rr.GrpcSink(url))
+        if rrd is not None:
+            sinks.append(rr.FileSink(str(rrd)))
+        if sinks:
+            self.rec.set_sinks(*sinks)
+        else:
+            self.rec.spawn()
+        self.converter = RerunConverter(arena)
+        self.period_wall_s = period_wall_s
+        self.wall_s = 0.0        # wall time spent converting and sending
+        self._pending: list[TraceRecord] = []
+        self._topic_for = topic_for
+        self._last = time.perf_counter()
+        self._blueprint_sent = False
+        sim.trace.subscribe(self._pending.append)
+        sim.every(check_period_s, Phase.MONITOR, self._check, offset_s=check_period_s)
+
+    def _check(self, k: int) -> None:
+        if time.perf_counter() - self._last >= self.period_wall_s:
+            self.send()
+
+    def send(self, final: bool = False) -> None:
+        """Convert and send what is buffered."""
+        t0 = time.perf_counter()
+        records, self._pending[:] = list(self._pending), []
+        topic_for, conv = self._topic_for, self.converter
+        for r in records:
+            # task releases and completions are many and plot as job counters;
+            # live, only their events (misses, overruns) are worth the time
+            if r.kind in ROUTINE_TASK_KINDS:
+                continue
+            conv.add(topic_for(r), r.time_ns, {"kind": r.kind, **r.data})
+        conv.send(self.rec, final=final)
+        if not self._blueprint_sent and conv.rows:
+            self.rec.send_blueprint(conv.blueprint())
+            self._blueprint_sent = True
+        self._last = time.perf_counter()
+        self.wall_s += self._last - t0
+
+    def close(self) -> None:
+        """Send the rest and flush the stream."""
+        self.send(final=True)
+        self.rec.flush()
+        self.rec.disconnect()
