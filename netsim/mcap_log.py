@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterator
 
 import numpy as np
+import orjson
 from mcap.reader import NonSeekingReader
 from mcap.writer import CompressionType, Writer
 
@@ -21,6 +22,7 @@ from .kernel import Phase, Simulation
 from .trace import TraceRecord, to_ns
 
 TASK_KINDS = {"release", "start", "finish", "preempt", "resume", "deadline_miss", "overrun"}
+JOB_KINDS = {"release", "start", "finish", "preempt", "resume"}   # folded into ``job`` messages
 PACKET_KINDS = {"sent", "tx_start", "tx_end", "delivered", "dropped"}
 
 
@@ -83,12 +85,23 @@ class McapLogger:
         Fields measured on the wall clock (a QP's ``solve_time_s``): they differ
         from run to run, so they go to the side file ``<log>.wallclock.jsonl``
         and the MCAP itself stays byte-identical for the same seed.
+    task_events : "jobs" or "records"
+        ``"jobs"`` (default) logs one ``job`` message per finished job on
+        ``/tasks/<node>/<task>`` with its release, start and finish times,
+        response time and preemptions (a third of the messages of one per
+        event, the same timing); deadline misses and overruns stay events of
+        their own. ``"records"`` logs every task record as it is.
     """
 
     def __init__(self, sim: Simulation, path: str | Path, metadata: dict[str, str] | None = None,
                  attachments: dict[str, bytes] | None = None, flush_period_s: float = 1.0,
                  topic_for: Callable[[TraceRecord], str] = default_topic,
-                 wall_clock_fields: frozenset[str] = frozenset({"solve_time_s"})) -> None:
+                 wall_clock_fields: frozenset[str] = frozenset({"solve_time_s"}),
+                 task_events: str = "jobs") -> None:
+        if task_events not in ("jobs", "records"):
+            raise ValueError(f"task_events must be 'jobs' or 'records', got {task_events!r}")
+        self._jobs: dict[tuple[str, int], dict[str, Any]] | None = \
+            {} if task_events == "jobs" else None
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._stream = self.path.open("wb")
@@ -127,6 +140,9 @@ class McapLogger:
         self.wall_s += time.perf_counter() - t0
 
     def _log_record(self, record: TraceRecord) -> None:
+        if self._jobs is not None and record.kind in JOB_KINDS:
+            self._job_event(record)
+            return
         schema = ("netsim.TaskEvent" if record.kind in TASK_KINDS else
                   "netsim.PacketEvent" if record.kind in PACKET_KINDS else
                   f"netsim.{record.kind}")
@@ -142,12 +158,35 @@ class McapLogger:
         self.write(topic, record.time_s, {"t_s": record.time_s, "kind": record.kind, **data},
                    schema)
 
+    def _job_event(self, record: TraceRecord) -> None:
+        """Collect a job's release, start, preemptions and resumptions; log the
+        job when it finishes."""
+        key = (record.source, record.data["job"])
+        kind = record.kind
+        if kind == "release":
+            self._jobs[key] = {"release_s": record.time_s, "start_s": None,
+                               "preemptions": 0, "topic": self._topic_for(record)}
+            return
+        job = self._jobs.get(key)
+        if job is None:
+            return
+        if kind == "start":
+            job["start_s"] = record.time_s
+        elif kind == "preempt":
+            job["preemptions"] += 1
+        elif kind == "finish":
+            del self._jobs[key]
+            self.write(job.pop("topic"), record.time_s, {
+                "t_s": record.time_s, "kind": "job", "job": key[1], **job,
+                "finish_s": record.time_s, "response_s": record.data["response_s"]},
+                "netsim.Job")
+
     def write(self, topic: str, time_s: float, payload: dict[str, Any],
               schema: str = "netsim.Series") -> None:
         """Log one message on ``topic`` at simulated time ``time_s``."""
         if self.closed:
             return
-        data = json.dumps(payload, default=_json_default, separators=(",", ":")).encode()
+        data = orjson.dumps(payload, default=_json_default, option=orjson.OPT_SERIALIZE_NUMPY)
         t = to_ns(time_s)
         self._writer.add_message(self._channel(topic, schema), log_time=t, data=data,
                                  publish_time=t, sequence=self._seq)

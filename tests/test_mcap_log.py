@@ -9,10 +9,10 @@ from netsim.examples import servo_can
 from netsim.mcap_log import McapLogger, read_log, read_metadata
 
 
-def logged_run(path, seed, duration_s=0.5):
+def logged_run(path, seed, duration_s=0.5, task_events="records"):
     sim, _ = servo_can.build(seed=seed)
     log = McapLogger(sim, path, metadata={"seed": seed},
-                     attachments={"experiment.yaml": b"x: 1\n"})
+                     attachments={"experiment.yaml": b"x: 1\n"}, task_events=task_events)
     sim.run(duration_s)
     log.close()
     return sim
@@ -29,6 +29,29 @@ def test_log_reads_back_every_record(tmp_path):
     assert read_metadata(tmp_path / "run.mcap") == {"seed": "3"}
 
 
+def test_job_messages_hold_every_jobs_timing(tmp_path):
+    """The default: one ``job`` message per finished job, with the times of its
+    release, start and finish records and its preemptions."""
+    sim = logged_run(tmp_path / "run.mcap", seed=3, task_events="jobs")
+    jobs = [(t, p) for t, _, p in ((m[0], m[1], m[2]) for m in read_log(tmp_path / "run.mcap"))
+            if p["kind"] == "job"]
+    finished = {(r.source, r.data["job"]): r for r in sim.trace.of_kind("finish")}
+    assert len(jobs) == len(finished) > 300
+    for topic, p in jobs:
+        source = topic[len("/tasks/"):]
+        fin = finished[(source, p["job"])]
+        rel = next(r for r in sim.trace.of_kind("release")
+                   if r.source == source and r.data["job"] == p["job"])
+        assert (p["release_s"], p["finish_s"]) == (rel.time_s, fin.time_s)
+        assert p["response_s"] == fin.data["response_s"]
+        assert p["preemptions"] == sum(1 for r in sim.trace.of_kind("preempt")
+                                       if r.source == source and r.data["job"] == p["job"])
+    assert sum(p["preemptions"] for _, p in jobs) > 0     # the servo example preempts
+    others = sum(1 for r in sim.trace.records if r.kind not in
+                 ("release", "start", "finish", "preempt", "resume"))
+    assert sum(1 for _ in read_log(tmp_path / "run.mcap")) == len(jobs) + others
+
+
 def test_same_seed_gives_byte_identical_logs(tmp_path):
     logged_run(tmp_path / "a.mcap", seed=5)
     logged_run(tmp_path / "b.mcap", seed=5)
@@ -42,7 +65,7 @@ def test_a_killed_run_keeps_its_flushed_chunks(tmp_path):
     code = ("from netsim.examples import servo_can\n"
             "from netsim.mcap_log import McapLogger\n"
             "sim, _ = servo_can.build(seed=1)\n"
-            f"log = McapLogger(sim, r'{path}', flush_period_s=0.5)\n"
+            f"log = McapLogger(sim, r'{path}', flush_period_s=0.5, task_events='records')\n"
             "sim.run(10_000.0)\n")
     proc = subprocess.Popen([sys.executable, "-c", code])
     deadline = time.time() + 60

@@ -83,8 +83,10 @@ def test_live_stream_to_a_grpc_proxy(tmp_path):
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
+    # its own session: the ``rerun`` script starts the real binary as a child
     server = subprocess.Popen(["rerun", "--serve-grpc", "--port", str(port)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              start_new_session=True)
     try:
         for _ in range(100):
             with socket.socket() as s:
@@ -98,7 +100,7 @@ def test_live_stream_to_a_grpc_proxy(tmp_path):
                      f"rerun+http://127.0.0.1:{port}/proxy"]) == 0
         assert server.poll() is None
     finally:
-        server.terminate()
+        os.killpg(server.pid, 15)
         server.wait(timeout=30)
 
 
