@@ -111,3 +111,32 @@ def _verify(rrd):
                          env=env, timeout=120)
     assert out.returncode == 0, out.stderr
     assert "verified without error" in (out.stdout + out.stderr)
+
+
+def test_a_run_killed_with_sigkill_replays(tmp_path):
+    """``netsim run`` killed halfway: its log holds every message up to the last
+    flush (one per simulated second), and ``replay`` reads it."""
+    import signal
+    import sys
+    import time
+
+    out = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, "-m", "netsim.cli", "run",
+                             str(ROOT / "experiments/thesis/6_4_robust_dpc_replica.yaml"),
+                             "--out", str(out), "--quiet", "--set", "duration_s=3600"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    log = out / "run.mcap"
+    deadline = time.time() + 120
+    while time.time() < deadline and (not log.exists() or log.stat().st_size < 400_000):
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    msgs = list(read_log(log))
+    last_s = msgs[-1][1] / 1e9
+    assert last_s > 5.0
+    # whole simulated seconds: every state record up to the last flush is there
+    states = [t for topic, t, _ in msgs if topic == "/robot1/state"]
+    assert len(states) == round(max(states) / 1e8) + 1
+    rrd = tmp_path / "killed.rrd"
+    assert main(["replay", str(log), "--rrd", str(rrd)]) == 0
+    _verify(rrd)
