@@ -36,6 +36,32 @@ def build_parser() -> argparse.ArgumentParser:
     de = sub.add_parser("design", help="print the DPC design report of an experiment file")
     de.add_argument("file")
     de.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    sw = sub.add_parser("sweep", help="run a Monte-Carlo sweep file: DIR/journal.jsonl, "
+                        "summary.parquet (docs/sweep.md)")
+    sw.add_argument("file")
+    sw.add_argument("--out", default=None, help="output folder (required unless --dry-run)")
+    sw.add_argument("--workers", type=int, default=None,
+                    help="local worker processes (default: one per core; 0: in this process)")
+    sw.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                    help="run on this Dask distributed scheduler instead")
+    sw.add_argument("--resume", action="store_true", help="continue the sweep in --out")
+    sw.add_argument("--retry-failed", action="store_true",
+                    help="with --resume: run the failed runs again too")
+    sw.add_argument("--keep-logs", action="store_true",
+                    help="keep each run's run.mcap and metrics.json in DIR/runs/RUN_ID/")
+    sw.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                    help="override a field of every variant's experiment")
+    sw.add_argument("--replicates", type=int, default=None, help="replace the file's replicates")
+    sw.add_argument("--dry-run", action="store_true",
+                    help="validate and print the runs, run nothing")
+    sw.add_argument("--quiet", action="store_true", help="no progress bar")
+    rr = sub.add_parser("report", help="tables (means, CIs, paired differences) and plots "
+                        "of a sweep's summary.parquet")
+    rr.add_argument("dir")
+    rr.add_argument("--metric", action="append", default=[], metavar="EXPR",
+                    help="a metric path or max/min/sum/mean(pattern); repeatable")
+    rr.add_argument("--confidence", type=float, default=0.95, help="level of the intervals")
+    rr.add_argument("--no-plots", action="store_true", help="tables only")
     return parser
 
 
@@ -95,6 +121,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                       file=sys.stderr)
                 failed = True
         return 1 if failed else 0
+    if args.command == "sweep":
+        from .sweep import main as sweep_main
+        return sweep_main(args)
+    if args.command == "report":
+        from .report import main as report_main
+        return report_main(args)
     if args.command == "example":
         from .examples import servo_can
         result = servo_can.run(duration_s=args.duration, seed=args.seed,
