@@ -241,9 +241,16 @@ class DPCAgent(Controller):
             cost=sol.cost,
             fallback=fallback,
         )
+        # the instant the state x describes: the control instant k tau (robust,
+        # periodic) or the sample time of the measurement (chapter 4's DPC)
+        if self.periodic_offset_s is not None:
+            state_time_s = t_s - self.periodic_offset_s
+        else:
+            state_time_s = getattr(unwrap(measurement), "sample_time_s", t_s)
         self._record(
             "plan",
             step=k,
+            state_time_s=state_time_s,
             x=x.tolist(),
             x_hat=sol.x_hat0.tolist(),
             u_hat=sol.u_plan[0].tolist(),

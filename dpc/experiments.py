@@ -326,6 +326,8 @@ def run_metrics(sim: Any, series: tuple, agents: list, design: dsg.Design,
             "missing_references": agent.neighbours.missing if stats else 0,
             "qp_time": m.timing_stats(stats.solve_times_s if stats else []),
         }
+    for name, exits in tube_exits(sim, series, design, agents).items():
+        out["agents"][name]["tube"] = exits
     pos = x[:, [c for i in range(len(design.agents)) for c in (4 * i, 4 * i + 2)]]
     vel = x[:, [c for i in range(len(design.agents)) for c in (4 * i + 1, 4 * i + 3)]]
     out["max_violation"] = {"position_mm": m.max_violation(pos, st.x_max[0]),
@@ -335,6 +337,46 @@ def run_metrics(sim: Any, series: tuple, agents: list, design: dsg.Design,
                                  for k in ("x", "y"))
     nets = sorted({r.source[4:] for r in sim.trace.of_kind("sent")})
     out["packets"] = {name: m.packet_stats(sim.trace, name) for name in nets}
+    return out
+
+
+def tube_exits(sim: Any, series: tuple, design: dsg.Design,
+               agents: list) -> dict[str, dict[str, Any]]:
+    """How often the true state left the design's tube around the nominal state.
+
+    For every plan of agent i (its x̂ for the state at ``state_time_s``), the
+    true state there minus x̂ is tested against the tube's facets: Z (4.4) for
+    chapter 4's DPC; Z ⊕ D for robust DPC, whose tube around x̂ holds the
+    predicted state and D the prediction error (chapter 5). ``exits`` counts
+    the plans outside, ``worst_mm`` is the largest distance outside a facet.
+    """
+    import numpy as np
+
+    t, x, _ = series
+    at = {round(float(ti) * 1e9): k for k, ti in enumerate(t)}
+    out = {}
+    for i, a in enumerate(design.agents):
+        if a.Z is None:
+            continue
+        A, b = a.Z.A, a.Z.b
+        if design.settings.robust and a.noise_tube is not None:
+            b = b + np.asarray(a.noise_tube.support(A))
+        norms = np.linalg.norm(A, axis=1)
+        source = agents[i].source
+        exits = checked = 0
+        worst = 0.0
+        for r in sim.trace.of_kind("plan"):
+            if r.source != source:
+                continue
+            k = at.get(round(r.data["state_time_s"] * 1e9))
+            if k is None:
+                continue
+            gap = (A @ (x[k, 4 * i:4 * i + 4] - np.asarray(r.data["x_hat"])) - b) / norms
+            checked += 1
+            if gap.max() > 1e-6:   # the QP's tolerance: 6.1's solutions touch facets
+                exits += 1
+                worst = max(worst, float(gap.max()))
+        out[f"agent{i + 1}"] = {"checked": checked, "exits": exits, "worst_mm": worst}
     return out
 
 

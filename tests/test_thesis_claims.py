@@ -54,13 +54,17 @@ def test_6_4_beats_6_3_on_the_same_seeds(tmp_path):
     t4 = np.array([b["settling_time_s"] for _, b in pairs])
     inf3 = sum(x["qp_infeasible"] for a, _ in pairs for x in a["agents"].values())
     inf4 = sum(x["qp_infeasible"] for _, b in pairs for x in b["agents"].values())
+    exits3 = [sum(x["tube"]["exits"] for x in a["agents"].values()) for a, _ in pairs]
+    exits4 = [sum(x["tube"]["exits"] for x in b["agents"].values()) for _, b in pairs]
     print(f"\n6.3 vs 6.4, 20 paired seeds: overshoot difference {d_over.min():.1f}-"
           f"{d_over.max():.1f} mm (mean {d_over.mean():.1f}); settling 6.3 median "
           f"{np.nanmedian(t3):.1f} s, 6.4 median {np.median(t4):.1f} s; infeasible QPs "
-          f"6.3 {inf3}, 6.4 {inf4}")
+          f"6.3 {inf3}, 6.4 {inf4}; true state outside the tube: 6.3 {min(exits3)}-"
+          f"{max(exits3)} of ~600 plans per seed, 6.4 {max(exits4)}")
     assert np.all(d_over > 0)
     assert np.all(np.nan_to_num(t3, nan=1e9) > t4)
     assert inf4 == 0
+    assert min(exits3) > 50 and max(exits4) == 0
 
 
 @pytest.mark.slow
