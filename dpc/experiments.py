@@ -195,7 +195,9 @@ class CartsRun:
         from .figures import thesis_figures
 
         t, x, u = self.series()
-        return thesis_figures(folder, t, x, u, self.design, self.equilibrium())
+        return thesis_figures(folder, t, x, u, self.design, self.equilibrium(), self.body)
+
+    body = "cart"
 
     def equilibrium(self) -> Any:
         """Absolute equilibrium [x, vx, y, vy] per agent (mm): figures draw
@@ -279,6 +281,8 @@ class ReplicaRun(CartsRun):
                            theta_rad=float(theta[i]))
 
         sim.every(record_period_s, Phase.MONITOR, sample)
+
+    body = "robot"
 
     def topic_aliases(self) -> dict[str, str]:
         """The tags' samples and arrivals on ``/robot<i>/sample`` and ``/robot<i>/meas``."""

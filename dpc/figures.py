@@ -9,8 +9,9 @@ import numpy as np
 
 
 def thesis_figures(folder: Any, t: np.ndarray, x: np.ndarray, u: np.ndarray, design: Any,
-                   equilibrium: np.ndarray | None = None) -> list[Path]:
-    """Write ``tracking_2d.png``, ``tracking_xy.png`` and ``inputs.png``."""
+                   equilibrium: np.ndarray | None = None, body: str = "cart") -> list[Path]:
+    """Write ``tracking_2d.png``, ``tracking_xy.png`` and ``inputs.png``
+    (``body`` names the agents in legends: "cart" for chapter 6, "robot" for 7)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -24,7 +25,7 @@ def thesis_figures(folder: Any, t: np.ndarray, x: np.ndarray, u: np.ndarray, des
     fig, ax = plt.subplots(figsize=(6, 5.5))
     for i in range(M):
         c = colours[i % len(colours)]
-        ax.plot(absx[:, 4 * i], absx[:, 4 * i + 2], color=c, label=f"cart {i + 1}")
+        ax.plot(absx[:, 4 * i], absx[:, 4 * i + 2], color=c, label=f"{body} {i + 1}")
         ax.plot(absx[0, 4 * i], absx[0, 4 * i + 2], "o", color=c)
         ax.plot(eq[4 * i], eq[4 * i + 2], "x", color=c, markersize=10)
     ax.plot(absx[-1, [0, 4]], absx[-1, [2, 6]], "k-", lw=0.8, label="spring (final)")
@@ -41,7 +42,7 @@ def thesis_figures(folder: Any, t: np.ndarray, x: np.ndarray, u: np.ndarray, des
     for k, label in enumerate(("X", "Y")):
         for i in range(M):
             axes[k].plot(t, x[:, 4 * i + 2 * k], color=colours[i % len(colours)],
-                         label=f"cart {i + 1}")
+                         label=f"{body} {i + 1}")
         axes[k].axhline(0, color="k", lw=0.6)
         axes[k].set_ylabel(f"δ{label} [mm]")
         axes[k].grid(alpha=0.3)
