@@ -148,32 +148,51 @@ class CentralizedMPC(Controller):
     the whole state."""
 
     def __init__(self, design: Design, horizon: int) -> None:
+        from .controllers import AgentStats
+
         self.design = design
         self.N = horizon
         self.agent = centralized_agent(design)
         self.qp = AgentQP(self.agent, horizon)
-        self.failures = 0
-        self.solve_times_s: list[float] = []
+        self.stats = AgentStats()
         self.task: Any = None
+        self.source = "central"
+
+    @property
+    def failures(self) -> int:
+        return self.stats.qp_failures
+
+    @property
+    def solve_times_s(self) -> list[float]:
+        return self.stats.solve_times_s
 
     def attach(self, task: Any) -> None:
         self.task = task
+        self.source = task.task.source
 
     def compute(self, t_s: float, measurement: Measurement) -> np.ndarray:
         x = np.asarray(measurement.value, float)
         n, m, N = self.agent.n, self.agent.m, self.N
         sol = self.qp.solve(x, np.zeros((N, n)), np.zeros((N, m)), np.zeros((N, n)))
-        self.solve_times_s.append(sol.solve_time_s)
+        self.stats.steps += 1
+        self.stats.solve_times_s.append(sol.solve_time_s)
         if self.task is not None:
             self.task.node.sim.record(
                 "qp",
-                self.task.task.source,
+                self.source,
                 status=sol.status,
                 iterations=sol.iterations,
                 solve_time_s=sol.solve_time_s,
                 cost=sol.cost,
+                fallback=not sol.ok,
             )
         if not sol.ok:
-            self.failures += 1
+            # no candidate sequence to fall back on: K_aux, as a centralised MPC would
+            self.stats.qp_failures += 1
+            self.stats.fallbacks += 1
+            self.stats.reasons[sol.status] = self.stats.reasons.get(sol.status, 0) + 1
             return self.design.kaux.K @ x
+        if self.task is not None:
+            self.task.node.sim.record("plan", self.source, x=x.tolist(),
+                                      x_plan=sol.x_plan[:, :].tolist())
         return sol.u_plan[0]

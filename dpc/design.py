@@ -226,11 +226,11 @@ def _mu(F_ii: np.ndarray, Xi_i: np.ndarray, coupling: sets.ConvexSet) -> float:
 
 
 @functools.lru_cache(maxsize=16)
-def cached_design(settings: DesignSettings) -> Design:
-    """:func:`design` of the default case study, computed once per process for
-    each settings value (runs of a sweep share it; a design is never modified
-    after it is built)."""
-    return design(settings=settings)
+def cached_design(settings: DesignSettings, case: CaseStudy | None = None) -> Design:
+    """:func:`design`, computed once per process for each (settings, case
+    study) value (runs of a sweep share it; a design is never modified after
+    it is built)."""
+    return design(case=case, settings=settings)
 
 
 def design(case: CaseStudy | None = None, settings: DesignSettings | None = None) -> Design:

@@ -4,11 +4,11 @@ one of these kinds and is validated by its pydantic model."""
 from __future__ import annotations
 
 import dataclasses
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from netsim.experiment import Setup, setup_registry
+from netsim.experiment import Setup, SetupError, setup_registry
 
 from . import design as dsg
 
@@ -47,6 +47,47 @@ class DesignModel(Strict):
         return dataclasses.replace(_DEFAULTS, **self.model_dump())
 
 
+class SpringModel(Strict):
+    """The virtual spring and damper (3.7); the thesis leaves the values out."""
+
+    k_el: float = Field(0.1, gt=0)
+    """Spring constant, mN/mm (= N/m)."""
+    h: float = Field(0.1, ge=0)
+    """Damping, mN per mm/s (= N s/m)."""
+    l0_mm: float = Field(500.0, gt=0)
+    """Rest length, mm."""
+
+
+class NoiseModelParams(Strict):
+    """Noise of 3.1.2 and 3.2: covariances and boxes (mm^2, mm)."""
+
+    R: tuple[tuple[float, float], tuple[float, float]] = ((845.0, 360.0), (360.0, 566.0))
+    v_low: tuple[float, float] = (-95.0, -75.0)
+    v_high: tuple[float, float] = (90.0, 80.0)
+    Q: tuple[tuple[float, float], tuple[float, float]] = ((0.4205, -0.0015), (-0.0015, 0.4207))
+    w_low: tuple[float, float] = (-2.0, -2.0)
+    w_high: tuple[float, float] = (2.0, 2.0)
+    match_moments: bool = True
+    """Scale the truncated draws so their covariance is exactly R and Q."""
+
+
+class PlantModel(Strict):
+    """The case study's parameters (``dpc.params.CaseStudy``): masses, the
+    spring, the control period and the noise. Defaults: docs/case-study.md."""
+
+    masses_kg: tuple[Annotated[float, Field(gt=0)], Annotated[float, Field(gt=0)]] = (0.2, 0.2)
+    spring: SpringModel = Field(default_factory=SpringModel)
+    tau_s: float = Field(0.2, gt=0)
+    noise: NoiseModelParams = Field(default_factory=NoiseModelParams)
+
+    def case_study(self) -> Any:
+        from .params import CaseStudy, NoiseParams, SpringParams
+
+        return CaseStudy(masses_kg=tuple(self.masses_kg),
+                         spring=SpringParams(**self.spring.model_dump()),
+                         noise=NoiseParams(**self.noise.model_dump()), tau_s=self.tau_s)
+
+
 class GoalsModel(Strict):
     """Waypoints in time for path tracking (6.5): P positions of every agent
     (deviations, mm) from each time on, optionally approached at a bounded speed."""
@@ -59,7 +100,11 @@ class GoalsModel(Strict):
 class CartsParams(Strict):
     """Chapter 6's simulations: DPC agents on the linear carts."""
 
-    controller: Literal["dpc", "robust_dpc"] = "dpc"
+    controller: Literal["dpc", "robust_dpc", "centralized_mpc"] = "dpc"
+    """``centralized_mpc``: the baseline of dpc/centralized.py (one node, the
+    whole state, DPC's costs, bounds and terminal sets, no tubes)."""
+    horizon: int | None = Field(None, ge=1)
+    """Centralised MPC's horizon; default Algorithm 4.1's for the same start."""
     plant: Literal["discrete", "continuous"] = "discrete"
     x0_deviation: list[float] = Field(default_factory=lambda: [0, 0, 0, 0, 240, 0, -240, 0])
     sensor_network: str | None = None
@@ -71,6 +116,7 @@ class CartsParams(Strict):
     """Settling means staying within this distance of the equilibrium (default:
     2 % of the largest initial deviation; with noise, a band above the noise)."""
     design: DesignModel = Field(default_factory=DesignModel)
+    case: PlantModel = Field(default_factory=PlantModel)
 
 
 @setup_registry.register("dpc_carts")
@@ -80,7 +126,7 @@ class CartsSetup(Setup):
     Params = CartsParams
 
     def design(self, params: CartsParams) -> dsg.Design:
-        return dsg.cached_design(params.design.settings())
+        return dsg.cached_design(params.design.settings(), params.case.case_study())
 
     def build(self, sim: Any, params: BaseModel, networks: dict[str, Any]) -> Any:
         from .setups import carts_dpc
@@ -93,6 +139,16 @@ class CartsSetup(Setup):
             from .paths import Waypoints
 
             goals = Waypoints.of(p.goals.times_s, p.goals.positions, p.goals.max_rate_mm_s)
+        if p.controller == "centralized_mpc":
+            if goals is not None:
+                raise SetupError("setup.goals: the centralised baseline regulates to the "
+                                 "equilibrium; path tracking needs dpc or robust_dpc")
+            from .setups import carts_centralized
+
+            loop = carts_centralized(sim, d, p.x0_deviation, plant=p.plant, sensor_network=net,
+                                     measurement_noise=p.measurement_noise,
+                                     process_noise=p.process_noise, horizon=p.horizon)
+            return CartsRun(sim, loop, d, p.settling_band_mm, None)
         loop = carts_dpc(sim, d, p.x0_deviation, plant=p.plant, sensor_network=net, goals=goals,
                          measurement_noise=p.measurement_noise, process_noise=p.process_noise,
                          robust=p.controller == "robust_dpc",
@@ -124,7 +180,7 @@ class CartsRun:
 
     def topic_aliases(self) -> dict[str, str]:
         """Log topics by meaning: sensors under the robot, controllers as ``ctrl<i>``."""
-        out = {}
+        out = {"central/controller": "ctrl", "central/sensor": "robots"}
         for i, robot in enumerate(self.robots):
             node = f"agent{i + 1}"
             out.update({f"{node}/controller": f"ctrl{i + 1}", f"{node}/sensor": robot,
@@ -225,6 +281,7 @@ class ReplicaParams(Strict):
     design: DesignModel = Field(default_factory=lambda: DesignModel(
         robust=True, kaux_decay=0.95, cal_e_shape=(100, 40, 100, 40), v_bound=(0.5, 0.5)))
     """Default: the robust design of docs/robust-design.md."""
+    case: PlantModel = Field(default_factory=PlantModel)
 
 
 @setup_registry.register("dpc_replica")
@@ -321,15 +378,20 @@ def run_metrics(sim: Any, series: tuple, agents: list, design: dsg.Design,
                 "max_excursion_mm": float(np.max(np.abs(y))),
                 "iae_mm_s": m.iae(t, y),
             }
+        out["agents"][f"agent{i + 1}"] = {"axes": axes}
         agent = agents[i] if i < len(agents) else None
-        stats = getattr(agent, "stats", None)
-        out["agents"][f"agent{i + 1}"] = {
-            "axes": axes,
-            "qp_infeasible": stats.qp_failures if stats else 0,
-            "fallbacks": stats.fallbacks if stats else 0,
-            "missing_references": agent.neighbours.missing if stats else 0,
-            "qp_time": m.timing_stats(stats.solve_times_s if stats else []),
-        }
+        if hasattr(agent, "neighbours"):   # a DPC agent: its own QP statistics
+            stats = agent.stats
+            out["agents"][f"agent{i + 1}"].update({
+                "qp_infeasible": stats.qp_failures, "fallbacks": stats.fallbacks,
+                "missing_references": agent.neighbours.missing,
+                "qp_time": m.timing_stats(stats.solve_times_s)})
+    # every controller's QPs together (the centralised baseline has one controller)
+    all_stats = [a.stats for a in agents if hasattr(a, "stats")]
+    out["qp"] = {"solves": sum(len(s.solve_times_s) for s in all_stats),
+                 "infeasible": sum(s.qp_failures for s in all_stats),
+                 "fallbacks": sum(s.fallbacks for s in all_stats),
+                 "time": m.timing_stats([t for s in all_stats for t in s.solve_times_s])}
     for name, exits in tube_exits(sim, series, design, agents).items():
         out["agents"][name]["tube"] = exits
     pos = x[:, [c for i in range(len(design.agents)) for c in (4 * i, 4 * i + 2)]]
@@ -360,8 +422,8 @@ def tube_exits(sim: Any, series: tuple, design: dsg.Design,
     at = {round(float(ti) * 1e9): k for k, ti in enumerate(t)}
     out = {}
     for i, a in enumerate(design.agents):
-        if a.Z is None:
-            continue
+        if a.Z is None or i >= len(agents) or not hasattr(agents[i], "neighbours"):
+            continue   # the centralised baseline has no tubes
         A, b = a.Z.A, a.Z.b
         if design.settings.robust and a.noise_tube is not None:
             b = b + np.asarray(a.noise_tube.support(A))

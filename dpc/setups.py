@@ -61,24 +61,13 @@ def carts_dpc(
     the known velocities, which a telemetry task reports without delay (5.1).
     """
     from .controllers import DelayCompensation
-    from .design import P_SELECT
 
     x0 = np.asarray(x0, float)
     tau = design.case.tau_s
     init = init or algorithm_4_1(design, x0)
-    if plant == "discrete":
-        p = ns.DiscreteLTIPlant(sim, "carts", design.A, design.B, x0, tau)
-    elif plant == "continuous":
-        p = ns.LTIPlant(sim, "carts", design.A_cont, design.B_cont, x0)
-    else:
-        raise ValueError(f"plant must be 'discrete' or 'continuous', got {plant!r}")
+    p = carts_plant(sim, design, x0, plant, process_noise)
     M = len(design.agents)
     noise = design.case.noise
-    if process_noise:
-        G = np.zeros((4 * M, 2 * M))
-        for i in range(M):
-            G[4 * i:4 * i + 4, 2 * i:2 * i + 2] = P_SELECT
-        ns.PeriodicDisturbance(p, noise.process_noise(M), tau, G=G)
     peer_network = peer_network or ns.IdealNetwork(sim, "peers")
     agents, nodes = [], []
     for i in range(M):
@@ -110,17 +99,69 @@ def carts_dpc(
     return CartsLoop(sim, design, init, p, agents, nodes, sensor_network, peer_network)
 
 
-def _padded_noise(v: Any) -> Any:
+def carts_plant(sim: ns.Simulation, design: Design, x0: Any, plant: str = "discrete",
+                process_noise: bool = False) -> ns.Plant:
+    """The carts ``"carts"``: the ME-ZOH model (3.12) (``"discrete"``) or the
+    linearised ODE (3.9) (``"continuous"``), with w (Q, in its box (3.6))
+    shifting the positions every tau if ``process_noise``."""
+    from .design import P_SELECT
+
+    tau = design.case.tau_s
+    x0 = np.asarray(x0, float)
+    if plant == "discrete":
+        p = ns.DiscreteLTIPlant(sim, "carts", design.A, design.B, x0, tau)
+    elif plant == "continuous":
+        p = ns.LTIPlant(sim, "carts", design.A_cont, design.B_cont, x0)
+    else:
+        raise ValueError(f"plant must be 'discrete' or 'continuous', got {plant!r}")
+    if process_noise:
+        M = len(design.agents)
+        G = np.zeros((4 * M, 2 * M))
+        for i in range(M):
+            G[4 * i:4 * i + 4, 2 * i:2 * i + 2] = P_SELECT
+        ns.PeriodicDisturbance(p, design.case.noise.process_noise(M), tau, G=G)
+    return p
+
+
+def carts_centralized(sim: ns.Simulation, design: Design, x0: Any, *, plant: str = "discrete",
+                      sensor_network: ns.Network | None = None,
+                      measurement_noise: bool = False, process_noise: bool = False,
+                      horizon: int | None = None) -> CartsLoop:
+    """The centralised MPC baseline on the carts: one node measures the whole
+    state every tau (over ``sensor_network``, with v on the positions if
+    ``measurement_noise``) and drives every cart. The horizon defaults to
+    Algorithm 4.1's for the same start, so the two controllers plan as far."""
+    from .centralized import CentralizedMPC
+
+    x0 = np.asarray(x0, float)
+    init = algorithm_4_1(design, x0)
+    p = carts_plant(sim, design, x0, plant, process_noise)
+    node = ns.Node(sim, "central")
+    ns.Actuator(node, p, port="u")
+    mpc = CentralizedMPC(design, horizon or init.horizon)
+    ns.ControlTask(node, mpc, node, port="meas", dst_port="u")
+    M = len(design.agents)
+    v = design.case.noise.measurement_noise() if measurement_noise else None
+    ns.Sensor(node, p, node, network=sensor_network, port="meas", period_s=design.case.tau_s,
+              noise=_padded_noise(v, M), name="sensor")
+    return CartsLoop(sim, design, init, p, [mpc], [node], sensor_network,
+                     ns.IdealNetwork(sim, "peers"))
+
+
+def _padded_noise(v: Any, copies: int = 1) -> Any:
     """v on the positions of a full-state measurement [x, vx, y, vy]."""
     if v is None:
         return None
 
     class PositionNoise(ns.NoiseModel):
-        dim = 4
+        dim = 4 * copies
 
         def sample(self, rng: Any) -> np.ndarray:
-            d = v.sample(rng)
-            return np.array([d[0], 0.0, d[1], 0.0])
+            out = np.zeros(4 * copies)
+            for i in range(copies):   # independent draws per cart
+                d = v.sample(rng)
+                out[4 * i], out[4 * i + 2] = d[0], d[1]
+            return out
 
     return PositionNoise()
 

@@ -61,3 +61,40 @@ def test_thesis_files_validate_and_overrides_apply():
     loc, value = parse_override("setup.design.kaux_decay=0.98")
     exp, plugin, params = validate(files[0], {loc: value})
     assert params.design.kaux_decay == 0.98 and exp.seed == 0
+
+
+def test_every_experiment_file_validates():
+    files = sorted((ROOT / "experiments").rglob("*.yaml"))
+    files = [f for f in files if "sweeps" not in f.parts]   # sweep files: test_sweep.py
+    assert len(files) >= 9
+    assert main(["validate", *map(str, files)]) == 0
+
+
+def test_the_plant_parameters_of_a_file_reach_the_design_and_the_plant(tmp_path):
+    """``setup.case``: masses, spring, period and noise of the case study."""
+    import numpy as np
+
+    from netsim.kernel import Simulation
+
+    exp, plugin, params = validate(ROOT / "experiments/thesis/6_1_nominal_dpc.yaml", {
+        ("setup", "case", "masses_kg"): [0.4, 0.25], ("setup", "case", "spring", "k_el"): 0.05})
+    d = plugin.design(params)
+    # (3.8): the input gain of each cart is 1/m, its spring term k/2m at 45 degrees
+    assert d.B_cont[1, 0] == pytest.approx(1 / 0.4) and d.B_cont[5, 2] == pytest.approx(1 / 0.25)
+    assert d.A_cont[1, 0] == pytest.approx(-0.05 / (2 * 0.4))
+    built = plugin.build(Simulation(seed=0), params, {})
+    assert np.array_equal(built.loop.plant.B, d.B)
+
+
+def test_the_centralised_baseline_runs_from_a_file(tmp_path):
+    """The baseline of 4.8 as an experiment: no overshoot, no infeasible QP, and
+    at least as fast as DPC in 6.1's conditions (it has no tubes)."""
+    import json
+
+    assert main(["run", str(ROOT / "experiments/baseline_centralized_mpc.yaml"), "--out",
+                 str(tmp_path / "c"), "--quiet", "--set", "outputs.figures=false"]) == 0
+    m = json.loads((tmp_path / "c" / "metrics.json").read_text())
+    assert m["qp"]["solves"] == 150 and m["qp"]["infeasible"] == 0
+    assert m["max_violation"] == {"position_mm": 0.0, "velocity_mm_s": 0.0, "force_mN": 0.0}
+    assert m["agents"]["agent2"]["axes"]["x"]["overshoot_mm"] == 0.0
+    assert m["settling_time_s"] <= 7.4      # 6.1's DPC settles in 7.4 s
