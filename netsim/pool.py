@@ -41,6 +41,10 @@ Result = dict[str, Any]
 OnResult = Callable[[Result], None]
 
 
+class PoolError(RuntimeError):
+    """The worker processes cannot run anything (they die as they start)."""
+
+
 # -- plug-in modules a sweep names ----------------------------------------------------------
 def import_plugin(entry: str) -> None:
     """Import a module named by a sweep's ``imports``: a dotted module name, or
@@ -187,6 +191,7 @@ class LocalPool:
         pending = deque(tasks)
         attempts: dict[str, int] = {}
         workers: list[_Worker] = []
+        startup_failures = 0
 
         def charge(task: dict, reason: str) -> None:
             if attempts[task["run_id"]] <= self.retries:
@@ -198,7 +203,7 @@ class LocalPool:
             workers = [self._spawn() for _ in range(min(self.workers, len(pending)))]
             while pending or any(w.task is not None for w in workers):
                 for w in workers:
-                    if w.task is None and pending:
+                    if w.ready and w.task is None and pending:
                         task = pending.popleft()
                         attempts[task["run_id"]] = attempts.get(task["run_id"], 0) + 1
                         w.give(task)
@@ -214,13 +219,16 @@ class LocalPool:
                     lost = None
                     if w.conn in ready:
                         try:
-                            result = w.conn.recv()
+                            message = w.conn.recv()
                         except Exception:   # noqa: BLE001 - EOF, a torn message
-                            lost = "its pipe closed"
+                            lost = "exit"
                         else:
+                            if message == "ready":
+                                w.ready, startup_failures = True, 0
+                                continue
                             task, w.task = w.task, None
-                            result["attempts"] = attempts[task["run_id"]]
-                            on_result(result)
+                            message["attempts"] = attempts[task["run_id"]]
+                            on_result(message)
                             continue
                     if lost is None and w.proc.sentinel in ready:
                         lost = "exit"
@@ -231,8 +239,14 @@ class LocalPool:
                     if lost is None:
                         continue
                     w.proc.join(5)
-                    if lost in ("exit", "its pipe closed"):
+                    if lost == "exit":
                         lost = _exit_reason(w.proc.exitcode)
+                    if not w.ready:
+                        # it died before it could take a run: the pool's problem, not a run's
+                        startup_failures += 1
+                        if startup_failures >= 3:
+                            raise PoolError(f"sweep workers fail to start ({lost}); their "
+                                            "error is printed above")
                     task = w.task
                     w.close()
                     workers[i] = self._spawn() if (pending or task is not None) else _Worker.idle()
@@ -262,6 +276,7 @@ class _Worker:
         self.proc, self.conn = proc, conn
         self.task: dict | None = None
         self.started = 0.0
+        self.ready = False     # it said so after its imports
 
     @classmethod
     def idle(cls) -> "_Worker":
@@ -269,7 +284,10 @@ class _Worker:
 
     def give(self, task: dict) -> None:
         self.task, self.started = task, time.monotonic()
-        self.conn.send(task)
+        try:
+            self.conn.send(task)
+        except OSError:
+            pass            # it died: its sentinel says so next
 
     def close(self) -> None:
         try:
@@ -299,6 +317,7 @@ def _worker_main(conn: Any, imports: list[str]) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)    # the parent decides what Ctrl-C means
     for entry in imports:
         import_plugin(entry)
+    conn.send("ready")
     while True:
         try:
             task = conn.recv()

@@ -303,7 +303,7 @@ def plot(data: SweepData, a: dict[str, Any], folder: Path) -> list[Path]:
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     nv = max(1, len(data.variants))
     written = []
-    fig, ax = plt.subplots(figsize=(max(5.0, 1.0 + 0.6 * len(points) * nv), 4))
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.0 + 0.6 * len(points) * nv), 4.5))
     width = 0.8 / nv
     for j, variant in enumerate(data.variants):
         pos, series = [], []
@@ -322,7 +322,7 @@ def plot(data: SweepData, a: dict[str, Any], folder: Path) -> list[Path]:
     ax.set_xticklabels([_label(data, k) for k in points], rotation=30 if len(points) > 4 else 0,
                        ha="right" if len(points) > 4 else "center")
     ax.set_ylabel(a["metric"])
-    ax.set_title(f"{data.name}: {a['metric']}")
+    ax.set_title(f"{data.name}\n{a['metric']}", fontsize=9)
     _legend(ax)
     fig.tight_layout()
     written.append(folder / f"box_{_slug(a['metric'])}.png")
@@ -341,7 +341,7 @@ def plot(data: SweepData, a: dict[str, Any], folder: Path) -> list[Path]:
                             color=colours[j % len(colours)], alpha=0.25)
         ax.set_xlabel(data.params[0])
         ax.set_ylabel(f"{a['metric']} (mean, {100 * a['level']:g} % CI)")
-        ax.set_title(data.name)
+        ax.set_title(data.name, fontsize=9)
         _legend(ax)
         fig.tight_layout()
         written.append(folder / f"trend_{_slug(a['metric'])}.png")

@@ -46,7 +46,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from .experiment import (ExperimentError, Issue, load_yaml, locate, parse_override,
                          pydantic_issues, validate)
-from .pool import DaskPool, InlinePool, LocalPool, RunProgress, import_plugin, now_iso
+from .pool import (DaskPool, InlinePool, LocalPool, PoolError, RunProgress, import_plugin,
+                   now_iso)
 from .seeding import spawn_key
 
 #: Metrics measured on the wall clock (they differ between two runs of the same
@@ -229,6 +230,14 @@ class Sweep:
         results at every point (the order never changes a run's seed)."""
         rank = {v: i for i, v in enumerate(self.variants)}
         return sorted(self.runs, key=lambda r: (r.replicate, r.point, rank[r.variant]))
+
+    def tasks(self, runs: list[Run], log_root: Path | None = None) -> list[dict[str, Any]]:
+        """The tasks of :func:`netsim.pool.execute` for ``runs`` (with a log
+        folder per run under ``log_root``, or none)."""
+        return [{"run_id": r.run_id, "experiment": r.experiment, "seed": r.seed,
+                 "overrides": [[list(dotted(k)), v] for k, v in r.overrides],
+                 "imports": self.imports,
+                 "log_dir": str(log_root / r.run_id) if log_root else None} for r in runs]
 
     def file_hashes(self) -> dict[str, str]:
         files = {str(p) for p in self.experiments.values()}
@@ -863,11 +872,7 @@ def run_sweep(file: str | Path, out: str | Path, *, workers: int | None = None,
     manifest["sessions"].append(session)
     _write_json(manifest_path, manifest)
     runs = {r.run_id: r for r in sweep.runs}
-    log_root = (out / "runs").resolve() if keep_logs else None
-    tasks = [{"run_id": r.run_id, "experiment": r.experiment, "seed": r.seed,
-              "overrides": [[list(dotted(k)), v] for k, v in r.overrides],
-              "imports": sweep.imports,
-              "log_dir": str(log_root / r.run_id) if log_root else None} for r in todo]
+    tasks = sweep.tasks(todo, (out / "runs").resolve() if keep_logs else None)
     kept = {k: e for k, e in done.items() if k not in {t["run_id"] for t in tasks}}
     bar = RunProgress(len(sweep.runs), len(kept), enabled=progress)
     bar.failed = sum(e["status"] != "ok" for e in kept.values())
@@ -948,6 +953,9 @@ def main(args: Any) -> int:
         return 1
     except SweepError as exc:
         print(f"{args.out}: {exc}", file=sys.stderr)
+        return 1
+    except PoolError as exc:
+        print(f"{args.file}: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"\ninterrupted; the finished runs are in {args.out}/journal.jsonl and "

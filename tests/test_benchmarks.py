@@ -15,6 +15,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
     ("plants.py", ["--duration", "5", "--repeat", "1"], "sim-s/s (target >= 200)"),
     ("dpc.py", ["--steps", "20"], "speed-up over cvxpy"),
     ("experiment.py", [], "x real time (target >= 50x)"),
+    ("sweep.py", ["--runs", "4", "--duration", "2"], "speed-up"),
 ])
 def test_benchmark_script_runs(script, args, expected):
     out = subprocess.run([sys.executable, str(BENCH / script), *args], capture_output=True,

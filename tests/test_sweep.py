@@ -403,3 +403,19 @@ def test_dpc_against_robust_dpc_short(tmp_path, capsys):
     assert "paired on the same seeds, variant - dpc:" in text
     robust = [r for r in table if r["variant"] == "robust_dpc"]
     assert all(r["metric.agents.agent1.qp_infeasible"] == 0 for r in robust)
+
+
+def test_workers_that_cannot_start_stop_the_sweep(tmp_path, capfd):
+    plugin = tmp_path / "parent_only.py"
+    plugin.write_text("import multiprocessing\n"
+                      "if multiprocessing.parent_process() is not None:\n"
+                      "    raise ImportError('not in a worker')\n")
+    path = toy_sweep(tmp_path, GRID)
+    path.write_text(path.read_text().replace(f"imports: [{TOY}]",
+                                             f"imports: [{TOY}, {plugin}]"))
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "2",
+                 "--quiet"]) == 1
+    # (the workers' own traceback goes to the fork server's stderr, which
+    # pytest captured in whichever test started it)
+    assert "sweep workers fail to start (worker died with exit code 1)" in capfd.readouterr().err
+    assert Journal(tmp_path / "out" / "journal.jsonl").read() == {}

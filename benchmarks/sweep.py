@@ -1,0 +1,71 @@
+"""Sweep speed: the same runs one after the other in this process, then as a
+sweep on a local pool of worker processes (default: 40 runs of thesis 6.4,
+20 simulated s each, 2 workers).
+
+Prints both wall times and the speed-up (target: at least 1.8x on 2 cores),
+and the pool's overhead per run: workers x the sweep's wall time over the sum
+of the runs' own wall times (each measured by its worker around
+``netsim.pool.execute``: validation, set-up, simulation), minus 1. It is the
+share of the workers' time not spent in runs: starting the processes,
+dispatch over the pipes, journalling (fsync per run) and the tail of the
+sweep where one worker waits for the other (target: under 5 %). Each process
+computes the DPC design once (``dpc.design.cached_design``), so the first run
+of every worker is longer than the others; that is part of the runs' own time.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+from pathlib import Path
+
+try:
+    import _path  # noqa: F401  (benchmarks/dpc.py must not shadow the dpc package)
+except ModuleNotFoundError:
+    pass    # a sweep worker importing this script as __mp_main__: its path is clean already
+
+from netsim.pool import execute
+from netsim.sweep import load_sweep, run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("file", nargs="?",
+                        default=str(ROOT / "experiments/thesis/6_4_robust_dpc.yaml"))
+    parser.add_argument("--runs", type=int, default=40)
+    parser.add_argument("--duration", type=float, default=20.0, help="simulated s per run")
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        sweep_file = Path(tmp) / "bench.yaml"
+        sweep_file.write_text(json.dumps({
+            "name": "sweep benchmark", "base": str(Path(args.file).resolve()), "seed": 1,
+            "replicates": args.runs, "set": {"duration_s": args.duration}}))
+        sweep = load_sweep(sweep_file)
+        tasks = sweep.tasks(sweep.execution_order())
+        t0 = time.perf_counter()
+        seq = [execute(t) for t in tasks]
+        seq_wall = time.perf_counter() - t0
+        assert all(r["status"] == "ok" for r in seq), [r["error"] for r in seq]
+        t0 = time.perf_counter()
+        outcome = run_sweep(sweep_file, Path(tmp) / "out", workers=args.workers, progress=False)
+        par_wall = time.perf_counter() - t0
+        assert outcome.ok == args.runs, outcome
+        entries = [json.loads(line) for line in
+                   (Path(tmp) / "out" / "journal.jsonl").read_text().splitlines()]
+    own_seq = sum(r["wall_s"] for r in seq)
+    own_par = sum(e["wall_s"] for e in entries)
+    overhead = args.workers * par_wall / own_par - 1
+    print(f"{args.runs} runs of {Path(args.file).name} ({args.duration:g} simulated s each): "
+          f"sequential in one process {seq_wall:.2f} s, sweep on {args.workers} workers "
+          f"{par_wall:.2f} s: speed-up {seq_wall / par_wall:.2f}x (target >= 1.8x on 2 cores)")
+    print(f"runs' own time: {own_seq:.2f} s in one process, {own_par:.2f} s summed over the "
+          f"workers (the design once per process: {args.workers}x); pool overhead per run "
+          f"{100 * overhead:.1f} % of the run's own time (target < 5 %)")
+
+
+if __name__ == "__main__":
+    main()
