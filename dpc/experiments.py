@@ -8,7 +8,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from netsim.experiment import Setup, SetupError, setup_registry
+from netsim.exectime import exec_time_from_spec
+from netsim.experiment import ExecTimeSpec, Setup, SetupError, setup_registry
 
 from . import design as dsg
 
@@ -111,6 +112,10 @@ class CartsParams(Strict):
     measurement_noise: bool = False
     process_noise: bool = False
     control_offset_s: float = Field(0.03, ge=0)
+    controller_exec_time: ExecTimeSpec = 0.0
+    """CPU time of each controller job between reading the state and sending the
+    input: seconds, or ``{model: measured, scale: 10}`` (the solver's own wall
+    time, scaled to a slower CPU), ``{model: gaussian, mean_s, std_s}``, ..."""
     goals: GoalsModel | None = None
     settling_band_mm: float | None = Field(None, gt=0)
     """Settling means staying within this distance of the equilibrium (default:
@@ -147,12 +152,14 @@ class CartsSetup(Setup):
 
             loop = carts_centralized(sim, d, p.x0_deviation, plant=p.plant, sensor_network=net,
                                      measurement_noise=p.measurement_noise,
-                                     process_noise=p.process_noise, horizon=p.horizon)
+                                     process_noise=p.process_noise, horizon=p.horizon,
+                                     exec_time=exec_time_from_spec(p.controller_exec_time))
             return CartsRun(sim, loop, d, p.settling_band_mm, None)
         loop = carts_dpc(sim, d, p.x0_deviation, plant=p.plant, sensor_network=net, goals=goals,
                          measurement_noise=p.measurement_noise, process_noise=p.process_noise,
                          robust=p.controller == "robust_dpc",
-                         control_offset_s=p.control_offset_s)
+                         control_offset_s=p.control_offset_s,
+                         exec_time=exec_time_from_spec(p.controller_exec_time))
         return CartsRun(sim, loop, d, p.settling_band_mm, goals)
 
 
@@ -275,6 +282,8 @@ class ReplicaParams(Strict):
     bluetooth: bool = True
     process_noise: bool = True
     control_offset_s: float = Field(0.03, ge=0)
+    controller_exec_time: ExecTimeSpec = 0.0
+    """As in ``dpc_carts``."""
     predictor: Literal["trapezoid", "euler"] = "trapezoid"
     record_period_s: float = Field(0.1, gt=0)
     settling_band_mm: float | None = Field(None, gt=0)
@@ -300,6 +309,7 @@ class ReplicaSetup(CartsSetup):
                            robust=p.controller == "robust_dpc", bluetooth=p.bluetooth,
                            process_noise=p.process_noise, control_offset_s=p.control_offset_s,
                            rule=p.predictor,
+                           exec_time=exec_time_from_spec(p.controller_exec_time),
                            uwb=networks.get(p.uwb_network) if p.uwb_network else None)
         return ReplicaRun(sim, loop, d, p.settling_band_mm, record_period_s=p.record_period_s)
 

@@ -44,6 +44,7 @@ def carts_dpc(
     control_offset_s: float = 0.03,
     init: InitialReferences | None = None,
     goals: Any = None,
+    exec_time: Any = 0.0,
 ) -> CartsLoop:
     """DPC on the linear carts, as in 6.1-6.5.
 
@@ -83,7 +84,8 @@ def carts_dpc(
                              state_source=DelayCompensation(np.zeros(2), tau),
                              periodic_offset_s=control_offset_s)
             ns.ControlTask(node, agent, node, port="meas", dst_port="u", period_s=tau,
-                           offset_s=control_offset_s, peer_network=peer_network)
+                           offset_s=control_offset_s, peer_network=peer_network,
+                           exec_time=exec_time)
             ns.Sensor(node, p, node, network=sensor_network, port="meas", period_s=0.1,
                       output=[4 * i, 4 * i + 2], noise=v, name="sensor")
             ns.Sensor(node, p, node, port="vel", period_s=0.1,
@@ -91,7 +93,7 @@ def carts_dpc(
         else:
             agent = DPCAgent(design, init, i, peers=peers, goals=goals)
             ns.ControlTask(node, agent, node, port="meas", dst_port="u",
-                           peer_network=peer_network)
+                           peer_network=peer_network, exec_time=exec_time)
             full = _padded_noise(v)
             ns.Sensor(node, p, node, network=sensor_network, port="meas", period_s=tau,
                       output=list(range(4 * i, 4 * i + 4)), noise=full, name="sensor")
@@ -126,7 +128,7 @@ def carts_plant(sim: ns.Simulation, design: Design, x0: Any, plant: str = "discr
 def carts_centralized(sim: ns.Simulation, design: Design, x0: Any, *, plant: str = "discrete",
                       sensor_network: ns.Network | None = None,
                       measurement_noise: bool = False, process_noise: bool = False,
-                      horizon: int | None = None) -> CartsLoop:
+                      horizon: int | None = None, exec_time: Any = 0.0) -> CartsLoop:
     """The centralised MPC baseline on the carts: one node measures the whole
     state every tau (over ``sensor_network``, with v on the positions if
     ``measurement_noise``) and drives every cart. The horizon defaults to
@@ -139,7 +141,7 @@ def carts_centralized(sim: ns.Simulation, design: Design, x0: Any, *, plant: str
     node = ns.Node(sim, "central")
     ns.Actuator(node, p, port="u")
     mpc = CentralizedMPC(design, horizon or init.horizon)
-    ns.ControlTask(node, mpc, node, port="meas", dst_port="u")
+    ns.ControlTask(node, mpc, node, port="meas", dst_port="u", exec_time=exec_time)
     M = len(design.agents)
     v = design.case.noise.measurement_noise() if measurement_noise else None
     ns.Sensor(node, p, node, network=sensor_network, port="meas", period_s=design.case.tau_s,
@@ -182,7 +184,7 @@ def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: A
                 robust: bool = True, bluetooth: bool = True, process_noise: bool = True,
                 control_offset_s: float = 0.03, rule: str = "trapezoid",
                 init: InitialReferences | None = None, case: Any = None,
-                uwb: ns.Network | None = None) -> ReplicaLoop:
+                uwb: ns.Network | None = None, exec_time: Any = 0.0) -> ReplicaLoop:
     """DPC on the E-PUCK replica laboratory (chapter 7): UWB positions with
     noise and the Gaussian delay, velocities by telemetry, forces over
     Bluetooth, one controller node per agent.
@@ -222,7 +224,7 @@ def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: A
                          periodic_offset_s=control_offset_s)
         ns.ControlTask(node, agent, f"robot{i + 1}", network=lab.bluetooth, port="meas",
                        dst_port="u", period_s=tau, offset_s=control_offset_s,
-                       peer_network=peers_net)
+                       peer_network=peers_net, exec_time=exec_time)
         agents.append(agent)
     return ReplicaLoop(sim, design, init, lab, agents, nodes)
 

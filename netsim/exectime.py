@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -114,3 +115,22 @@ def as_exec_time(value: ExecutionTime | float | int | None) -> ExecutionTime:
     if isinstance(value, ExecutionTime):
         return value
     return ConstantTime(float(value))
+
+
+def exec_time_from_spec(spec: "ExecutionTime | float | int | dict[str, Any] | None"
+                        ) -> ExecutionTime:
+    """An experiment file's execution time: seconds (a constant), or a mapping
+    ``{model: <registry name>, <parameters>}`` (``{model: measured, scale: 10}``).
+    Raises ValueError naming the known models or the bad parameter."""
+    if not isinstance(spec, dict):
+        return as_exec_time(spec)
+    params = dict(spec)
+    model = params.pop("model", None)
+    if model not in exec_time_registry:
+        raise ValueError(f"unknown execution-time model {model!r}; known: "
+                         + ", ".join(exec_time_registry.names()))
+    try:
+        return exec_time_registry.get(model)(**params)
+    except TypeError as exc:
+        raise ValueError(f"{model}: {exc}") from None
+

@@ -14,10 +14,10 @@ import inspect
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
-from typing import Any, Callable
+from typing import Annotated, Any, Callable
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
 
 from .kernel import Simulation
 from .networks import network_registry
@@ -116,6 +116,19 @@ def pydantic_issues(file: str, exc: ValidationError, marks: dict[tuple, Location
 # -- the generic experiment model -------------------------------------------------------
 class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
+
+
+def _check_exec_time(spec: Any) -> Any:
+    from .exectime import exec_time_from_spec
+
+    exec_time_from_spec(spec)     # ValueError -> a pydantic error at the field's line
+    return spec
+
+
+#: An execution time in a setup's parameters: seconds, or ``{model: name, ...}``
+#: of :data:`netsim.exectime.exec_time_registry` (constant, uniform, gaussian,
+#: measured); build it with :func:`netsim.exectime.exec_time_from_spec`.
+ExecTimeSpec = Annotated[float | dict[str, Any], AfterValidator(_check_exec_time)]
 
 
 class Outputs(Strict):

@@ -98,3 +98,25 @@ def test_the_centralised_baseline_runs_from_a_file(tmp_path):
     assert m["max_violation"] == {"position_mm": 0.0, "velocity_mm_s": 0.0, "force_mN": 0.0}
     assert m["agents"]["agent2"]["axes"]["x"]["overshoot_mm"] == 0.0
     assert m["settling_time_s"] <= 7.4      # 6.1's DPC settles in 7.4 s
+
+
+def test_controller_execution_time_from_a_file(tmp_path):
+    """``setup.controller_exec_time``: the controller's CPU time delays every
+    input by exactly that much (TrueTime's execution segments)."""
+    from netsim.mcap_log import read_log
+
+    assert main(["run", str(ROOT / "experiments/thesis/6_4_robust_dpc.yaml"), "--out",
+                 str(tmp_path / "e"), "--quiet", "--set", "duration_s=5", "--set",
+                 "outputs.figures=false", "--set",
+                 "setup.controller_exec_time={model: constant, time_s: 0.05}"]) == 0
+    log = list(read_log(tmp_path / "e" / "run.mcap"))
+    jobs = [p for tp, _, p in log if tp == "/tasks/agent2/controller" and p["kind"] == "job"]
+    acts = [t / 1e9 for tp, t, _ in log if tp == "/robot2/actuator/actuate"]
+    assert all(abs(j["finish_s"] - j["release_s"] - 0.05) < 1e-9 for j in jobs)
+    assert acts[:3] == pytest.approx([0.28, 0.48, 0.68])   # released at k tau + 30 ms
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: t\nduration_s: 5\nsetup:\n  kind: dpc_carts\n"
+                   "  controller_exec_time: {model: quantum}\n")
+    with pytest.raises(ExperimentError) as err:
+        validate(bad)
+    assert err.value.issues[0].line == 5 and "unknown execution-time model" in str(err.value)
