@@ -227,13 +227,18 @@ def analyse(data: SweepData, expr: str, level: float = 0.95) -> dict[str, Any]:
         base = by.get(key, {}).get(ref, {})
         for variant in data.variants[1:]:
             other = by.get(key, {}).get(variant, {})
-            diffs = [other[r][1] - base[r][1] for r in sorted(set(base) & set(other))
-                     if base[r][0] == other[r][0] and base[r][1] is not None
-                     and other[r][1] is not None and math.isfinite(base[r][1])
-                     and math.isfinite(other[r][1])]
-            if diffs:
-                paired.append({"point": key, "variant": variant, "reference": ref,
-                               "diffs": diffs, **paired_stats(diffs, level)})
+            shared = [(base[r][1], other[r][1]) for r in sorted(set(base) & set(other))
+                      if base[r][0] == other[r][0] and base[r][1] is not None
+                      and other[r][1] is not None]
+            if not shared:
+                continue
+            diffs = [o - b for b, o in shared if math.isfinite(b) and math.isfinite(o)]
+            # pairs left out because one side is NaN (never settled): counted
+            only_ref = sum(not math.isfinite(b) and math.isfinite(o) for b, o in shared)
+            only_var = sum(math.isfinite(b) and not math.isfinite(o) for b, o in shared)
+            paired.append({"point": key, "variant": variant, "reference": ref,
+                           "diffs": diffs, **paired_stats(diffs, level),
+                           "nonfinite_ref_only": only_ref, "nonfinite_variant_only": only_var})
     return {"metric": expr, "cells": cells, "paired": paired, "level": level}
 
 
@@ -250,10 +255,12 @@ def format_analysis(data: SweepData, a: dict[str, Any]) -> str:
         ref = a["paired"][0]["reference"]
         out.append(f"paired on the same seeds, variant - {ref}:")
         header = params + ["variant", "pairs", "mean diff", pct, "lower", "equal", "higher",
-                           "Wilcoxon p"]
+                           "Wilcoxon p", f"non-finite {ref} only / variant only"]
         rows = [list(p["point"]) + [p["variant"], p["pairs"], p["mean_diff"],
                                     f"[{_fmt(p['ci_low'])}, {_fmt(p['ci_high'])}]",
-                                    p["lower"], p["equal"], p["higher"], p["wilcoxon_p"]]
+                                    p["lower"], p["equal"], p["higher"], p["wilcoxon_p"],
+                                    f"{p['nonfinite_ref_only']} / "
+                                    f"{p['nonfinite_variant_only']}"]
                 for p in a["paired"]]
         out.append(_table(header, rows, len(params) + 1))
     return "\n".join(out)
@@ -285,6 +292,19 @@ def _slug(expr: str) -> str:
 
 def _label(data: SweepData, key: tuple) -> str:
     return ", ".join(f"{p.split('.')[-1]}={_fmt(v)}" for p, v in zip(data.params, key)) or "all"
+
+
+def _axis(data: SweepData, points: list[tuple]) -> int | None:
+    """The index of a numeric parameter that tells the points apart (the one
+    parameter, or the first of a group varied together), if there is one."""
+    if len(points) < 2:
+        return None
+    for i in range(len(data.params)):
+        xs = [k[i] for k in points]
+        if all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in xs) \
+                and len(set(xs)) == len(points):
+            return i
+    return None
 
 
 def plot(data: SweepData, a: dict[str, Any], folder: Path) -> list[Path]:
@@ -328,18 +348,30 @@ def plot(data: SweepData, a: dict[str, Any], folder: Path) -> list[Path]:
     written.append(folder / f"box_{_slug(a['metric'])}.png")
     fig.savefig(written[-1], dpi=110)
     plt.close(fig)
-    numeric = len(data.params) == 1 and len(points) > 1 and all(
-        isinstance(k[0], (int, float)) for k in points)
-    if numeric:
-        fig, ax = plt.subplots(figsize=(6, 4))
+    axis = _axis(data, points)
+    if axis is not None:
+        fig, ax = plt.subplots(figsize=(6.5, 4.5))
         for j, variant in enumerate(data.variants):
             cs = [c for c in a["cells"] if c["variant"] == variant]
-            x = [c["point"][0] for c in cs]
-            ax.plot(x, [c["mean"] for c in cs], "o-", color=colours[j % len(colours)],
-                    label=variant)
+            x = [c["point"][axis] for c in cs]
+            colour = colours[j % len(colours)]
+            ax.plot(x, [c["mean"] for c in cs], "o-", color=colour, label=variant)
             ax.fill_between(x, [c["ci_low"] for c in cs], [c["ci_high"] for c in cs],
-                            color=colours[j % len(colours)], alpha=0.25)
-        ax.set_xlabel(data.params[0])
+                            color=colour, alpha=0.25)
+            for c, xi in zip(cs, x):      # left out of the mean: say how many
+                if c["nonfinite"] or c["failed"]:
+                    finite = math.isfinite(c["mean"])
+                    ax.annotate(f"{c['nonfinite'] + c['failed']}/{c['runs']} "
+                                f"{'non-finite or failed' if not finite else 'out'}",
+                                (xi, c["mean"] if finite else 0.03 + 0.05 * j),
+                                xycoords="data" if finite else ("data", "axes fraction"),
+                                textcoords="offset points", xytext=(2, 4), fontsize=7,
+                                color=colour, rotation=0 if finite else 60)
+        means = np.array([c["mean"] for c in a["cells"] if math.isfinite(c["mean"])])
+        if means.size and means.max() > 0 and \
+                means.max() > 1e3 * max(np.median(np.abs(means)), 1e-12):
+            ax.set_yscale("symlog", linthresh=max(float(np.median(np.abs(means))), 1e-12))
+        ax.set_xlabel(data.params[axis])
         ax.set_ylabel(f"{a['metric']} (mean, {100 * a['level']:g} % CI)")
         ax.set_title(data.name, fontsize=9)
         _legend(ax)
@@ -416,7 +448,8 @@ def _write_csv(out: Path, data: SweepData, analyses: list[dict[str, Any]]) -> No
         for a in analyses:
             for c in a["cells"]:
                 w.writerow([a["metric"], *c["point"], c["variant"], *[c[k] for k in cols]])
-    cols = ["pairs", "mean_diff", "ci_low", "ci_high", "lower", "equal", "higher", "wilcoxon_p"]
+    cols = ["pairs", "mean_diff", "ci_low", "ci_high", "lower", "equal", "higher", "wilcoxon_p",
+            "nonfinite_ref_only", "nonfinite_variant_only"]
     with open(out / "paired.csv", "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["metric", *[f"param.{p}" for p in data.params], "variant", "reference",

@@ -822,6 +822,20 @@ def _preload() -> list[str]:
     return [ep.module for ep in entry_points(group="netsim.setups")]
 
 
+def _lock(out: Path) -> Any:
+    """Hold ``DIR/.lock`` while the sweep writes there (released by the kernel
+    when this process ends, however it ends)."""
+    import fcntl
+
+    f = open(out / ".lock", "w")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        f.close()
+        raise SweepError("another netsim sweep is writing to this folder") from None
+    return f
+
+
 def run_sweep(file: str | Path, out: str | Path, *, workers: int | None = None,
               scheduler: Any = None, resume: bool = False, retry_failed: bool = False,
               keep_logs: bool = False, overrides: list[str] | None = None,
@@ -850,6 +864,7 @@ def run_sweep(file: str | Path, out: str | Path, *, workers: int | None = None,
     else:
         manifest = None
     out.mkdir(parents=True, exist_ok=True)
+    lock = _lock(out)
     if manifest is None:
         manifest = _manifest(sweep, out)
         head = (f"# netsim sweep: {sweep.file} resolved on {now_iso()}\n"
@@ -908,6 +923,7 @@ def run_sweep(file: str | Path, out: str | Path, *, workers: int | None = None,
         session.update(finished=now_iso(), wall_s=round(wall, 3), ran=ran, complete=complete)
         manifest.update(complete=complete, done=len(done), failed=failed)
         _write_json(manifest_path, manifest)
+        lock.close()
     return SweepOutcome(out, len(sweep.runs), len(done) - failed, failed, ran,
                         len(sweep.runs) - len(tasks), wall, complete)
 

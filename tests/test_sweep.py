@@ -278,7 +278,8 @@ def test_kill_9_then_resume_equals_an_uninterrupted_sweep(tmp_path):
         if journal.exists() and journal.read_bytes().count(b"\n") >= 40:
             break
         time.sleep(0.005)
-    os.kill(proc.pid, signal.SIGKILL)
+    assert main(["sweep", str(path), "--out", str(killed), "--resume", "--quiet"]) == 1
+    os.kill(proc.pid, signal.SIGKILL)                 # (the line above: the folder is locked)
     proc.wait()
     done_at_kill = len(Journal(journal).read())
     assert 40 <= done_at_kill < 200, (done_at_kill, whole_s)
