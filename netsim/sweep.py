@@ -52,7 +52,7 @@ from .seeding import spawn_key
 
 #: Metrics measured on the wall clock (they differ between two runs of the same
 #: seed): their summary columns are ``wall.<path>`` instead of ``metric.<path>``.
-WALL_CLOCK_METRICS = ("run.*wall_s", "*.qp_time.*_ms")
+WALL_CLOCK_METRICS = ("run.*wall_s", "*.qp_time.*_ms", "qp.time.*_ms", "*.qp.time.*_ms")
 #: Metrics left out of the summary (the seed has its own column).
 SKIPPED_METRICS = ("run.seed",)
 SAMPLED_GROUP = "sampled"
@@ -162,6 +162,9 @@ class SweepFile(Strict):
 _PATH_RE = re.compile(r"^[A-Za-z_]\w*(\.\w+)*$")
 _NAME_RE = re.compile(r"^[A-Za-z0-9_]+$")
 METRIC_RE = re.compile(r"^(?:(max|min|sum|mean)\(([\w.*]+)\)|([\w.*]+))$")
+
+
+_PLACEHOLDERS = {"name": "?", "seed": 0, "replicates": 1}
 
 
 class SweepError(RuntimeError):
@@ -292,12 +295,21 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None,
         raise ExperimentError([Issue(file, 1, 1, "(top level)", "expected a mapping of fields")])
     if replicates is not None:
         data["replicates"] = replicates
+    issues: list[Issue] = []
     try:
         spec = SweepFile.model_validate(data)
     except ValidationError as exc:
-        raise ExperimentError(sorted(pydantic_issues(file, exc, marks),
-                                     key=lambda i: (i.line, i.column))) from None
-    issues: list[Issue] = []
+        # report these, and go on with the sections that are valid (every problem at once)
+        issues = pydantic_issues(file, exc, marks)
+        bad = {err["loc"][0] for err in exc.errors() if err["loc"]}
+        patched = {k: v for k, v in data.items() if k not in bad}
+        patched.update({k: v for k, v in _PLACEHOLDERS.items() if k in bad})
+        try:
+            spec = SweepFile.model_validate(patched) if "base" not in bad else None
+        except ValidationError:
+            spec = None
+        if spec is None:
+            raise ExperimentError(sorted(issues, key=lambda i: (i.line, i.column))) from None
 
     def issue(loc: tuple, fld: str, msg: str) -> None:
         line, col = locate(marks, loc)
@@ -502,15 +514,17 @@ def _check_against_experiments(sweep: Sweep, marks: dict) -> list[Issue]:
             return [Issue(str(exp), 0, 0, "(path)", f"cannot set this path: {exc}")]
         return None
 
-    def report(loc: tuple | None, fld: str, inner: list[Issue], context: str) -> None:
+    # one issue per sweep line and inner problem, naming every value and file that had it
+    found: dict[tuple, tuple[list[str], list[str]]] = {}
+
+    def report(loc: tuple | None, fld: str, inner: list[Issue], what: str, exp: Path) -> None:
+        where = ("(command line)", 0, 0) if loc is None else (file, *locate(marks, loc))
         for i in inner:
-            msg = f"{i.field}: {i.message} ({context})"
-            if loc is None:
-                key = ("(command line)", 0, 0, fld, msg)
-            else:
-                line, col = locate(marks, loc)
-                key = (file, line, col, fld, msg)
-            issues.setdefault(key, Issue(*key))
+            whats, files = found.setdefault((*where, fld, i.field, i.message), ([], []))
+            if what not in whats:
+                whats.append(what)
+            if exp.name not in files:
+                files.append(exp.name)
 
     checked: dict[tuple, list[Issue] | None] = {}
     for v, exp in sweep.experiments.items():
@@ -534,15 +548,14 @@ def _check_against_experiments(sweep: Sweep, marks: dict) -> list[Issue]:
             if inner is not None:
                 ok = False
                 fld = ".".join(map(str, loc)) if loc else f"--set {k}"
-                report(loc, fld, inner, f"{k}={val!r} in {exp.name}")
+                report(loc, fld, inner, f"{k}={val!r}", exp)
             else:
                 common[k] = val      # the parameters are checked on top of the valid ones
         if ok:
             inner = attempt(exp, common)
             if inner is not None:
                 ok = False
-                report(("variants", v), f"variants.{v}", inner,
-                       f"the overrides together, {exp.name}")
+                report(("variants", v), f"variants.{v}", inner, "the overrides together", exp)
         bad_param = not ok
         for path in sweep.parameters:
             values = sweep.grid[path][0] if path in sweep.grid else sweep.sampled[path]
@@ -551,13 +564,17 @@ def _check_against_experiments(sweep: Sweep, marks: dict) -> list[Issue]:
                 if inner is not None:
                     bad_param = True
                     report(("parameters", path), f"parameters.{path}", inner,
-                           f"value {val!r} in {exp.name}")
+                           f"value {val!r}", exp)
         if bad_param:
             continue
         for point in _some(sweep.points):
             inner = attempt(exp, {**common, **point})
             if inner is not None:
-                report(("parameters",), "parameters", inner, f"point {point} in {exp.name}")
+                report(("parameters",), "parameters", inner, f"point {point}", exp)
+    for (f, line, col, fld, ifield, imsg), (whats, files) in found.items():
+        whats = [whats[0]] + [w.removeprefix("value ") for w in whats[1:]]
+        issues.setdefault((f, line, col, fld, imsg), Issue(
+            f, line, col, fld, f"{ifield}: {imsg} ({', '.join(whats)} in {', '.join(files)})"))
     return list(issues.values())
 
 

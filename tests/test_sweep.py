@@ -152,10 +152,16 @@ def test_invalid_sweep_files_fail_before_any_run(tmp_path, case, capsys):
 
 
 def test_every_problem_at_once(tmp_path):
-    body = ("seed: -1\nreplicates: 0\ncolour: red\n")
+    body = ("seed: -1\nreplicates: 0\ncolour: red\nparameters:\n"
+            "  setup.gian: {values: [1, 2]}\n  setup.gain: {values: [-1, 2]}\n")
     with pytest.raises(ExperimentError) as err:
         load_sweep(toy_sweep(tmp_path, body))
-    assert {i.field for i in err.value.issues} == {"seed", "replicates", "colour"}
+    issues = err.value.issues
+    assert [(i.line, i.field) for i in issues] == [
+        (4, "seed"), (5, "replicates"), (6, "colour"), (8, "parameters.setup.gian"),
+        (9, "parameters.setup.gain")]
+    assert issues[3].message == "setup.gian: unknown key (value 1, 2 in toy.yaml)"
+    assert issues[4].message == "setup.gain: Input should be greater than 0 (value -1 in toy.yaml)"
 
 
 # -- local pool: crashes, timeouts, workers -------------------------------------------------
@@ -393,18 +399,21 @@ def test_the_thesis_sweep_files_validate(capsys):
 
 @pytest.mark.slow
 def test_dpc_against_robust_dpc_short(tmp_path, capsys):
-    out = tmp_path / "out"
-    assert main(["sweep", str(ROOT / "experiments" / "sweeps" / "dpc_vs_robust.yaml"),
-                 "--out", str(out), "--replicates", "3", "--set", "duration_s=8",
-                 "--workers", "2", "--quiet"]) == 0
-    table = rows(out / "summary.parquet")
-    assert len(table) == 6 and all(r["status"] == "ok" for r in table)
-    assert main(["report", str(out), "--no-plots"]) == 0
+    outs = []
+    for workers in ("2", "1"):
+        outs.append(tmp_path / f"w{workers}")
+        assert main(["sweep", str(ROOT / "experiments" / "sweeps" / "dpc_vs_robust.yaml"),
+                     "--out", str(outs[-1]), "--replicates", "2", "--set", "duration_s=6",
+                     "--workers", workers, "--quiet"]) == 0
+    # every metric of the DPC runs but the wall-clock ones is a function of the seed
+    assert compare_summaries(outs[0] / "summary.parquet", outs[1] / "summary.parquet") == []
+    table = rows(outs[0] / "summary.parquet")
+    assert len(table) == 4 and all(r["status"] == "ok" for r in table)
+    assert main(["report", str(outs[0]), "--no-plots"]) == 0
     text = capsys.readouterr().out
     assert "paired on the same seeds, variant - dpc:" in text
     robust = [r for r in table if r["variant"] == "robust_dpc"]
     assert all(r["metric.agents.agent1.qp_infeasible"] == 0 for r in robust)
-
 
 def test_workers_that_cannot_start_stop_the_sweep(tmp_path, capfd):
     plugin = tmp_path / "parent_only.py"
