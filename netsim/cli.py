@@ -65,9 +65,30 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _no_display() -> bool:
+    """A Linux machine without a display, where a spawned viewer cannot open."""
+    import os
+
+    return sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+NO_DISPLAY = ("no display to open a Rerun viewer on (DISPLAY and WAYLAND_DISPLAY are unset): "
+              "{hint}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI with ``argv``; returns the exit code."""
     args = build_parser().parse_args(argv)
+    if args.command == "run" and args.live and not (args.connect or args.live_rrd) \
+            and _no_display():
+        print(NO_DISPLAY.format(hint="stream with --connect URL to a viewer elsewhere, or "
+                                     "save the stream with --live-rrd FILE"), file=sys.stderr)
+        return 2
+    if args.command == "replay" and args.rrd is None and _no_display():
+        print(NO_DISPLAY.format(hint="write a file with --rrd OUT.rrd and open it where "
+                                     "there is one"), file=sys.stderr)
+        return 2
     if args.command == "run":
         from .experiment import ExperimentError, SetupError, parse_override
         from .runner import run_experiment

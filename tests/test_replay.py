@@ -140,3 +140,16 @@ def test_a_run_killed_with_sigkill_replays(tmp_path):
     rrd = tmp_path / "killed.rrd"
     assert main(["replay", str(log), "--rrd", str(rrd)]) == 0
     _verify(rrd)
+
+
+def test_no_display_is_a_clear_error_not_a_hung_viewer(tmp_path, monkeypatch, capsys):
+    import sys
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.setattr(sys, "platform", "linux")
+    assert main(["replay", str(tmp_path / "run.mcap")]) == 2
+    assert "--rrd" in capsys.readouterr().err
+    assert main(["run", str(ROOT / "experiments/thesis/6_1_nominal_dpc.yaml"), "--out",
+                 str(tmp_path / "out"), "--live"]) == 2
+    assert "--connect" in capsys.readouterr().err and not (tmp_path / "out").exists()
