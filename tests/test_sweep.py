@@ -265,7 +265,8 @@ def test_torn_journal_line_is_ignored_and_cut(tmp_path):
 
 @pytest.mark.slow
 def test_kill_9_then_resume_equals_an_uninterrupted_sweep(tmp_path):
-    body = GRID.replace("replicates: 5", "replicates: 50")        # 200 runs
+    body = GRID.replace("replicates: 5", "replicates: 50")        # 200 runs, >= 10 ms each
+    body += "set: {setup.sleep_s: 0.01}\n"
     path = toy_sweep(tmp_path, body, duration=10.0)
     whole = tmp_path / "whole"
     t0 = time.perf_counter()
@@ -279,13 +280,19 @@ def test_kill_9_then_resume_equals_an_uninterrupted_sweep(tmp_path):
                              str(killed), "--workers", "2", "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     journal = killed / "journal.jsonl"
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline:
-        if journal.exists() and journal.read_bytes().count(b"\n") >= 40:
-            break
-        time.sleep(0.005)
+
+    def wait_for(lines: int) -> None:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            if journal.exists() and journal.read_bytes().count(b"\n") >= lines:
+                return
+            time.sleep(0.002)
+
+    wait_for(1)
+    # while it runs, the folder is locked
     assert main(["sweep", str(path), "--out", str(killed), "--resume", "--quiet"]) == 1
-    os.kill(proc.pid, signal.SIGKILL)                 # (the line above: the folder is locked)
+    wait_for(40)
+    os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     done_at_kill = len(Journal(journal).read())
     assert 40 <= done_at_kill < 200, (done_at_kill, whole_s)
