@@ -173,7 +173,6 @@ class LocalPool:
         self.workers, self.retries, self.timeout_s = workers, retries, timeout_s
         self.imports = list(imports)
         self.name = f"local:{workers}"
-        os.environ.update(SINGLE_THREAD_ENV)   # before the fork server starts
         self.ctx = mp.get_context("forkserver")
         self.ctx.set_forkserver_preload(["netsim.pool", "netsim.runner", *preload])
 
@@ -200,7 +199,18 @@ class LocalPool:
                 on_result(failed(task, reason, attempts[task["run_id"]]))
 
         try:
-            workers = [self._spawn() for _ in range(min(self.workers, len(pending)))]
+            # the fork server (started with the first worker) and so every worker
+            # inherit the pinned environment; this process keeps its own
+            saved = {k: os.environ.get(k) for k in SINGLE_THREAD_ENV}
+            os.environ.update(SINGLE_THREAD_ENV)
+            try:
+                workers = [self._spawn() for _ in range(min(self.workers, len(pending)))]
+            finally:
+                for k, v in saved.items():
+                    if v is None:
+                        os.environ.pop(k, None)
+                    else:
+                        os.environ[k] = v
             while pending or any(w.task is not None for w in workers):
                 for w in workers:
                     if w.ready and w.task is None and pending:

@@ -436,3 +436,38 @@ def test_workers_that_cannot_start_stop_the_sweep(tmp_path, capfd):
     # pytest captured in whichever test started it)
     assert "sweep workers fail to start (worker died with exit code 1)" in capfd.readouterr().err
     assert Journal(tmp_path / "out" / "journal.jsonl").read() == {}
+
+
+def test_workers_run_with_one_blas_thread(tmp_path):
+    plugin = tmp_path / "threads.py"
+    plugin.write_text(f"""\
+import importlib.util
+import os
+
+from netsim.experiment import setup_registry
+
+spec = importlib.util.spec_from_file_location("_toy_for_threads", {str(TOY)!r})
+toy = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(toy)
+
+
+@setup_registry.register("toy_threads")
+class Threads(toy.ToySetup):
+    def build(self, sim, params, networks):
+        run = super().build(sim, params, networks)
+        metrics = run.metrics
+        run.metrics = lambda: {{**metrics(), "omp": int(os.environ["OMP_NUM_THREADS"]),
+                               "openblas": int(os.environ["OPENBLAS_NUM_THREADS"])}}
+        return run
+""")
+    (tmp_path / "toy.yaml").write_text(EXPERIMENT.format(duration=1.0).replace(
+        "toy_loop", "toy_threads"))
+    path = tmp_path / "sweep.yaml"
+    path.write_text(f"name: threads\nbase: toy.yaml\nimports: [{plugin}]\nseed: 1\n"
+                    "replicates: 2\n")
+    before = os.environ.get("OMP_NUM_THREADS")
+    assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "2",
+                 "--quiet"]) == 0
+    assert all(r["metric.omp"] == 1 and r["metric.openblas"] == 1
+               for r in rows(tmp_path / "out" / "summary.parquet"))
+    assert os.environ.get("OMP_NUM_THREADS") == before       # this process keeps its own
