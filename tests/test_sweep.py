@@ -441,18 +441,16 @@ def test_workers_that_cannot_start_stop_the_sweep(tmp_path, capfd):
 def test_workers_run_with_one_blas_thread(tmp_path):
     plugin = tmp_path / "threads.py"
     plugin.write_text(f"""\
-import importlib.util
 import os
 
 from netsim.experiment import setup_registry
+from netsim.pool import import_plugin
 
-spec = importlib.util.spec_from_file_location("_toy_for_threads", {str(TOY)!r})
-toy = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(toy)
+import_plugin({str(TOY)!r})      # once per process, as the sweep imports it
 
 
 @setup_registry.register("toy_threads")
-class Threads(toy.ToySetup):
+class Threads(setup_registry.get("toy_loop")):
     def build(self, sim, params, networks):
         run = super().build(sim, params, networks)
         metrics = run.metrics
