@@ -423,7 +423,14 @@ def report(folder: str | Path, metrics: Sequence[str] | None = None, level: floa
     parts = [f"{data.name}: {len(data.rows)} runs ({ok} ok, {len(data.rows) - ok} failed), "
              f"{len(points)} points x {len(data.variants)} variants "
              f"({', '.join(data.variants)}), {replicates} seeds"]
-    analyses = [analyse(data, e, level) for e in exprs]
+    analyses = []
+    for e in exprs:
+        try:
+            analyses.append(analyse(data, e, level))
+        except ReportError as exc:
+            if metrics:          # asked for on the command line: an error
+                raise
+            parts.append(f"{e}: left out: {exc}")    # the sweep file's list: a note
     parts += [format_analysis(data, a) for a in analyses]
     failures = _failures(data)
     if failures:

@@ -469,3 +469,23 @@ class Threads(setup_registry.get("toy_loop")):
     assert all(r["metric.omp"] == 1 and r["metric.openblas"] == 1
                for r in rows(tmp_path / "out" / "summary.parquet"))
     assert os.environ.get("OMP_NUM_THREADS") == before       # this process keeps its own
+
+
+def test_retry_failed_and_report_of_an_unfinished_sweep(tmp_path, capsys):
+    body = ("seed: 2\nreplicates: 2\nretries: 0\nvariants:\n  ok: {}\n"
+            "  error: {set: {setup.raise_error: true}}\nmetrics: [iae, nosuch]\n")
+    path = toy_sweep(tmp_path, body)
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    assert main(["sweep", str(path), "--out", str(out), "--resume", "--retry-failed",
+                 "--quiet"]) == 0
+    assert "2 ok, 2 failed of 4 runs (2 run now, 2 done before)" in capsys.readouterr().out
+    lines = (out / "journal.jsonl").read_text().splitlines()
+    assert len(lines) == 6 and [json.loads(x)["variant"] for x in lines[4:]] == ["error"] * 2
+    # a sweep killed before its summary: the report writes one from the journal
+    (out / "summary.parquet").unlink()
+    (out / "journal.jsonl").write_text("\n".join(lines[:3]) + "\n")
+    assert main(["report", str(out), "--no-plots"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("toy sweep: 3 runs (2 ok, 1 failed)")
+    assert "nosuch: left out: no metric matches 'nosuch'" in text
