@@ -356,10 +356,14 @@ class DaskPool:
     def __init__(self, address: Any, timeout_s: float | None = None) -> None:
         try:
             from distributed import Client
-        except ImportError as exc:    # pragma: no cover - the extra is installed for tests
-            raise RuntimeError("--scheduler needs Dask: pip install 'netsim[dask]'") from exc
-        self.client = address if isinstance(address, Client) else Client(address)
+        except ImportError:    # pragma: no cover - the extra is installed for tests
+            raise PoolError("--scheduler needs Dask: pip install 'netsim[dask]'") from None
         self._own = not isinstance(address, Client)
+        try:
+            self.client = Client(address, timeout=30) if self._own else address
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise PoolError(f"cannot connect to the Dask scheduler {address}: "
+                            f"{type(exc).__name__}: {exc}") from None
         self.timeout_s = timeout_s
         self.name = f"dask:{getattr(self.client.scheduler, 'address', address)}"
 

@@ -880,6 +880,14 @@ def run_sweep(file: str | Path, out: str | Path, *, workers: int | None = None,
                 + " (resume with the same file, --set and --replicates)")
     else:
         manifest = None
+    if scheduler is not None:            # connect before anything is written
+        pool: Any = DaskPool(scheduler, sweep.spec.timeout_s)
+    elif workers == 0:
+        pool = InlinePool()
+    else:
+        n = workers or default_workers()
+        pool = LocalPool(n, sweep.spec.retries, sweep.spec.timeout_s, sweep.imports,
+                         _preload() + [i for i in sweep.imports if not i.endswith(".py")])
     out.mkdir(parents=True, exist_ok=True)
     lock = _lock(out)
     if manifest is None:
@@ -891,14 +899,6 @@ def run_sweep(file: str | Path, out: str | Path, *, workers: int | None = None,
     done = {k: e for k, e in journal.read().items() if k in {r.run_id for r in sweep.runs}}
     todo = [r for r in sweep.execution_order()
             if r.run_id not in done or (retry_failed and done[r.run_id]["status"] != "ok")]
-    if scheduler is not None:
-        pool: Any = DaskPool(scheduler, sweep.spec.timeout_s)
-    elif workers == 0:
-        pool = InlinePool()
-    else:
-        n = workers or default_workers()
-        pool = LocalPool(n, sweep.spec.retries, sweep.spec.timeout_s, sweep.imports,
-                         _preload() + [i for i in sweep.imports if not i.endswith(".py")])
     session = {"started": now_iso(), "executor": pool.name, "to_run": len(todo),
                "resume": resume}
     manifest["sessions"].append(session)
