@@ -224,7 +224,9 @@ def test_results_do_not_depend_on_the_number_of_workers(tmp_path):
 def test_output_folder_rules(tmp_path, capsys):
     path = toy_sweep(tmp_path, GRID.replace("replicates: 5", "replicates: 1"))
     out = tmp_path / "out"
-    assert main(["sweep", str(path), "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    assert main(["sweep", str(path), "--out", str(out), "--workers", "1"]) == 0
+    bar = capsys.readouterr().err                     # the progress bar, on stderr
+    assert "] 0/4 runs  0 failed" in bar and "] 4/4 runs  0 failed" in bar and "eta" in bar
     assert main(["sweep", str(path), "--out", str(out), "--quiet"]) == 1
     assert "--resume" in capsys.readouterr().err
     assert main(["sweep", str(path), "--out", str(out), "--resume", "--quiet",
