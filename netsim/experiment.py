@@ -20,7 +20,7 @@ import yaml
 from pydantic import AfterValidator, BaseModel, ConfigDict, Field, ValidationError
 
 from .kernel import Simulation
-from .networks import network_registry
+from .networks import loss_registry, network_registry
 from .registry import Registry
 
 Location = tuple[int, int]   # 1-based line and column
@@ -180,6 +180,34 @@ def load_plugins() -> None:
         ep.load()
 
 
+def _type_problems(fn: Callable, values: dict[str, Any]) -> list[tuple[tuple, str]]:
+    """Values that do not fit ``fn``'s type hints (a string where a number
+    belongs), as (location, pydantic's message); hints pydantic cannot check
+    are left to the constructor."""
+    import typing
+
+    from pydantic import TypeAdapter
+
+    try:
+        hints = typing.get_type_hints(fn)
+    except Exception:   # an unresolvable annotation: construction decides
+        return []
+    out = []
+    for key, value in values.items():
+        hint = hints.get(key)
+        if hint is None:
+            continue
+        try:
+            TypeAdapter(hint, config=ConfigDict(arbitrary_types_allowed=True)
+                        ).validate_python(value)
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            out.append(((key, *err["loc"]), err["msg"]))
+        except Exception:
+            continue
+    return out
+
+
 def _check_network(name: str, spec: dict[str, Any]) -> list[tuple[tuple, str]]:
     """Problems of one network spec, as (location, message)."""
     spec = dict(spec)
@@ -195,6 +223,14 @@ def _check_network(name: str, spec: dict[str, Any]) -> list[tuple[tuple, str]]:
     if unknown:
         return [((k,), f"unknown parameter of network {model!r}; known: "
                  + ", ".join(sorted(allowed))) for k in unknown]
+    wrong = _type_problems(cls.__init__, spec)
+    loss = spec.get("loss")
+    if isinstance(loss, dict) and loss.get("model") in loss_registry:
+        wrong += [(("loss", *loc), msg) for loc, msg in _type_problems(
+            loss_registry.get(loss["model"]).__init__, {k: v for k, v in loss.items()
+                                                         if k != "model"})]
+    if wrong:
+        return wrong
     try:
         cls(Simulation(), name, **spec)
     except (TypeError, ValueError, KeyError) as exc:

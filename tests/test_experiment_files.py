@@ -19,6 +19,11 @@ BROKEN = {
     "negative_delay.yaml": ("name: t\nduration_s: 10\nnetworks:\n  uwb:\n    model: constant\n"
                             "    delay_s: -0.2\nsetup:\n  kind: dpc_carts\n",
                             [(6, "networks.uwb.delay_s", "delay must be >= 0")]),
+    "network_wrong_type.yaml": ("name: t\nduration_s: 10\nnetworks:\n  uwb:\n    model: gaussian\n"
+                                "    mean_s: fast\n  l: {model: constant, delay_s: 0.1, "
+                                "loss: {model: bernoulli, p: high}}\nsetup:\n  kind: dpc_carts\n",
+                                [(6, "networks.uwb.mean_s", "valid number"),
+                                 (7, "networks.l.loss.p", "valid number")]),
     "bad_syntax.yaml": ("name: t\nduration_s: [10\nsetup: {kind: dpc_carts}\n",
                         [(3, "(syntax)", "bad YAML")]),
 }
