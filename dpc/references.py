@@ -33,6 +33,18 @@ def coupling_inputs(design: Design, i: int, x_refs: dict[int, np.ndarray]) -> np
     return out
 
 
+def initial_references(design: Design, x0: np.ndarray) -> InitialReferences:
+    """:func:`algorithm_4_1`, computed once per design and x(0) (the runs of a
+    sweep from the same start share it); each call gets its own copy."""
+    import copy
+
+    cache = design.__dict__.setdefault("_initial_references", {})
+    key = np.asarray(x0, float).tobytes()
+    if key not in cache:
+        cache[key] = algorithm_4_1(design, x0)
+    return copy.deepcopy(cache[key])
+
+
 def algorithm_4_1(
     design: Design, x0: np.ndarray, horizon_max: int | None = None
 ) -> InitialReferences:

@@ -13,7 +13,7 @@ import netsim as ns
 
 from .controllers import DPCAgent
 from .design import Design
-from .references import InitialReferences, algorithm_4_1
+from .references import InitialReferences, initial_references
 
 
 @dataclass
@@ -65,7 +65,7 @@ def carts_dpc(
 
     x0 = np.asarray(x0, float)
     tau = design.case.tau_s
-    init = init or algorithm_4_1(design, x0)
+    init = init or initial_references(design, x0)
     p = carts_plant(sim, design, x0, plant, process_noise)
     M = len(design.agents)
     noise = design.case.noise
@@ -136,7 +136,7 @@ def carts_centralized(sim: ns.Simulation, design: Design, x0: Any, *, plant: str
     from .centralized import CentralizedMPC
 
     x0 = np.asarray(x0, float)
-    init = algorithm_4_1(design, x0)
+    init = initial_references(design, x0)
     p = carts_plant(sim, design, x0, plant, process_noise)
     node = ns.Node(sim, "central")
     ns.Actuator(node, p, port="u")
@@ -212,7 +212,7 @@ def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: A
     x0 = np.zeros(4 * M)
     dev = np.asarray(p0_deviation, float).reshape(M, 2)
     x0[0::4], x0[2::4] = dev[:, 0], dev[:, 1]
-    init = init or algorithm_4_1(design, x0)
+    init = init or initial_references(design, x0)
     peers_net = ns.IdealNetwork(sim, "peers")
     agents = []
     for i, node in enumerate(nodes):
