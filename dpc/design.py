@@ -22,6 +22,7 @@ from __future__ import annotations
 import functools
 
 import math
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -227,10 +228,20 @@ def _mu(F_ii: np.ndarray, Xi_i: np.ndarray, coupling: sets.ConvexSet) -> float:
 
 @functools.lru_cache(maxsize=16)
 def cached_design(settings: DesignSettings, case: CaseStudy | None = None) -> Design:
-    """:func:`design`, computed once per process for each (settings, case
-    study) value (runs of a sweep share it; a design is never modified after
-    it is built)."""
-    return design(case=case, settings=settings)
+    """:func:`design`, computed once for each (settings, case study) value: in
+    memory for the process, and on disk (:mod:`netsim.cache`) for every process
+    and session with the same code (the workers of a sweep, repeated
+    ``netsim run``). A design is never modified after it is built."""
+    from netsim import cache
+
+    case = case or CaseStudy()
+    key = cache.key("design", settings, case, code=(str(Path(__file__).parent),))
+    d = cache.load(key)
+    if not isinstance(d, Design):
+        d = design(case=case, settings=settings)
+        cache.store(key, d)
+    d.__dict__["_cache_key"] = key
+    return d
 
 
 def design(case: CaseStudy | None = None, settings: DesignSettings | None = None) -> Design:

@@ -5,6 +5,7 @@ neighbours (4.4)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -38,11 +39,24 @@ def initial_references(design: Design, x0: np.ndarray) -> InitialReferences:
     sweep from the same start share it); each call gets its own copy."""
     import copy
 
-    cache = design.__dict__.setdefault("_initial_references", {})
-    key = np.asarray(x0, float).tobytes()
-    if key not in cache:
-        cache[key] = algorithm_4_1(design, x0)
-    return copy.deepcopy(cache[key])
+    from netsim import cache
+
+    memo = design.__dict__.setdefault("_initial_references", {})
+    x0 = np.asarray(x0, float)
+    key = x0.tobytes()
+    if key not in memo:
+        disk_key = None
+        if "_cache_key" in design.__dict__:   # a cached design: its references go on disk too
+            disk_key = cache.key("algorithm_4_1", design.__dict__["_cache_key"], key,
+                                 code=(str(Path(__file__).parent),))
+            found = cache.load(disk_key)
+            if isinstance(found, InitialReferences):
+                memo[key] = found
+        if key not in memo:
+            memo[key] = algorithm_4_1(design, x0)
+            if disk_key is not None:
+                cache.store(disk_key, memo[key])
+    return copy.deepcopy(memo[key])
 
 
 def algorithm_4_1(

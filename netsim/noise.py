@@ -82,6 +82,13 @@ class GaussianNoise(NoiseModel):
                None if self.low is None else self.low.tobytes(),
                None if self.high is None else self.high.tobytes())
         hit = _MATCHED.get(key)
+        if hit is None:   # another process may have computed it: the disk cache
+            from . import cache
+
+            disk_key = cache.key("matched_moments", *key, n, iterations, code=(__file__,))
+            found = cache.load(disk_key)
+            if isinstance(found, tuple) and len(found) == 3:
+                hit = _MATCHED[key] = found
         if hit is not None:
             self.mean, self.cov, self._sqrt = (a.copy() for a in hit)
             return
@@ -108,6 +115,7 @@ class GaussianNoise(NoiseModel):
         w, v = np.linalg.eigh(cov)
         self._sqrt = v * np.sqrt(np.clip(w, 0.0, None))
         _MATCHED[key] = (self.mean.copy(), self.cov.copy(), self._sqrt.copy())
+        cache.store(disk_key, _MATCHED[key])
 
     def _inside(self, x: np.ndarray) -> bool:
         return ((self.low is None or bool(np.all(x >= self.low)))

@@ -92,7 +92,7 @@ def execute(task: dict[str, Any]) -> Result:
 
     t0 = time.perf_counter()
     result: Result = {"run_id": task["run_id"], "status": "failed", "error": None,
-                      "metrics": None, "worker": worker_id()}
+                      "metrics": None, "worker": worker_id(), "started_unix_s": time.time()}
     watchdog = None
     if task.get("watchdog_s"):
         # a hung run must not hold a Dask worker forever: the process ends, the

@@ -916,7 +916,8 @@ def run_sweep(file: str | Path, out: str | Path, *, workers: int | None = None,
         entry = {"run_id": run.run_id, "point": run.point, "variant": run.variant,
                  "replicate": run.replicate, "seed": run.seed, "params": run.params,
                  **{k: result.get(k) for k in ("status", "error", "attempts", "metrics",
-                                               "wall_s", "worker", "finished_at")},
+                                               "wall_s", "worker", "finished_at",
+                                               "started_unix_s")},
                  "reproduce": run.reproduce()}
         if result.get("traceback"):
             entry["traceback"] = result["traceback"]
