@@ -352,8 +352,11 @@ class ReplicaRun(CartsRun):
     body = "robot"
 
     def topic_aliases(self) -> dict[str, str]:
-        """The tags' samples and arrivals on ``/robot<i>/sample`` and ``/robot<i>/meas``."""
-        return {f"{robot}/uwb": robot for robot in self.robots}
+        """The tags' samples and arrivals on ``/robot<i>/sample`` and
+        ``/robot<i>/meas``, the controllers on ``/ctrl<i>/plan``, ``/ctrl<i>/qp``."""
+        out = {f"{robot}/uwb": robot for robot in self.robots}
+        out.update({f"ctrl{i + 1}/controller": f"ctrl{i + 1}" for i in range(len(self.robots))})
+        return out
 
     def equilibrium(self) -> Any:
         import numpy as np

@@ -30,6 +30,7 @@ ARENA_ATTACHMENT = "rerun_arena.json"
 TIMELINE = "sim_time"
 EVENT_KINDS = {"deadline_miss", "overrun", "dropped", "stale", "overflow"}
 ROUTINE_TASK_KINDS = {"release", "start", "finish", "preempt", "resume"}
+TRAIL_PERIOD_NS = 1_000_000_000   # a body's path is redrawn every simulated second
 
 
 def _numeric_fields(payload: dict[str, Any]) -> dict[str, list[float]]:
@@ -89,6 +90,8 @@ class RerunConverter:
         self._last_ns = 0
         self._static_sent = False
         self._paths: dict[str, list[np.ndarray]] = {}
+        self._trail_at: dict[str, int] = {}
+        self._trail_end: dict[str, int] = {}
         if arena:
             for role in ("bodies", "tubes", "plans"):
                 for spec in arena.get(role, []):
@@ -177,18 +180,21 @@ class RerunConverter:
                     links[f"/arena/link_{na}_{nb}"][0].append(t)
                     links[f"/arena/link_{na}_{nb}"][1].append(np.stack([at[na], at[nb]]))
         for entity, (times, values) in list(self._items.items()) + list(links.items()):
-            if not times:
-                continue
             name = entity.rsplit("/", 1)[1]
+            if not times and not (final and name in bodies):
+                continue
             if name in bodies:
                 p = np.asarray(values)
-                rec.send_columns(entity, indexes=index(times), columns=rr.Points2D.columns(
-                    positions=p, radii=np.full(len(p), 20.0)))
-                # the trajectory so far, growing with every row
-                rec.send_columns(entity + "_path", indexes=index(times),
-                                 columns=rr.LineStrips2D.columns(strips=[
-                                     self._trail(entity, p_k) for p_k in p]))
-                self.rows[entity + "_path"] += len(times)
+                if times:
+                    rec.send_columns(entity, indexes=index(times), columns=rr.Points2D.columns(
+                        positions=p, radii=np.full(len(p), 20.0)))
+                # the trajectory so far: a row every simulated second (and at the
+                # end), not every sample, which would send O(n^2) points
+                trail_t, trail = self._trail_rows(entity, times, p, final)
+                if trail_t:
+                    rec.send_columns(entity + "_path", indexes=index(trail_t),
+                                     columns=rr.LineStrips2D.columns(strips=trail))
+                    self.rows[entity + "_path"] += len(trail_t)
             else:
                 rec.send_columns(entity, indexes=index(times),
                                  columns=rr.LineStrips2D.columns(strips=list(values)))
@@ -212,13 +218,30 @@ class RerunConverter:
             rec.send_columns(f"/limits/{name}", indexes=index(t), columns=rr.Scalars.columns(
                 scalars=np.array([[value, -value], [value, -value]], float)))
 
-    def _trail(self, entity: str, point: np.ndarray) -> np.ndarray:
-        """The path of a body up to ``point`` (thinned to at most 2000 points)."""
+    def _trail_rows(self, entity: str, times: list[int], points: np.ndarray,
+                    final: bool) -> tuple[list[int], list[np.ndarray]]:
+        """Rows of a body's path: the path up to each whole simulated second
+        (thinned to at most 2000 points), and up to the last point at the end."""
         path = self._paths.setdefault(entity, [])
-        path.append(point)
-        if len(path) > 2000:
-            del path[1::2]
-        return np.asarray(path)
+        last = self._trail_at.get(entity, -TRAIL_PERIOD_NS)
+        out_t, out = [], []
+        for t, point in zip(times, points):
+            path.append(point)
+            if len(path) > 2000:
+                del path[1::2]
+            if t - last >= TRAIL_PERIOD_NS:
+                out_t.append(t)
+                out.append(np.asarray(path))
+                last = t
+        if times:
+            self._trail_end[entity] = times[-1]
+        end = self._trail_end.get(entity)
+        if final and path and end is not None and last != end:
+            out_t.append(end)
+            out.append(np.asarray(path))
+            last = end
+        self._trail_at[entity] = last
+        return out_t, out
 
     def blueprint(self) -> Any:
         """The default layout: the arena (if any), a time-series view per

@@ -58,3 +58,20 @@ def test_chapter_7_starts_at_the_feasible_limit_of_algorithm_4_1():
         algorithm_4_1(d, x0(140 * g))
         with pytest.raises(dsg.DesignError):
             algorithm_4_1(d, x0(150 * g))
+
+
+def test_replica_log_topics_and_arena(tmp_path):
+    """The replica's log has the same topic names as the carts' and replays with
+    the tubes around each controller's nominal state."""
+    from collections import Counter
+
+    from netsim.rerun_view import mcap_to_rrd
+
+    out, m = run(tmp_path, "7_1_replica_opposite.yaml", 0)
+    counts = Counter(topic for topic, _, _ in read_log(out / "run.mcap"))
+    assert {"/robot1/state", "/robot1/meas", "/ctrl1/plan", "/ctrl2/qp", "/net/uwb/packets",
+            "/net/bluetooth/packets", "/tasks/ctrl1/controller"} <= set(counts)
+    rows = mcap_to_rrd(out / "run.mcap", tmp_path / "r.rrd")
+    assert rows["/arena/tube1"] == rows["/arena/plan1"] == counts["/ctrl1/plan"] == 298
+    assert rows["/arena/robot2"] == counts["/robot2/state"] == 600
+    assert rows["/arena/robot2_path"] == 61          # the path, every simulated second
