@@ -33,20 +33,29 @@ ROUTINE_TASK_KINDS = {"release", "start", "finish", "preempt", "resume"}
 TRAIL_PERIOD_NS = 1_000_000_000   # a body's path is redrawn every simulated second
 
 
+#: Fields that are counters or constant frame attributes, not signals: no series.
+NOT_SIGNALS = frozenset({"t_s", "kind", "job", "index", "step", "k", "size_bits", "priority"})
+_NUMBER = (int, float)
+
+
 def _numeric_fields(payload: dict[str, Any]) -> dict[str, list[float]]:
-    """Flatten the numeric fields of a message: scalars, and vectors by index."""
+    """Flatten the numeric fields of a message (scalars, and vectors by index),
+    leaving out :data:`NOT_SIGNALS`."""
     out: dict[str, list[float]] = {}
     for key, value in payload.items():
-        if key in ("t_s", "kind") or isinstance(value, bool):
+        if key in NOT_SIGNALS:
             continue
-        if isinstance(value, (int, float)):
-            out[key] = [float(value)]
-        elif isinstance(value, np.ndarray):
+        kind = type(value)
+        if kind is float or kind is int:
+            out[key] = [value]
+        elif kind is list:
+            if value and all(type(v) is float or type(v) is int for v in value):
+                out[key] = value
+        elif kind is np.ndarray:
             if value.ndim == 1 and value.size and value.dtype.kind in "fiu":
                 out[key] = value.astype(float).tolist()
-        elif isinstance(value, list) and value and all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
-            out[key] = [float(v) for v in value]
+        elif isinstance(value, _NUMBER) and not isinstance(value, bool):   # numpy scalars
+            out[key] = [float(value)]
     return out
 
 
@@ -82,6 +91,7 @@ class RerunConverter:
         self._series: dict[str, tuple[list[int], list[list[float]]]] = defaultdict(
             lambda: ([], []))
         self._width: dict[str, int] = {}
+        self._names: dict[tuple[str, str], dict[str, str]] = {}   # (topic, kind) -> entities
         self._events: list[tuple[int, str]] = []
         self._by_topic: dict[str, list[tuple[str, dict[str, Any]]]] = defaultdict(list)
         self._items: dict[str, tuple[list[int], list[Any]]] = defaultdict(lambda: ([], []))
@@ -107,8 +117,13 @@ class RerunConverter:
         if kind in EVENT_KINDS or (kind == "qp" and payload.get("fallback")):
             self._events.append((t_ns, f"{topic}: {kind}: " + ", ".join(
                 f"{k}={v}" for k, v in payload.items() if k not in ("t_s", "kind"))))
+        names = self._names.get((topic, kind))
+        if names is None:
+            names = self._names[(topic, kind)] = {}
         for field, values in _numeric_fields(payload).items():
-            entity = _entity(topic, kind, field)
+            entity = names.get(field)
+            if entity is None:
+                entity = names[field] = _entity(topic, kind, field)
             width = self._width.setdefault(entity, len(values))
             if width != len(values):
                 continue
@@ -124,9 +139,11 @@ class RerunConverter:
                 self._bodies_at.setdefault(t_ns, {})[spec["name"]] = p
                 self._item(f"/arena/{spec['name']}", t_ns, p)
             elif role == "tubes":
-                c = np.array([value[spec["x"]], value[spec["y"]]], float) + spec["offset"]
-                poly = np.asarray(spec["polygon"], float)
-                self._item(f"/arena/{spec['name']}", t_ns, np.vstack([poly, poly[:1]]) + c)
+                # the cross-section is drawn once (``<tube>/shape``); each row only
+                # moves it to the nominal state
+                c = [value[spec["x"]] + spec["offset"][0], value[spec["y"]] + spec["offset"][1],
+                     0.0]
+                self._item(f"/arena/{spec['name']}", t_ns, c)
             else:
                 self._item(f"/arena/{spec['name']}", t_ns,
                            np.asarray(value, float).reshape(-1, 2) + spec["offset"])
@@ -168,6 +185,7 @@ class RerunConverter:
 
         spec = self.arena
         bodies = {b["name"]: b for b in spec.get("bodies", [])}
+        tubes = {t["name"]: t for t in spec.get("tubes", [])}
         links: dict[str, tuple[list[int], list[Any]]] = defaultdict(lambda: ([], []))
         complete = sorted(t for t, at in self._bodies_at.items() if len(at) == len(bodies)
                           or final)
@@ -195,6 +213,9 @@ class RerunConverter:
                     rec.send_columns(entity + "_path", indexes=index(trail_t),
                                      columns=rr.LineStrips2D.columns(strips=trail))
                     self.rows[entity + "_path"] += len(trail_t)
+            elif name in tubes:
+                rec.send_columns(entity, indexes=index(times), columns=rr.Transform3D.columns(
+                    translation=np.asarray(values, float)))
             else:
                 rec.send_columns(entity, indexes=index(times),
                                  columns=rr.LineStrips2D.columns(strips=list(values)))
@@ -205,6 +226,10 @@ class RerunConverter:
             h = float(spec.get("half_size", 1000.0))
             rec.log("/arena/limits", rr.LineStrips2D(
                 [[[-h, -h], [h, -h], [h, h], [-h, h], [-h, -h]]]), static=True)
+            for name, tube in tubes.items():
+                poly = np.asarray(tube["polygon"], float)
+                rec.log(f"/arena/{name}/shape", rr.LineStrips2D([np.vstack([poly, poly[:1]])]),
+                        static=True)
             for goal in spec.get("goals", []):
                 t = [to_ns(s) for s in goal["times_s"]]
                 rec.send_columns(f"/arena/{goal['name']}", indexes=index(t),
