@@ -137,6 +137,10 @@ class Outputs(Strict):
     mcap: bool = True
     figures: bool = True
     flush_period_s: float = Field(1.0, gt=0)
+    wall_clock_in_log: bool = False
+    """Put the wall-clock fields (QP solve times) into the MCAP itself; by
+    default they go to ``run.wallclock.jsonl`` beside it, so that the same seed
+    gives a byte-identical log."""
 
 
 class ExperimentFile(Strict):

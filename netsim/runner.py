@@ -79,7 +79,9 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
         attachments = {"experiment.yaml": yaml.safe_dump(data, sort_keys=False).encode()}
         attachments.update(attached)
         log = McapLogger(sim, out / "run.mcap", metadata=meta, attachments=attachments,
-                         flush_period_s=exp.outputs.flush_period_s, topic_for=topic_for)
+                         flush_period_s=exp.outputs.flush_period_s, topic_for=topic_for,
+                         **({"wall_clock_fields": frozenset()} if exp.outputs.wall_clock_in_log
+                            else {}))
     view = None
     if live or live_url or live_rrd:
         from .rerun_view import ARENA_ATTACHMENT, LiveView

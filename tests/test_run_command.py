@@ -56,6 +56,14 @@ def test_6_1_settles_without_overshoot_and_6_2_overshoots_and_settles_later(tmp_
     assert 0.18 < sum(delays) / len(delays) < 0.23 and min(delays) > 0
 
 
+def test_solve_times_in_the_log_on_request(tmp_path):
+    out, _ = run(tmp_path, "6_1_nominal_dpc.yaml", "--set", "outputs.wall_clock_in_log=true",
+                 "--set", "duration_s=4", "--set", "outputs.figures=false")
+    qps = [m[2] for m in read_log(out / "run.mcap") if m[0] == "/ctrl1/qp"]
+    assert len(qps) == 20 and all(0 < q["solve_time_s"] < 1 for q in qps)
+    assert not (out / "run.wallclock.jsonl").exists()
+
+
 def test_same_seed_same_log_bytes(tmp_path):
     a, _ = run(tmp_path / "a", "6_2_dpc_with_delay.yaml", "--seed", "4")
     b, _ = run(tmp_path / "b", "6_2_dpc_with_delay.yaml", "--seed", "4")
