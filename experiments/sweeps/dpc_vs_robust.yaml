@@ -18,5 +18,6 @@ metrics:
   - max(agents.*.axes.*.overshoot_mm)
   - sum(agents.*.axes.*.iae_mm_s)
   - sum(agents.*.qp_infeasible)
+  - sum(agents.*.tube.exits)
   - max_violation.position_mm
   - max_violation.force_mN
