@@ -46,7 +46,7 @@ def test_6_2_overshoots_and_settles_later_than_6_1(tmp_path):
 
 
 @pytest.mark.slow
-def test_6_4_beats_6_3_on_the_same_seeds(tmp_path):
+def test_6_3_overshoots_and_6_4_beats_it_on_the_same_seeds(tmp_path):
     pairs = [(metrics(tmp_path, "6_3_dpc_delay_noise.yaml", s),
               metrics(tmp_path, "6_4_robust_dpc.yaml", s)) for s in SEEDS]
     d_over = np.array([worst_overshoot(a) - worst_overshoot(b) for a, b in pairs])
@@ -56,6 +56,17 @@ def test_6_4_beats_6_3_on_the_same_seeds(tmp_path):
     inf4 = sum(x["qp_infeasible"] for _, b in pairs for x in b["agents"].values())
     exits3 = [sum(x["tube"]["exits"] for x in a["agents"].values()) for a, _ in pairs]
     exits4 = [sum(x["tube"]["exits"] for x in b["agents"].values()) for _, b in pairs]
+    # 6.3 against 6.1 from the same start (6.3's (120, -120) mm, its 25 mm band)
+    m61 = run_experiment(THESIS / "6_1_nominal_dpc.yaml", tmp_path / "6_1_same_start", 0,
+                         {**QUIET, ("setup", "x0_deviation"): [0, 0, 0, 0, 120, 0, -120, 0],
+                          ("setup", "settling_band_mm"): 25}, progress=False)
+    over3 = np.array([worst_overshoot(a) for a, _ in pairs])
+    print(f"\n6.1 from 6.3's start: overshoot {worst_overshoot(m61)}, settling "
+          f"{m61['settling_time_s']:.1f} s; 6.3: overshoot {over3.min():.1f}-{over3.max():.1f} mm,"
+          f" settling later on {int(np.sum(np.nan_to_num(t3, nan=1e9) > m61['settling_time_s']))}"
+          f" of 20")
+    assert worst_overshoot(m61) == 0.0 and np.all(over3 > 5.0)
+    assert np.all(np.nan_to_num(t3, nan=1e9) > m61["settling_time_s"])
     print(f"\n6.3 vs 6.4, 20 paired seeds: overshoot difference {d_over.min():.1f}-"
           f"{d_over.max():.1f} mm (mean {d_over.mean():.1f}); settling 6.3 median "
           f"{np.nanmedian(t3):.1f} s, 6.4 median {np.median(t4):.1f} s; infeasible QPs "
