@@ -21,7 +21,7 @@ from pathlib import Path
 
 import _path  # noqa: F401  (benchmarks/dpc.py must not shadow the dpc package)
 
-from netsim.runner import run_experiment
+from netsim.experiments.runner import run_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from netsim import Controller, Measurement, controller_registry
-from netsim.blocks import unwrap
+from netsim.core.messages import unwrap
 
 from .design import Design
 from .qp import AgentQP, QPSolution

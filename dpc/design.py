@@ -29,7 +29,7 @@ from typing import Sequence
 import numpy as np
 from scipy.linalg import block_diag
 
-from netsim.experiment import SetupError
+from netsim.experiments import SetupError
 
 from . import lmi, sets
 from .carts import SpringGraph, cart_blocks, linearize
@@ -229,10 +229,10 @@ def _mu(F_ii: np.ndarray, Xi_i: np.ndarray, coupling: sets.ConvexSet) -> float:
 @functools.lru_cache(maxsize=16)
 def cached_design(settings: DesignSettings, case: CaseStudy | None = None) -> Design:
     """:func:`design`, computed once for each (settings, case study) value: in
-    memory for the process, and on disk (:mod:`netsim.cache`) for every process
+    memory for the process, and on disk (:mod:`netsim.core.cache`) for every process
     and session with the same code (the workers of a sweep, repeated
     ``netsim run``). A design is never modified after it is built."""
-    from netsim import cache
+    from netsim.core import cache
 
     case = case or CaseStudy()
     key = cache.key("design", settings, case, code=(str(Path(__file__).parent),))

@@ -8,8 +8,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from netsim.exectime import exec_time_from_spec
-from netsim.experiment import ExecTimeSpec, Setup, SetupError, setup_registry
+from netsim.core.exectime import exec_time_from_spec
+from netsim.experiments import ExecTimeSpec, Setup, SetupError, setup_registry
 
 from . import design as dsg
 
@@ -204,7 +204,7 @@ class CartsRun:
 
     def arena(self) -> dict[str, Any]:
         """Bodies, the spring, each agent's tube Z around its nominal state, plans,
-        goals and limits (see :class:`netsim.rerun_view.RerunConverter`)."""
+        goals and limits (see :class:`netsim.views.converter.RerunConverter`)."""
         from .carts import SpringGraph
 
         graph = SpringGraph.chain(self.design.case)
@@ -373,7 +373,7 @@ def run_metrics(sim: Any, series: tuple, agents: list, design: dsg.Design,
     constraint violations, QP and packet statistics."""
     import numpy as np
 
-    from netsim import metrics as m
+    from netsim.experiments import metrics as m
 
     t, x, u = series
     st = design.settings

@@ -39,7 +39,7 @@ def initial_references(design: Design, x0: np.ndarray) -> InitialReferences:
     sweep from the same start share it); each call gets its own copy."""
     import copy
 
-    from netsim import cache
+    from netsim.core import cache
 
     memo = design.__dict__.setdefault("_initial_references", {})
     x0 = np.asarray(x0, float)

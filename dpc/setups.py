@@ -239,7 +239,7 @@ class _NewestState:
         self._vel = None
 
     def state(self, agent: DPCAgent, t_s: float, measurement: Any) -> np.ndarray | None:
-        from netsim.blocks import unwrap
+        from netsim.core.messages import unwrap
 
         node = agent.task.node
         for port in ("meas", "vel"):

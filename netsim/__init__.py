@@ -1,34 +1,31 @@
 """netsim: a discrete-event co-simulator of networked control systems.
 
 SimPy schedules sensor, network, controller and actuator tasks on nodes around
-continuous plants, as TrueTime does inside Simulink. See ``docs/api.md``.
+continuous plants, as TrueTime does inside Simulink. See ``docs/api.md`` for
+the API and ``docs/architecture.md`` for the layers:
+
+``errors`` < ``core`` < ``networks`` < ``plants`` < ``blocks`` < ``logs`` <
+``views`` < ``experiments`` < ``sweeps`` < ``examples``, ``cli``.
+
+This package is the public façade: it re-exports the names a model builder
+uses. No module inside netsim imports it; each imports the layer it needs.
 """
-from .actuators import Actuator
-from .blocks import Measurement
-from .clock import Clock
-from .controllers import PID, Controller, ControlTask, StaticGain, controller_registry
-from .exectime import (ConstantTime, ExecutionTime, GaussianTime, MeasuredTime, UniformTime,
-                       exec_time_registry)
-from .kernel import Phase, Simulation
-from .loop import NetworkedLoop, networked_loop
-from .mailbox import Mailbox
+from .blocks import (PID, Actuator, Controller, ControlTask, Inputs, NetworkedLoop, Port, Sensor,
+                     StaticGain, controller_registry, networked_loop)
+from .core import (Clock, ConstantTime, DeadlineMonotonic, EarliestDeadlineFirst, EventTask,
+                   ExecutionTime, Fifo, FixedPriority, GaussianTime, Job, Mailbox, MeasuredTime,
+                   Measurement, Node, Packet, PeriodicTask, Phase, Register, Registry, Scheduler,
+                   Segment, Simulation, Task, TaskStats, Trace, TraceRecord, UniformTime,
+                   exec_time_registry, response_time_analysis, scheduler_registry, unwrap)
+from .errors import (ConfigurationError, LogError, NetsimError, RegistryError, ReportError,
+                     SchedulingError, SetupError, SimulationError, SweepError, ValidationError)
 from .networks import (BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwork, DelayModel,
                        DelayNetwork, EmpiricalDelay, EmpiricalDelayNetwork, GaussianDelay,
                        GaussianDelayNetwork, GilbertElliottLoss, IdealNetwork, LossModel,
                        Network, SharedMedium, TDMABus, loss_registry, make_network,
                        network_registry)
-from .node import Node
-from .noise import GaussianNoise, NoiseModel, noise_registry
-from .packets import Packet
-from .plants import (DiscreteLTIPlant, LTIPlant, ODEPlant, PeriodicDisturbance, Plant,
-                     plant_registry, record_states)
-from .registry import Registry
-from .scheduling import (DeadlineMonotonic, EarliestDeadlineFirst, FixedPriority, Scheduler,
-                         response_time_analysis,
-                         scheduler_registry)
-from .sensors import Sensor
-from .tasks import EventTask, Job, PeriodicTask, Segment, Task, TaskStats
-from .trace import Trace, TraceRecord
+from .plants import (DiscreteLTIPlant, GaussianNoise, LTIPlant, NoiseModel, ODEPlant,
+                     PeriodicDisturbance, Plant, noise_registry, plant_registry, record_states)
 
 __version__ = "0.1.0"
 

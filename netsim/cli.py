@@ -90,8 +90,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                                      "there is one"), file=sys.stderr)
         return 2
     if args.command == "run":
-        from .experiment import ExperimentError, SetupError, parse_override
-        from .runner import run_experiment
+        from .errors import SetupError
+        from .experiments.issues import ExperimentError
+        from .experiments.runner import run_experiment
+        from .experiments.validation import parse_override
 
         try:
             overrides = dict(parse_override(s) for s in args.set)
@@ -109,14 +111,15 @@ def main(argv: Sequence[str] | None = None) -> int:
               f"{run['log_messages']} log messages -> {args.out}")
         return 130 if run["interrupted"] else 0
     if args.command == "replay":
-        from .rerun_view import mcap_to_rrd
+        from .views.replay import mcap_to_rrd
 
         rows = mcap_to_rrd(args.log, args.rrd, spawn=args.rrd is None)
         print(f"{args.log}: {len(rows)} series, {sum(rows.values())} rows"
               + (f" -> {args.rrd}" if args.rrd else ""))
         return 0
     if args.command in ("validate", "design"):
-        from .experiment import ExperimentError, parse_override, validate
+        from .experiments.issues import ExperimentError
+        from .experiments.validation import parse_override, validate
 
         files = args.files if args.command == "validate" else [args.file]
         failed = False
@@ -134,19 +137,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                 continue
             if args.command == "validate":
                 print(f"{path}: ok ({exp.name})")
-            elif hasattr(plugin, "design"):
-                from dpc.design import report   # the design report belongs to the plug-in
-                print(report(plugin.design(params)))
             else:
-                print(f"{path}: setup {type(plugin).__name__} has no design report",
-                      file=sys.stderr)
-                failed = True
+                text = plugin.design_report(params)   # the report belongs to the plug-in
+                if text is None:
+                    print(f"{path}: setup {type(plugin).__name__} has no design report",
+                          file=sys.stderr)
+                    failed = True
+                else:
+                    print(text)
         return 1 if failed else 0
     if args.command == "sweep":
-        from .sweep import main as sweep_main
+        from .sweeps.sweep import main as sweep_main
         return sweep_main(args)
     if args.command == "report":
-        from .report import main as report_main
+        from .sweeps.report import main as report_main
         return report_main(args)
     if args.command == "example":
         from .examples import servo_can

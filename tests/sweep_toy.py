@@ -13,7 +13,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 import netsim as ns
-from netsim.experiment import Setup, setup_registry
+from netsim.experiments import Setup, setup_registry
 
 
 class ToyParams(BaseModel):
@@ -57,7 +57,7 @@ class ToyRun:
         self.sim, self.plant = sim, plant
 
     def metrics(self) -> dict[str, Any]:
-        from netsim import metrics as m
+        from netsim.experiments import metrics as m
 
         recs = [r for r in self.sim.trace.of_kind("state")]
         t = np.array([r.time_s for r in recs])

@@ -7,7 +7,7 @@ import sys
 
 import numpy as np
 
-from netsim import cache
+from netsim.core import cache
 
 
 def test_a_design_from_disk_equals_the_computed_one(tmp_path, monkeypatch):
@@ -57,7 +57,7 @@ def test_torn_entries_are_recomputed_and_off_writes_nothing(tmp_path, monkeypatc
 
 
 def test_matched_noise_from_disk_draws_the_same(tmp_path, monkeypatch):
-    from netsim import noise
+    from netsim.plants import noise
 
     monkeypatch.setenv("NETSIM_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(noise, "_MATCHED", {})

@@ -55,8 +55,8 @@ def test_readme_snippet_runs(monkeypatch):
 
 
 def test_tutorial_experiment_validates_runs_and_its_log_reads(tmp_path, monkeypatch):
-    from netsim.experiment import validate
-    from netsim.runner import run_experiment
+    from netsim.experiments import validate
+    from netsim.experiments.runner import run_experiment
 
     text = (ROOT / "docs" / "tutorial.md").read_text()
     yaml_blocks = re.findall(r"```yaml\n(.*?)```", text, flags=re.S)

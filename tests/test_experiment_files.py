@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 
 from netsim.cli import main
-from netsim.experiment import ExperimentError, parse_override, validate
+from netsim.experiments import ExperimentError, parse_override, validate
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -79,7 +79,7 @@ def test_the_plant_parameters_of_a_file_reach_the_design_and_the_plant(tmp_path)
     """``setup.case``: masses, spring, period and noise of the case study."""
     import numpy as np
 
-    from netsim.kernel import Simulation
+    from netsim.core.kernel import Simulation
 
     exp, plugin, params = validate(ROOT / "experiments/thesis/6_1_nominal_dpc.yaml", {
         ("setup", "case", "masses_kg"): [0.4, 0.25], ("setup", "case", "spring", "k_el"): 0.05})
@@ -108,7 +108,7 @@ def test_the_centralised_baseline_runs_from_a_file(tmp_path):
 def test_controller_execution_time_from_a_file(tmp_path):
     """``setup.controller_exec_time``: the controller's CPU time delays every
     input by exactly that much (TrueTime's execution segments)."""
-    from netsim.mcap_log import read_log
+    from netsim.logs import read_log
 
     assert main(["run", str(ROOT / "experiments/thesis/6_4_robust_dpc.yaml"), "--out",
                  str(tmp_path / "e"), "--quiet", "--set", "duration_s=5", "--set",

@@ -6,7 +6,7 @@ import sys
 import time
 
 from netsim.examples import servo_can
-from netsim.mcap_log import McapLogger, read_log, read_metadata
+from netsim.logs import McapLogger, read_log, read_metadata
 
 
 def logged_run(path, seed, duration_s=0.5, task_events="records"):
@@ -63,7 +63,7 @@ def test_same_seed_gives_byte_identical_logs(tmp_path):
 def test_a_killed_run_keeps_its_flushed_chunks(tmp_path):
     path = tmp_path / "killed.mcap"
     code = ("from netsim.examples import servo_can\n"
-            "from netsim.mcap_log import McapLogger\n"
+            "from netsim.logs import McapLogger\n"
             "sim, _ = servo_can.build(seed=1)\n"
             f"log = McapLogger(sim, r'{path}', flush_period_s=0.5, task_events='records')\n"
             "sim.run(10_000.0)\n")

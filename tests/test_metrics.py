@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import netsim as ns
-from netsim import metrics
+from netsim.experiments import metrics
 
 
 def second_order_step(zeta, wn, t):

@@ -30,7 +30,7 @@ def arrivals(sim):
 def gaussian_run():
     n = 100_000
     sim = ns.Simulation(seed=11)
-    net = ns.GaussianDelayNetwork(sim, "uwb")  # thesis defaults 206.2 / 41.4 ms
+    net = ns.GaussianDelayNetwork(sim, "uwb", 0.2062, 0.0414)  # the thesis's 206.2 / 41.4 ms
     a, b = stream(sim, net, n)
     b.mailbox("in", drop_stale=True)
     sim.run(n * 0.1 + 2.0)
@@ -215,8 +215,8 @@ def test_actuator_ignores_stale_inputs():
     # the input sent first arrives last: a reordering network, by hand
     first = ns.Packet(1, "net", "ctrl", "act", "u", [1.0], send_time_s=0.0)
     second = ns.Packet(2, "net", "ctrl", "act", "u", [2.0], send_time_s=0.1)
-    sim.call_at(0.2, ns.Phase.DELIVER, net._deliver, second)
-    sim.call_at(0.3, ns.Phase.DELIVER, net._deliver, first)
+    sim.call_at(0.2, ns.Phase.DELIVER, net.deliver, second)
+    sim.call_at(0.3, ns.Phase.DELIVER, net.deliver, first)
     sim.run(1.0)
     assert act.applied == 1
     assert plant.u.tolist() == [2.0]

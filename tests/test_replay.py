@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from netsim.cli import main
-from netsim.mcap_log import read_log
+from netsim.logs import read_log
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -29,7 +29,7 @@ def test_replay_writes_an_rrd_that_verifies(run_dir, capsys):
 
 
 def test_series_rows_equal_mcap_messages(run_dir):
-    from netsim.rerun_view import series_of
+    from netsim.views import series_of
 
     series, events = series_of(run_dir / "run.mcap")
     counts = Counter(topic for topic, _, _ in read_log(run_dir / "run.mcap"))
@@ -43,7 +43,7 @@ def test_series_rows_equal_mcap_messages(run_dir):
 
 
 def test_the_arena_is_drawn_from_the_state(run_dir):
-    from netsim.rerun_view import mcap_to_rrd
+    from netsim.views import mcap_to_rrd
 
     rows = mcap_to_rrd(run_dir / "run.mcap", run_dir / "arena.rrd")
     counts = Counter(topic for topic, _, _ in read_log(run_dir / "run.mcap"))
@@ -58,7 +58,7 @@ def test_the_arena_is_drawn_from_the_state(run_dir):
 def test_live_stream_matches_the_log(tmp_path):
     """``--live`` (here to a file sink: no viewer on a test machine) streams the
     same rows as the replay of the run's log, and the stream verifies."""
-    from netsim.rerun_view import mcap_to_rrd
+    from netsim.views import mcap_to_rrd
 
     out = tmp_path / "live"
     live = tmp_path / "live.rrd"

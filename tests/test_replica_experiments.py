@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from netsim.cli import main
-from netsim.mcap_log import read_log
+from netsim.logs import read_log
 
 ROOT = Path(__file__).resolve().parents[1]
 THESIS = ROOT / "experiments" / "thesis"
@@ -65,7 +65,7 @@ def test_replica_log_topics_and_arena(tmp_path):
     the tubes around each controller's nominal state."""
     from collections import Counter
 
-    from netsim.rerun_view import mcap_to_rrd
+    from netsim.views import mcap_to_rrd
 
     out, m = run(tmp_path, "7_1_replica_opposite.yaml", 0)
     counts = Counter(topic for topic, _, _ in read_log(out / "run.mcap"))

@@ -21,9 +21,9 @@ def test_same_seed_identical_trace_other_seed_different():
 def test_adding_a_component_does_not_change_other_draws():
     def delays(extra):
         sim = ns.Simulation(seed=42)
-        net = ns.GaussianDelayNetwork(sim, "uwb")
+        net = ns.GaussianDelayNetwork(sim, "uwb", 0.2062, 0.0414)
         if extra:
-            other = ns.GaussianDelayNetwork(sim, "other")
+            other = ns.GaussianDelayNetwork(sim, "other", 0.2062, 0.0414)
             ns.Node(sim, "c")
         a, b = ns.Node(sim, "a"), ns.Node(sim, "b")
         for k in range(200):
@@ -38,9 +38,9 @@ def test_adding_a_component_does_not_change_other_draws():
 
 
 def test_streams_are_keyed_and_recorded():
-    bank = ns.seeding.SeedBank(3)
+    bank = ns.core.seeding.SeedBank(3)
     x = bank.stream("net/a/delay").random(3)
-    y = ns.seeding.SeedBank(3).stream("net/a/delay").random(3)
-    z = ns.seeding.SeedBank(3).stream("net/b/delay").random(3)
+    y = ns.core.seeding.SeedBank(3).stream("net/a/delay").random(3)
+    z = ns.core.seeding.SeedBank(3).stream("net/b/delay").random(3)
     assert np.array_equal(x, y) and not np.array_equal(x, z)
     assert bank.keys == ["net/a/delay"]

@@ -3,7 +3,7 @@ import json
 from pathlib import Path
 
 from netsim.cli import main
-from netsim.mcap_log import read_log, read_metadata
+from netsim.logs import read_log, read_metadata
 
 ROOT = Path(__file__).resolve().parents[1]
 THESIS = ROOT / "experiments" / "thesis"

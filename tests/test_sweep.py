@@ -19,9 +19,9 @@ import pytest
 from scipy import stats
 
 from netsim.cli import main
-from netsim.experiment import ExperimentError
-from netsim.report import analyse, load, report, t_interval
-from netsim.sweep import (Journal, compare_summaries, load_sweep, run_seed, summary_table)
+from netsim.experiments import ExperimentError
+from netsim.sweeps.report import analyse, load, report, t_interval
+from netsim.sweeps.sweep import (Journal, compare_summaries, load_sweep, run_seed, summary_table)
 
 ROOT = Path(__file__).resolve().parents[1]
 TOY = Path(__file__).resolve().parent / "sweep_toy.py"
@@ -445,8 +445,8 @@ def test_workers_run_with_one_blas_thread(tmp_path):
     plugin.write_text(f"""\
 import os
 
-from netsim.experiment import setup_registry
-from netsim.pool import import_plugin
+from netsim.experiments import setup_registry
+from netsim.sweeps.pool import import_plugin
 
 import_plugin({str(TOY)!r})      # once per process, as the sweep imports it
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from netsim.runner import run_experiment
+from netsim.experiments.runner import run_experiment
 
 THESIS = Path(__file__).resolve().parents[1] / "experiments" / "thesis"
 QUIET = {("outputs", "mcap"): False, ("outputs", "figures"): False}

@@ -56,8 +56,8 @@ def build(seed: int = 0, interference: bool = True) -> tuple[ns.Simulation, dict
     act_node = ns.Node(sim, "actuator")
     ns.Actuator(act_node, plant, port="u")
     pd = ns.PID(kp=1.0, td_s=0.04, n=10.0, h_s=PERIOD_S, reference=reference,
-                u_min=-10.0, u_max=10.0)
-    control = ns.ControlTask(ctrl_node, pd, act_node, network=bus, port="y", dst_port="u",
+                u_min=-10.0, u_max=10.0, port="y")
+    control = ns.ControlTask(ctrl_node, pd, act_node, network=bus, dst_port="u",
                              priority=2, exec_time=0.0005, deadline_s=PERIOD_S,
                              size_bits=32)
     ns.Sensor(sensor_node, plant, ctrl_node, network=bus, port="y", period_s=PERIOD_S,

@@ -1,0 +1,26 @@
+"""The kernel layer: time, events and computers.
+
+Owns: the simulation and its same-instant phases (:mod:`.kernel`), the only
+adapter to SimPy's internals (:mod:`.simpy_adapter`), seeds, the trace,
+registries, nodes with their CPU and scheduling policies, tasks, segments and
+jobs, execution-time models, clocks, mailboxes and the messages they hold,
+and the disk cache of deterministic set-up results. Synchronisation and
+servers belong here too.
+
+May import: ``netsim.errors`` only (and SimPy, numpy).
+"""
+from .clock import Clock
+from .exectime import (ConstantTime, ExecutionTime, GaussianTime, MeasuredTime, UniformTime,
+                       as_exec_time, exec_time_from_spec, exec_time_registry)
+from .kernel import Phase, Simulation
+from .mailbox import Fifo, Mailbox, Register
+from .messages import Measurement, Packet, unwrap
+from .node import Node
+from .registry import Registry
+from .scheduling import (DeadlineMonotonic, EarliestDeadlineFirst, FixedPriority, Scheduler,
+                         as_scheduler, response_time_analysis, scheduler_registry)
+from .seeding import SeedBank, spawn_key
+from .tasks import EventTask, Job, PeriodicTask, Segment, Task, TaskStats, make_task
+from .trace import Trace, TraceRecord, to_ns
+
+__all__ = [name for name in dir() if not name.startswith("_")]

@@ -1,0 +1,137 @@
+"""Execution-time models of task segments.
+
+A segment's code runs when the segment starts on the CPU; the CPU is then busy
+for the segment's execution time, which comes from one of these models.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigurationError
+from .registry import Registry
+
+exec_time_registry: Registry["ExecutionTime"] = Registry("execution-time model")
+
+
+class ExecutionTime(ABC):
+    """Contract: ``sample(rng, wall_s)`` returns a CPU time in seconds (>= 0).
+
+    ``wall_s`` is the measured wall-clock time of the segment's Python code,
+    for models that use it; others ignore it.
+    """
+
+    @abstractmethod
+    def sample(self, rng: np.random.Generator, wall_s: float) -> float:
+        """Execution time of one run of the segment, in seconds."""
+
+    @property
+    def needs_wall_time(self) -> bool:
+        """Whether the segment's code must be timed with a wall clock."""
+        return False
+
+
+@exec_time_registry.register("constant")
+@dataclass(frozen=True)
+class ConstantTime(ExecutionTime):
+    """The same execution time every run."""
+
+    time_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.time_s < 0:
+            raise ConfigurationError(f"execution time must be >= 0, got {self.time_s} s")
+
+    def sample(self, rng: np.random.Generator, wall_s: float) -> float:
+        return self.time_s
+
+
+@exec_time_registry.register("uniform")
+@dataclass(frozen=True)
+class UniformTime(ExecutionTime):
+    """Uniform on [low_s, high_s]."""
+
+    low_s: float
+    high_s: float
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.low_s <= self.high_s:
+            raise ConfigurationError(f"need 0 <= low_s <= high_s, got {self.low_s}, {self.high_s}")
+
+    def sample(self, rng: np.random.Generator, wall_s: float) -> float:
+        return float(rng.uniform(self.low_s, self.high_s))
+
+
+@exec_time_registry.register("gaussian")
+@dataclass(frozen=True)
+class GaussianTime(ExecutionTime):
+    """Gaussian with mean and std, truncated below at ``min_s`` by redrawing."""
+
+    mean_s: float
+    std_s: float
+    min_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.std_s < 0 or self.min_s < 0:
+            raise ConfigurationError("std_s and min_s must be >= 0")
+
+    def sample(self, rng: np.random.Generator, wall_s: float) -> float:
+        while True:
+            value = rng.normal(self.mean_s, self.std_s)
+            if value >= self.min_s:
+                return float(value)
+
+
+@exec_time_registry.register("measured")
+@dataclass(frozen=True)
+class MeasuredTime(ExecutionTime):
+    """The measured wall-clock time of the segment's code times ``scale``.
+
+    With this model a slow solver really delays what the task does next.
+    ``min_s`` is a floor (e.g. the target CPU's fixed cost).
+    """
+
+    scale: float = 1.0
+    min_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.scale < 0 or self.min_s < 0:
+            raise ConfigurationError("scale and min_s must be >= 0")
+
+    @property
+    def needs_wall_time(self) -> bool:
+        return True
+
+    def sample(self, rng: np.random.Generator, wall_s: float) -> float:
+        return max(self.min_s, self.scale * wall_s)
+
+
+def as_exec_time(value: ExecutionTime | float | int | None) -> ExecutionTime:
+    """Accept a model, a constant number of seconds, or None (zero)."""
+    if value is None:
+        return ConstantTime(0.0)
+    if isinstance(value, ExecutionTime):
+        return value
+    return ConstantTime(float(value))
+
+
+def exec_time_from_spec(spec: "ExecutionTime | float | int | dict[str, Any] | None"
+                        ) -> ExecutionTime:
+    """An experiment file's execution time: seconds (a constant), or a mapping
+    ``{model: <registry name>, <parameters>}`` (``{model: measured, scale: 10}``).
+    Raises ConfigurationError (a ValueError) naming the known models or the bad parameter."""
+    if not isinstance(spec, dict):
+        return as_exec_time(spec)
+    params = dict(spec)
+    model = params.pop("model", None)
+    if model not in exec_time_registry:
+        raise ConfigurationError(f"unknown execution-time model {model!r}; known: "
+                         + ", ".join(exec_time_registry.names()))
+    try:
+        return exec_time_registry.get(model)(**params)
+    except TypeError as exc:
+        raise ConfigurationError(f"{model}: {exc}") from None
+

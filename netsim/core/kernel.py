@@ -1,0 +1,160 @@
+"""The simulation kernel: SimPy time, phases at equal instants, seeds and trace.
+
+Ordering of events at the same instant
+--------------------------------------
+SimPy orders its queue by (time, priority, insertion). The kernel gives every
+event it schedules a *phase* as its priority, so events at one instant run in
+this fixed order, and in insertion (FIFO) order within a phase:
+
+1. ``PLANT``     process-noise impulses and other changes of the plant itself;
+2. ``COMPLETE``  ends of task segments (outputs of computations that end now);
+3. ``DELIVER``   network deliveries (data arriving now is visible now);
+4. ``RELEASE``   task releases: periodic sensors sample, controllers start;
+5. ``DEADLINE``  deadline checks (a job that ends exactly at its deadline meets it);
+6. ``MEDIUM``    arbitration of shared media (every frame queued at this instant
+   takes part, whatever phase queued it);
+7. ``MONITOR``   observers and loggers, which see the instant's final state.
+
+Event times are snapped to whole nanoseconds (the resolution of the logs), so
+grids computed in different ways, ``0.2 + 2 * 0.2`` and ``3 * 0.2``, fall on
+the same instant and the phase order between them holds.
+
+Consequences of an event (SimPy callbacks, ``succeed()``) run before the next
+phase. So at one instant a disturbance lands before the sensor samples, a
+sample is taken before the controller that it releases computes, and the
+controller computes before the actuator acts.
+"""
+from __future__ import annotations
+
+import gc
+from enum import IntEnum
+from typing import Any, Callable, Iterable
+
+import numpy as np
+from simpy.events import Event
+
+from ..errors import ConfigurationError, SchedulingError
+from .seeding import SeedBank
+from .simpy_adapter import EventQueue
+from .trace import Trace, to_ns
+
+
+class Phase(IntEnum):
+    """Order of kernel events that fall on the same instant (lower runs first)."""
+
+    PLANT = 10
+    COMPLETE = 20
+    DELIVER = 30
+    RELEASE = 40
+    DEADLINE = 50
+    MEDIUM = 60
+    MONITOR = 70
+
+
+class Simulation(EventQueue):
+    """A run: SimPy environment, seeded random streams and the trace.
+
+    Parameters
+    ----------
+    seed : int
+        Root seed; every component draws from its own stream derived from it.
+    trace : bool or Trace
+        Record a trace (default) or not, or use the given :class:`Trace`.
+
+    Notes
+    -----
+    Time is a float in seconds (``now``); logs also carry integer nanoseconds
+    (``now_ns``). Components register themselves with :meth:`add` so that
+    they can be found by name.
+    """
+
+    def __init__(self, seed: int = 0, trace: bool | Trace = True) -> None:
+        super().__init__()
+        self.seeds = SeedBank(seed)
+        self.trace = trace if isinstance(trace, Trace) else Trace(enabled=bool(trace))
+        self.components: dict[str, Any] = {}
+
+    # -- time (``now`` in seconds comes from EventQueue) ---------------------
+    @property
+    def now_ns(self) -> int:
+        """Simulated time in integer nanoseconds."""
+        return to_ns(self.now)
+
+    @property
+    def seed(self) -> int:
+        """The run's root seed."""
+        return self.seeds.root_seed
+
+    # -- scheduling -------------------------------------------------------
+    def call_at(self, time_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> Event:
+        """Call ``fn(*args)`` at absolute time ``time_s`` (snapped to the
+        nanosecond grid) in ``phase``."""
+        now = self.now
+        if time_s < now - 1e-9:
+            raise SchedulingError(f"cannot schedule at {time_s} s: it is already {now} s")
+        delay = round(time_s * 1e9) / 1e9 - now
+        return self.schedule_call(delay if delay > 0.0 else 0.0, phase, fn, args)
+
+    def call_in(self, delay_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> Event:
+        """Call ``fn(*args)`` after ``delay_s`` seconds (the time snapped to
+        the nanosecond grid) in ``phase``."""
+        if delay_s < 0.0:
+            raise SchedulingError(f"negative delay {delay_s} s")
+        now = self.now
+        delay = round((now + delay_s) * 1e9) / 1e9 - now
+        return self.schedule_call(delay if delay > 0.0 else 0.0, phase, fn, args)
+
+    def every(self, period_s: float, phase: Phase, fn: Callable[[int], Any],
+              offset_s: float = 0.0, until_s: float = float("inf")) -> None:
+        """Call ``fn(k)`` at ``offset_s + k * period_s`` for k = 0, 1, ...
+
+        Times are computed from k, not accumulated, so they do not drift.
+        """
+        if period_s <= 0:
+            raise ConfigurationError(f"period must be positive, got {period_s} s")
+
+        def tick(k: int) -> None:
+            fn(k)
+            t_next = offset_s + (k + 1) * period_s
+            if t_next <= until_s:
+                self.call_at(t_next, phase, tick, k + 1)
+
+        self.call_at(offset_s, phase, tick, 0)
+
+    # -- components -------------------------------------------------------
+    def rng(self, key: str) -> np.random.Generator:
+        """The random stream of component ``key`` (see :mod:`netsim.seeding`)."""
+        return self.seeds.stream(key)
+
+    def add(self, name: str, component: Any) -> Any:
+        """Register a named component (a node, network, plant)."""
+        if name in self.components:
+            raise ConfigurationError(f"a component named {name!r} already exists")
+        self.components[name] = component
+        return component
+
+    def record(self, kind: str, source: str, **data: Any) -> None:
+        """Append a trace record stamped with the current time."""
+        if self.trace.enabled:
+            self.trace.record(self.now, kind, source, data)
+
+    # -- running ----------------------------------------------------------
+    def run(self, until_s: float | None = None) -> None:
+        """Advance the simulation to ``until_s`` seconds (events at exactly
+        ``until_s`` are not processed, as in SimPy), or until no events are left.
+
+        While running, CPython's youngest GC generation is collected every
+        50,000 allocations instead of 700: a run allocates many small,
+        long-lived objects (trace records) that the default threshold would
+        rescan over and over. The previous thresholds are restored after.
+        """
+        thresholds = gc.get_threshold()
+        gc.set_threshold(max(thresholds[0], 50_000), *thresholds[1:])
+        try:
+            EventQueue.run(self, until_s)
+        finally:
+            gc.set_threshold(*thresholds)
+
+    def observers(self) -> Iterable[Any]:
+        """Registered components, in registration order."""
+        return self.components.values()

@@ -1,0 +1,157 @@
+"""Mailboxes: where data arrives on a node, from local tasks or from networks.
+
+A network port of a node is a mailbox that packets are delivered into. What a
+mailbox keeps, and so what a reader gets, is chosen by its class:
+
+- :class:`Register` holds the newest item (a sample-and-hold variable, the
+  default): reading it does not consume it.
+- :class:`Fifo` queues up to ``capacity`` items in arrival order; a reader
+  takes them out. When it is full the oldest is dropped (traced ``overflow``).
+
+Either can reject stale packets (sent earlier than one already accepted from
+the same node) and release event-triggered tasks on every accepted post.
+"""
+from __future__ import annotations
+
+from collections import deque
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from ..errors import ConfigurationError
+from .messages import Measurement, Packet
+
+if TYPE_CHECKING:
+    from .kernel import Simulation
+    from .tasks import Task
+
+
+class Mailbox:
+    """Base of the mailbox kinds.
+
+    Contract of a subclass:
+
+    1. ``_keep(item)`` stores an accepted item (and may drop an older one);
+    2. ``take()`` returns what a reader gets now, as a tuple in arrival order,
+       and says in its docstring whether reading consumes it;
+    3. ``__len__`` is the number of items kept.
+
+    The base does the rest, identically for every kind: stale rejection,
+    counters, the ``meas`` trace record of every accepted
+    :class:`~netsim.core.messages.Measurement` (under its sensor's name, with
+    its sample, send and arrival times) and the release of subscribed tasks.
+
+    Parameters
+    ----------
+    sim : Simulation
+    source : str
+        ``node/mailbox``, used in trace records.
+    drop_stale : bool
+        Reject a :class:`Packet` sent earlier than one already accepted from
+        the same source node (out-of-order arrivals are recorded as ``stale``).
+    """
+
+    #: Registry-style name of the kind, for messages.
+    kind: ClassVar[str] = "mailbox"
+
+    def __init__(self, sim: "Simulation", source: str, drop_stale: bool = False) -> None:
+        self.sim = sim
+        self.source = source
+        self.drop_stale = drop_stale
+        self._subscribers: list["Task"] = []
+        self._newest_sent_s: dict[str, float] = {}
+        self.accepted = 0
+        self.rejected_stale = 0
+
+    def subscribe(self, task: "Task") -> None:
+        """Release ``task`` (with the item as ``job.message``) on every accepted post."""
+        self._subscribers.append(task)
+
+    def post(self, item: Any) -> bool:
+        """Put ``item``; returns False if it was rejected as stale."""
+        sim = self.sim
+        if self.drop_stale and isinstance(item, Packet):
+            newest = self._newest_sent_s.get(item.src)
+            if newest is not None and item.send_time_s < newest:
+                self.rejected_stale += 1
+                sim.record("stale", self.source, seq=item.seq, src=item.src,
+                           sent_s=item.send_time_s, newest_sent_s=newest)
+                return False
+            self._newest_sent_s[item.src] = item.send_time_s
+        self._keep(item)
+        self.accepted += 1
+        payload = item.payload if isinstance(item, Packet) else item
+        if isinstance(payload, Measurement):
+            # one record per received measurement, on the sensor's topic, with the
+            # three instants a delay study needs: sampled, sent, arrived
+            sent = item.send_time_s if isinstance(item, Packet) else payload.sample_time_s
+            now = sim.now
+            sim.record("meas", payload.sensor, index=payload.index, y=payload.value,
+                       sample_s=payload.sample_time_s, sent_s=sent, arrival_s=now,
+                       age_s=now - payload.sample_time_s, receiver=self.source)
+        for task in self._subscribers:
+            task.release(item)
+        return True
+
+    def _keep(self, item: Any) -> None:
+        raise NotImplementedError
+
+    def take(self) -> tuple[Any, ...]:
+        """What a reader gets now (see the subclass)."""
+        raise NotImplementedError
+
+    def __len__(self) -> int:
+        raise NotImplementedError
+
+
+class Register(Mailbox):
+    """Holds the newest accepted item (``latest``); reading does not consume it."""
+
+    kind = "register"
+
+    def __init__(self, sim: "Simulation", source: str, drop_stale: bool = False) -> None:
+        super().__init__(sim, source, drop_stale)
+        self.latest: Any = None
+
+    def _keep(self, item: Any) -> None:
+        self.latest = item
+
+    def take(self) -> tuple[Any, ...]:
+        """``(newest,)``, or ``()`` before anything arrived; not consumed."""
+        return () if self.latest is None else (self.latest,)
+
+    def __len__(self) -> int:
+        return 0 if self.latest is None else 1
+
+
+class Fifo(Mailbox):
+    """A queue of at most ``capacity`` items in arrival order; the oldest is
+    dropped (traced ``overflow``) when a post finds it full."""
+
+    kind = "fifo"
+
+    def __init__(self, sim: "Simulation", source: str, drop_stale: bool = False,
+                 capacity: int = 64) -> None:
+        if capacity < 1:
+            raise ConfigurationError(f"{source}: FIFO capacity must be >= 1, got {capacity}")
+        super().__init__(sim, source, drop_stale)
+        self.capacity = capacity
+        self._items: deque[Any] = deque()
+
+    def _keep(self, item: Any) -> None:
+        items = self._items
+        if len(items) >= self.capacity:
+            dropped = items.popleft()
+            self.sim.record("overflow", self.source, seq=getattr(dropped, "seq", None))
+        items.append(item)
+
+    def fetch(self) -> Any:
+        """Remove and return the oldest item, or None if empty."""
+        return self._items.popleft() if self._items else None
+
+    def take(self) -> tuple[Any, ...]:
+        """Every item kept, oldest first; they are removed."""
+        items = tuple(self._items)
+        self._items.clear()
+        return items
+
+    def __len__(self) -> int:
+        return len(self._items)

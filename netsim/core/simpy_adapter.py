@@ -1,0 +1,73 @@
+"""The one module that touches SimPy's internals.
+
+netsim schedules its own events (a function call at a time, in a phase) on a
+plain :class:`simpy.Environment`, so that SimPy processes written by a user
+run in the same queue. Two things here go below SimPy's public API, for speed,
+and nowhere else in netsim does:
+
+1. :class:`CallEvent` initialises a SimPy ``Event`` as already triggered, the
+   way ``simpy.Timeout`` does, without the generic ``Event.__init__`` and
+   ``succeed()`` path (a run schedules hundreds of thousands of them);
+2. :attr:`EventQueue.now` reads the environment's ``_now`` attribute (the
+   public ``Environment.now`` is a property around it, and every event of a
+   run reads the time several times).
+
+If a SimPy release changes either, this module is the only one to update.
+"""
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import simpy
+from simpy.events import Event
+
+__all__ = ["CallEvent", "EventQueue"]
+
+
+class CallEvent(Event):
+    """A scheduled function call ``fn(*args)``: an already-triggered event
+    whose only callback runs the call."""
+
+    __slots__ = ("fn", "args")
+
+    def __init__(self, env: simpy.Environment, fn: Callable[..., Any], args: tuple) -> None:
+        # What Event.__init__ + succeed() would set, inlined as simpy.Timeout does.
+        self.env = env
+        self.callbacks = [self._fire]
+        self._value = None
+        self._ok = True
+        self.fn = fn
+        self.args = args
+
+    def _fire(self, _event: Event) -> None:
+        self.fn(*self.args)
+
+
+class EventQueue:
+    """A SimPy environment seen as a queue of timed, prioritised calls.
+
+    Attributes
+    ----------
+    env : simpy.Environment
+        The environment itself, for SimPy processes that share the run.
+    """
+
+    def __init__(self) -> None:
+        self.env = simpy.Environment()
+
+    @property
+    def now(self) -> float:
+        """Simulated time in seconds."""
+        return self.env._now
+
+    def schedule_call(self, delay_s: float, priority: int, fn: Callable[..., Any],
+                      args: tuple) -> CallEvent:
+        """Call ``fn(*args)`` ``delay_s`` (>= 0) seconds from now; at equal
+        times the smaller ``priority`` runs first, then first in first out."""
+        ev = CallEvent(self.env, fn, args)
+        self.env.schedule(ev, priority, delay_s)
+        return ev
+
+    def run(self, until_s: float | None) -> None:
+        """Process events strictly before ``until_s`` (all if None)."""
+        self.env.run(until=until_s)

@@ -1,0 +1,58 @@
+"""Problems in an input file, each located by file, line, column and field."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pydantic import ValidationError as PydanticValidationError
+
+from ..errors import ValidationError
+
+Location = tuple[int, int]   # 1-based line and column
+
+
+@dataclass(frozen=True)
+class Issue:
+    """One problem in an experiment file."""
+
+    file: str
+    line: int
+    column: int
+    field: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.file}:{self.line}:{self.column}: {self.field}: {self.message}"
+
+
+class ExperimentError(ValidationError):
+    """An experiment file is invalid; ``issues`` lists every problem."""
+
+    def __init__(self, issues: list[Issue]) -> None:
+        self.issues = issues
+        super().__init__("\n".join(str(i) for i in issues))
+
+
+def locate(marks: dict[tuple, Location], loc: tuple) -> Location:
+    """The mark of the deepest known prefix of ``loc``."""
+    for n in range(len(loc), -1, -1):
+        if tuple(loc[:n]) in marks:
+            return marks[tuple(loc[:n])]
+    return (1, 1)
+
+
+def field_name(loc: tuple) -> str:
+    """A location as a dotted field name (``networks.uwb.mean_s``)."""
+    return ".".join(str(p) for p in loc) or "(top level)"
+
+
+def pydantic_issues(file: str, exc: PydanticValidationError, marks: dict[tuple, Location],
+                    prefix: tuple = ()) -> list[Issue]:
+    issues = []
+    for err in exc.errors():
+        loc = prefix + tuple(err["loc"])
+        line, col = locate(marks, loc)
+        msg = err["msg"]
+        if err["type"] == "extra_forbidden":
+            msg = "unknown key"
+        issues.append(Issue(file, line, col, field_name(loc), msg))
+    return issues

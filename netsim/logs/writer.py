@@ -1,0 +1,181 @@
+"""MCAP logs of a run: every trace record (and any extra series) as a JSON
+message with a JSON-schema schema, zstd-compressed chunks, log time =
+simulated time in ns, topics named like Rerun entity paths.
+
+A chunk is finished every ``flush_period_s`` of simulated time, so a run
+that is killed keeps everything up to its last flush;
+:func:`netsim.logs.reader.read_log` reads such a file with a non-seeking
+reader.
+"""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import orjson
+from mcap.writer import CompressionType, Writer
+
+from ..core.kernel import Phase, Simulation
+from ..core.trace import TraceRecord, to_ns
+from .topics import JOB_KINDS, PACKET_KINDS, TASK_KINDS, default_topic
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer, np.bool_)):
+        return value.item()
+    raise TypeError(f"cannot log a {type(value).__name__}")
+
+
+def _schema(name: str) -> bytes:
+    return json.dumps({"title": name, "type": "object",
+                       "properties": {"t_s": {"type": "number"}, "kind": {"type": "string"}},
+                       "required": ["t_s"], "additionalProperties": True},
+                      sort_keys=True).encode()
+
+
+class McapLogger:
+    """Write ``sim``'s trace to an MCAP file as it happens.
+
+    Parameters
+    ----------
+    sim : Simulation
+    path : str or Path
+    metadata : dict of str -> str
+        Stored as the MCAP metadata record ``run`` (seed, versions, revision, ...).
+    attachments : dict of str -> bytes
+        Files to attach (the resolved experiment file, say).
+    flush_period_s : float
+        Finish a chunk every this many simulated seconds.
+    topic_for : callable(record) -> str
+        Topic naming.
+    wall_clock_fields : set of str
+        Fields measured on the wall clock (a QP's ``solve_time_s``): they differ
+        from run to run, so they go to the side file ``<log>.wallclock.jsonl``
+        and the MCAP itself stays byte-identical for the same seed.
+    task_events : "jobs" or "records"
+        ``"jobs"`` (default) logs one ``job`` message per finished job on
+        ``/tasks/<node>/<task>`` with its release, start and finish times,
+        response time and preemptions (a third of the messages of one per
+        event, the same timing); deadline misses and overruns stay events of
+        their own. ``"records"`` logs every task record as it is.
+    """
+
+    def __init__(self, sim: Simulation, path: str | Path, metadata: dict[str, str] | None = None,
+                 attachments: dict[str, bytes] | None = None, flush_period_s: float = 1.0,
+                 topic_for: Callable[[TraceRecord], str] = default_topic,
+                 wall_clock_fields: frozenset[str] = frozenset({"solve_time_s"}),
+                 task_events: str = "jobs") -> None:
+        if task_events not in ("jobs", "records"):
+            raise ValueError(f"task_events must be 'jobs' or 'records', got {task_events!r}")
+        self._jobs: dict[tuple[str, int], dict[str, Any]] | None = \
+            {} if task_events == "jobs" else None
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._stream = self.path.open("wb")
+        self._writer = Writer(self._stream, compression=CompressionType.ZSTD,
+                              chunk_size=1 << 30)   # chunks end at flushes, not by size
+        self._writer.start(profile="", library="netsim")
+        self._channels: dict[str, int] = {}
+        self._schemas: dict[str, int] = {}
+        self._seq = 0
+        self._topic_for = topic_for
+        self._wall_fields = wall_clock_fields
+        self._side = None
+        self.messages = 0
+        self.wall_s = 0.0   # wall time spent logging (the cost of the log)
+        self.closed = False
+        self._writer.add_metadata("run", {k: str(v) for k, v in (metadata or {}).items()})
+        for name, data in (attachments or {}).items():
+            self._writer.add_attachment(0, 0, name, "application/octet-stream", data)
+        sim.trace.subscribe(self._on_record)
+        sim.every(flush_period_s, Phase.MONITOR, lambda k: self.flush(), offset_s=flush_period_s)
+
+    def _channel(self, topic: str, schema_name: str) -> int:
+        ch = self._channels.get(topic)
+        if ch is None:
+            sid = self._schemas.get(schema_name)
+            if sid is None:
+                sid = self._writer.register_schema(schema_name, "jsonschema", _schema(schema_name))
+                self._schemas[schema_name] = sid
+            ch = self._writer.register_channel(topic, "json", sid)
+            self._channels[topic] = ch
+        return ch
+
+    def _on_record(self, record: TraceRecord) -> None:
+        t0 = time.perf_counter()
+        self._log_record(record)
+        self.wall_s += time.perf_counter() - t0
+
+    def _log_record(self, record: TraceRecord) -> None:
+        if self._jobs is not None and record.kind in JOB_KINDS:
+            self._job_event(record)
+            return
+        schema = ("netsim.TaskEvent" if record.kind in TASK_KINDS else
+                  "netsim.PacketEvent" if record.kind in PACKET_KINDS else
+                  f"netsim.{record.kind}")
+        topic = self._topic_for(record)
+        data = record.data
+        wall = {k: data[k] for k in self._wall_fields if k in data}
+        if wall:
+            data = {k: v for k, v in data.items() if k not in wall}
+            if self._side is None:
+                self._side = self.path.with_suffix(".wallclock.jsonl").open("w")
+            self._side.write(json.dumps({"topic": topic, "t_ns": record.time_ns, **wall},
+                                        default=_json_default) + "\n")
+        self.write(topic, record.time_s, {"t_s": record.time_s, "kind": record.kind, **data},
+                   schema)
+
+    def _job_event(self, record: TraceRecord) -> None:
+        """Collect a job's release, start, preemptions and resumptions; log the
+        job when it finishes."""
+        key = (record.source, record.data["job"])
+        kind = record.kind
+        if kind == "release":
+            self._jobs[key] = {"release_s": record.time_s, "start_s": None,
+                               "preemptions": 0, "topic": self._topic_for(record)}
+            return
+        job = self._jobs.get(key)
+        if job is None:
+            return
+        if kind == "start":
+            job["start_s"] = record.time_s
+        elif kind == "preempt":
+            job["preemptions"] += 1
+        elif kind == "finish":
+            del self._jobs[key]
+            self.write(job.pop("topic"), record.time_s, {
+                "t_s": record.time_s, "kind": "job", "job": key[1], **job,
+                "finish_s": record.time_s, "response_s": record.data["response_s"]},
+                "netsim.Job")
+
+    def write(self, topic: str, time_s: float, payload: dict[str, Any],
+              schema: str = "netsim.Series") -> None:
+        """Log one message on ``topic`` at simulated time ``time_s``."""
+        if self.closed:
+            return
+        data = orjson.dumps(payload, default=_json_default, option=orjson.OPT_SERIALIZE_NUMPY)
+        t = to_ns(time_s)
+        self._writer.add_message(self._channel(topic, schema), log_time=t, data=data,
+                                 publish_time=t, sequence=self._seq)
+        self._seq += 1
+        self.messages += 1
+
+    def flush(self) -> None:
+        """Finish the current chunk and write it out."""
+        if not self.closed:
+            self._writer.flush()
+            if self._side is not None:
+                self._side.flush()
+
+    def close(self) -> None:
+        """Write the summary and close the file (safe to call twice)."""
+        if not self.closed:
+            self._writer.finish()
+            self._stream.close()
+            if self._side is not None:
+                self._side.close()
+            self.closed = True

@@ -1,0 +1,171 @@
+"""Noise models for sensors and process disturbances."""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from ..core import cache
+from ..core.registry import Registry
+from ..errors import ConfigurationError, SimulationError
+
+noise_registry: Registry["NoiseModel"] = Registry("noise model")
+
+#: Moment-matched parameters already computed (they are deterministic).
+_MATCHED: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+
+class NoiseModel(ABC):
+    """Additive noise of a sensor or a process disturbance.
+
+    Contract:
+
+    1. ``dim`` is the length of every draw;
+    2. ``sample(rng)`` returns one draw, a float array of shape ``(dim,)``,
+       drawn only from ``rng`` (the stream of the sensor or disturbance);
+    3. a concrete model is registered in :data:`noise_registry` under the
+       name that ``{"model": <name>, ...}`` specs use.
+    """
+
+    dim: int
+
+    @abstractmethod
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        """One draw."""
+
+
+@noise_registry.register("gaussian")
+class GaussianNoise(NoiseModel):
+    """Zero-mean (or ``mean``) Gaussian noise with covariance ``cov``,
+    optionally truncated to the box ``[low, high]`` by redrawing.
+
+    Parameters
+    ----------
+    cov : array (d, d) or (d,) or float
+        Covariance (a vector or number means a diagonal).
+    mean : array (d,), optional
+    low, high : array (d,), optional
+        Box bounds; draws outside it are rejected and redrawn, as the thesis
+        does for w and v (3.3), (3.6).
+    match_moments : bool
+        Make the truncated draws have mean ``mean`` and covariance ``cov``
+        (instead of truncating a Gaussian with those moments).
+    """
+
+    def __init__(self, cov: Any, mean: Any = None, low: Any = None, high: Any = None,
+                 match_moments: bool = False) -> None:
+        cov = np.atleast_1d(np.asarray(cov, dtype=float))
+        if cov.ndim == 1:
+            cov = np.diag(cov)
+        if cov.shape[0] != cov.shape[1]:
+            raise ConfigurationError(f"covariance must be square, got shape {cov.shape}")
+        if not np.allclose(cov, cov.T):
+            raise ConfigurationError("covariance must be symmetric")
+        eig = np.linalg.eigvalsh(cov)
+        if eig.min() < -1e-12 * max(1.0, eig.max()):
+            raise ConfigurationError(f"covariance must be positive semidefinite (eigenvalue {eig.min():g})")
+        self.dim = cov.shape[0]
+        self.cov = cov
+        self.mean = np.zeros(self.dim) if mean is None else np.asarray(mean, dtype=float)
+        # A square root that works for singular covariances too.
+        w, v = np.linalg.eigh(cov)
+        self._sqrt = v * np.sqrt(np.clip(w, 0.0, None))
+        self.low = None if low is None else as_vector(low, self.dim, "noise box low")
+        self.high = None if high is None else as_vector(high, self.dim, "noise box high")
+        if self.low is not None and self.high is not None and np.any(self.low > self.high):
+            raise ConfigurationError("noise box: low must be <= high")
+        #: The mean and covariance the draws should have.
+        self.target_mean = self.mean.copy()
+        self.target_cov = cov.copy()
+        if match_moments and (self.low is not None or self.high is not None):
+            self._match_moments()
+
+    def _match_moments(self, n: int = 400_000, iterations: int = 30) -> None:
+        """Choose the untruncated mean and covariance so that the *truncated*
+        draws have ``target_mean`` and ``target_cov`` (a measured covariance,
+        such as the thesis's Q and R, is that of already bounded noise).
+
+        Fixed-point iteration on Monte-Carlo moments with common random
+        numbers from a fixed internal seed, so the result is deterministic.
+        """
+        key = (self.target_mean.tobytes(), self.target_cov.tobytes(),
+               None if self.low is None else self.low.tobytes(),
+               None if self.high is None else self.high.tobytes())
+        hit = _MATCHED.get(key)
+        if hit is None:   # another process may have computed it: the disk cache
+            disk_key = cache.key("matched_moments", *key, n, iterations, code=(__file__,))
+            found = cache.load(disk_key)
+            if isinstance(found, tuple) and len(found) == 3:
+                hit = _MATCHED[key] = found
+        if hit is not None:
+            self.mean, self.cov, self._sqrt = (a.copy() for a in hit)
+            return
+        z = np.random.default_rng(20210901).standard_normal((n, self.dim))
+        mean, cov = self.target_mean.copy(), self.target_cov.copy()
+        for it in range(iterations):
+            w, v = np.linalg.eigh(cov)
+            x = mean + z @ (v * np.sqrt(np.clip(w, 0, None))).T
+            ok = np.ones(n, bool)
+            if self.low is not None:
+                ok &= np.all(x >= self.low, axis=1)
+            if self.high is not None:
+                ok &= np.all(x <= self.high, axis=1)
+            xs = x[ok]
+            m_err = self.target_mean - xs.mean(axis=0)
+            c_err = self.target_cov - np.cov(xs.T).reshape(self.dim, self.dim)
+            mean = mean + m_err
+            cov = cov + c_err
+            if np.max(np.abs(c_err)) < 1e-5 * np.max(np.abs(self.target_cov)) and \
+                    np.max(np.abs(m_err)) < 1e-5 * np.sqrt(np.max(np.diag(self.target_cov))):
+                break
+        self.mean = mean
+        self.cov = cov
+        w, v = np.linalg.eigh(cov)
+        self._sqrt = v * np.sqrt(np.clip(w, 0.0, None))
+        _MATCHED[key] = (self.mean.copy(), self.cov.copy(), self._sqrt.copy())
+        cache.store(disk_key, _MATCHED[key])
+
+    def _inside(self, x: np.ndarray) -> bool:
+        return ((self.low is None or bool(np.all(x >= self.low)))
+                and (self.high is None or bool(np.all(x <= self.high))))
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        for _ in range(100_000):
+            x = self.mean + self._sqrt @ rng.standard_normal(self.dim)
+            if self._inside(x):
+                return x
+        raise SimulationError("truncated Gaussian: the box has (almost) no probability mass")
+
+    def sample_many(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` draws as an (n, d) array (vectorised rejection)."""
+        out = np.empty((0, self.dim))
+        while len(out) < n:
+            m = max(16, int(1.2 * (n - len(out))))
+            x = self.mean + rng.standard_normal((m, self.dim)) @ self._sqrt.T
+            ok = np.ones(m, bool)
+            if self.low is not None:
+                ok &= np.all(x >= self.low, axis=1)
+            if self.high is not None:
+                ok &= np.all(x <= self.high, axis=1)
+            out = np.vstack([out, x[ok]])
+        return out[:n]
+
+
+def as_noise(value: NoiseModel | Mapping[str, Any] | None) -> NoiseModel | None:
+    """A noise model from an instance, ``{"model": name, **params}`` or None."""
+    if value is None or isinstance(value, NoiseModel):
+        return value
+    params = dict(value)
+    name = params.pop("model", "gaussian")
+    return noise_registry.create(name, **params)
+
+
+def as_vector(value: Sequence[float] | np.ndarray | float, dim: int, what: str) -> np.ndarray:
+    """A float vector of length ``dim`` (scalars broadcast), or a clear error."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(dim, float(arr))
+    if arr.shape != (dim,):
+        raise ConfigurationError(f"{what}: expected {dim} values, got shape {arr.shape}")
+    return arr

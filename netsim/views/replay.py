@@ -1,0 +1,61 @@
+"""Replaying an MCAP log in Rerun: to an ``.rrd`` file or a spawned viewer."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from ..logs.reader import read_attachments, read_log
+from .converter import ARENA_ATTACHMENT, RerunConverter
+
+
+def wall_clock_rows(path: str | Path) -> list[tuple[str, int, dict[str, Any]]]:
+    """The wall-clock fields of a log (QP solve times), from its side file."""
+    side = Path(path).with_suffix(".wallclock.jsonl")
+    if not side.exists():
+        return []
+    out = []
+    for line in side.read_text().splitlines():
+        try:
+            row = json.loads(line)
+        except json.JSONDecodeError:   # a torn last line of a killed run
+            break
+        topic, t_ns = row.pop("topic"), row.pop("t_ns")
+        out.append((topic, t_ns, row))
+    return out
+
+
+def series_of(path: str | Path) -> tuple[dict[str, tuple[list[int], list[list[float]]]],
+                                          list[tuple[int, str]]]:
+    """(series, events) of a log without sending anything: series keyed by
+    entity path ``topic/kind/field`` with log times (ns) and values."""
+    conv = RerunConverter()
+    conv.add_records(read_log(path))
+    return {k: (list(t), list(v)) for k, (t, v) in conv.series.items()}, list(conv.events)
+
+
+def mcap_to_rrd(path: str | Path, rrd: str | Path | None = None, spawn: bool = False,
+                application_id: str = "netsim") -> dict[str, int]:
+    """Convert an MCAP log; write ``rrd`` and/or spawn a viewer. Returns the
+    number of rows sent on each entity."""
+    import rerun as rr
+
+    arena = read_attachments(path).get(ARENA_ATTACHMENT)
+    conv = RerunConverter(json.loads(arena) if arena else None)
+    conv.add_records(read_log(path))
+    rec = rr.RecordingStream(application_id)
+    if rrd is not None:
+        rec.save(str(rrd))
+    if spawn:
+        rec.spawn()
+    conv.send(rec, final=True)
+    # wall-clock fields (QP solve times) live beside the log; they have their own entities
+    wall = RerunConverter()
+    wall.add_records(wall_clock_rows(path))
+    wall.send(rec)
+    conv.rows.update(wall.rows)
+    rec.send_blueprint(conv.blueprint())
+    rec.flush()
+    if rrd is not None:
+        rec.disconnect()
+    return dict(conv.rows)
