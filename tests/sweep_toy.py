@@ -13,7 +13,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 import netsim as ns
-from netsim.experiments import Setup, setup_registry
+from netsim.experiments import Run, Setup, setup_registry
 
 
 class ToyParams(BaseModel):
@@ -52,7 +52,7 @@ def _boom() -> None:
     raise FloatingPointError("the toy loop diverged (on purpose)")
 
 
-class ToyRun:
+class ToyRun(Run):
     def __init__(self, sim: Any, plant: Any) -> None:
         self.sim, self.plant = sim, plant
 

@@ -34,7 +34,7 @@ def test_api_page_code_blocks_run(monkeypatch):
     assert [t.stats.max_response_s for t in (namespace["hi"], namespace["mid"], namespace["lo"])] \
         == pytest.approx(netsim.response_time_analysis([0.003, 0.003, 0.005],
                                                        [0.007, 0.012, 0.020]), abs=1e-12)
-    netsim.controller_registry._entries.pop("bang_bang", None)
+    netsim.controller_registry.unregister("bang_bang")
 
 
 def test_dpc_page_code_block_runs(monkeypatch):
@@ -46,6 +46,18 @@ def test_dpc_page_code_block_runs(monkeypatch):
         exec(compile(block, "docs/dpc.md", "exec"), namespace)
     assert all(a.stats.qp_failures == 0 for a in namespace["loop"].agents)
     assert abs(namespace["loop"].plant.state).max() < 1.0
+
+
+def test_architecture_page_code_block_runs(monkeypatch):
+    monkeypatch.chdir(ROOT)
+    blocks = python_blocks(ROOT / "docs" / "architecture.md")
+    assert len(blocks) == 1
+    namespace = {"__name__": "docs_architecture"}
+    exec(compile(blocks[0], "docs/architecture.md", "exec"), namespace)
+    net = namespace["net"]
+    # every second packet dropped: of 100 samples in 5 s, 50 delivered, 50 dropped
+    assert (net.stats.sent, net.stats.delivered, net.stats.dropped) == (100, 50, 50)
+    assert "every_other" not in netsim.network_registry
 
 
 def test_readme_snippet_runs(monkeypatch):

@@ -18,10 +18,18 @@ exec_time_registry: Registry["ExecutionTime"] = Registry("execution-time model")
 
 
 class ExecutionTime(ABC):
-    """Contract: ``sample(rng, wall_s)`` returns a CPU time in seconds (>= 0).
+    """How long a segment keeps the CPU.
 
-    ``wall_s`` is the measured wall-clock time of the segment's Python code,
-    for models that use it; others ignore it.
+    Contract:
+
+    1. ``sample(rng, wall_s)`` returns one CPU time in seconds, finite and
+       >= 0, drawn only from ``rng`` (the task's stream);
+    2. ``wall_s`` is the measured wall-clock time of the segment's Python
+       code, and only models whose :attr:`needs_wall_time` is True get a real
+       one (the others get 0 and ignore it);
+    3. invalid parameters raise :class:`~netsim.errors.ConfigurationError`
+       on construction; a concrete model is registered in
+       :data:`exec_time_registry` under the name files use.
     """
 
     @abstractmethod

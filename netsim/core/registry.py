@@ -52,6 +52,12 @@ class Registry(Generic[T]):
 
         return decorate
 
+    def unregister(self, name: str) -> type[T]:
+        """Remove ``name`` (a plug-in unloaded, a test cleaning up); returns its class."""
+        cls = self.get(name)
+        del self._entries[name]
+        return cls
+
     def get(self, name: str) -> type[T]:
         """The class registered as ``name``; a clear error lists the known names."""
         try:
@@ -69,9 +75,9 @@ class Registry(Generic[T]):
             return value
         return self.get(value)
 
-    def create(self, name: "str | type[T]", **params: Any) -> T:
-        """Instantiate the class registered as ``name`` (or the class) with ``params``."""
-        return self.resolve(name)(**params)
+    def create(self, key: "str | type[T]", /, **params: Any) -> T:
+        """Instantiate the class registered as ``key`` (or the class) with ``params``."""
+        return self.resolve(key)(**params)
 
     def names(self) -> list[str]:
         """Registered names, sorted."""

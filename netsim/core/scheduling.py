@@ -19,7 +19,19 @@ scheduler_registry: Registry["Scheduler"] = Registry("scheduler")
 
 
 class Scheduler(ABC):
-    """Contract: ``key(job)`` orders ready jobs; the smallest runs."""
+    """A CPU scheduling policy of a node.
+
+    Contract:
+
+    1. ``key(job)`` returns a sort key of a ready job; the job with the
+       smallest key runs, preemptively (a more urgent release takes the CPU
+       at once);
+    2. keys end in ``(job.release_s, job.seq)`` so that ties go to the job
+       released first, then created first, and schedules are deterministic;
+    3. a policy keeps no state of its own (the node asks it again at every
+       dispatch) and is registered in :data:`scheduler_registry` under the
+       name nodes and files use.
+    """
 
     @abstractmethod
     def key(self, job: "Job") -> tuple[Any, ...]:

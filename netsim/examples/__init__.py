@@ -1,0 +1,7 @@
+"""Built-in examples (``netsim example NAME``), after TrueTime's.
+
+Owns: small complete models that show the kernel at work, each a module with
+``build`` and ``run`` and a summary of what it measured.
+May import: the public façade ``netsim`` (core, networks, plants, blocks)
+and any layer below the CLI.
+"""
