@@ -19,8 +19,11 @@ import daqp  # noqa: E402
 import numpy as np  # noqa: E402
 
 import netsim as ns  # noqa: E402
-from dpc import design, qp, setups  # noqa: E402
-from dpc.params import THESIS_X0_DEVIATION  # noqa: E402
+from dpc.casestudy.designs import THESIS_SETTINGS  # noqa: E402
+from dpc.casestudy.model import carts_model  # noqa: E402
+from dpc.casestudy.params import THESIS_X0_DEVIATION  # noqa: E402
+from dpc.mpc import design, qp  # noqa: E402
+from dpc.plugin import carts_loop  # noqa: E402
 
 
 #: cvxpy gets the solver settings ours uses, so only the modelling layer differs.
@@ -38,12 +41,12 @@ def record_problems(steps: int) -> list[tuple]:
         calls.append((self, np.array(x), np.array(x_ref), np.array(u_ref), np.array(coupling)))
         return original(self, x, x_ref, u_ref, coupling, goal)
 
-    d = design.design()
+    d = design.design(carts_model(), THESIS_SETTINGS)
     qp.AgentQP.solve = recording
     try:
         sim = ns.Simulation(seed=0)
-        loop = setups.carts_dpc(sim, d, THESIS_X0_DEVIATION)
-        sim.run(steps * d.case.tau_s + 1e-6)
+        loop = carts_loop.carts_dpc(sim, d, THESIS_X0_DEVIATION)
+        sim.run(steps * d.model.tau_s + 1e-6)
     finally:
         qp.AgentQP.solve = original
     online = {id(a.qp) for a in loop.agents}

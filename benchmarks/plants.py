@@ -20,8 +20,8 @@ import _path  # noqa: F401  (benchmarks/dpc.py must not shadow the dpc package)
 import numpy as np
 
 import netsim as ns
-from dpc.lab import build_lab
-from dpc.params import CaseStudy
+from dpc.casestudy.lab import build_lab
+from dpc.casestudy.params import CaseStudy
 
 
 def replica_run(duration_s: float, seed: int = 0) -> float:

@@ -5,7 +5,7 @@ sweep on a local pool of worker processes (default: 40 runs of thesis 6.4,
 Prints both wall times and the speed-up (target: at least 1.8x on 2 cores),
 and the pool's overhead per run: workers x the sweep's wall time over the sum
 of the runs' own wall times (each measured by its worker around
-``netsim.sweeps.pool.execute``: validation, set-up, simulation), minus 1. It is the
+``netsim.sweeps.worker.execute``: validation, set-up, simulation), minus 1. It is the
 share of the workers' time not spent in runs: starting the processes,
 dispatch over the pipes, journalling (fsync per run) and the tail of the
 sweep where one worker waits for the other (target: under 5 %), printed after
@@ -26,8 +26,7 @@ try:
 except ModuleNotFoundError:
     pass    # a sweep worker importing this script as __mp_main__: its path is clean already
 
-from netsim.sweeps.pool import execute
-from netsim.sweeps.sweep import load_sweep, run_sweep
+from netsim.sweeps import execute, load_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 

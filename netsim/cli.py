@@ -147,10 +147,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                     print(text)
         return 1 if failed else 0
     if args.command == "sweep":
-        from .sweeps.sweep import main as sweep_main
+        from .sweeps.sweep_command import main as sweep_main
         return sweep_main(args)
     if args.command == "report":
-        from .sweeps.report import main as report_main
+        from .sweeps.report_command import main as report_main
         return report_main(args)
     if args.command == "example":
         from .examples import servo_can

@@ -221,7 +221,8 @@ def test_long_modules_say_why():
         if n > LONG_LINES:
             doc = ast.get_docstring(ast.parse(path.read_text())) or ""
             if WHY_LONG not in doc:
-                long.append(f"{path.relative_to(ROOT)}: {n} lines, no '{WHY_LONG}' in its docstring")
+                long.append(f"{path.relative_to(ROOT)}: {n} lines, "
+                            f"no '{WHY_LONG}' in its docstring")
     assert not long, "\n".join(long)
 
 

@@ -12,14 +12,16 @@ from netsim.core import cache
 
 def test_a_design_from_disk_equals_the_computed_one(tmp_path, monkeypatch):
     code = ("import pickle, sys\n"
-            "from dpc import design as dsg\n"
-            "from dpc.references import initial_references\n"
-            "from dpc.robust_study import ROBUST_SETTINGS, START\n"
+            "from dpc.casestudy.model import carts_model\n"
+            "from dpc.mpc import design as dsg\n"
+            "from dpc.mpc.references import initial_references\n"
+            "from dpc.mpc.report import report\n"
+            "from dpc.plugin.robust_study import ROBUST_SETTINGS, START\n"
             "import numpy as np\n"
-            "d = dsg.cached_design(ROBUST_SETTINGS)\n"
+            "d = dsg.cached_design(carts_model(), ROBUST_SETTINGS)\n"
             "x0 = np.zeros(8); x0[4], x0[6] = START[1]\n"
             "init = initial_references(d, x0)\n"
-            "sys.stdout.buffer.write(pickle.dumps((dsg.report(d), d.agents[1].Z.A, "
+            "sys.stdout.buffer.write(pickle.dumps((report(d), d.agents[1].Z.A, "
             "d.agents[1].Z.b, d.agents[1].K, init.horizon, init.x_ref[1])))\n")
     env = {**__import__("os").environ, "NETSIM_CACHE_DIR": str(tmp_path)}
     first = subprocess.run([sys.executable, "-c", code], capture_output=True, env=env, check=True)

@@ -5,8 +5,10 @@ import math
 import numpy as np
 
 import netsim as ns
-from dpc import carts, discretization
-from dpc.params import THESIS_X0_DEVIATION, CaseStudy, SpringParams
+from dpc.casestudy import carts
+from dpc.casestudy.params import THESIS_X0_DEVIATION, CaseStudy, SpringParams
+from dpc.mpc import discretization
+from dpc.mpc.model import partition
 
 
 def fd_jacobian(graph, x, u, h=1e-4):
@@ -67,9 +69,9 @@ def test_me_zoh_keeps_zero_pattern_and_equals_exact_zoh_without_coupling():
     A, B = carts.linearize(g3, g3.chain_equilibrium())
     sizes, isizes = [4, 4, 4], [2, 2, 2]
     Ad, Bd = discretization.me_zoh(A, B, sizes, isizes, tau)
-    Adb = carts.partition(Ad, sizes, sizes)
-    Bdb = carts.partition(Bd, sizes, isizes)
-    Ab = carts.partition(A, sizes, sizes)
+    Adb = partition(Ad, sizes, sizes)
+    Bdb = partition(Bd, sizes, isizes)
+    Ab = partition(A, sizes, sizes)
     from scipy.linalg import expm
     for i in range(3):
         assert np.allclose(Adb[i][i], expm(Ab[i][i] * tau), atol=1e-14)
@@ -140,7 +142,7 @@ def test_nonlinear_vs_linear_for_the_thesis_initial_displacement():
 
 
 def test_model_comparison_prints_and_draws(tmp_path, capsys):
-    from dpc import model_comparison
+    from dpc.casestudy import model_comparison
     out = tmp_path / "cmp.png"
     assert model_comparison.main(["--out", str(out), "--duration", "4"]) == 0
     text = capsys.readouterr().out

@@ -1,21 +1,27 @@
 """Nominal DPC (chapter 4) on the linear carts: closed loop, QPs checked
 against DAQP, the stacked formulation of 4.8, the centralised baseline."""
 
+import dataclasses
+
 import daqp
 import numpy as np
 import pytest
 
 import netsim as ns
-from dpc import centralized, design, qp, references, setups
-from dpc.params import THESIS_X0_DEVIATION
+from dpc.casestudy.designs import THESIS_SETTINGS
+from dpc.casestudy.model import carts_model
+from dpc.casestudy.params import THESIS_X0_DEVIATION
+from dpc.mpc import centralized, design, qp, references, stacked
+from dpc.mpc.report import report
+from dpc.plugin import carts_loop
 
 STEPS = 300
 
 
 @pytest.fixture(scope="module")
 def nominal():
-    d = design.design()
-    assert d.feasible, design.report(d)
+    d = design.design(carts_model(), THESIS_SETTINGS)
+    assert d.feasible, report(d)
     return d
 
 
@@ -33,7 +39,7 @@ def closed_loop(nominal):
     qp.AgentQP.solve = recording
     try:
         sim = ns.Simulation(seed=0)
-        loop = setups.carts_dpc(sim, nominal, THESIS_X0_DEVIATION)
+        loop = carts_loop.carts_dpc(sim, nominal, THESIS_X0_DEVIATION)
         states, inputs = [], []
         sim.every(
             0.2,
@@ -90,7 +96,7 @@ def test_stacked_formulation_of_4_8_equals_the_agents_problems(closed_loop, nomi
         x = np.concatenate([a1[1], a2[1]])
         xr = np.hstack([a1[2], a2[2]])
         ur = np.hstack([a1[3], a2[3]])
-        x0, u, cost = centralized.stacked_dpc_solve(nominal, N, x, xr, ur)
+        x0, u, cost = stacked.stacked_dpc_solve(nominal, N, x, xr, ur)
         assert np.allclose(x0, np.concatenate([a1[5].x_hat0, a2[5].x_hat0]), atol=1e-5)
         assert np.allclose(u, np.hstack([a1[5].u_plan, a2[5].u_plan]), atol=1e-5)
         assert cost == pytest.approx(a1[5].cost + a2[5].cost, rel=1e-6, abs=1e-6)
@@ -103,7 +109,7 @@ def test_centralized_mpc_baseline_regulates_within_the_same_bounds(nominal, clos
     node = ns.Node(sim, "central")
     ns.Actuator(node, plant, port="u")
     mpc = centralized.CentralizedMPC(nominal, loop.init.horizon)
-    ns.ControlTask(node, mpc, node, port="meas", dst_port="u")
+    ns.ControlTask(node, mpc, node, dst_port="u")
     ns.Sensor(node, plant, node, port="meas", period_s=0.2)
     states = []
     sim.every(0.2, ns.Phase.MONITOR, lambda k: states.append(plant.state))
@@ -124,9 +130,10 @@ def test_centralized_mpc_baseline_regulates_within_the_same_bounds(nominal, clos
 
 
 def test_infeasible_design_is_reported_and_refused():
-    d = design.design(settings=design.DesignSettings(robust=True))  # the thesis's bounds
-    assert not d.feasible
-    text = design.report(d)
+    d = design.design(carts_model(), dataclasses.replace(THESIS_SETTINGS, robust=True))
+    assert not d.feasible                                     # (the thesis's bounds)
+    text = report(d)
     assert "INFEASIBLE" in text and "Xhat is empty" in text
     with pytest.raises(design.DesignError, match="Xhat is empty"):
         references.algorithm_4_1(d, THESIS_X0_DEVIATION)
+

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import netsim as ns
-from dpc import carts, openloop, uwb
-from dpc.epuck import SL, SR, STATE_PER_ROBOT, EpuckReplica
-from dpc.params import EpuckParams, NoiseParams
+from dpc.casestudy import carts, openloop, uwb
+from dpc.casestudy.epuck import SL, SR, STATE_PER_ROBOT, EpuckReplica
+from dpc.casestudy.params import EpuckParams, NoiseParams
 
 IDEAL = EpuckParams(quantize=False)
 
@@ -160,7 +160,7 @@ def test_lab_wires_robots_tags_and_actuators():
     """The replica laboratory: forces sent to robot<i>/u move the robots;
     tags report both robots at 10 Hz to the host; Bluetooth adds its delay."""
     sim = ns.Simulation(seed=9)
-    from dpc.lab import build_lab
+    from dpc.casestudy.lab import build_lab
     lab = build_lab(sim, p0_deviation=[[0, 0], [0, 0]], theta0=(0.0, 0.0), bluetooth=True,
                     process_noise=False)
     host = lab.host

@@ -4,7 +4,8 @@ and the scaling factors of 4.6; each result verified independently."""
 import numpy as np
 import pytest
 
-from dpc import carts, discretization, lmi
+from dpc.casestudy import carts
+from dpc.mpc import discretization, lmi
 
 
 def test_sdp_layer_solves_known_problems():

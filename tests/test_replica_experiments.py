@@ -41,11 +41,12 @@ def test_chapter_7_regulates_without_infeasibility_or_violation(tmp_path, name):
 def test_chapter_7_starts_at_the_feasible_limit_of_algorithm_4_1():
     """The files start 198 mm from the equilibria because Algorithm 4.1 with
     the robust design succeeds there and fails a little further out."""
-    from dpc import design as dsg
-    from dpc.experiments import ReplicaParams
-    from dpc.references import algorithm_4_1
+    from dpc.casestudy.model import carts_model
+    from dpc.mpc import design as dsg
+    from dpc.mpc.references import algorithm_4_1
+    from dpc.plugin.params import ReplicaParams
 
-    d = dsg.cached_design(ReplicaParams().design.settings())
+    d = dsg.cached_design(carts_model(), ReplicaParams().design.settings())
 
     def x0(dev):
         x = np.zeros(8)

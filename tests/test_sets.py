@@ -4,7 +4,7 @@ RPI polytopes, Pontryagin differences."""
 import numpy as np
 import pytest
 
-from dpc import sets
+from dpc.mpc import sets, tubes
 
 
 def test_zonotope_support_matches_brute_force_over_vertices():
@@ -61,7 +61,7 @@ def test_emptiness_reports_by_how_much():
 def rpi_case():
     F = np.array([[0.9, 0.25], [-0.2, 0.85]])
     W = sets.Box.symmetric([1.0, 0.5])
-    return F, W, sets.minimal_rpi(F, W, alpha=0.01)
+    return F, W, tubes.minimal_rpi(F, W, alpha=0.01)
 
 
 def test_minimal_rpi_s_alpha_and_epsilon(rpi_case):
@@ -85,19 +85,19 @@ def test_minimal_rpi_s_alpha_and_epsilon(rpi_case):
 def test_minimal_rpi_is_rpi_in_template_and_random_directions(rpi_case):
     F, W, res = rpi_case
     template = np.vstack([sets.box_directions(2) @ np.linalg.matrix_power(F, k) for k in range(6)])
-    assert sets.rpi_violation(res.Z, F, W, template) <= 1e-9
+    assert tubes.rpi_violation(res.Z, F, W, template) <= 1e-9
     rng = np.random.default_rng(4)
-    assert sets.rpi_violation(res.Z, F, W, rng.normal(size=(500, 2))) <= 1e-9
+    assert tubes.rpi_violation(res.Z, F, W, rng.normal(size=(500, 2))) <= 1e-9
 
 
 def test_template_polytope_is_proven_rpi_and_contains_Z(rpi_case):
     F, W, res = rpi_case
     T = np.vstack([sets.box_directions(2) @ np.linalg.matrix_power(F, k) for k in range(4)])
-    P = sets.rpi_template(res.Z, F, W, T)
-    assert sets.rpi_violation_exact(P, F, W) <= 1e-9
+    P = tubes.rpi_template(res.Z, F, W, T)
+    assert tubes.rpi_violation_exact(P, F, W) <= 1e-9
     assert res.Z.is_subset_of(P, tol=1e-9)
     rng = np.random.default_rng(5)
-    assert sets.rpi_violation(P, F, W, rng.normal(size=(200, 2))) <= 1e-7
+    assert tubes.rpi_violation(P, F, W, rng.normal(size=(200, 2))) <= 1e-7
     # an outer box of Z is not RPI in general (finding of case-study.md)
     box = sets.box_hull(res.Z).as_hpolytope()
-    assert sets.rpi_violation_exact(box, F, W) > 0
+    assert tubes.rpi_violation_exact(box, F, W) > 0

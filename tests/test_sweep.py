@@ -20,8 +20,8 @@ from scipy import stats
 
 from netsim.cli import main
 from netsim.experiments import ExperimentError
-from netsim.sweeps.report import analyse, load, report, t_interval
-from netsim.sweeps.sweep import (Journal, compare_summaries, load_sweep, run_seed, summary_table)
+from netsim.sweeps import (Journal, analyse, compare_summaries, load, load_sweep, report, run_seed,
+                           summary_table, t_interval)
 
 ROOT = Path(__file__).resolve().parents[1]
 TOY = Path(__file__).resolve().parent / "sweep_toy.py"
@@ -446,7 +446,7 @@ def test_workers_run_with_one_blas_thread(tmp_path):
 import os
 
 from netsim.experiments import setup_registry
-from netsim.sweeps.pool import import_plugin
+from netsim.sweeps import import_plugin
 
 import_plugin({str(TOY)!r})      # once per process, as the sweep imports it
 

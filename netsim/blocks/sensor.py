@@ -31,7 +31,8 @@ def as_output_map(output: Any, n_states: int) -> OutputMap:
         return lambda x: x[idx]
     C = np.atleast_2d(arr.astype(float))
     if C.shape[1] != n_states:
-        raise ConfigurationError(f"output matrix C has {C.shape[1]} columns, the plant {n_states} states")
+        raise ConfigurationError(f"output matrix C has {C.shape[1]} columns, "
+                                 f"the plant {n_states} states")
     return lambda x: C @ x
 
 

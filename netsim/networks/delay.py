@@ -6,7 +6,6 @@ networks of :mod:`netsim.networks.point_to_point` draw from them.
 from __future__ import annotations
 
 import csv
-import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path

@@ -97,5 +97,6 @@ def as_loss_model(value: LossModel | Mapping[str, Any] | None) -> LossModel | No
     try:
         name = params.pop("model")
     except KeyError:
-        raise ConfigurationError(f"loss model needs a 'model' key ({loss_registry.names()})") from None
+        raise ConfigurationError(
+            f"loss model needs a 'model' key ({loss_registry.names()})") from None
     return loss_registry.create(name, **params)

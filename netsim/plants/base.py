@@ -16,7 +16,6 @@ import numpy as np
 
 from ..core.kernel import Simulation
 from ..core.registry import Registry
-from ..errors import ConfigurationError
 from .noise import as_vector
 
 plant_registry: Registry["Plant"] = Registry("plant")

@@ -64,7 +64,8 @@ class GaussianNoise(NoiseModel):
             raise ConfigurationError("covariance must be symmetric")
         eig = np.linalg.eigvalsh(cov)
         if eig.min() < -1e-12 * max(1.0, eig.max()):
-            raise ConfigurationError(f"covariance must be positive semidefinite (eigenvalue {eig.min():g})")
+            raise ConfigurationError("covariance must be positive semidefinite "
+                                     f"(eigenvalue {eig.min():g})")
         self.dim = cov.shape[0]
         self.cov = cov
         self.mean = np.zeros(self.dim) if mean is None else np.asarray(mean, dtype=float)

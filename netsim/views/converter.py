@@ -95,6 +95,12 @@ class RerunConverter:
         self._last_ns = 0
         self._static_sent = False
         self._paths: dict[str, list[np.ndarray]] = {}
+        self._trail_at: dict[str, int] = {}
+        self._trail_end: dict[str, int] = {}
+        if arena:
+            for role in ("bodies", "tubes", "plans"):
+                for spec in arena.get(role, []):
+                    self._by_topic[spec["topic"]].append((role, spec))
 
     @property
     def series(self) -> dict[str, tuple[list[int], list[list[float]]]]:
@@ -105,12 +111,6 @@ class RerunConverter:
     def events(self) -> list[tuple[int, str]]:
         """Text events not yet sent: (log time ns, text)."""
         return self._events
-        self._trail_at: dict[str, int] = {}
-        self._trail_end: dict[str, int] = {}
-        if arena:
-            for role in ("bodies", "tubes", "plans"):
-                for spec in arena.get(role, []):
-                    self._by_topic[spec["topic"]].append((role, spec))
 
     # -- input -------------------------------------------------------------------
     def add(self, topic: str, t_ns: int, payload: dict[str, Any]) -> None:

@@ -1,0 +1,414 @@
+"""The DPC design: every set, gain and weight of thesis chapters 4 and 5, and
+what went wrong (the report is :mod:`dpc.mpc.report`).
+
+Nominal DPC (chapter 4), per agent i:
+  W_i   = box hull of (+)_j A_ij calE_j                                (4.6)
+  Z_i   RPI for z+ = F_ii z + w, w in W_i (Rakovic's approximation, then a
+        template polytope proven RPI that contains it)                 (4.4)
+  E_i   = calE_i - Z_i,  U_i = K_i E_i                                 (4.6)
+  Xhat_i = X_i - Z_i,  Uhat_i = U_i - K_i Z_i                          (4.9)-(4.10)
+  Xf_i  = lambda Z_i, the largest common lambda <= 1 inside Xhat, K Xf in Uhat (4.6)
+Robust networked DPC (chapter 5) replaces W_i by
+  Wbar_i = A_ii P W (+) A_ii P (-A_ep V) (+) P A_ep V (+) box hull((+)_j A_ij calE_j)
+and tightens by D = P (W (+) -A_ep V) as well: E_i = calE_i - (Z_i (+) D),
+Xhat_i = X_i - (Z_i (+) D).
+
+calE_i = {Xi_i d : |d|_inf <= l_i} (boxes of shape Xi_i), with l from M^P
+(4.6), solved as an LP/LMI by :func:`dpc.mpc.lmi.scaling_factors`.
+
+The design knows the system only as a :class:`~dpc.mpc.model.DistributedModel`
+and the problem's bounds only as :class:`DesignSettings`: the case study gives
+both (:mod:`dpc.casestudy.model`, :mod:`dpc.casestudy.designs`).
+
+Why this module is long: :func:`design` is one computation of about 200
+lines whose steps share every intermediate set (cutting it up would only pass
+them around), and the settings and result types it reads and fills sit beside
+it; the tube computations it calls are :mod:`dpc.mpc.tubes`, the report
+:mod:`dpc.mpc.report`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+import numpy as np
+
+from netsim import ConfigurationError
+from netsim.core import cache
+from netsim.experiments import SetupError
+
+from . import lmi, sets, tubes
+from .model import DistributedModel
+
+
+@dataclass(frozen=True, kw_only=True)
+class DesignSettings:
+    """The design parameters that matter, each a setting.
+
+    The problem's bounds (``x_max``, ``u_max``, ``cal_e_shape``, ``w_bound``,
+    ``v_bound``) have no default: they belong to the system (the thesis's are
+    :data:`dpc.casestudy.designs.THESIS_SETTINGS`). The algorithm's
+    parameters default to the thesis's choices.
+
+    Attributes
+    ----------
+    x_max, u_max :
+        State and input bounds (4.3), one per state and input of an agent.
+    cal_e_shape :
+        Xi_i: shape of calE_i, one per state of an agent.
+    w_bound, v_bound :
+        *Design* bounds for w (per step) and v, symmetric boxes, one per
+        position (chapter 5); separate from the noise a simulation draws.
+    robust : bool
+        Chapter 5's robust networked DPC (else chapter 4's nominal DPC).
+    alpha : float
+        Rakovic's alpha for every agent (thesis: 0.01).
+    kaux : {"lmi", "lqr"}
+        How K_aux is found: the LMI of 4.3 (with ``kaux_decay`` the bound on
+        rho(F) and ``kaux_objective`` "min_trace" or "feasibility"), or each
+        agent's LQR with ``lqr_q`` (one per state; default I), ``lqr_r``.
+    q0, r0 : float
+        Stage weights Q_i^0 = q0 I, R_i^0 = r0 I (thesis: identity).
+    kappa : float
+        (4.15)'s kappa.
+    l_margin : float
+        Margin of M^P l + offset <= -margin l.
+    template_depth_max : int
+        Largest k of the template directions +-e_m F_ii^k for Z_i.
+    template_tolerance : float
+        Accept the first template within this relative size of Rakovic's set.
+    horizon_max : int
+        Algorithm 4.1 gives up beyond this horizon.
+    """
+
+    x_max: tuple[float, ...]
+    u_max: tuple[float, ...]
+    cal_e_shape: tuple[float, ...]
+    w_bound: tuple[float, ...]
+    v_bound: tuple[float, ...]
+    robust: bool = False
+    alpha: float = 0.01
+    kaux: Literal["lmi", "lqr"] = "lmi"
+    kaux_decay: float = 0.95
+    kaux_objective: Literal["min_trace", "feasibility"] = "min_trace"
+    lqr_q: tuple[float, ...] | None = None
+    lqr_r: float = 1.0
+    q0: float = 1.0
+    r0: float = 1.0
+    kappa: float = 0.0
+    l_margin: float = 0.05
+    template_depth_max: int = 63
+    template_tolerance: float = 0.1
+    horizon_max: int = 100
+
+
+@dataclass
+class AgentDesign:
+    """One agent's sets and gains."""
+
+    index: int
+    A_ii: np.ndarray
+    B_ii: np.ndarray
+    A_ij: dict[int, np.ndarray]
+    K: np.ndarray
+    F_ii: np.ndarray
+    P0: np.ndarray
+    Q0: np.ndarray
+    R0: np.ndarray
+    cal_e: sets.Box
+    W: sets.ConvexSet
+    mrpi: tubes.MinimalRPI | None = None
+    Z: sets.HPolytope | None = None
+    noise_tube: sets.ConvexSet | None = None
+    noise_tube_shape: sets.ConvexSet | None = None
+    E: sets.Box | None = None
+    U: sets.HPolytope | None = None
+    X: sets.Box | None = None
+    U_bounds: sets.Box | None = None
+    X_hat: sets.Box | None = None
+    U_hat: sets.Box | None = None
+    X_f: sets.HPolytope | None = None
+
+    @property
+    def n(self) -> int:
+        return self.A_ii.shape[0]
+
+    @property
+    def m(self) -> int:
+        return self.B_ii.shape[1]
+
+
+class DesignError(SetupError):
+    """The design is infeasible; the message says which set and by how much."""
+
+
+@dataclass
+class Design:
+    """The whole design and what went wrong, if anything."""
+
+    settings: DesignSettings
+    model: DistributedModel
+    kaux: lmi.KauxResult
+    terminal: lmi.TerminalWeight
+    l: np.ndarray
+    M_P: np.ndarray
+    agents: list[AgentDesign]
+    terminal_scale: float = math.nan
+    problems: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def feasible(self) -> bool:
+        return not self.problems
+
+    @property
+    def neighbours(self) -> list[list[int]]:
+        return [sorted(a.A_ij) for a in self.agents]
+
+    # the model's matrices, by the names chapters 3 and 4 give them
+    @property
+    def A(self) -> np.ndarray:
+        return self.model.A
+
+    @property
+    def B(self) -> np.ndarray:
+        return self.model.B
+
+    @property
+    def A_cont(self) -> np.ndarray | None:
+        return self.model.A_cont
+
+    @property
+    def B_cont(self) -> np.ndarray | None:
+        return self.model.B_cont
+
+    def require_feasible(self) -> None:
+        """Raise :class:`DesignError` listing the problems (never run silently)."""
+        if self.problems:
+            raise DesignError("infeasible DPC design:\n  " + "\n  ".join(self.problems))
+
+
+#: In-process memo of :func:`cached_design`, by cache key, newest last.
+_DESIGNS: dict[str, Design] = {}
+#: Designs kept in memory (a sweep over design settings builds many).
+_DESIGNS_KEPT = 16
+
+
+def cached_design(model: DistributedModel, settings: DesignSettings) -> Design:
+    """:func:`design`, computed once for each (model, settings) value: in
+    memory for the process, and on disk (:mod:`netsim.core.cache`) for every
+    process and session with the same code (the workers of a sweep, repeated
+    ``netsim run``). A design is never modified after it is built."""
+    key = cache.key("design", settings, *model.cache_parts(), code=(str(Path(__file__).parent),))
+    d = _DESIGNS.get(key)
+    if d is None:
+        d = cache.load(key)
+        if not isinstance(d, Design):
+            d = design(model, settings)
+            cache.store(key, d)
+        d.__dict__["_cache_key"] = key   # Algorithm 4.1's results are cached under it
+        if len(_DESIGNS) >= _DESIGNS_KEPT:
+            del _DESIGNS[next(iter(_DESIGNS))]
+        _DESIGNS[key] = d
+    return d
+
+
+def _check_sizes(model: DistributedModel, st: DesignSettings) -> None:
+    """The settings' bounds must have one entry per state, input, position."""
+    lay = model.layout
+    for name, size in (("x_max", lay.n_states), ("cal_e_shape", lay.n_states),
+                       ("u_max", lay.n_inputs), ("w_bound", len(lay.positions)),
+                       ("v_bound", len(lay.positions))):
+        if len(getattr(st, name)) != size:
+            raise ConfigurationError(f"design setting {name} needs {size} entries, "
+                                     f"got {list(getattr(st, name))}")
+    if st.lqr_q is not None and len(st.lqr_q) != lay.n_states:
+        raise ConfigurationError(f"design setting lqr_q needs {lay.n_states} entries")
+
+
+def design(model: DistributedModel, settings: DesignSettings) -> Design:
+    """Compute the DPC design of ``model`` with ``settings``.
+
+    Never raises for an infeasible design: the problems are listed in
+    ``Design.problems`` (and ``Design.require_feasible()`` raises with them).
+    Raises :class:`dpc.mpc.lmi.LMIError` if Assumption 1 or (4.15) cannot be
+    met, :class:`~netsim.errors.ConfigurationError` for settings that do not
+    fit the model.
+    """
+    st = settings
+    _check_sizes(model, st)
+    A, B = model.A, model.B
+    M = model.n_agents
+    xs, us = list(model.state_sizes), list(model.input_sizes)
+    n, m = model.layout.n_states, model.layout.n_inputs
+    Ab, Bb = model.blocks()
+    for i in range(M):
+        for j in range(M):
+            if i != j and np.any(Bb[i][j] != 0):
+                raise ConfigurationError("DPC here assumes B_ij = 0 for i != j (4.4)")
+    if st.kaux == "lmi":
+        kres = lmi.kaux_lmi(A, B, xs, us, decay=st.kaux_decay, objective=st.kaux_objective)
+    elif st.kaux == "lqr":
+        kres = lmi.kaux_lqr(A, B, xs, us, st.lqr_q or (1.0,) * n, st.lqr_r)
+    else:
+        raise ConfigurationError(f"kaux must be 'lmi' or 'lqr', got {st.kaux!r}")
+    Q0 = st.q0 * np.eye(n * M)
+    R0 = st.r0 * np.eye(m * M)
+    term = lmi.terminal_weight(kres.F, kres.K, Q0, R0, xs, st.kappa)
+    Xi = np.asarray(st.cal_e_shape, float)
+    agents: list[AgentDesign] = []
+    for i in range(M):
+        nb = [j for j in range(M) if j != i and np.any(Ab[i][j] != 0)]
+        own = model.state_slice(i)
+        F_ii = kres.F[own, own]
+        agents.append(
+            AgentDesign(
+                i,
+                Ab[i][i],
+                Bb[i][i],
+                {j: Ab[i][j] for j in nb},
+                kres.K_blocks[i],
+                F_ii,
+                term.P_blocks[i],
+                st.q0 * np.eye(n),
+                st.r0 * np.eye(m),
+                sets.Box.symmetric(Xi),
+                sets.Box.symmetric(Xi),
+            )
+        )
+    # noise part of the robust tube (5.8): fixed, does not scale with l
+    P_select = model.layout.position_select()
+    Wd = sets.Box.symmetric(st.w_bound)
+    Vd = sets.Box.symmetric(st.v_bound)
+    A_ep = np.eye(P_select.shape[1])
+    noise_parts: list[sets.ConvexSet | None] = []
+    for a in agents:
+        a.noise_tube_shape = (
+            Wd.linear_map(P_select) + Vd.linear_map(-P_select @ A_ep) if st.robust else None
+        )
+        if st.robust:
+            noise_parts.append(
+                Wd.linear_map(a.A_ii @ P_select)
+                + Vd.linear_map(-a.A_ii @ P_select @ A_ep)
+                + Vd.linear_map(P_select @ A_ep)
+            )
+        else:
+            noise_parts.append(None)
+    # scaling factors l (4.6): the thesis's M^P, and per-facet rows that are tighter
+    M_P = -np.eye(M)
+    unit = sets.Box.symmetric(Xi)
+    normals = sets.box_directions(n) / np.concatenate([Xi, Xi])[:, None]
+    gain = 1.0 / (1.0 - st.alpha)
+    rows_C, rows_o, owner = [], [], []
+    for a in agents:
+        per_facet = {
+            j: gain * tubes.series_support(a.F_ii, normals,
+                                           sets.box_hull(unit.linear_map(Aij)))
+            for j, Aij in a.A_ij.items()
+        }
+        for j in per_facet:
+            M_P[a.index, j] = gain * tubes.mu(a.F_ii, Xi,
+                                              sets.box_hull(unit.linear_map(a.A_ij[j])))
+        noise = (
+            gain * tubes.series_support(a.F_ii, normals, noise_parts[a.index])
+            if noise_parts[a.index] is not None
+            else np.zeros(len(normals))
+        )
+        if a.noise_tube_shape is not None:
+            noise = noise + np.asarray(a.noise_tube_shape.support(normals))
+        for r in range(len(normals)):
+            c = np.zeros(M)
+            for j, vals in per_facet.items():
+                c[j] = vals[r]
+            rows_C.append(c)
+            rows_o.append(noise[r])
+            owner.append(a.index)
+    problems: list[str] = []
+    notes: list[str] = []
+    if np.max(np.real(np.linalg.eigvals(M_P))) >= 0:
+        notes.append(
+            f"M^P = {np.round(M_P, 4).tolist()} is not Hurwitz: the thesis's sufficient "
+            "test fails; the per-facet test decides"
+        )
+    try:
+        l = lmi.scaling_factors(np.array(rows_C), owner, np.array(rows_o), st.l_margin)
+    except lmi.LMIError as exc:
+        problems.append(
+            f"{exc}: with K_aux and the calE shape {Xi.tolist()} the tubes grow "
+            "faster than calE (coupling) or the noise alone overflows it"
+        )
+        l = np.ones(M)
+    for a in agents:
+        a.cal_e = sets.Box.symmetric(l[a.index] * Xi)
+    xbox = sets.Box.symmetric(st.x_max)
+    ubox = sets.Box.symmetric(st.u_max)
+    for a in agents:
+        coupling = sets.box_hull(
+            sum(
+                (agents[j].cal_e.linear_map(Aij) for j, Aij in a.A_ij.items()),
+                start=sets.Zonotope(np.zeros(n), np.zeros((n, 0))),
+            )
+        )
+        W = coupling.as_zonotope()
+        if noise_parts[a.index] is not None:
+            W = W + noise_parts[a.index]
+            a.noise_tube = a.noise_tube_shape
+        a.W = W
+        a.mrpi = tubes.minimal_rpi(a.F_ii, W, st.alpha)
+        try:
+            a.Z = tubes.template_rpi(a.mrpi.Z, a.F_ii, W, st.template_depth_max,
+                                     st.template_tolerance)
+        except sets.SetError as exc:
+            problems.append(f"agent {a.index + 1}: Z: {exc}")
+            continue
+        tube = a.Z if a.noise_tube is None else sets.SumSet((a.Z, a.noise_tube))
+        a.E = a.cal_e.minus(tube)
+        KZ = a.Z.linear_map(a.K)
+        a.U = (
+            sets.HPolytope(*_zonotope_hrep(a.E.as_zonotope().linear_map(a.K)))
+            if not a.E.is_empty
+            else None
+        )
+        a.X, a.U_bounds = xbox, ubox
+        a.X_hat = xbox.minus(tube)
+        a.U_hat = ubox.minus(KZ)
+        name = f"agent {a.index + 1}"
+        for label, box in (("E", a.E), ("Xhat", a.X_hat), ("Uhat", a.U_hat)):
+            if box.is_empty:
+                k = int(np.argmax(box.lower - box.upper))
+                problems.append(
+                    f"{name}: {label} is empty: coordinate {k} needs "
+                    f"{box.lower[k] - box.upper[k]:.3g} more (lower {box.lower[k]:.3g} > "
+                    f"upper {box.upper[k]:.3g})"
+                )
+        margin = a.Z.subset_margin(a.cal_e.as_hpolytope())
+        if margin <= 0:
+            problems.append(f"{name}: Z is not inside calE (margin {margin:.3g})")
+    # terminal sets: the largest common lambda <= 1 with lambda Z_i in Xhat_i
+    # and K_i lambda Z_i in Uhat_i
+    lam = 1.0
+    for a in agents:
+        if a.Z is None or a.X_hat.is_empty or a.U_hat.is_empty:
+            lam = 0.0
+            continue
+        for box, S in ((a.X_hat, a.Z), (a.U_hat, a.Z.linear_map(a.K))):
+            poly = box.as_hpolytope()
+            h = np.asarray(S.support(poly.A))
+            with np.errstate(divide="ignore"):
+                ratios = np.where(h > 0, poly.b / h, np.inf)
+            lam = min(lam, float(np.min(ratios)))
+    if lam <= 0:
+        problems.append(
+            f"terminal sets: no positive scaling of Z fits in Xhat and Uhat (lambda = {lam:.3g})"
+        )
+    for a in agents:
+        a.X_f = a.Z.scaled(lam) if lam > 0 and a.Z is not None else None
+    return Design(st, model, kres, term, l, M_P, agents, lam, problems, notes)
+
+
+def _zonotope_hrep(Z: sets.Zonotope) -> tuple[np.ndarray, np.ndarray]:
+    """H-representation of a small full-dimensional zonotope (2-D here: U_i = K E_i)."""
+    normals = sets.zonotope_facet_normals(Z)
+    return normals, np.asarray(Z.support(normals))

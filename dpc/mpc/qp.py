@@ -1,0 +1,236 @@
+"""The i-DPC quadratic program (thesis (4.5)-(4.11), (5.11)-(5.12)), built
+once per agent and re-solved each step with Clarabel's data update.
+
+The problem is kept sparse (not condensed): the variables are the nominal
+states and inputs z = [xhat(k..k+N), uhat(k..k+N-1)], the nominal model (4.2)
+enters as equalities xhat(h+1) - A_ii xhat(h) - B_ii uhat(h) = c(h) with the
+neighbours' known references c(h) = sum_j A_ij xtilde_j(k+h), and every set
+constraint touches one stage. The cost (4.14)/(4.18) has no linear term, so
+from step to step only the right-hand side b changes (the state, the own
+references and the coupling): the KKT matrix keeps its sparsity pattern
+and Clarabel is updated in place, never rebuilt.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import clarabel
+import numpy as np
+from scipy import sparse
+
+from netsim import ConfigurationError, NetsimError
+
+from .design import AgentDesign
+
+
+class QPError(NetsimError, RuntimeError):
+    """A QP that must solve did not (a check, not a control step: an agent's
+    failed step falls back on its candidate instead)."""
+
+
+@dataclass
+class QPSolution:
+    """One solve: status, the plan, and its statistics."""
+
+    ok: bool
+    status: str
+    x_hat0: np.ndarray
+    u_plan: np.ndarray  # (N, m)
+    x_plan: np.ndarray  # (N + 1, n)
+    cost: float  # the (4.18) cost of the plan
+    iterations: int
+    solve_time_s: float
+    z: np.ndarray
+
+
+class AgentQP:
+    """The i-DPC problem of one agent with horizon N.
+
+    Parameters
+    ----------
+    agent : AgentDesign
+        Gives A_ii, B_ii, Q0, R0, P0, K and the sets Z, E, U, Xhat, Uhat, X_f.
+    horizon : int
+    terminal : bool
+        Impose (4.11)/(5.12) (Algorithm 4.1 drops it and bounds h = N instead).
+    free_first_input : bool
+        Drop (4.8) at h = 0 (Algorithm 4.1's first step picks u~(0) itself).
+    """
+
+    def __init__(self, agent: AgentDesign, horizon: int, terminal: bool = True,
+                 tol: float = 1e-8, free_first_input: bool = False) -> None:
+        if agent.Z is None or agent.E is None or agent.U is None or agent.X_f is None:
+            raise ConfigurationError(
+                f"agent {agent.index + 1}: its design has empty sets; see the design report")
+        self.agent = agent
+        self.N = N = horizon
+        n, m = agent.n, agent.m
+        self.n, self.m = n, m
+        nx, nu = n * (N + 1), m * N
+        self.nz = nz = nx + nu
+        A, B = agent.A_ii, agent.B_ii
+
+        def xs(h: int) -> slice:
+            return slice(n * h, n * (h + 1))
+
+        def us(h: int) -> slice:
+            return slice(nx + m * h, nx + m * (h + 1))
+
+        self._xs, self._us = xs, us
+        # cost: sum_{h<N} |xhat_h|_Q^2 + |uhat_h|_R^2 + |xhat_N|_P^2
+        H = sparse.block_diag([agent.Q0] * N + [agent.P0] + [agent.R0] * N, format="csc")
+        self.H = H
+        # equalities (ZeroCone): xhat_{h+1} - A xhat_h - B uhat_h = c_h
+        Aeq = sparse.lil_matrix((n * N, nz))
+        for h in range(N):
+            Aeq[n * h:n * (h + 1), xs(h + 1)] = np.eye(n)
+            Aeq[n * h:n * (h + 1), xs(h)] = -A
+            Aeq[n * h:n * (h + 1), us(h)] = -B
+        # inequalities: rows acting on one stage, rhs = const + linear in data
+        rows: list[sparse.spmatrix] = []
+        self._rhs_parts: list[tuple[str, int, np.ndarray, np.ndarray]] = []
+
+        def add(block: np.ndarray, where: slice, const: np.ndarray, kind: str = "", h: int = 0,
+                gain: np.ndarray | None = None) -> None:
+            M = sparse.lil_matrix((block.shape[0], nz))
+            M[:, where] = block
+            rows.append(M)
+            self._rhs_parts.append((kind, h, const, gain if gain is not None else np.zeros(0)))
+
+        Tz, cz = agent.Z.A, agent.Z.b
+        add(-Tz, xs(0), cz, "x", 0, -Tz)  # (4.6): x - xhat_0 in Z
+        # (4.7) and (4.9) are both boxes on xhat_h: one box, their intersection,
+        # whose bounds move with the reference (half the rows of two boxes)
+        self._E_lo, self._E_hi = agent.E.lower, agent.E.upper
+        self._X_lo, self._X_hi = agent.X_hat.lower, agent.X_hat.upper
+        eye = np.eye(n)
+        box_rows = np.vstack([eye, -eye])
+        Ubox = agent.U_hat.as_hpolytope()
+        Upoly = agent.U
+        for h in range(N):
+            add(box_rows, xs(h), np.zeros(2 * n), "xbox", h)  # (4.7) and (4.9)
+            if not (free_first_input and h == 0):
+                add(Upoly.A, us(h), Upoly.b, "ut", h, Upoly.A)  # (4.8)
+            add(Ubox.A, us(h), Ubox.b)  # (4.10)
+        if not terminal:
+            add(agent.X_hat.as_hpolytope().A, xs(N), agent.X_hat.as_hpolytope().b)  # (4.9), h = N
+        if terminal:
+            add(agent.X_f.A, xs(N), agent.X_f.b)  # (4.11)
+        # fast right-hand side for the standard problem (see rhs)
+        self._fast = terminal and not free_first_input
+        self._Tz, self._cz = Tz, cz
+        self._U_A, self._U_b = Upoly.A, Upoly.b
+        self._Uh = np.tile(Ubox.b, (N, 1))
+        self._cf = agent.X_f.b
+        self._goal: np.ndarray | None = None
+        G = sparse.vstack(rows, format="csc")
+        self.n_eq = n * N
+        self.n_ineq = G.shape[0]
+        self.n_constraints = self.n_eq + self.n_ineq
+        self.A_all = sparse.vstack([Aeq.tocsc(), G], format="csc")
+        self._G = G
+        self._Aeq = Aeq.tocsc()
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.presolve_enable = False  # required for data updates
+        settings.tol_gap_abs = settings.tol_gap_rel = tol
+        settings.tol_feas = tol
+        # the data are well scaled (mm, mm/s, mN): equilibration and iterative
+        # refinement only cost time (every QP is cross-checked with DAQP in the tests)
+        settings.equilibrate_enable = False
+        settings.iterative_refinement_enable = False
+        cones = [clarabel.ZeroConeT(self.n_eq), clarabel.NonnegativeConeT(self.n_ineq)]
+        self._solver = clarabel.DefaultSolver(sparse.triu(2 * H, format="csc"), np.zeros(nz),
+                                              self.A_all, np.zeros(self.n_constraints), cones,
+                                              settings)
+
+    # -- data of one step ------------------------------------------------------
+    def rhs(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
+            coupling: np.ndarray) -> np.ndarray:
+        """The right-hand side b = [c(0..N-1); inequality bounds] of the step."""
+        if self._fast:
+            # every stage has the same rows [box, U, Uhat]: one array operation each
+            hi = np.minimum(self._E_hi + x_ref, self._X_hi)
+            lo = np.maximum(self._E_lo + x_ref, self._X_lo)
+            stage = np.hstack([hi, -lo, self._U_b + u_ref @ self._U_A.T, self._Uh])
+            return np.concatenate([np.asarray(coupling, float).reshape(-1), self._cz - self._Tz @ x,
+                                   stage.reshape(-1), self._cf])
+        parts = [np.asarray(coupling, float).reshape(-1)]
+        for kind, h, const, gain in self._rhs_parts:
+            if kind == "xbox":
+                hi = np.minimum(self._E_hi + x_ref[h], self._X_hi)
+                lo = np.maximum(self._E_lo + x_ref[h], self._X_lo)
+                parts.append(np.concatenate([hi, -lo]))
+            elif kind == "x":
+                parts.append(const + gain @ x)
+            elif kind == "ut":
+                parts.append(const + gain @ u_ref[h])
+            else:
+                parts.append(const)
+        return np.concatenate(parts)
+
+    def dense_problem(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
+                      coupling: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                     np.ndarray, np.ndarray]:
+        """(H, f, A, upper, lower) of min 1/2 z'Hz + f'z, lower <= A z <= upper:
+        the same problem for an independent solver."""
+        b = self.rhs(x, x_ref, u_ref, coupling)
+        lower = np.concatenate([b[:self.n_eq], np.full(self.n_ineq, -1e30)])
+        return (2 * self.H.toarray(), np.zeros(self.nz), self.A_all.toarray(), b, lower)
+
+    def solve(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
+              coupling: np.ndarray, goal: np.ndarray | None = None) -> QPSolution:
+        """Solve for measured (or predicted) state ``x``, own reference
+        trajectories ``x_ref`` (N, n) and ``u_ref`` (N, m), and coupling inputs
+        ``coupling`` (N, n) = sum_j A_ij xtilde_j(k + h).
+
+        ``goal`` (n,) shifts the costs and the terminal constraint to
+        xhat - x_goal (path tracking, thesis 6.5); other constraints stay.
+        """
+        b = self.rhs(x, x_ref, u_ref, coupling)
+        t0 = time.perf_counter()
+        if goal is None and self._goal is None:
+            self._solver.update(b=b)
+        else:
+            g = np.zeros(self.n) if goal is None else np.asarray(goal, float)
+            b[-len(self._cf):] += self.agent.X_f.A @ g       # xhat_N - goal in X_f
+            q = np.zeros(self.nz)
+            xg = np.tile(g, self.N + 1)
+            q[: self.n * (self.N + 1)] = -2.0 * (self.H[: len(xg), : len(xg)] @ xg)
+            self._solver.update(q=q, b=b)
+            self._goal = None if goal is None else g
+        sol = self._solver.solve()
+        dt = time.perf_counter() - t0
+        status = str(sol.status).split(".")[-1]
+        ok = status in ("Solved", "AlmostSolved")
+        out = self.unpack(np.asarray(sol.x), ok, status, int(sol.iterations), dt)
+        if self._goal is not None:
+            # report the shifted cost: |xhat - goal|^2 terms, not |xhat|^2
+            xg = np.tile(self._goal, self.N + 1)
+            Hx = self.H[: len(xg), : len(xg)]
+            out.cost += float(xg @ (Hx @ xg)) - 2 * float(xg @ (Hx @ out.z[: len(xg)]))
+        return out
+
+    def unpack(self, z: np.ndarray, ok: bool, status: str, iterations: int,
+               solve_time_s: float) -> QPSolution:
+        n, m, N = self.n, self.m, self.N
+        x_plan = z[: n * (N + 1)].reshape(N + 1, n)
+        u_plan = z[n * (N + 1):].reshape(N, m)
+        return QPSolution(ok, status, x_plan[0].copy(), u_plan.copy(), x_plan.copy(),
+                          self.cost_of(z), iterations, solve_time_s, z)
+
+    def cost_of(self, z: np.ndarray) -> float:
+        return float(z @ (self.H @ z))
+
+    def plan_from(self, x_hat0: np.ndarray, u_plan: np.ndarray, coupling: np.ndarray) -> np.ndarray:
+        """z of the nominal trajectory from ``x_hat0`` under ``u_plan`` (4.2)."""
+        A, B = self.agent.A_ii, self.agent.B_ii
+        xs = [np.asarray(x_hat0, float)]
+        for h in range(self.N):
+            xs.append(A @ xs[-1] + B @ u_plan[h] + coupling[h])
+        return np.concatenate([np.concatenate(xs), np.asarray(u_plan, float).reshape(-1)])
+
+    def max_violation(self, z: np.ndarray, b: np.ndarray) -> float:
+        r = self.A_all @ z - b
+        return float(max(np.max(np.abs(r[:self.n_eq])), np.max(r[self.n_eq:], initial=0.0)))

@@ -1,0 +1,143 @@
+"""Reference trajectories of DPC: Algorithm 4.1 (initial trajectories and the
+horizon N) and the per-agent bookkeeping of the trajectories received from
+neighbours (4.4)."""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from netsim.core import cache
+
+from .design import AgentDesign, Design, DesignError
+from .qp import AgentQP, QPSolution
+
+
+@dataclass
+class InitialReferences:
+    """Result of Algorithm 4.1: the horizon and each agent's x~(0..N-1), u~(0..N-1)."""
+
+    horizon: int
+    x_ref: list[np.ndarray]  # per agent (N, 4)
+    u_ref: list[np.ndarray]  # per agent (N, 2)
+
+
+def coupling_inputs(design: Design, i: int, x_refs: dict[int, np.ndarray]) -> np.ndarray:
+    """c(h) = sum_j A_ij x~_j(h), rows h, for agent i."""
+    a = design.agents[i]
+    out = None
+    for j, Aij in a.A_ij.items():
+        term = x_refs[j] @ Aij.T
+        out = term if out is None else out + term
+    if out is None:
+        return np.zeros_like(next(iter(x_refs.values())))
+    return out
+
+
+def initial_references(design: Design, x0: np.ndarray) -> InitialReferences:
+    """:func:`algorithm_4_1`, computed once per design and x(0) (the runs of a
+    sweep from the same start share it); each call gets its own copy."""
+    memo = design.__dict__.setdefault("_initial_references", {})
+    x0 = np.asarray(x0, float)
+    key = x0.tobytes()
+    if key not in memo:
+        disk_key = None
+        if "_cache_key" in design.__dict__:   # a cached design: its references go on disk too
+            disk_key = cache.key("algorithm_4_1", design.__dict__["_cache_key"], key,
+                                 code=(str(Path(__file__).parent),))
+            found = cache.load(disk_key)
+            if isinstance(found, InitialReferences):
+                memo[key] = found
+        if key not in memo:
+            memo[key] = algorithm_4_1(design, x0)
+            if disk_key is not None:
+                cache.store(disk_key, memo[key])
+    return copy.deepcopy(memo[key])
+
+
+def algorithm_4_1(
+    design: Design, x0: np.ndarray, horizon_max: int | None = None
+) -> InitialReferences:
+    """Algorithm 4.1: start with N = 1, x~(0) = x(0), u~(0) = K x(0); while some
+    x~_i(N-1) is outside its terminal set, solve every i-DPC problem of horizon
+    N without terminal constraint (bounding h = N by Xhat), append x~_i(N) =
+    xhat_i(N|0) and u~_i(N) = K_i xhat_i(N|0), exchange, N += 1.
+
+    Raises :class:`DesignError` if an i-DPC problem is infeasible or N grows
+    beyond ``horizon_max``.
+    """
+    design.require_feasible()
+    horizon_max = horizon_max or design.settings.horizon_max
+    M = len(design.agents)
+    xs = [np.asarray(x0, float)[design.model.state_slice(i)] for i in range(M)]
+    x_ref = [x[None, :].copy() for x in xs]
+    u_ref = [(a.K @ x)[None, :] for a, x in zip(design.agents, xs)]
+    # Step 1 asks for "a feasible value" of u~(0): K x(0) may not be (it can
+    # ask for more than Uhat or push the velocity out of Xhat), so the first
+    # solve leaves u(0) free and u~(0) takes its value.
+    def plan(a: AgentDesign, N: int, free_first_input: bool = False) -> QPSolution:
+        qp = AgentQP(a, N, terminal=False, free_first_input=free_first_input)
+        c = coupling_inputs(design, a.index, {j: x_ref[j] for j in a.A_ij})
+        sol = qp.solve(xs[a.index], x_ref[a.index], u_ref[a.index], c)
+        if not sol.ok:
+            raise DesignError(f"Algorithm 4.1: agent {a.index + 1}'s i-DPC problem is "
+                              f"{sol.status} at N = {N}: x(0) is outside the feasible region")
+        return sol
+
+    for a in design.agents:
+        u_ref[a.index] = plan(a, 1, free_first_input=True).u_plan[:1].copy()
+    N = 1
+    while not all(a.X_f.contains(x_ref[a.index][N - 1]) for a in design.agents):
+        if N >= horizon_max:
+            raise DesignError(
+                f"Algorithm 4.1: the reference trajectories have not reached the "
+                f"terminal sets within N = {horizon_max}"
+            )
+        new_x, new_u = [], []
+        for a in design.agents:
+            sol = plan(a, N)
+            new_x.append(sol.x_plan[N])
+            new_u.append(a.K @ sol.x_plan[N])
+        for i in range(M):
+            x_ref[i] = np.vstack([x_ref[i], new_x[i]])
+            u_ref[i] = np.vstack([u_ref[i], new_u[i]])
+        N += 1
+    return InitialReferences(N, x_ref, u_ref)
+
+
+class NeighbourReferences:
+    """What agent i knows of its neighbours' reference states, by step."""
+
+    def __init__(self, design: Design, i: int, init: InitialReferences) -> None:
+        self.design = design
+        self.i = i
+        self.known: dict[int, dict[int, np.ndarray]] = {
+            j: {h: init.x_ref[j][h] for h in range(init.horizon)} for j in design.agents[i].A_ij
+        }
+        self.missing = 0
+
+    def receive(self, j: int, step: int, x: np.ndarray) -> None:
+        if j in self.known:
+            self.known[j][step] = np.asarray(x, float)
+
+    def window(self, k: int, N: int) -> dict[int, np.ndarray]:
+        """x~_j(k .. k+N-1) for every neighbour; a missing step (message late
+        or lost) is extrapolated with the neighbour's F_jj and counted."""
+        out = {}
+        for j, table in self.known.items():
+            rows = []
+            for s in range(k, k + N):
+                x = table.get(s)
+                if x is None:
+                    self.missing += 1
+                    prev = rows[-1] if rows else table[max(t for t in table if t < s)]
+                    x = self.design.agents[j].F_ii @ prev
+                    table[s] = x
+                rows.append(x)
+            out[j] = np.array(rows)
+            for s in [t for t in table if t < k - 1]:
+                del table[s]
+        return out

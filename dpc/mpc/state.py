@@ -1,0 +1,226 @@
+"""Where a DPC agent's state comes from: the state sources.
+
+An agent's i-DPC problem starts from a state x_i. Chapter 4 takes the newest
+measurement as that state; chapter 5 predicts it at the control instant from
+a delayed, noisy position and the known velocities (5.2). A
+:class:`StateSource` turns what arrived on the agent's ports into that state;
+the agent (:mod:`dpc.mpc.agent`) never reads a mailbox.
+"""
+from __future__ import annotations
+
+import enum
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from netsim import ConfigurationError, Fifo, Inputs, Measurement, Port, Register
+
+from .model import AgentLayout
+
+#: A FIFO of every sample since the previous job: the predictor needs each
+#: velocity, and the newest position whatever arrived in between.
+_SAMPLES = 64
+
+
+def _newer(arrived: Measurement | None, kept: Measurement | None) -> Measurement | None:
+    """What arrived this job, else what an earlier job kept."""
+    return kept if arrived is None else arrived
+
+
+class Signal(enum.Enum):
+    """What the measurements on a port of a state source are."""
+
+    #: The agent's whole state x_i (chapter 6's carts).
+    STATE = "state"
+    #: Its positions P^T x_i (5.3), absolute, possibly delayed and noisy.
+    POSITION = "position"
+    #: Its known velocities (5.1), sampled on a grid.
+    VELOCITY = "velocity"
+
+
+@dataclass(frozen=True)
+class StateInput:
+    """A port of a state source: the mailbox and what arrives in it."""
+
+    port: Port
+    signal: Signal
+
+
+class StateSource(ABC):
+    """The state a DPC agent's problem starts from, from what arrived.
+
+    Contract:
+
+    1. :meth:`inputs` names the ports it reads, each a :class:`StateInput`
+       (a :class:`netsim.Port` and the :class:`Signal` it carries); the agent
+       declares them among its own ports, so its control task creates them on
+       the node before anything is posted. :attr:`measurement_port` is one of
+       them: it releases an event-triggered agent, and no job computes before
+       it has received something;
+    2. :attr:`clocked` says which instant the state is for: False, the
+       measurement's own sample time (the agent is released by each arrival,
+       chapter 4's TrueTime model); True, the control instant k tau of a
+       periodic agent, released at k tau + offset (chapter 5);
+    3. :meth:`reset` forgets what earlier jobs left; the agent calls it from
+       its own ``reset``, before a run;
+    4. :meth:`state` gets the instant the state is wanted for (the control
+       instant of a clocked source, the job's time otherwise) and the job's
+       :class:`netsim.Inputs` (every item of a FIFO port since the previous
+       job, oldest first; a register's newest), and returns the state (n,),
+       as a deviation from the agent's equilibrium, or None while it cannot
+       tell (no position yet, a velocity sample missing): the agent then
+       sends nothing this job. It runs in zero simulated time and never reads
+       a mailbox.
+    """
+
+    #: The port that releases an event-triggered agent (item 1).
+    measurement_port: str = "meas"
+    #: Whether the state is for the control instant of a periodic job (item 2).
+    clocked: bool = False
+
+    @abstractmethod
+    def inputs(self) -> dict[str, StateInput]:
+        """The ports read, by mailbox name (item 1)."""
+
+    def ports(self) -> dict[str, Port]:
+        """The ports of :meth:`inputs`, for the agent's own :meth:`ports`."""
+        return {name: spec.port for name, spec in self.inputs().items()}
+
+    def reset(self) -> None:
+        """Forget what earlier jobs left (item 3)."""
+
+    @abstractmethod
+    def state(self, at_s: float, inputs: Inputs) -> np.ndarray | None:
+        """The state at ``at_s``, or None while it cannot tell (item 4)."""
+
+
+class MeasuredState(StateSource):
+    """The state is the measurement as received (chapter 4's DPC, which
+    ignores any delay): the whole state arrives on ``port``, a register that
+    rejects stale packets."""
+
+    def __init__(self, port: str = "meas") -> None:
+        self.measurement_port = port
+
+    def inputs(self) -> dict[str, StateInput]:
+        return {self.measurement_port: StateInput(Port(Register, drop_stale=True),
+                                                  Signal.STATE)}
+
+    def state(self, at_s: float, inputs: Inputs) -> np.ndarray | None:
+        measurement = inputs.measurement()
+        return None if measurement is None else np.asarray(measurement.value, float)
+
+
+class _PositionsAndVelocities(StateSource):
+    """Base of the sources that read absolute positions (FIFO
+    ``position_port``, stale packets rejected) and known velocities (FIFO
+    ``velocity_port``), at the control instant of a periodic agent."""
+
+    clocked = True
+
+    def __init__(self, layout: AgentLayout, origin: Any, position_port: str = "meas",
+                 velocity_port: str = "vel") -> None:
+        self.layout = layout
+        self.origin = np.asarray(origin, float)
+        self.measurement_port = position_port
+        self.velocity_port = velocity_port
+        self.reset()
+
+    def inputs(self) -> dict[str, StateInput]:
+        return {self.measurement_port: StateInput(Port(Fifo, _SAMPLES, drop_stale=True),
+                                                  Signal.POSITION),
+                self.velocity_port: StateInput(Port(Fifo, _SAMPLES), Signal.VELOCITY)}
+
+    def _deviation(self, position: Measurement) -> np.ndarray:
+        """The measured positions minus the equilibrium (measurements are absolute)."""
+        return np.asarray(position.value, float)[:len(self.layout.positions)] - self.origin
+
+
+class NewestState(_PositionsAndVelocities):
+    """Chapter 4's DPC with positions and velocities on separate ports (the
+    replica): the newest of each, as if they were the state now (no delay
+    compensation)."""
+
+    def reset(self) -> None:
+        self._pos: Measurement | None = None
+        self._vel: Measurement | None = None
+
+    def state(self, at_s: float, inputs: Inputs) -> np.ndarray | None:
+        self._pos = _newer(inputs.newest(self.measurement_port), self._pos)
+        self._vel = _newer(inputs.newest(self.velocity_port), self._vel)
+        if self._pos is None or self._vel is None:
+            return None
+        return self.layout.assemble(self._deviation(self._pos),
+                                    np.asarray(self._vel.value, float))
+
+
+class DelayCompensation(_PositionsAndVelocities):
+    """The one-step predictor (5.2), generalised to any measurement age.
+
+    Positions come from the newest position measurement (sampled at t_s, with
+    noise v); velocities are known (5.1: they are the software's own virtual
+    state), posted on a grid of ``velocity_period_s`` by a telemetry task.
+    The predicted position at the control instant t_c is p(t_s) plus the
+    integral of the known velocity from t_s to t_c: Euler as (5.2)
+    (``rule="euler"``) or the trapezoid rule (``"trapezoid"``, default),
+    which is exact for the replica's piecewise-linear velocities to second
+    order.
+
+    Parameters
+    ----------
+    layout : AgentLayout
+        Where positions and velocities sit in the agent's state.
+    origin : (p,) array
+        Equilibrium position of the agent (measurements are absolute).
+    velocity_period_s : float
+        The velocity samples' grid.
+    rule : {"trapezoid", "euler"}
+    """
+
+    #: Velocity samples kept behind the newest (older positions are not used).
+    _KEPT = 200
+
+    def __init__(self, layout: AgentLayout, origin: Any, velocity_period_s: float,
+                 rule: str = "trapezoid", position_port: str = "meas",
+                 velocity_port: str = "vel") -> None:
+        if rule not in ("euler", "trapezoid"):
+            raise ConfigurationError(f"rule must be 'euler' or 'trapezoid', got {rule!r}")
+        if velocity_period_s <= 0:
+            raise ConfigurationError(f"velocity_period_s must be positive, "
+                                     f"got {velocity_period_s}")
+        self.rule = rule
+        self._vel_period = velocity_period_s
+        super().__init__(layout, origin, position_port, velocity_port)
+
+    def reset(self) -> None:
+        self._vel: dict[int, np.ndarray] = {}
+        self._last_pos: Measurement | None = None
+
+    def state(self, at_s: float, inputs: Inputs) -> np.ndarray | None:
+        for m in inputs[self.velocity_port]:
+            self._store_velocity(m)
+        self._last_pos = _newer(inputs.newest(self.measurement_port), self._last_pos)
+        meas = self._last_pos
+        if meas is None:
+            return None
+        h = self._vel_period
+        i0 = int(round(meas.sample_time_s / h))
+        i1 = int(round(at_s / h))
+        v_now = self._vel.get(i1)
+        if v_now is None:
+            return None
+        p = np.asarray(meas.value, float)[:len(self.layout.positions)].copy()
+        for i in range(i0, i1):
+            va, vb = self._vel.get(i), self._vel.get(i + 1)
+            if va is None or vb is None:
+                return None
+            p += h * (va if self.rule == "euler" else 0.5 * (va + vb))
+        return self.layout.assemble(p - self.origin, v_now)
+
+    def _store_velocity(self, m: Measurement) -> None:
+        idx = int(round(m.sample_time_s / self._vel_period))
+        self._vel[idx] = np.asarray(m.value, float)
+        for old in [k for k in self._vel if k < idx - self._KEPT]:
+            del self._vel[old]

@@ -1,0 +1,189 @@
+"""The ``setup`` sections of the case study's experiment files, as pydantic
+models (unknown keys refused, every error located at its line). Defaults are
+the case study's (:mod:`dpc.casestudy.params`, :mod:`dpc.casestudy.designs`);
+names are checked against their registries when the file is loaded."""
+from __future__ import annotations
+
+import dataclasses
+from typing import Annotated, Callable, Literal
+
+from pydantic import Field, field_validator
+
+from netsim import RegistryError
+from netsim.experiments import ExecTimeSpec, Strict
+
+from ..casestudy.designs import ROBUST_SETTINGS, THESIS_SETTINGS
+from ..casestudy.linear_carts import carts_plant_registry
+from ..casestudy.params import (ROBUST_START, THESIS_THETA0_RAD, THESIS_X0_DEVIATION, CaseStudy,
+                                NoiseParams, SpringParams)
+from ..mpc.design import DesignSettings
+from .carts_loop import carts_controller
+from .replica_loop import replica_controller
+
+_DESIGN = THESIS_SETTINGS
+_CASE = CaseStudy()
+_SPRING = SpringParams()
+_NOISE = NoiseParams()
+
+
+def _registered(resolve: Callable[[str], object], name: str) -> str:
+    """``name`` if ``resolve`` accepts it; a registry's KeyError becomes the
+    ValueError pydantic locates (a wrong kind of class already is one)."""
+    try:
+        resolve(name)
+    except RegistryError as exc:
+        raise ValueError(str(exc)) from None
+    return name
+
+
+class DesignModel(Strict):
+    """The settings of :class:`dpc.mpc.design.DesignSettings`, each optional
+    (default: the thesis's, :data:`dpc.casestudy.designs.THESIS_SETTINGS`)."""
+
+    robust: bool = _DESIGN.robust
+    alpha: float = Field(_DESIGN.alpha, gt=0, lt=1)
+    kaux: Literal["lmi", "lqr"] = _DESIGN.kaux
+    kaux_decay: float = Field(_DESIGN.kaux_decay, gt=0, le=1)
+    kaux_objective: Literal["min_trace", "feasibility"] = _DESIGN.kaux_objective
+    lqr_q: tuple[float, float, float, float] = _DESIGN.lqr_q
+    lqr_r: float = Field(_DESIGN.lqr_r, gt=0)
+    x_max: tuple[float, float, float, float] = _DESIGN.x_max
+    u_max: tuple[float, float] = _DESIGN.u_max
+    q0: float = Field(_DESIGN.q0, gt=0)
+    r0: float = Field(_DESIGN.r0, gt=0)
+    kappa: float = Field(_DESIGN.kappa, ge=0)
+    cal_e_shape: tuple[float, float, float, float] = _DESIGN.cal_e_shape
+    l_margin: float = Field(_DESIGN.l_margin, ge=0, lt=1)
+    w_bound: tuple[float, float] = _DESIGN.w_bound
+    v_bound: tuple[float, float] = _DESIGN.v_bound
+    template_depth_max: int = Field(_DESIGN.template_depth_max, ge=1)
+    template_tolerance: float = Field(_DESIGN.template_tolerance, ge=0)
+    horizon_max: int = Field(_DESIGN.horizon_max, ge=1)
+
+    @classmethod
+    def of(cls, settings: DesignSettings) -> "DesignModel":
+        """The model whose :meth:`settings` are ``settings``."""
+        return cls(**dataclasses.asdict(settings))
+
+    def settings(self) -> DesignSettings:
+        return dataclasses.replace(_DESIGN, **self.model_dump())
+
+
+class SpringModel(Strict):
+    """The virtual spring and damper (3.7); the thesis leaves the values out."""
+
+    k_el: float = Field(_SPRING.k_el, gt=0)
+    """Spring constant, mN/mm (= N/m)."""
+    h: float = Field(_SPRING.h, ge=0)
+    """Damping, mN per mm/s (= N s/m)."""
+    l0_mm: float = Field(_SPRING.l0_mm, gt=0)
+    """Rest length, mm."""
+
+
+class NoiseModelParams(Strict):
+    """Noise of 3.1.2 and 3.2: covariances and boxes (mm^2, mm)."""
+
+    R: tuple[tuple[float, float], tuple[float, float]] = _NOISE.R
+    v_low: tuple[float, float] = _NOISE.v_low
+    v_high: tuple[float, float] = _NOISE.v_high
+    Q: tuple[tuple[float, float], tuple[float, float]] = _NOISE.Q
+    w_low: tuple[float, float] = _NOISE.w_low
+    w_high: tuple[float, float] = _NOISE.w_high
+    match_moments: bool = _NOISE.match_moments
+    """Scale the truncated draws so their covariance is exactly R and Q."""
+
+
+class PlantModel(Strict):
+    """The case study's parameters (:class:`dpc.casestudy.params.CaseStudy`):
+    masses, the spring, the control period and the noise. Defaults:
+    docs/case-study.md."""
+
+    masses_kg: tuple[Annotated[float, Field(gt=0)], Annotated[float, Field(gt=0)]] = \
+        _CASE.masses_kg
+    spring: SpringModel = Field(default_factory=SpringModel)
+    tau_s: float = Field(_CASE.tau_s, gt=0)
+    noise: NoiseModelParams = Field(default_factory=NoiseModelParams)
+
+    def case_study(self) -> CaseStudy:
+        return CaseStudy(masses_kg=tuple(self.masses_kg),
+                         spring=SpringParams(**self.spring.model_dump()),
+                         noise=NoiseParams(**self.noise.model_dump()), tau_s=self.tau_s)
+
+
+class GoalsModel(Strict):
+    """Waypoints in time for path tracking (6.5): P positions of every agent
+    (deviations, mm) from each time on, optionally approached at a bounded speed."""
+
+    times_s: list[float]
+    positions: list[list[tuple[float, float]]]
+    max_rate_mm_s: float | None = Field(None, gt=0)
+
+
+class CartsParams(Strict):
+    """Chapter 6's simulations: DPC agents on the linear carts."""
+
+    controller: str = "dpc"
+    """A controller registry name: ``dpc``, ``robust_dpc``, or
+    ``centralized_mpc``, the baseline of dpc/mpc/centralized.py (one node, the
+    whole state, DPC's costs, bounds and terminal sets, no tubes)."""
+    horizon: int | None = Field(None, ge=1)
+    """Centralised MPC's horizon; default Algorithm 4.1's for the same start."""
+    plant: str = "discrete"
+    """A carts plant registry name: ``discrete`` (the ME-ZOH model) or
+    ``continuous`` (the linearised ODE)."""
+    x0_deviation: list[float] = Field(default_factory=lambda: THESIS_X0_DEVIATION.tolist())
+    sensor_network: str | None = None
+    measurement_noise: bool = False
+    process_noise: bool = False
+    control_offset_s: float = Field(0.03, ge=0)
+    controller_exec_time: ExecTimeSpec = 0.0
+    """CPU time of each controller job between reading the state and sending the
+    input: seconds, or ``{model: measured, scale: 10}`` (the solver's own wall
+    time, scaled to a slower CPU), ``{model: gaussian, mean_s, std_s}``, ..."""
+    goals: GoalsModel | None = None
+    settling_band_mm: float | None = Field(None, gt=0)
+    """Settling means staying within this distance of the equilibrium (default:
+    2 % of the largest initial deviation; with noise, a band above the noise)."""
+    design: DesignModel = Field(default_factory=DesignModel)
+    case: PlantModel = Field(default_factory=PlantModel)
+
+    @field_validator("controller")
+    @classmethod
+    def _controller(cls, name: str) -> str:
+        return _registered(carts_controller, name)
+
+    @field_validator("plant")
+    @classmethod
+    def _plant(cls, name: str) -> str:
+        return _registered(carts_plant_registry.get, name)
+
+
+class ReplicaParams(Strict):
+    """Chapter 7's experiments on the E-PUCK replica (firmware loop, wheel
+    saturation, UWB noise and delay, Bluetooth, telemetry)."""
+
+    controller: str = "robust_dpc"
+    """A DPC agent's controller registry name: ``robust_dpc`` or ``dpc``."""
+    p0_deviation: tuple[tuple[float, float], tuple[float, float]] = \
+        tuple(map(tuple, ROBUST_START.tolist()))
+    """Initial P positions of the robots, deviations from the equilibria (mm)."""
+    theta0: tuple[float, float] = THESIS_THETA0_RAD
+    """Initial headings (rad); 7.1 faces the robots at pi/2 and 0, 7.2 both at 0."""
+    uwb_network: str | None = None
+    """The tags' network (a name in ``networks``); default the Gaussian 206.2 / 41.4 ms."""
+    bluetooth: bool = True
+    process_noise: bool = True
+    control_offset_s: float = Field(0.03, ge=0)
+    controller_exec_time: ExecTimeSpec = 0.0
+    """As in ``dpc_carts``."""
+    predictor: Literal["trapezoid", "euler"] = "trapezoid"
+    record_period_s: float = Field(0.1, gt=0)
+    settling_band_mm: float | None = Field(None, gt=0)
+    design: DesignModel = Field(default_factory=lambda: DesignModel.of(ROBUST_SETTINGS))
+    """Default: the robust design of docs/robust-design.md."""
+    case: PlantModel = Field(default_factory=PlantModel)
+
+    @field_validator("controller")
+    @classmethod
+    def _controller(cls, name: str) -> str:
+        return _registered(replica_controller, name)

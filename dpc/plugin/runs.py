@@ -1,0 +1,167 @@
+"""The built experiments (:class:`netsim.experiments.Run`): a carts run and a
+replica run, with their log topics, attachments, metrics and figures."""
+from __future__ import annotations
+
+import json
+from abc import abstractmethod
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from netsim import Phase, Simulation, record_states
+from netsim.experiments import Run
+
+from ..casestudy.epuck import STATE_PER_ROBOT, TH
+from ..casestudy.params import CaseStudy
+from ..mpc.agent import DPCAgent
+from ..mpc.centralized import CentralizedMPC
+from ..mpc.design import Design
+from ..mpc.paths import Waypoints
+from ..mpc.report import report
+from .arena import arena
+from .carts_loop import CartsLoop
+from .figures import thesis_figures
+from .metrics import Series, run_metrics, waypoint_metrics
+from .replica_loop import ReplicaLoop
+
+
+class AgentsRun(Run):
+    """What a carts run and a replica run share: the robots' log topics, the
+    design report and the arena as attachments, metrics and figures from the
+    per-robot ``state`` records (:meth:`_record_states` writes them).
+
+    The true state is traced per robot (``/robot<i>/state``: x = [p_x, v_x,
+    p_y, v_y] deviations in mm and mm/s, u = forces in mN), and the log's
+    topics are named after what they carry: ``/robot<i>/meas`` (positions
+    received, with sample, send and arrival times), ``/ctrl<i>/plan``,
+    ``/ctrl<i>/qp``.
+    """
+
+    #: How figures' legends name an agent.
+    body = "cart"
+
+    def __init__(self, sim: Simulation, design: Design, case: CaseStudy,
+                 agents: list[DPCAgent] | list[CentralizedMPC],
+                 settling_band_mm: float | None = None, goals: Waypoints | None = None) -> None:
+        self.sim, self.design, self.case = sim, design, case
+        self.agents = agents
+        self.settling_band_mm = settling_band_mm
+        self.goals = goals
+        self.robots = [f"robot{i + 1}" for i in range(len(design.agents))]
+        self._record_states()
+
+    @abstractmethod
+    def _record_states(self) -> None:
+        """Trace each robot's ``state`` (called once, on construction)."""
+
+    def attachments(self) -> dict[str, bytes]:
+        """The design report, and the arena view for ``netsim replay`` and ``--live``."""
+        return {"design_report.txt": report(self.design).encode(),
+                "rerun_arena.json": json.dumps(self.arena()).encode()}
+
+    def arena(self) -> dict[str, Any]:
+        """See :func:`dpc.plugin.arena.arena`."""
+        return arena(self.design, self.case, self.robots, self.goals)
+
+    def series(self) -> Series:
+        """(t, x, u) of the whole plant, stacked from the robots' records."""
+        per: dict[str, list[Any]] = {name: [] for name in self.robots}
+        for r in self.sim.trace.of_kind("state"):
+            if r.source in per:
+                per[r.source].append(r)
+        first = per[self.robots[0]]
+        t = np.array([r.time_s for r in first])
+        x = np.hstack([np.array([r.data["x"] for r in per[n]]) for n in self.robots])
+        u = np.hstack([np.array([r.data["u"] for r in per[n]]) for n in self.robots])
+        return t, x, u
+
+    def metrics(self) -> dict[str, Any]:
+        out = run_metrics(self.sim, self.series(), self.agents, self.design,
+                          self.settling_band_mm)
+        if self.goals is not None:
+            out["waypoints"] = waypoint_metrics(self.series(), self.goals, len(self.design.agents))
+        return out
+
+    def figures(self, folder: Path) -> None:
+        t, x, u = self.series()
+        thesis_figures(folder, t, x, u, self.design, self.equilibrium(), self.body)
+
+    def equilibrium(self) -> np.ndarray | None:
+        """Absolute equilibrium [x, vx, y, vy] per agent (mm): figures draw
+        deviations around it; None draws deviations from 0."""
+        return None
+
+
+class CartsRun(AgentsRun):
+    """A built carts experiment (:class:`AgentsRun`), the plant's state traced
+    every tau."""
+
+    def __init__(self, sim: Simulation, loop: CartsLoop, design: Design, case: CaseStudy,
+                 settling_band_mm: float | None = None,
+                 goals: Waypoints | None = None) -> None:
+        self.loop = loop
+        super().__init__(sim, design, case, loop.agents, settling_band_mm, goals)
+
+    def _record_states(self) -> None:
+        model = self.design.model
+        record_states(self.loop.plant, model.tau_s, parts={
+            name: (range(model.state_slice(i).start, model.state_slice(i).stop),
+                   range(model.input_slice(i).start, model.input_slice(i).stop))
+            for i, name in enumerate(self.robots)})
+
+    def topic_aliases(self) -> dict[str, str]:
+        """Log topics by meaning: sensors under the robot, controllers as ``ctrl<i>``."""
+        out = {"central/controller": "ctrl", "central/sensor": "robots"}
+        for i, robot in enumerate(self.robots):
+            node = f"agent{i + 1}"
+            out.update({f"{node}/controller": f"ctrl{i + 1}", f"{node}/sensor": robot,
+                        f"{node}/telemetry": f"{robot}/telemetry",
+                        f"{node}/actuator": f"{robot}/actuator"})
+        return out
+
+
+class ReplicaRun(AgentsRun):
+    """A built replica experiment. ``/robot<i>/state`` holds P's deviation and
+    true velocity (x = [p_x, v_x, p_y, v_y], mm and mm/s, the velocity from the
+    wheel speeds, so with saturation), the commanded velocity (v_cmd), the
+    force (u, mN) and the heading (theta_rad), every ``record_period_s``."""
+
+    body = "robot"
+
+    def __init__(self, sim: Simulation, loop: ReplicaLoop, design: Design, case: CaseStudy,
+                 settling_band_mm: float | None = None, record_period_s: float = 0.1) -> None:
+        self.loop = loop
+        self.record_period_s = record_period_s
+        super().__init__(sim, design, case, loop.agents, settling_band_mm)
+
+    def _record_states(self) -> None:
+        sim, robots = self.sim, self.loop.lab.robots
+        eq = np.asarray(self.loop.lab.equilibrium, float)
+
+        def sample(k: int) -> None:
+            state = robots.state
+            p = robots.p_positions(state) - eq
+            v = robots.p_velocity(state)
+            v_cmd = robots.commanded_velocity()
+            theta = state.reshape(len(self.robots), STATE_PER_ROBOT)[:, TH]
+            u = robots.u
+            for i, name in enumerate(self.robots):
+                sim.record("state", name, x=[p[i, 0], v[i, 0], p[i, 1], v[i, 1]],
+                           u=u[2 * i:2 * i + 2].tolist(), v_cmd=v_cmd[i].tolist(),
+                           theta_rad=float(theta[i]))
+
+        sim.every(self.record_period_s, Phase.MONITOR, sample)
+
+    def topic_aliases(self) -> dict[str, str]:
+        """The tags' samples and arrivals on ``/robot<i>/sample`` and
+        ``/robot<i>/meas``, the controllers on ``/ctrl<i>/plan``, ``/ctrl<i>/qp``."""
+        out = {f"{robot}/uwb": robot for robot in self.robots}
+        out.update({f"ctrl{i + 1}/controller": f"ctrl{i + 1}" for i in range(len(self.robots))})
+        return out
+
+    def equilibrium(self) -> np.ndarray:
+        eq = np.zeros(4 * len(self.robots))
+        e = np.asarray(self.loop.lab.equilibrium, float)
+        eq[0::4], eq[2::4] = e[:, 0], e[:, 1]
+        return eq

@@ -1,0 +1,73 @@
+"""The case study's setup kinds for ``netsim`` experiment files (the module
+the ``netsim.setups`` entry point names): ``dpc_carts`` (chapter 6) and
+``dpc_replica`` (chapter 7). The ``setup`` section of a file names one of
+them and is validated by its model (:mod:`dpc.plugin.params`)."""
+from __future__ import annotations
+
+from pydantic import BaseModel
+
+from netsim import Network, Simulation
+from netsim.core.exectime import exec_time_from_spec
+from netsim.experiments import Setup, setup_registry
+
+from ..casestudy.carts import CART_LAYOUT
+from ..casestudy.model import carts_model
+from ..mpc.design import Design, cached_design
+from ..mpc.paths import Waypoints
+from ..mpc.report import report
+from .carts_loop import carts_loop
+from .params import CartsParams, ReplicaParams
+from .replica_loop import replica_dpc
+from .runs import CartsRun, ReplicaRun
+
+
+@setup_registry.register("dpc_carts")
+class CartsSetup(Setup):
+    """DPC on the linear carts (thesis 6.1-6.3, 6.5), or the centralised baseline."""
+
+    Params: type[BaseModel] = CartsParams
+
+    def design(self, params: CartsParams | ReplicaParams) -> Design:
+        """The (cached) design of the file's case study and design settings."""
+        return cached_design(carts_model(params.case.case_study()), params.design.settings())
+
+    def design_report(self, params: CartsParams | ReplicaParams  # type: ignore[override]
+                      ) -> str:
+        return report(self.design(params))
+
+    def build(self, sim: Simulation, params: CartsParams,  # type: ignore[override]
+              networks: dict[str, Network]) -> CartsRun:
+        p = params
+        case = p.case.case_study()
+        net = networks.get(p.sensor_network) if p.sensor_network else None
+        d = self.design(p)
+        goals = None if p.goals is None else Waypoints.of(
+            p.goals.times_s, p.goals.positions, p.goals.max_rate_mm_s, layout=CART_LAYOUT)
+        loop = carts_loop(sim, d, p.x0_deviation, controller=p.controller, goals=goals,
+                          control_offset_s=p.control_offset_s, horizon=p.horizon,
+                          plant=p.plant, sensor_network=net,
+                          measurement_noise=p.measurement_noise, process_noise=p.process_noise,
+                          noise=case.noise, exec_time=exec_time_from_spec(p.controller_exec_time))
+        return CartsRun(sim, loop, d, case, p.settling_band_mm, goals)
+
+
+@setup_registry.register("dpc_replica")
+class ReplicaSetup(CartsSetup):
+    """Robust networked DPC (or chapter 4's DPC) on the E-PUCK replica (thesis 7.1, 7.2)."""
+
+    Params: type[BaseModel] = ReplicaParams
+
+    def build(self, sim: Simulation, params: ReplicaParams,  # type: ignore[override]
+              networks: dict[str, Network]) -> ReplicaRun:
+        p = params
+        case = p.case.case_study()
+        d = self.design(p)
+        d.require_feasible()
+        loop = replica_dpc(sim, d, p.p0_deviation, p.theta0, controller=p.controller,
+                           bluetooth=p.bluetooth, process_noise=p.process_noise,
+                           control_offset_s=p.control_offset_s, rule=p.predictor,
+                           exec_time=exec_time_from_spec(p.controller_exec_time),
+                           uwb=networks.get(p.uwb_network) if p.uwb_network else None,
+                           case=case)
+        return ReplicaRun(sim, loop, d, case, p.settling_band_mm,
+                          record_period_s=p.record_period_s)

@@ -1,0 +1,145 @@
+"""Reading a sweep file: :func:`load_sweep` validates it (the file model, the
+command line's ``--set``, variant names, paths, metrics, imports, then the
+values against the experiments) and expands it into a :class:`Sweep`, or
+raises :class:`~netsim.experiments.ExperimentError` with every problem at
+once as ``file:line:column``."""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError as PydanticValidationError
+
+from ..experiments import ExperimentError, Issue, load_yaml, locate, parse_override, pydantic_issues
+from .checks import check_against_experiments
+from .expansion import AddIssue, expand_parameters, make_points, make_runs
+from .patterns import METRIC_RE, NAME_RE, PATH_RE
+from .plugins import import_plugin
+from .runs import Sweep
+from .spec import SweepFile, VariantSpec
+
+#: Stand-ins for invalid top-level fields, so that the other sections are
+#: still checked (every problem at once).
+_PLACEHOLDERS = {"name": "?", "seed": 0, "replicates": 1}
+
+
+def load_sweep(path: str | Path, overrides: list[str] | None = None,
+               replicates: int | None = None) -> Sweep:
+    """Read, validate and expand a sweep file.
+
+    Parameters
+    ----------
+    path
+        The sweep file.
+    overrides
+        ``key.path=value`` texts, as ``--set``: they apply to every variant,
+        after the variant's own ``set``.
+    replicates
+        Replaces the file's ``replicates``.
+
+    Raises
+    ------
+    ExperimentError
+        With every problem (file:line:column), before anything runs.
+    """
+    path = Path(path)
+    file = str(path)
+    data, marks = load_yaml(path)
+    if not isinstance(data, dict):
+        raise ExperimentError([Issue(file, 1, 1, "(top level)", "expected a mapping of fields")])
+    if replicates is not None:
+        data["replicates"] = replicates
+    issues: list[Issue] = []
+    try:
+        spec = SweepFile.model_validate(data)
+    except PydanticValidationError as exc:
+        # report these, and go on with the sections that are valid (every problem at once)
+        issues = pydantic_issues(file, exc, marks)
+        bad = {err["loc"][0] for err in exc.errors() if err["loc"]}
+        patched = {k: v for k, v in data.items() if k not in bad}
+        patched.update({k: v for k, v in _PLACEHOLDERS.items() if k in bad})
+        try:
+            spec = SweepFile.model_validate(patched) if "base" not in bad else None
+        except PydanticValidationError:
+            spec = None
+        if spec is None:
+            raise ExperimentError(sorted(issues, key=lambda i: (i.line, i.column))) from None
+
+    def issue(loc: tuple, fld: str, msg: str) -> None:
+        line, col = locate(marks, loc)
+        issues.append(Issue(file, line, col, fld, msg))
+
+    cli: dict[str, Any] = {}
+    for text in overrides or []:
+        try:
+            loc, value = parse_override(text)
+        except ValueError as exc:
+            issues.append(Issue("(command line)", 0, 0, "--set", str(exc)))
+            continue
+        cli[".".join(str(p) for p in loc)] = value
+    here = path.resolve().parent
+
+    def experiment_file(rel: str, loc: tuple) -> Path | None:
+        p = (here / rel).resolve()
+        if not p.is_file():
+            issue(loc, ".".join(map(str, loc)), f"no such experiment file: {p}")
+            return None
+        return p
+
+    base = experiment_file(spec.base, ("base",))
+    experiments: dict[str, Path] = {}
+    variant_sets: dict[str, dict[str, Any]] = {}
+    for name, v in (spec.variants or {"base": None}).items():
+        v = v or VariantSpec()
+        if not NAME_RE.match(name):
+            issue(("variants", name), f"variants.{name}",
+                  "a variant name is letters, digits and _ (it is part of run ids)")
+        exp = experiment_file(v.experiment, ("variants", name, "experiment")) \
+            if v.experiment is not None else base
+        if exp is not None:
+            experiments[name] = exp
+        variant_sets[name] = {**v.set, **cli}
+    sets_seen = [("set", k) for k in spec.set] + \
+        [("variants", n, "set", k) for n, v in spec.variants.items() if v for k in v.set]
+    for loc in sets_seen + [("parameters", k) for k in spec.parameters]:
+        _check_path_syntax(loc, issue)
+    for k in cli:
+        if not PATH_RE.match(k) or k.split(".")[0] == "seed":
+            issues.append(Issue("(command line)", 0, 0, f"--set {k}",
+                                "not a dotted path of the experiment (and not seed)"))
+    for i, m in enumerate(spec.metrics):
+        if not METRIC_RE.match(m):
+            issue(("metrics", i), f"metrics.{i}",
+                  f"{m!r}: a metric is a dotted path (* for any levels) or "
+                  "max(...), min(...), sum(...), mean(...) of one")
+    imports = []
+    for i, entry in enumerate(spec.imports):
+        target = str((here / entry).resolve()) if entry.endswith(".py") else entry
+        try:
+            import_plugin(target)
+        except Exception as exc:   # noqa: BLE001 - any import failure is the file's problem
+            issue(("imports", i), f"imports.{i}", f"cannot import {entry}: "
+                  f"{type(exc).__name__}: {exc}")
+            continue
+        imports.append(target)
+    n_issues = len(issues)
+    grid, sampled = expand_parameters(spec, issue)
+    points = make_points(spec, grid, sampled) if len(issues) == n_issues else []
+    sweep = Sweep(path, spec, experiments, variant_sets, imports, grid, sampled, points)
+    if len(imports) == len(spec.imports):       # else every setup kind may look unknown
+        issues += check_against_experiments(sweep, marks)
+    if issues:
+        raise ExperimentError(sorted(issues, key=lambda i: (i.file, i.line, i.column)))
+    sweep.runs = make_runs(sweep)
+    return sweep
+
+
+def _check_path_syntax(loc: tuple, issue: AddIssue) -> None:
+    """An override's or a parameter's key must be a dotted path, and not ``seed``."""
+    key = loc[-1]
+    name = ".".join(map(str, loc))
+    if not PATH_RE.match(key):
+        issue(loc, name, f"{key!r} is not a dotted path (like networks.uwb.mean_s)")
+    elif key.split(".")[0] == "seed":
+        issue(loc, name, "the sweep sets every run's seed (from seed and replicates); "
+              "vary replicates instead")
