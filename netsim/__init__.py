@@ -25,7 +25,7 @@ from .networks import (BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwor
                        Network, SharedMedium, TDMABus, loss_registry, make_network,
                        network_registry)
 from .plants import (DiscreteLTIPlant, GaussianNoise, LTIPlant, NoiseModel, ODEPlant,
-                     PeriodicDisturbance, Plant, noise_registry, plant_registry, record_states)
+                     PeriodicDisturbance, Plant, noise_registry, record_states)
 
 __version__ = "0.1.0"
 

@@ -491,3 +491,21 @@ def test_retry_failed_and_report_of_an_unfinished_sweep(tmp_path, capsys):
     text = capsys.readouterr().out
     assert text.startswith("toy sweep: 3 runs (2 ok, 1 failed)")
     assert "nosuch: left out: no metric matches 'nosuch'" in text
+
+
+def test_the_sweep_page_code_block_reads_a_summary(tmp_path, monkeypatch):
+    """docs/sweep.md's Python block, on a toy sweep written where it looks."""
+    import re
+
+    out = tmp_path / "runs" / "dpc_vs_robust"
+    out.parent.mkdir()
+    assert main([
+        "sweep", str(toy_sweep(tmp_path, GRID.replace("replicates: 5", "replicates: 1"))),
+        "--out", str(out), "--workers", "0", "--quiet"]) == 0
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "docs" / "sweep.md").read_text(),
+                        flags=re.S)
+    assert len(blocks) == 1
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(blocks[0], "docs/sweep.md", "exec"), namespace)
+    assert len(namespace["rows"]) == 2 * 2 * 1     # variants x points x replicates

@@ -3,11 +3,9 @@ them (``setup.plant``): ``discrete``, the ME-ZOH model (3.12) itself (DPC's
 own assumption), and ``continuous``, the linearised ODE (3.9) integrated
 exactly.
 
-They have their own registry rather than entries in ``netsim``'s
-``plant_registry``: that one maps names to generic plants built from
-matrices (``lti``, ``discrete_lti``), these are the case study's carts built
-from its :class:`~dpc.mpc.model.DistributedModel`, and their names are the
-files' (a ``discrete`` entry in netsim's registry would mean nothing there).
+They have a registry of their own: netsim's plants are built by code from
+matrices or functions, these are the case study's carts built from its
+:class:`~dpc.mpc.model.DistributedModel`, and their names are the files'.
 """
 from __future__ import annotations
 

@@ -35,7 +35,7 @@ from simpy.events import Event
 
 from ..errors import ConfigurationError, SchedulingError
 from .seeding import SeedBank
-from .simpy_adapter import EventQueue
+from .simpy_adapter import CallEvent, EventQueue
 from .trace import Trace, to_ns
 
 
@@ -93,7 +93,10 @@ class Simulation(EventQueue):
         if time_s < now - 1e-9:
             raise SchedulingError(f"cannot schedule at {time_s} s: it is already {now} s")
         delay = round(time_s * 1e9) / 1e9 - now
-        return self.schedule_call(delay if delay > 0.0 else 0.0, phase, fn, args)
+        # schedule_call inlined: every event of a run passes here
+        ev = CallEvent(self.env, fn, args)
+        self.env.schedule(ev, phase, delay if delay > 0.0 else 0.0)
+        return ev
 
     def call_in(self, delay_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> Event:
         """Call ``fn(*args)`` after ``delay_s`` seconds (the time snapped to
@@ -102,7 +105,9 @@ class Simulation(EventQueue):
             raise SchedulingError(f"negative delay {delay_s} s")
         now = self.now
         delay = round((now + delay_s) * 1e9) / 1e9 - now
-        return self.schedule_call(delay if delay > 0.0 else 0.0, phase, fn, args)
+        ev = CallEvent(self.env, fn, args)
+        self.env.schedule(ev, phase, delay if delay > 0.0 else 0.0)
+        return ev
 
     def every(self, period_s: float, phase: Phase, fn: Callable[[int], Any],
               offset_s: float = 0.0, until_s: float = float("inf")) -> None:

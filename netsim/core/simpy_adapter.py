@@ -16,6 +16,7 @@ If a SimPy release changes either, this module is the only one to update.
 """
 from __future__ import annotations
 
+from operator import attrgetter
 from typing import Any, Callable
 
 import simpy
@@ -55,10 +56,10 @@ class EventQueue:
     def __init__(self) -> None:
         self.env = simpy.Environment()
 
-    @property
-    def now(self) -> float:
-        """Simulated time in seconds."""
-        return self.env._now
+    #: Simulated time in seconds. A C-level getter of ``env._now``: read
+    #: several times per event, a Python-level property would cost ~5 % of a
+    #: message's time.
+    now = property(attrgetter("env._now"), doc="Simulated time in seconds.")
 
     def schedule_call(self, delay_s: float, priority: int, fn: Callable[..., Any],
                       args: tuple) -> CallEvent:

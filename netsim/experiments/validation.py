@@ -24,6 +24,7 @@ from .issues import ExperimentError, Issue, field_name, locate, pydantic_issues
 from .model import ExperimentFile
 from .plugin import Setup, load_plugins, setup_registry
 from .yaml_loader import load_yaml
+from ..errors import ValidationError
 
 
 def _type_problems(fn: Callable, values: dict[str, Any]) -> list[tuple[tuple, str]]:
@@ -132,7 +133,7 @@ def validate(path: str | Path, overrides: dict[tuple, Any] | None = None,
 def parse_override(text: str) -> tuple[tuple, Any]:
     """``key.path=value`` (the value read as YAML) for ``--set``."""
     if "=" not in text:
-        raise ValueError(f"--set needs key.path=value, got {text!r}")
+        raise ValidationError(f"--set needs key.path=value, got {text!r}")
     key, value = text.split("=", 1)
     loc = tuple(int(p) if p.isdigit() else p for p in key.strip().split("."))
     return loc, yaml.safe_load(value)

@@ -21,6 +21,7 @@ from mcap.writer import CompressionType, Writer
 from ..core.kernel import Phase, Simulation
 from ..core.trace import TraceRecord, to_ns
 from .topics import JOB_KINDS, PACKET_KINDS, TASK_KINDS, default_topic
+from ..errors import ConfigurationError
 
 def _json_default(value: Any) -> Any:
     if isinstance(value, np.ndarray):
@@ -70,7 +71,8 @@ class McapLogger:
                  wall_clock_fields: frozenset[str] = frozenset({"solve_time_s"}),
                  task_events: str = "jobs") -> None:
         if task_events not in ("jobs", "records"):
-            raise ValueError(f"task_events must be 'jobs' or 'records', got {task_events!r}")
+            raise ConfigurationError("task_events must be 'jobs' or 'records', "
+                                     f"got {task_events!r}")
         self._jobs: dict[tuple[str, int], dict[str, Any]] | None = \
             {} if task_events == "jobs" else None
         self.path = Path(path)

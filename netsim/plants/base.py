@@ -15,10 +15,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from ..core.kernel import Simulation
-from ..core.registry import Registry
 from .noise import as_vector
-
-plant_registry: Registry["Plant"] = Registry("plant")
 
 Index = int | slice | Sequence[int] | np.ndarray
 
@@ -41,9 +38,11 @@ class Plant(ABC):
        sensors, actuators and logs can find it) and raises
        :class:`~netsim.errors.ConfigurationError` for inconsistent shapes on
        construction; one that cannot integrate raises
-       :class:`~netsim.errors.SimulationError`;
-    5. concrete classes are registered in :data:`plant_registry` under the
-       name experiment files use.
+       :class:`~netsim.errors.SimulationError`.
+
+    Plants are built by code (a setup plug-in), from their matrices or
+    functions; a plug-in whose files name plants resolves those names through
+    a registry of its own (as the case study's plug-in does).
 
     Parameters
     ----------

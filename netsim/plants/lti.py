@@ -9,10 +9,9 @@ from scipy.linalg import expm
 
 from ..core.kernel import Phase, Simulation
 from ..errors import ConfigurationError
-from .base import Plant, plant_registry
+from .base import Plant
 
 
-@plant_registry.register("lti")
 class LTIPlant(Plant):
     """dx/dt = A x + B u, integrated exactly with matrix exponentials.
 
@@ -67,7 +66,6 @@ class LTIPlant(Plant):
         return self.A @ x + self.B @ u
 
 
-@plant_registry.register("discrete_lti")
 class DiscreteLTIPlant(Plant):
     """x(k+1) = A x(k) + B u(k) at t = (k+1) period_s: a sampled-data model
     used as the plant itself (the state jumps at the sampling instants, in the

@@ -8,10 +8,9 @@ from scipy.integrate import solve_ivp
 
 from ..core.kernel import Simulation
 from ..errors import SimulationError
-from .base import Plant, plant_registry
+from .base import Plant
 
 
-@plant_registry.register("ode")
 class ODEPlant(Plant):
     """dx/dt = f(t, x, u), integrated with ``scipy.integrate.solve_ivp``.
 

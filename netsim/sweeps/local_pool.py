@@ -12,6 +12,7 @@ from typing import Any, Iterable
 from .executor import OnResult, PoolError, failed
 from .plugins import import_plugin
 from .worker import execute
+from ..errors import ConfigurationError
 
 #: Environment pinning every BLAS / OpenMP pool to one thread, set before the
 #: workers start: one run per core, no oversubscription.
@@ -39,7 +40,7 @@ class LocalPool:
         import multiprocessing as mp
 
         if workers < 1:
-            raise ValueError(f"workers must be >= 1, got {workers}")
+            raise ConfigurationError(f"workers must be >= 1, got {workers}")
         self.workers, self.retries, self.timeout_s = workers, retries, timeout_s
         self.imports = list(imports)
         self.name = f"local:{workers}"
