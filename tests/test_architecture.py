@@ -239,8 +239,13 @@ def _is_env(node: ast.AST) -> bool:
 
 
 def simpy_private_uses(tree: ast.AST) -> list[int]:
-    return [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Attribute) and (
-        n.attr in EVENT_PRIVATE or (n.attr in ENV_PRIVATE and _is_env(n.value)))]
+    """Lines reading SimPy's internals: as attributes, or named in strings
+    (``attrgetter("env._now")``, ``getattr(env, "_now")``)."""
+    named = {f"env.{a}" for a in ENV_PRIVATE}
+    return [n.lineno for n in ast.walk(tree) if (isinstance(n, ast.Attribute) and (
+        n.attr in EVENT_PRIVATE or (n.attr in ENV_PRIVATE and _is_env(n.value))))
+        or (isinstance(n, ast.Constant) and isinstance(n.value, str)
+            and (n.value in ENV_PRIVATE or any(x in n.value for x in named)))]
 
 
 def test_simpy_internals_only_in_the_adapter():

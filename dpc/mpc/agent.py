@@ -10,6 +10,7 @@ neighbours as a message over the kernel's network.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -17,12 +18,16 @@ import numpy as np
 
 from netsim import ConfigurationError, Controller, Fifo, Inputs, Port, controller_registry
 
-from .design import Design
+from .design import Design, DistributedModel, cached_design
 from .model import AgentLayout
 from .paths import Waypoints
 from .qp import AgentQP, QPSolution
 from .references import InitialReferences, NeighbourReferences, coupling_inputs
-from .state import DelayCompensation, MeasuredState, NewestState, StateSource
+from .references import initial_references as algorithm_4_1_references
+from .state import DelayCompensation, MeasuredState, NewestState, ObserverState, StateSource
+from .tube_design import TubeDesign, TubeSettings
+from .tube_design import design as tube_design
+from .tube_design import initial_references as tube_references
 
 if TYPE_CHECKING:
     from netsim import ControlTask
@@ -111,12 +116,29 @@ class DPCAgent(Controller):
 
     @classmethod
     def state_source_for(cls, layout: AgentLayout, origin: Any, *, full_state: bool,
-                         velocity_period_s: float, rule: str = "trapezoid") -> StateSource:
+                         velocity_period_s: float, rule: str = "trapezoid",
+                         design: Design | None = None) -> StateSource:
         """The state source of this kind of agent where the whole state is
         measured (``full_state``: the carts of 6.1-6.3) or positions and the
         known velocities arrive on separate ports (the replica): chapter 4
         takes the newest as the state now."""
         return MeasuredState() if full_state else NewestState(layout, origin)
+
+    @classmethod
+    def make_design(cls, model: DistributedModel, settings: Any, tube: TubeSettings) -> Design:
+        """The (cached) design this kind of agent runs: chapter 4's or 5's
+        from ``settings`` (``tube`` is for :class:`TubeDPCAgent`)."""
+        return cached_design(model, settings)
+
+    @classmethod
+    def references(cls, design: Design, x0: np.ndarray) -> InitialReferences:
+        """The initial references from the known start ``x0`` (Algorithm 4.1)."""
+        return algorithm_4_1_references(design, x0)
+
+    def qp_start(self, x: np.ndarray) -> np.ndarray:
+        """The state the i-DPC problem starts from: the state itself (its
+        tube constraint lets xhat(k|k) move around it)."""
+        return x
 
     @property
     def periodic(self) -> bool:
@@ -166,7 +188,7 @@ class DPCAgent(Controller):
         window = self.neighbours.window(k, N)
         c = coupling_inputs(self.design, self.index, window)
         goal = None if self.goals is None else self.goals.goal(t_c, self.index)
-        sol = self.qp.solve(x, self.x_ref, self.u_ref, c, goal)
+        sol = self.qp.solve(self.qp_start(x), self.x_ref, self.u_ref, c, goal)
         self.stats.solve_times_s.append(sol.solve_time_s)
         fallback = False
         if not sol.ok:
@@ -280,7 +302,89 @@ class RobustDPCAgent(DPCAgent):
 
     @classmethod
     def state_source_for(cls, layout: AgentLayout, origin: Any, *, full_state: bool,
-                         velocity_period_s: float, rule: str = "trapezoid") -> StateSource:
+                         velocity_period_s: float, rule: str = "trapezoid",
+                         design: Design | None = None) -> StateSource:
         """Always the predictor (5.2): chapter 5 uses positions and the known
         velocities even where the whole state could be measured."""
         return DelayCompensation(layout, origin, velocity_period_s, rule=rule)
+
+
+@controller_registry.register("tube_dpc")
+class TubeDPCAgent(RobustDPCAgent):
+    """Agent ``index`` of output-feedback tube DPC (:mod:`dpc.mpc.tube_design`):
+    robust networked DPC whose tube bounds the true state at the real noise.
+
+    Released every tau at ``k tau + periodic_offset_s``, it estimates its
+    positions by a fixed-gain observer of the delayed measurements
+    (:class:`ObserverState`, gain L and age bound from the design), solves
+    its i-DPC problem from its own previous prediction xhat(k|k-1) (never
+    reset to the measurement) and applies u = uhat + K (xbar - xhat).
+
+    Parameters
+    ----------
+    design : TubeDesign
+    (others) :
+        As :class:`RobustDPCAgent`; path tracking is not supported yet.
+    """
+
+    def __init__(
+        self,
+        design: Design,
+        init: InitialReferences,
+        index: int,
+        peers: dict[int, str] | None = None,
+        state_source: StateSource | None = None,
+        ref_port: str = "refs",
+        periodic_offset_s: float | None = None,
+        goals: Waypoints | None = None,
+        *,
+        origin: Any = None,
+        velocity_period_s: float | None = None,
+        rule: str = "trapezoid",
+    ) -> None:
+        if not isinstance(design, TubeDesign):
+            raise ConfigurationError("tube DPC runs a TubeDesign (dpc.mpc.tube_design), "
+                                     f"not a {type(design).__name__}")
+        if goals is not None:
+            raise ConfigurationError("tube DPC regulates to the equilibrium; path tracking "
+                                     "needs robust_dpc")
+        if state_source is None:
+            if origin is None or velocity_period_s is None:
+                raise ConfigurationError("tube DPC's default state source needs the agent's "
+                                         "origin and the velocities' period")
+            state_source = self.state_source_for(design.model.layout, origin, full_state=False,
+                                                 velocity_period_s=velocity_period_s,
+                                                 rule=rule, design=design)
+        super().__init__(design, init, index, peers, state_source, ref_port,
+                         periodic_offset_s, goals)
+
+    @classmethod
+    def state_source_for(cls, layout: AgentLayout, origin: Any, *, full_state: bool,
+                         velocity_period_s: float, rule: str = "trapezoid",
+                         design: Design | None = None) -> StateSource:
+        """The observer with the design's gain and age bound."""
+        if not isinstance(design, TubeDesign) or design.tube is None:
+            raise ConfigurationError("tube DPC's observer takes its gain from a TubeDesign")
+        return ObserverState(layout, origin, velocity_period_s, design.L, design.tube.age_s,
+                             rule=rule)
+
+    @classmethod
+    def make_design(cls, model: DistributedModel, settings: Any, tube: TubeSettings) -> Design:
+        return cached_design(model, tube, build=tube_design)
+
+    @classmethod
+    def references(cls, design: Design, x0: np.ndarray) -> InitialReferences:
+        """The centralised plan of the shortest horizon that reaches the origin."""
+        assert isinstance(design, TubeDesign)
+        memo = design.__dict__.setdefault("_tube_references", {})
+        key = np.asarray(x0, float).tobytes()
+        if key not in memo:
+            memo[key] = tube_references(design, x0)
+        return copy.deepcopy(memo[key])
+
+    def qp_start(self, x: np.ndarray) -> np.ndarray:
+        """xhat(k|k) = xhat(k|k-1): the previous plan's next state, or the
+        references' start (the known x(0)) at k = 0."""
+        if self.prev is None:
+            return self.init.x_ref[self.index][0].copy()
+        return self.prev.x_plan[1].copy()

@@ -4,7 +4,7 @@ product of its terminal sets, but no tubes; it measures the whole state."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.linalg import block_diag
@@ -13,7 +13,8 @@ from netsim import Controller, Inputs, controller_registry
 
 from . import sets
 from .agent import AgentStats
-from .design import AgentDesign, Design
+from .design import AgentDesign, Design, cached_design
+from .model import DistributedModel
 from .qp import AgentQP
 
 if TYPE_CHECKING:
@@ -57,6 +58,11 @@ class CentralizedMPC(Controller):
     """Centralised MPC on the full model (3.12) with DPC's costs (4.14),
     bounds (4.3) and the product of its terminal sets; the measurement is
     the whole state."""
+
+    @classmethod
+    def make_design(cls, model: DistributedModel, settings: Any, tube: Any) -> Design:
+        """The (cached) chapter-4 design whose costs and terminal sets it borrows."""
+        return cached_design(model, settings)
 
     def __init__(self, design: Design, horizon: int) -> None:
         design.require_feasible()

@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Any, Callable, Literal
 import numpy as np
 
 from netsim import ConfigurationError
@@ -184,6 +184,33 @@ class Design:
     def B_cont(self) -> np.ndarray | None:
         return self.model.B_cont
 
+    def claimed_tube(self, i: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """Where this design claims agent i's TRUE state lies around a plan's
+        nominal state: (A, b) with x_i(t) - x̂_i in {e : A e <= b}
+        (:class:`dpc.mpc.claims.ClaimsTube`; t and x̂_i are a ``plan``
+        record's ``state_time_s`` and ``x_hat``).
+
+        - Chapter 4's DPC takes its measurement as the state and keeps
+          x - x̂ in Z_i (4.4): the claim is Z_i, the RPI template.
+        - Chapter 5's robust DPC (``settings.robust``) keeps x̄ - x̂ in Z_i
+          for its prediction x̄ (5.8), and bounds the prediction error by
+          x - x̄ in D = P(W (+) -A_ep V) (5.6); so the claim on the true state
+          is x - x̂ in Z_i (+) D, the set the thesis tightens X by
+          (x in x̂ (+) Z_i (+) D, end of 5.2). It is given with Z_i's facet
+          normals, each moved out by D's support: the tightest polyhedron
+          with those normals that contains Z_i (+) D (a state outside it is
+          outside Z_i (+) D).
+
+        None if agent i has no tube (its design failed).
+        """
+        a = self.agents[i]
+        if a.Z is None:
+            return None
+        A, b = a.Z.A, a.Z.b
+        if self.settings.robust and a.noise_tube is not None:
+            b = b + np.asarray(a.noise_tube.support(A))
+        return A, b
+
     def require_feasible(self) -> None:
         """Raise :class:`DesignError` listing the problems (never run silently)."""
         if self.problems:
@@ -196,17 +223,21 @@ _DESIGNS: dict[str, Design] = {}
 _DESIGNS_KEPT = 16
 
 
-def cached_design(model: DistributedModel, settings: DesignSettings) -> Design:
-    """:func:`design`, computed once for each (model, settings) value: in
-    memory for the process, and on disk (:mod:`netsim.core.cache`) for every
-    process and session with the same code (the workers of a sweep, repeated
-    ``netsim run``). A design is never modified after it is built."""
-    key = cache.key("design", settings, *model.cache_parts(), code=(str(Path(__file__).parent),))
+def cached_design(model: DistributedModel, settings: Any,
+                  build: Callable[[DistributedModel, Any], Design] | None = None) -> Design:
+    """``build(model, settings)`` (default :func:`design`), computed once for
+    each (builder, model, settings) value: in memory for the process, and on
+    disk (:mod:`netsim.core.cache`) for every process and session with the
+    same code (the workers of a sweep, repeated ``netsim run``). A design is
+    never modified after it is built."""
+    build = build or design
+    kind = "design" if build is design else f"design/{build.__module__}.{build.__qualname__}"
+    key = cache.key(kind, settings, *model.cache_parts(), code=(str(Path(__file__).parent),))
     d = _DESIGNS.get(key)
     if d is None:
         d = cache.load(key)
         if not isinstance(d, Design):
-            d = design(model, settings)
+            d = build(model, settings)
             cache.store(key, d)
         d.__dict__["_cache_key"] = key   # Algorithm 4.1's results are cached under it
         if len(_DESIGNS) >= _DESIGNS_KEPT:

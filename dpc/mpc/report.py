@@ -3,10 +3,13 @@ by how much, then the size of every set, K_aux and the spectral radii, s and
 alpha, per agent."""
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from . import sets
 from .design import Design
+from .tube_design import TubeDesign
 
 
 def _row(values: np.ndarray) -> str:
@@ -18,6 +21,7 @@ def _inputs(names: tuple[str, ...], values: np.ndarray) -> str:
     return "  ".join(f"{name} {v:9.3f}" for name, v in zip(names, values))
 
 
+@functools.singledispatch
 def report(d: Design) -> str:
     """The design report: sizes (support values along the axes) of every set,
     K_aux and spectral radii, s and alpha; problems first."""
@@ -79,4 +83,54 @@ def report(d: Design) -> str:
         if a.U is not None:
             lines.append(f"  {'U=KE':8s} {_inputs(lay.input_labels, a.U.axis_extents()[1])} "
                          f"{unit}")
+    return "\n".join(lines)
+
+
+@report.register
+def _tube_report(d: TubeDesign) -> str:
+    """Output-feedback tube DPC's report: the noise boxes it covers, the
+    tube on the true state and on the input, the tightened sets and their
+    room, per agent; problems first."""
+    st = d.tube
+    assert st is not None and d.error is not None
+    lay = d.model.layout
+    lines = [f"DPC design (output-feedback tube, on the true state), {len(d.agents)} agents, "
+             f"tau = {d.model.tau_s} s"]
+    if d.problems:
+        lines.append("INFEASIBLE:")
+        lines += [f"  - {p}" for p in d.problems]
+    else:
+        lines.append("feasible: every set non-empty")
+    lines += [
+        "noise boxes the guarantee covers (per agent):",
+        f"  w in [{_row(np.asarray(st.w_low))}] .. [{_row(np.asarray(st.w_high))}] mm per step",
+        f"  v in [{_row(np.asarray(st.v_low))}] .. [{_row(np.asarray(st.v_high))}] mm",
+        f"  measurements up to {st.age_s} s old ({d.age_steps} steps of w since the sample);"
+        f" older ones are not used",
+        f"  known displacement error <= {_row(np.asarray(st.odometry_mm))} mm per update, "
+        f"<= {_row(np.asarray(st.first_odometry_mm or st.odometry_mm))} mm at the start",
+        f"  delta = xhat - xtilde in E = +-[{_row(np.asarray(st.E_half))}]",
+        f"observer gain L = {d.L} (room left to the nominal problem by L: "
+        + ", ".join(f"{L:g}: {100 * r:.1f} %" for L, r in d.candidates) + ")",
+        f"K_aux (LMI, decay {st.kaux_decay}): rho(F) = {d.kaux.rho_F:.4f}; error system "
+        f"rho(Phi) = {d.error.rho:.4f}",
+        "the tube bounds every set the error reaches from the start (xhat(0) = x(0)), "
+        "so it holds from the first step on",
+    ]
+    for i, (a, t) in enumerate(zip(d.agents, d.tubes)):
+        lines.append(f"agent {i + 1}:")
+        lines.append(f"  {'':28s}" + "".join(f"{lab:>11s}" for lab in lay.state_labels))
+        lines.append(f"  {'S (x - xhat) upper':28s}{_row(t.S_high)}")
+        lines.append(f"  {'S (x - xhat) lower':28s}{_row(t.S_low)}")
+        lines.append(f"  {'minimal RPI upper':28s}{_row(t.mrpi_S_high)}")
+        if a.X_hat is not None:
+            lines.append(f"  {'Xhat = X - S upper':28s}{_row(a.X_hat.upper)}")
+            lines.append(f"  {'Xhat = X - S lower':28s}{_row(a.X_hat.lower)}")
+        lines.append(f"  K (s - P e) in [{_inputs(lay.input_labels, t.u_low)}] .. "
+                     f"[{_inputs(lay.input_labels, t.u_high)}] {lay.input_unit}")
+        if a.U_hat is not None:
+            lines.append(f"  Uhat = U - K Z^u: [{_inputs(lay.input_labels, a.U_hat.lower)}] .. "
+                         f"[{_inputs(lay.input_labels, a.U_hat.upper)}] {lay.input_unit}")
+        lines.append(f"  position-estimation error e in [{_row(t.e_low)}] .. [{_row(t.e_high)}]"
+                     f" {lay.position_unit}")
     return "\n".join(lines)

@@ -205,22 +205,111 @@ class DelayCompensation(_PositionsAndVelocities):
         meas = self._last_pos
         if meas is None:
             return None
-        h = self._vel_period
-        i0 = int(round(meas.sample_time_s / h))
-        i1 = int(round(at_s / h))
-        v_now = self._vel.get(i1)
-        if v_now is None:
+        v_now = self._velocity_at(at_s)
+        p = self._predicted(meas, at_s)
+        if v_now is None or p is None:
             return None
-        p = np.asarray(meas.value, float)[:len(self.layout.positions)].copy()
-        for i in range(i0, i1):
+        return self.layout.assemble(p - self.origin, v_now)
+
+    def _velocity_at(self, t_s: float) -> np.ndarray | None:
+        return self._vel.get(int(round(t_s / self._vel_period)))
+
+    def _displacement(self, t0_s: float, t1_s: float) -> np.ndarray | None:
+        """The integral of the known velocity from t0 to t1 (both on the
+        velocity grid), by the rule; None if a sample is missing."""
+        h = self._vel_period
+        out = np.zeros(len(self.layout.positions))
+        for i in range(int(round(t0_s / h)), int(round(t1_s / h))):
             va, vb = self._vel.get(i), self._vel.get(i + 1)
             if va is None or vb is None:
                 return None
-            p += h * (va if self.rule == "euler" else 0.5 * (va + vb))
-        return self.layout.assemble(p - self.origin, v_now)
+            out += h * (va if self.rule == "euler" else 0.5 * (va + vb))
+        return out
+
+    def _predicted(self, meas: Measurement, at_s: float) -> np.ndarray | None:
+        """The absolute position ``meas`` predicts at ``at_s``."""
+        d = self._displacement(meas.sample_time_s, at_s)
+        return None if d is None else np.asarray(meas.value, float)[:len(d)] + d
 
     def _store_velocity(self, m: Measurement) -> None:
         idx = int(round(m.sample_time_s / self._vel_period))
         self._vel[idx] = np.asarray(m.value, float)
         for old in [k for k in self._vel if k < idx - self._KEPT]:
             del self._vel[old]
+
+
+class ObserverState(DelayCompensation):
+    """A fixed-gain observer of the positions, for output-feedback tube DPC
+    (:mod:`dpc.mpc.tube_design`): the estimate is carried from one control
+    instant to the next with the known velocities, and corrected towards the
+    newest measurement predicted to now,
+
+        phat(k) = phat_pred(k) + L (y_pred(k) - phat_pred(k)),
+        phat_pred(k) = phat(k-1) + integral of the known velocity,
+
+    so that the position-estimation error follows e+ = (1 - L)(e + w) +
+    L (r - v) + o (:mod:`dpc.mpc.error_tube`). L = 1 is the predictor (5.2).
+    A measurement older than ``max_age_s`` at the control instant is not used
+    (the error set covers the w of ``ceil(max_age_s / tau)`` steps): the
+    estimate then runs on the known velocities alone, and the step is counted
+    in :attr:`stale_steps`. The first estimate is the first usable
+    measurement predicted to now.
+
+    Parameters
+    ----------
+    layout, origin, velocity_period_s, rule :
+        As :class:`DelayCompensation`.
+    gain : float
+        L, in (0, 1].
+    max_age_s : float
+        The age bound of the design.
+    """
+
+    def __init__(self, layout: AgentLayout, origin: Any, velocity_period_s: float, gain: float,
+                 max_age_s: float, rule: str = "trapezoid", position_port: str = "meas",
+                 velocity_port: str = "vel") -> None:
+        if not 0 < gain <= 1:
+            raise ConfigurationError(f"the observer gain must be in (0, 1], got {gain}")
+        if max_age_s <= 0:
+            raise ConfigurationError(f"max_age_s must be positive, got {max_age_s}")
+        self.gain = float(gain)
+        self.max_age_s = float(max_age_s)
+        super().__init__(layout, origin, velocity_period_s, rule, position_port, velocity_port)
+
+    def reset(self) -> None:
+        super().reset()
+        self._estimate: np.ndarray | None = None
+        self._estimate_s = 0.0
+        #: Control instants without a measurement young enough to use.
+        self.stale_steps = 0
+
+    def state(self, at_s: float, inputs: Inputs) -> np.ndarray | None:
+        for m in inputs[self.velocity_port]:
+            self._store_velocity(m)
+        self._last_pos = _newer(inputs.newest(self.measurement_port), self._last_pos)
+        meas = self._last_pos
+        usable = meas is not None and at_s - meas.sample_time_s <= self.max_age_s + 1e-9
+        v_now = self._velocity_at(at_s)
+        if v_now is None:
+            return None
+        if self._estimate is None:
+            if not usable:
+                return None
+            first = self._predicted(meas, at_s)
+            if first is None:
+                return None
+            self._estimate, self._estimate_s = first, at_s
+            return self.layout.assemble(first - self.origin, v_now)
+        moved = self._displacement(self._estimate_s, at_s)
+        if moved is None:
+            return None
+        estimate = self._estimate + moved
+        if usable:
+            y = self._predicted(meas, at_s)
+            if y is None:
+                return None
+            estimate = estimate + self.gain * (y - estimate)
+        else:
+            self.stale_steps += 1
+        self._estimate, self._estimate_s = estimate, at_s
+        return self.layout.assemble(estimate - self.origin, v_now)

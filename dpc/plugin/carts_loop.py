@@ -139,7 +139,7 @@ def carts_dpc(
     noise = noise or NoiseParams()
     x0 = np.asarray(x0, float)
     tau = model.tau_s
-    init = init or initial_references(design, x0)
+    init = init or cls.references(design, x0)
     p = carts_plant(sim, design, x0, plant, process_noise, noise)
     peer_network = peer_network or ns.IdealNetwork(sim, "peers")
     agents, nodes = [], []
@@ -150,7 +150,7 @@ def carts_dpc(
         peers = {j: f"agent{j + 1}" for j in design.agents[i].A_ij}
         # the carts' states are deviations already: the equilibrium is the origin
         source = cls.state_source_for(layout, np.zeros(len(layout.positions)), full_state=True,
-                                      velocity_period_s=SAMPLE_PERIOD_S)
+                                      velocity_period_s=SAMPLE_PERIOD_S, design=design)
         agent = cls(design, init, i, peers=peers, state_source=source,
                     periodic_offset_s=control_offset_s, goals=goals)
         ns.ControlTask(node, agent, node, dst_port="u", period_s=tau if agent.periodic else None,

@@ -1,110 +1,241 @@
 """The metrics of a carts or replica run (``metrics.json`` and the sweep
-summary's columns): settling, overshoot and IAE per agent and axis, the
-largest constraint violations, QP, tube and packet statistics, and the
-waypoints of path tracking."""
+summary's columns), made to see failure: settling, overshoot (on every axis,
+one that starts at its goal included) and IAE per agent and axis; the true
+state checked against the tube its controller's design claims, at every
+plan; violations of the state and input bounds; steps without a state,
+infeasible QPs and fallbacks, per agent and in total; packets; the
+waypoints of path tracking. docs/cli.md defines every field."""
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from netsim import Simulation
+from netsim.core.trace import TraceRecord
 from netsim.experiments import metrics as m
 
-from ..mpc.agent import DPCAgent
+from ..mpc import sets
+from ..mpc.agent import AgentStats, DPCAgent
 from ..mpc.centralized import CentralizedMPC
+from ..mpc.claims import ClaimsTube
 from ..mpc.design import Design
+from ..mpc.model import AgentLayout
 from ..mpc.paths import Waypoints
 
 #: (t, x, u) of the whole plant: times (T,), states (T, 4M), inputs (T, 2M).
 Series = tuple[np.ndarray, np.ndarray, np.ndarray]
+#: The true state of every agent at an instant (s), or None where it is not known.
+TruthAt = Callable[[float], Sequence[np.ndarray] | None]
+#: How far (mm, or mm/s on a velocity facet) beyond a facet counts as an exit:
+#: the QP's tolerance, since 6.1's solutions touch facets.
+EXIT_TOLERANCE = 1e-6
 
 
 def run_metrics(sim: Simulation, series: Series,
                 agents: Sequence[DPCAgent] | Sequence[CentralizedMPC], design: Design,
-                settling_band_mm: float | None = None) -> dict[str, Any]:
-    """Settling time, overshoot and IAE per agent and axis, the largest
-    constraint violations, QP and packet statistics."""
+                settling_band_mm: float | None = None, *, claims: ClaimsTube | None = None,
+                truth: TruthAt | None = None,
+                applied: Sequence[np.ndarray] | None = None) -> dict[str, Any]:
+    """Every metric of a run (docs/cli.md, "metrics.json").
+
+    Parameters
+    ----------
+    sim : Simulation
+        Its trace holds the ``plan``, ``qp`` and packet records.
+    series : Series
+        The true state and held input on the run's state grid.
+    agents : list
+        The controllers: one DPC agent per agent, or the one centralised MPC.
+    design : Design
+        Its settings give the bounds (``x_max``, ``u_max``), its model the
+        agents' layout.
+    settling_band_mm : float, optional
+        Settling band (default 2 % of the largest initial deviation); also
+        the band of :func:`netsim.experiments.metrics.overshoot_beyond`.
+    claims : ClaimsTube, optional
+        The tube the controllers' design claims (default ``design``).
+    truth : callable, optional
+        The true state per agent at an instant; default: the series at its
+        own instants (plans off its grid are then counted as unchecked).
+    applied : list of arrays, optional
+        Every input applied to each agent, (K_i, m); default the series'
+        held inputs.
+    """
     t, x, u = series
     st = design.settings
+    model = design.model
+    layout = model.layout
+    n_agents = len(design.agents)
     ref = float(np.max(np.abs(x[0]))) or 1.0
-    band = 0.02 if settling_band_mm is None else settling_band_mm / ref
-    out: dict[str, Any] = {"agents": {}}
-    for i in range(len(design.agents)):
+    band = 0.02 if settling_band_mm is None else settling_band_mm / ref   # of ref
+    band_mm = band * ref
+    truth = truth if truth is not None else series_truth(series, model)
+    if applied is None:
+        applied = [u[:, model.input_slice(i)] for i in range(n_agents)]
+    tubes = tube_checks(sim, truth, design if claims is None else claims, agents, n_agents,
+                        layout)
+    out: dict[str, Any] = {"settling_band_mm": band_mm, "agents": {}}
+    for i in range(n_agents):
+        s = model.state_slice(i).start
         axes = {}
-        for name, col in (("x", 4 * i), ("y", 4 * i + 2)):
-            y = x[:, col]
+        for name, k in zip(_labels(layout, layout.positions), layout.positions):
+            y = x[:, s + k]
             axes[name] = {
                 "initial_mm": float(y[0]),
+                "starts_in_band": bool(abs(y[0]) <= band_mm),
                 "settling_time_s": m.settling_time(t, y, band=band, reference=ref),
-                "overshoot_mm": float(m.overshoot(y) * abs(y[0])) if y[0] != 0 else 0.0,
+                "overshoot_mm": m.overshoot_beyond(y, 0.0, band_mm),
                 "max_excursion_mm": float(np.max(np.abs(y))),
                 "iae_mm_s": m.iae(t, y),
             }
-        out["agents"][f"agent{i + 1}"] = {"axes": axes}
+        entry: dict[str, Any] = {"axes": axes}
         agent = agents[i] if i < len(agents) else None
-        if isinstance(agent, DPCAgent):   # an agent of the team: its own QP statistics
-            stats = agent.stats
-            out["agents"][f"agent{i + 1}"].update({
-                "qp_infeasible": stats.qp_failures, "fallbacks": stats.fallbacks,
-                "missing_references": agent.neighbours.missing,
-                "qp_time": m.timing_stats(stats.solve_times_s)})
-    # every controller's QPs together (the centralised baseline has one controller)
-    all_stats = [a.stats for a in agents]
-    out["qp"] = {"solves": sum(len(s.solve_times_s) for s in all_stats),
-                 "infeasible": sum(s.qp_failures for s in all_stats),
-                 "fallbacks": sum(s.fallbacks for s in all_stats),
-                 "time": m.timing_stats([t for s in all_stats for t in s.solve_times_s])}
-    for name, exits in tube_exits(sim, series, design, agents).items():
-        out["agents"][name]["tube"] = exits
-    pos = x[:, [c for i in range(len(design.agents)) for c in (4 * i, 4 * i + 2)]]
-    vel = x[:, [c for i in range(len(design.agents)) for c in (4 * i + 1, 4 * i + 3)]]
-    out["max_violation"] = {"position_mm": m.max_violation(pos, st.x_max[0]),
-                            "velocity_mm_s": m.max_violation(vel, st.x_max[1]),
-                            "force_mN": m.max_violation(u, st.u_max[0])}
+        if isinstance(agent, DPCAgent):   # an agent of the team: its own controller's counts
+            entry.update(_step_counts(agent.stats, sim, agent.source))
+            entry["missing_references"] = agent.neighbours.missing
+        entry["tube"] = tubes[i]
+        entry["violations"] = _violations(x[:, model.state_slice(i)], applied[i], layout,
+                                          st.x_max, st.u_max)
+        out["agents"][f"agent{i + 1}"] = entry
+    # every controller's steps together (the centralised baseline is one controller)
+    per = [_step_counts(a.stats, sim, a.source) for a in agents]
+    out["qp"] = {"solves": sum(len(a.stats.solve_times_s) for a in agents),
+                 "steps": sum(p["steps"] for p in per),
+                 "no_state": sum(p["no_state"] for p in per),
+                 "infeasible": sum(p["qp_infeasible"] for p in per),
+                 "fallbacks": sum(p["fallbacks"] for p in per),
+                 "fallback_streak_max": max((p["fallback_streak_max"] for p in per), default=0),
+                 "time": m.timing_stats([s for a in agents for s in a.stats.solve_times_s])}
+    viol = [a["violations"] for a in out["agents"].values()]
+    out["max_violation"] = {
+        "position_mm": max(v["position"]["excess_mm"] for v in viol),
+        "velocity_mm_s": max(v["velocity"]["excess_mm_s"] for v in viol),
+        "force_mN": max(v["force"]["excess_mN"] for v in viol)}
     out["settling_time_s"] = max(a["axes"][k]["settling_time_s"] for a in out["agents"].values()
-                                 for k in ("x", "y"))
+                                 for k in a["axes"])
     nets = sorted({r.source[4:] for r in sim.trace.of_kind("sent")})
     out["packets"] = {name: m.packet_stats(sim.trace, name) for name in nets}
     return out
 
 
-def tube_exits(sim: Simulation, series: Series, design: Design,
-               agents: Sequence[DPCAgent] | Sequence[CentralizedMPC]
-               ) -> dict[str, dict[str, Any]]:
-    """How often the true state left the design's tube around the nominal state.
+def _labels(layout: AgentLayout, idx: Sequence[int]) -> list[str]:
+    """Short names of states ("x [mm]" -> "x")."""
+    return [layout.state_labels[k].split(" [")[0] for k in idx]
 
-    For every plan of agent i (its x̂ for the state at ``state_time_s``), the
-    true state there minus x̂ is tested against the tube's facets: Z (4.4) for
-    chapter 4's DPC; Z ⊕ D for robust DPC, whose tube around x̂ holds the
-    predicted state and D the prediction error (chapter 5). ``exits`` counts
-    the plans outside, ``worst_mm`` is the largest distance outside a facet.
-    """
+
+def _step_counts(stats: AgentStats, sim: Simulation, source: str) -> dict[str, Any]:
+    """A controller's steps: with an input (``steps``), skipped for lack of a
+    state (``no_state``), with an infeasible QP, with the fallback plan, the
+    longest run of consecutive fallback steps, and its QP times."""
+    return {"steps": stats.steps, "no_state": stats.no_state,
+            "qp_infeasible": stats.qp_failures, "fallbacks": stats.fallbacks,
+            "fallback_streak_max": _longest_run(
+                [bool(r.data.get("fallback")) for r in sim.trace.of_kind("qp")
+                 if r.source == source]),
+            "qp_time": m.timing_stats(stats.solve_times_s)}
+
+
+def _longest_run(flags: Sequence[bool]) -> int:
+    best = run = 0
+    for f in flags:
+        run = run + 1 if f else 0
+        best = max(best, run)
+    return best
+
+
+def _violations(x: np.ndarray, u: np.ndarray, layout: AgentLayout,
+                x_max: Sequence[float], u_max: Sequence[float]) -> dict[str, dict[str, Any]]:
+    """One agent's true state (T, n) and applied inputs (K, m) against the
+    design's bounds: per kind, the limit, the samples looked at, how many
+    were beyond the limit (``count``), the largest |value| (``worst``) and
+    the largest excess over the limit (``excess``, 0 if none)."""
+    out = {}
+    for kind, unit, values, bound in (
+            ("position", "mm", x[:, list(layout.positions)],
+             np.asarray(x_max, float)[list(layout.positions)]),
+            ("velocity", "mm_s", x[:, list(layout.velocities)],
+             np.asarray(x_max, float)[list(layout.velocities)]),
+            ("force", "mN", u, np.asarray(u_max, float))):
+        e = m.bound_exceedance(values, bound)
+        out[kind] = {f"limit_{unit}": float(np.max(bound)), "samples": e["samples"],
+                     "count": e["count"], f"worst_{unit}": e["worst"],
+                     f"excess_{unit}": m.max_violation(values, bound) if len(values) else 0.0}
+    return out
+
+
+def series_truth(series: Series, model: Any) -> TruthAt:
+    """The true state per agent at the series' own instants (to the ns)."""
     t, x, _ = series
     at = {round(float(ti) * 1e9): k for k, ti in enumerate(t)}
-    out = {}
-    for i, a in enumerate(design.agents):
-        if a.Z is None or i >= len(agents) or not isinstance(agents[i], DPCAgent):
-            continue   # the centralised baseline has no tubes
-        A, b = a.Z.A, a.Z.b
-        if design.settings.robust and a.noise_tube is not None:
-            b = b + np.asarray(a.noise_tube.support(A))
+
+    def truth(time_s: float) -> list[np.ndarray] | None:
+        k = at.get(round(time_s * 1e9))
+        if k is None:
+            return None
+        return [x[k, model.state_slice(i)] for i in range(model.n_agents)]
+
+    return truth
+
+
+def tube_checks(sim: Simulation, truth: TruthAt, claims: ClaimsTube,
+                agents: Sequence[Any], n_agents: int, layout: AgentLayout
+                ) -> list[dict[str, Any]]:
+    """The true state against the tube its controller's design claims, at
+    every plan of every agent.
+
+    For each ``plan`` record of agent i's controller (nominal state x̂ =
+    ``x_hat`` for the state at t = ``state_time_s``), e = x_true(t) - x̂ is
+    tested against ``claims.claimed_tube(i)`` = {e : A e <= b}, the set
+    the design claims for the *true* state (Z for chapter 4's DPC, Z ⊕ D for
+    chapter 5's robust DPC: :meth:`dpc.mpc.design.Design.claimed_tube`).
+
+    Per agent: ``claimed`` (the design claims a tube), ``checked`` (plans
+    tested), ``unchecked`` (plans that could not be: no true state at t, or
+    a record without ``x_hat``/``state_time_s``; 0 unless something is
+    wrong, and never skipped silently), ``exits`` (plans with e outside the
+    tube by more than :data:`EXIT_TOLERANCE` on some facet), ``worst_mm``
+    (the largest distance beyond a facet's hyperplane, max_r (a_r e - b_r) /
+    |a_r|, 0 if never outside; a lower bound of the distance to the tube),
+    ``used`` (the largest gauge max_r a_r e / b_r: 1 on the tube's boundary,
+    above 1 outside) and ``used_by_axis`` (per state axis k, the largest
+    |e_k| over the tube's half-extent on e_k's side, h(±e_k)).
+    """
+    records: dict[str, list[TraceRecord]] = {}
+    for r in sim.trace.of_kind("plan"):
+        records.setdefault(r.source, []).append(r)
+    names = _labels(layout, range(layout.n_states))
+    out = []
+    for i in range(n_agents):
+        tube = claims.claimed_tube(i)
+        entry: dict[str, Any] = {"claimed": tube is not None, "checked": 0, "unchecked": 0,
+                                 "exits": 0, "worst_mm": 0.0, "used": 0.0,
+                                 "used_by_axis": {k: 0.0 for k in names}}
+        out.append(entry)
+        if tube is None:
+            continue
+        A, b = np.asarray(tube[0], float), np.asarray(tube[1], float)
         norms = np.linalg.norm(A, axis=1)
-        source = agents[i].source
-        exits = checked = 0
-        worst = 0.0
-        for r in sim.trace.of_kind("plan"):
-            if r.source != source:
+        box = sets.box_directions(layout.n_states)   # +e_k then -e_k
+        extent = np.asarray(sets.HPolytope(A, b).support(box), float)
+        source = getattr(agents[i], "source", None) if i < len(agents) else None
+        for r in records.get(source, []) if source else []:
+            t_s, x_hat = r.data.get("state_time_s"), r.data.get("x_hat")
+            states = truth(t_s) if t_s is not None else None
+            if states is None or x_hat is None:
+                entry["unchecked"] += 1
                 continue
-            k = at.get(round(r.data["state_time_s"] * 1e9))
-            if k is None:
-                continue
-            gap = (A @ (x[k, 4 * i:4 * i + 4] - np.asarray(r.data["x_hat"])) - b) / norms
-            checked += 1
-            if gap.max() > 1e-6:   # the QP's tolerance: 6.1's solutions touch facets
-                exits += 1
-                worst = max(worst, float(gap.max()))
-        out[f"agent{i + 1}"] = {"checked": checked, "exits": exits, "worst_mm": worst}
+            e = np.asarray(states[i], float) - np.asarray(x_hat, float)
+            entry["checked"] += 1
+            gap = float(np.max((A @ e - b) / norms))
+            if gap > EXIT_TOLERANCE:
+                entry["exits"] += 1
+                entry["worst_mm"] = max(entry["worst_mm"], gap)
+            entry["used"] = max(entry["used"], float(np.max(A @ e / b)))
+            side = np.where(e >= 0, extent[:layout.n_states], extent[layout.n_states:])
+            for k, name in enumerate(names):
+                entry["used_by_axis"][name] = max(entry["used_by_axis"][name],
+                                                  float(abs(e[k]) / side[k]))
     return out
 
 

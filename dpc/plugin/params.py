@@ -5,14 +5,14 @@ names are checked against their registries when the file is loaded."""
 from __future__ import annotations
 
 import dataclasses
-from typing import Annotated, Callable, Literal
+from typing import Annotated, Any, Callable, Literal
 
 from pydantic import Field, field_validator
 
 from netsim import RegistryError
 from netsim.experiments import ExecTimeSpec, Strict
 
-from ..casestudy.designs import ROBUST_SETTINGS, THESIS_SETTINGS
+from ..casestudy.designs import ROBUST_SETTINGS, THESIS_SETTINGS, tube_settings
 from ..casestudy.linear_carts import carts_plant_registry
 from ..casestudy.params import (ROBUST_START, THESIS_THETA0_RAD, THESIS_X0_DEVIATION, CaseStudy,
                                 NoiseParams, SpringParams)
@@ -69,6 +69,27 @@ class DesignModel(Strict):
         return dataclasses.replace(_DESIGN, **self.model_dump())
 
 
+class TubeModel(Strict):
+    """Output-feedback tube DPC's design choices (``controller: tube_dpc``;
+    :mod:`dpc.mpc.tube_design`). Its noise boxes are the case's own
+    (``case.noise``: the real ones), its bounds ``design.x_max`` and
+    ``design.u_max``."""
+
+    E_half: tuple[float, float, float, float] = (20.0, 5.0, 20.0, 5.0)
+    """Half-widths of E_i, the box of xhat_i - xtilde_i (mm, mm/s)."""
+    age_s: float = Field(0.5, gt=0)
+    """Measurements older than this at a control instant are not used."""
+    L: float | None = Field(None, gt=0, le=1)
+    """The observer's gain; default: the one that leaves the most room."""
+
+    def settings(self, case: CaseStudy, design: DesignSettings, sample_period_s: float) -> Any:
+        st = tube_settings(case, case.tau_s, sample_period_s, E_half=self.E_half,
+                           age_s=self.age_s, L=self.L)
+        return dataclasses.replace(st, x_max=design.x_max, u_max=design.u_max,
+                                   kaux_decay=design.kaux_decay, q0=design.q0, r0=design.r0,
+                                   kappa=design.kappa)
+
+
 class SpringModel(Strict):
     """The virtual spring and damper (3.7); the thesis leaves the values out."""
 
@@ -123,7 +144,8 @@ class CartsParams(Strict):
     """Chapter 6's simulations: DPC agents on the linear carts."""
 
     controller: str = "dpc"
-    """A controller registry name: ``dpc``, ``robust_dpc``, or
+    """A controller registry name: ``dpc``, ``robust_dpc``, ``tube_dpc``
+    (output-feedback tube DPC, robust at the real noise), or
     ``centralized_mpc``, the baseline of dpc/mpc/centralized.py (one node, the
     whole state, DPC's costs, bounds and terminal sets, no tubes)."""
     horizon: int | None = Field(None, ge=1)
@@ -145,6 +167,7 @@ class CartsParams(Strict):
     """Settling means staying within this distance of the equilibrium (default:
     2 % of the largest initial deviation; with noise, a band above the noise)."""
     design: DesignModel = Field(default_factory=DesignModel)
+    tube: TubeModel = Field(default_factory=TubeModel)
     case: PlantModel = Field(default_factory=PlantModel)
 
     @field_validator("controller")
@@ -181,6 +204,7 @@ class ReplicaParams(Strict):
     settling_band_mm: float | None = Field(None, gt=0)
     design: DesignModel = Field(default_factory=lambda: DesignModel.of(ROBUST_SETTINGS))
     """Default: the robust design of docs/robust-design.md."""
+    tube: TubeModel = Field(default_factory=TubeModel)
     case: PlantModel = Field(default_factory=PlantModel)
 
     @field_validator("controller")

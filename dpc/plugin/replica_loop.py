@@ -15,7 +15,7 @@ from ..casestudy.lab import POSITION_PORT, VELOCITY_PORT, Lab, build_lab
 from ..casestudy.params import UWB_RATE_HZ, CaseStudy
 from ..mpc.agent import DPCAgent
 from ..mpc.design import Design
-from ..mpc.references import InitialReferences, initial_references
+from ..mpc.references import InitialReferences
 from ..mpc.state import Signal, StateSource
 
 #: What the lab posts to each controller node.
@@ -79,12 +79,13 @@ def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: A
     layout = model.layout
     dev = np.asarray(p0_deviation, float).reshape(M, len(layout.positions))
     x0 = np.concatenate([layout.assemble(d, np.zeros_like(d)) for d in dev])
-    init = init or initial_references(design, x0)
+    init = init or cls.references(design, x0)
     peers_net = ns.IdealNetwork(sim, "peers")
     agents = []
     for i, node in enumerate(nodes):
         source = cls.state_source_for(layout, lab.equilibrium[i], full_state=False,
-                                      velocity_period_s=1.0 / UWB_RATE_HZ, rule=rule)
+                                      velocity_period_s=1.0 / UWB_RATE_HZ, rule=rule,
+                                      design=design)
         _check_fits_lab(source)
         peers = {j: names[j] for j in design.agents[i].A_ij}
         agent = cls(design, init, i, peers=peers, state_source=source,

@@ -9,13 +9,15 @@ from typing import Any
 
 import numpy as np
 
-from netsim import Phase, Simulation, record_states
+from netsim import Phase, Plant, Simulation, record_states
 from netsim.experiments import Run
+from netsim.plants.monitor import StateHistory
 
 from ..casestudy.epuck import STATE_PER_ROBOT, TH
 from ..casestudy.params import CaseStudy
 from ..mpc.agent import DPCAgent
 from ..mpc.centralized import CentralizedMPC
+from ..mpc.claims import ClaimsTube, NoTube
 from ..mpc.design import Design
 from ..mpc.paths import Waypoints
 from ..mpc.report import report
@@ -30,6 +32,14 @@ class AgentsRun(Run):
     """What a carts run and a replica run share: the robots' log topics, the
     design report and the arena as attachments, metrics and figures from the
     per-robot ``state`` records (:meth:`_record_states` writes them).
+
+    The metrics also need the true state at every plan's instant, which a
+    controller takes from a measurement's sample time or its control instant
+    (off the ``state`` grid when a sensor waits for its node's CPU, or with a
+    coarser ``record_period_s``): a :class:`~netsim.plants.monitor.StateHistory`
+    keeps it in memory at every sensor sample and every ``state`` record,
+    without a trace record or an extra integration of the plant, so logs and
+    the run itself are what they were without it.
 
     The true state is traced per robot (``/robot<i>/state``: x = [p_x, v_x,
     p_y, v_y] deviations in mm and mm/s, u = forces in mN), and the log's
@@ -50,10 +60,38 @@ class AgentsRun(Run):
         self.goals = goals
         self.robots = [f"robot{i + 1}" for i in range(len(design.agents))]
         self._record_states()
+        self.truth = StateHistory(self._plant(), self._true_states)
 
     @abstractmethod
     def _record_states(self) -> None:
         """Trace each robot's ``state`` (called once, on construction)."""
+
+    @abstractmethod
+    def _plant(self) -> Plant:
+        """The plant whose state the robots' states are."""
+
+    @abstractmethod
+    def _true_states(self) -> list[np.ndarray]:
+        """Each robot's true state now, as in its ``state`` records' ``x``."""
+
+    @abstractmethod
+    def applied_inputs(self) -> list[np.ndarray]:
+        """Every input applied to each robot, (K_i, m), from the ``actuate`` records."""
+
+    def claims(self) -> ClaimsTube:
+        """What the controllers' design claims about the true state: the
+        design's tubes for a team of DPC agents; none for the centralised
+        baseline, which plans from the measured state (x̂ = x)."""
+        return self.design if all(isinstance(a, DPCAgent) for a in self.agents) else NoTube()
+
+    def _actuated(self, sources: list[str]) -> list[np.ndarray]:
+        """The ``u`` of every ``actuate`` record of each source, (K, m) per source."""
+        per: dict[str, list[Any]] = {s: [] for s in sources}
+        for r in self.sim.trace.of_kind("actuate"):
+            if r.source in per:
+                per[r.source].append(r.data["u"])
+        m = self.design.model.layout.n_inputs
+        return [np.array(per[s], float).reshape(-1, m) for s in sources]
 
     def attachments(self) -> dict[str, bytes]:
         """The design report, and the arena view for ``netsim replay`` and ``--live``."""
@@ -78,7 +116,8 @@ class AgentsRun(Run):
 
     def metrics(self) -> dict[str, Any]:
         out = run_metrics(self.sim, self.series(), self.agents, self.design,
-                          self.settling_band_mm)
+                          self.settling_band_mm, claims=self.claims(), truth=self.truth.at,
+                          applied=self.applied_inputs())
         if self.goals is not None:
             out["waypoints"] = waypoint_metrics(self.series(), self.goals, len(self.design.agents))
         return out
@@ -109,6 +148,23 @@ class CartsRun(AgentsRun):
             name: (range(model.state_slice(i).start, model.state_slice(i).stop),
                    range(model.input_slice(i).start, model.input_slice(i).stop))
             for i, name in enumerate(self.robots)})
+
+    def _plant(self) -> Plant:
+        return self.loop.plant
+
+    def _true_states(self) -> list[np.ndarray]:
+        x = self.loop.plant.state
+        return [x[self.design.model.state_slice(i)] for i in range(len(self.robots))]
+
+    def applied_inputs(self) -> list[np.ndarray]:
+        """Per cart, from its own actuator, or from the centralised one's (all carts)."""
+        model = self.design.model
+        if isinstance(self.agents[0], CentralizedMPC):
+            u = np.array([r.data["u"] for r in self.sim.trace.of_kind("actuate")
+                          if r.source == "central/actuator"], float)
+            u = u.reshape(-1, sum(model.input_sizes))
+            return [u[:, model.input_slice(i)] for i in range(len(self.robots))]
+        return self._actuated([f"agent{i + 1}/actuator" for i in range(len(self.robots))])
 
     def topic_aliases(self) -> dict[str, str]:
         """Log topics by meaning: sensors under the robot, controllers as ``ctrl<i>``."""
@@ -152,6 +208,20 @@ class ReplicaRun(AgentsRun):
                            theta_rad=float(theta[i]))
 
         sim.every(self.record_period_s, Phase.MONITOR, sample)
+
+    def _plant(self) -> Plant:
+        return self.loop.lab.robots
+
+    def _true_states(self) -> list[np.ndarray]:
+        """As the ``state`` records' ``x``: P's deviation and true velocity."""
+        robots = self.loop.lab.robots
+        state = robots.state
+        p = robots.p_positions(state) - np.asarray(self.loop.lab.equilibrium, float)
+        v = robots.p_velocity(state)
+        return [np.array([p[i, 0], v[i, 0], p[i, 1], v[i, 1]]) for i in range(len(self.robots))]
+
+    def applied_inputs(self) -> list[np.ndarray]:
+        return self._actuated([f"{robot}/actuator" for robot in self.robots])
 
     def topic_aliases(self) -> dict[str, str]:
         """The tags' samples and arrivals on ``/robot<i>/sample`` and

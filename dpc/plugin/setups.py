@@ -6,16 +6,16 @@ from __future__ import annotations
 
 from pydantic import BaseModel
 
-from netsim import Network, Simulation
+from netsim import Network, Simulation, controller_registry
 from netsim.core.exectime import exec_time_from_spec
 from netsim.experiments import Setup, setup_registry
 
 from ..casestudy.carts import CART_LAYOUT
 from ..casestudy.model import carts_model
-from ..mpc.design import Design, cached_design
+from ..mpc.design import Design
 from ..mpc.paths import Waypoints
 from ..mpc.report import report
-from .carts_loop import carts_loop
+from .carts_loop import SAMPLE_PERIOD_S, carts_loop
 from .params import CartsParams, ReplicaParams
 from .replica_loop import replica_dpc
 from .runs import CartsRun, ReplicaRun
@@ -28,8 +28,13 @@ class CartsSetup(Setup):
     Params: type[BaseModel] = CartsParams
 
     def design(self, params: CartsParams | ReplicaParams) -> Design:
-        """The (cached) design of the file's case study and design settings."""
-        return cached_design(carts_model(params.case.case_study()), params.design.settings())
+        """The (cached) design the file's controller runs, of its case study and
+        design settings (``setup.tube`` for tube DPC)."""
+        case = params.case.case_study()
+        settings = params.design.settings()
+        cls = controller_registry.resolve(params.controller)
+        return cls.make_design(carts_model(case), settings,
+                               params.tube.settings(case, settings, SAMPLE_PERIOD_S))
 
     def design_report(self, params: CartsParams | ReplicaParams  # type: ignore[override]
                       ) -> str:

@@ -1,6 +1,7 @@
 """Run metrics from sampled signals and trace records: settling time and
-overshoot of a regulation, IAE, constraint violations, packet and QP
-statistics. Plain functions on arrays, so sweeps and reports share them."""
+overshoot of a regulation, IAE, constraint violations (largest excess, and
+how many samples and how far), packet and QP statistics. Plain functions on
+arrays, so sweeps and reports share them."""
 from __future__ import annotations
 
 from typing import Iterable, Sequence
@@ -36,6 +37,42 @@ def overshoot(y: np.ndarray, target: float = 0.0) -> float:
     return float(max(0.0, beyond.max()) / abs(d0))
 
 
+def overshoot_beyond(y: np.ndarray, target: float = 0.0, band: float = 0.0) -> float:
+    """Overshoot of a regulation in the signal's own units, defined for every
+    start, including one at the target.
+
+    With d0 = y(0) - target:
+
+    - if |d0| > ``band`` (the signal starts away from its target), the
+      largest excursion past the target on the far side,
+      max(0, max_t -(y(t) - target) sign(d0)): 0 for a monotone approach, as
+      :func:`overshoot` (times |d0|);
+    - if |d0| <= ``band`` (it starts within the settling band, e.g. at its
+      goal), the largest excursion beyond the band on either side,
+      max(0, max_t |y(t) - target| - band): 0 while it stays inside the band,
+      however it wanders there.
+
+    The second case is why this exists: a far-side overshoot is 0 by
+    definition for a signal that starts at its target, so an agent pushed
+    away from a goal it started at would never show it.
+
+    Parameters
+    ----------
+    y : array (T,)
+    target : float
+    band : float
+        The settling band's half-width (>= 0), in y's units.
+    """
+    y = np.asarray(y, float)
+    if band < 0:
+        raise ValueError(f"band must be >= 0, got {band}")
+    err = y - target
+    d0 = float(err[0])
+    if abs(d0) > band:
+        return float(max(0.0, float(np.max(-err * np.sign(d0)))))
+    return float(max(0.0, float(np.max(np.abs(err))) - band))
+
+
 def iae(t_s: np.ndarray, y: np.ndarray, target: float = 0.0) -> float:
     """Integral of |y - target| dt (trapezoid rule)."""
     return float(np.trapezoid(np.abs(np.asarray(y, float) - target), np.asarray(t_s, float)))
@@ -44,6 +81,33 @@ def iae(t_s: np.ndarray, y: np.ndarray, target: float = 0.0) -> float:
 def max_violation(values: np.ndarray, bound: np.ndarray | float) -> float:
     """Largest amount by which |values| exceeds ``bound`` (0 if never)."""
     return float(max(0.0, float(np.max(np.abs(values) - bound))))
+
+
+def bound_exceedance(values: np.ndarray, bound: np.ndarray | float) -> dict[str, float]:
+    """How often and how far ``values`` went beyond a symmetric bound.
+
+    Parameters
+    ----------
+    values : array (T,) or (T, k)
+        One row per sample (k signals sharing the kind of bound, e.g. an
+        agent's two velocities).
+    bound : float or array (k,)
+        |value| <= bound is allowed.
+
+    Returns
+    -------
+    dict
+        ``samples`` (T), ``count`` (samples with some |value| > bound) and
+        ``worst`` (the largest |value| over every sample and signal, beyond
+        the bound or not: how far it went, 0 for no sample).
+    """
+    v = np.abs(np.asarray(values, float))
+    if v.ndim == 1:
+        v = v[:, None]
+    if v.size == 0:
+        return {"samples": int(v.shape[0]), "count": 0, "worst": 0.0}
+    over = np.any(v > np.asarray(bound, float), axis=1)
+    return {"samples": int(v.shape[0]), "count": int(np.sum(over)), "worst": float(v.max())}
 
 
 def packet_stats(records: Iterable[TraceRecord], network: str | None = None) -> dict[str, float]:

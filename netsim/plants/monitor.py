@@ -1,11 +1,15 @@
-"""The true-state series of a run: a plant's state traced on a grid."""
+"""The true state of a run: a plant's state traced on a grid
+(:func:`record_states`), and kept in memory at every instant it was read
+(:class:`StateHistory`), so that what a controller claims about the state
+at a sample's instant can be checked against the truth there."""
 from __future__ import annotations
 
-from typing import Sequence
+from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
 from ..core.kernel import Phase
+from ..core.trace import TraceRecord, to_ns
 from .base import Plant
 
 
@@ -33,3 +37,55 @@ def record_states(plant: Plant, period_s: float, offset_s: float = 0.0,
                 sim.record("state", name, x=x[xi].tolist(), u=u[ui].tolist())
 
     sim.every(period_s, Phase.MONITOR, sample, offset_s=offset_s)
+
+
+class StateHistory:
+    """The true state at every instant a sensor or a state monitor read the
+    plant, kept in memory (no trace record: logs stay as they were).
+
+    It listens to the trace: on each record of ``kinds`` (default: a
+    sensor's ``sample`` and :func:`record_states`' ``state``) it stores
+    ``read()`` under the record's instant, in integer nanoseconds. Those
+    are the instants a measurement's ``sample_time_s`` can carry, so the
+    truth at a measurement's instant is known whatever the sampling grid
+    (a sensor delayed by its node's CPU samples off its period).
+
+    It never integrates the plant itself: it reads only when the plant is
+    already at the current time (someone read or changed it at this
+    instant), so the run is the same with or without it. A sample of
+    another plant at an instant where this one was not read is skipped, and
+    :meth:`at` then answers None for it.
+
+    Parameters
+    ----------
+    plant : Plant
+    read : callable, optional
+        What to keep (default: a copy of the plant's state), called at the
+        instant; e.g. the state split per body, or derived quantities.
+    kinds : iterable of str
+        The record kinds that trigger a capture.
+    """
+
+    def __init__(self, plant: Plant, read: Callable[[], Any] | None = None,
+                 kinds: Iterable[str] = ("sample", "state")) -> None:
+        self.plant = plant
+        self._read = read if read is not None else (lambda: plant.state)
+        self._kinds = frozenset(kinds)
+        self._by_ns: dict[int, Any] = {}
+        plant.sim.trace.subscribe(self._on_record)
+
+    def _on_record(self, record: TraceRecord) -> None:
+        if record.kind not in self._kinds:
+            return
+        ns = to_ns(record.time_s)
+        # the plant must already be at this instant: reading it here must not
+        # split its integration (that would change the run)
+        if ns not in self._by_ns and self.plant.t == self.plant.sim.now:
+            self._by_ns[ns] = self._read()
+
+    def at(self, time_s: float) -> Any | None:
+        """What was kept at ``time_s`` (to the nanosecond), or None."""
+        return self._by_ns.get(to_ns(time_s))
+
+    def __len__(self) -> int:
+        return len(self._by_ns)
