@@ -24,8 +24,8 @@ from .networks import (BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwor
                        GaussianDelayNetwork, GilbertElliottLoss, IdealNetwork, LossModel,
                        Network, SharedMedium, TDMABus, loss_registry, make_network,
                        network_registry)
-from .plants import (DiscreteLTIPlant, GaussianNoise, LTIPlant, NoiseModel, ODEPlant,
-                     PeriodicDisturbance, Plant, noise_registry, record_states)
+from .plants import (BoxCornerNoise, DiscreteLTIPlant, GaussianNoise, LTIPlant, NoiseModel,
+                     ODEPlant, PeriodicDisturbance, Plant, noise_registry, record_states)
 
 __version__ = "0.1.0"
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import block_diag
 
-from netsim import GaussianNoise
+from netsim import BoxCornerNoise, GaussianNoise
 
 #: Sampling time of the controllers and of the disturbance w (3.1.1, 5.1).
 TAU_S = 0.2
@@ -60,6 +60,11 @@ class NoiseParams:
         Covariance of the UWB measurement noise v, mm^2 (3.1.2).
     v_low, v_high : (2,) arrays
         Box V of v, mm (3.3).
+    corners : bool
+        Stress runs: draw w and v at the corners of their boxes
+        (:class:`netsim.BoxCornerNoise`) instead of the truncated Gaussians.
+    corner_hold : int
+        Draws each corner is held for (1: a new corner every draw).
     """
 
     Q: tuple = ((0.4205, -0.0015), (-0.0015, 0.4207))
@@ -69,6 +74,8 @@ class NoiseParams:
     v_low: tuple = (-95.0, -75.0)
     v_high: tuple = (90.0, 80.0)
     match_moments: bool = True
+    corners: bool = False
+    corner_hold: int = 1
 
     def process_noise(self, n_robots: int = 1) -> GaussianNoise:
         """w for ``n_robots`` robots (independent), in its box W (3.6).
@@ -77,6 +84,9 @@ class NoiseParams:
         (Q was measured on bounded disturbances); otherwise a Gaussian of
         covariance Q is truncated, which shrinks it by about 2 %.
         """
+        if self.corners:
+            return BoxCornerNoise(np.tile(self.w_low, n_robots), np.tile(self.w_high, n_robots),
+                                  self.corner_hold)
         return GaussianNoise(
             block_diag(*[np.asarray(self.Q)] * n_robots),
             low=np.tile(self.w_low, n_robots),
@@ -86,6 +96,8 @@ class NoiseParams:
 
     def measurement_noise(self) -> GaussianNoise:
         """v of one UWB tag, in its box V (3.3), with covariance R (3.1.2)."""
+        if self.corners:
+            return BoxCornerNoise(self.v_low, self.v_high, self.corner_hold)
         return GaussianNoise(
             np.asarray(self.R), low=self.v_low, high=self.v_high, match_moments=self.match_moments
         )

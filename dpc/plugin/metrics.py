@@ -101,6 +101,7 @@ def run_metrics(sim: Simulation, series: Series,
     # every controller's steps together (the centralised baseline is one controller)
     per = [_step_counts(a.stats, sim, a.source) for a in agents]
     out["qp"] = {"solves": sum(len(a.stats.solve_times_s) for a in agents),
+                 "jobs": sum(p["jobs"] for p in per),
                  "steps": sum(p["steps"] for p in per),
                  "no_state": sum(p["no_state"] for p in per),
                  "infeasible": sum(p["qp_infeasible"] for p in per),
@@ -125,10 +126,18 @@ def _labels(layout: AgentLayout, idx: Sequence[int]) -> list[str]:
 
 
 def _step_counts(stats: AgentStats, sim: Simulation, source: str) -> dict[str, Any]:
-    """A controller's steps: with an input (``steps``), skipped for lack of a
-    state (``no_state``), with an infeasible QP, with the fallback plan, the
-    longest run of consecutive fallback steps, and its QP times."""
-    return {"steps": stats.steps, "no_state": stats.no_state,
+    """A controller's jobs and steps.
+
+    ``jobs``: its task's jobs that ran (``start`` records); ``steps``: those
+    that computed an input; ``no_state``: the others, jobs - steps, skipped
+    for lack of a state: before any measurement arrived (the control task
+    does not even call the controller then, so the agent's own
+    ``stats.no_state`` misses them) or while the state source could not
+    tell. Then the steps with an infeasible QP, with the fallback plan, the
+    longest run of consecutive fallback steps, and the QP times.
+    """
+    jobs = sum(1 for r in sim.trace.of_kind("start") if r.source == source)
+    return {"jobs": jobs, "steps": stats.steps, "no_state": jobs - stats.steps,
             "qp_infeasible": stats.qp_failures, "fallbacks": stats.fallbacks,
             "fallback_streak_max": _longest_run(
                 [bool(r.data.get("fallback")) for r in sim.trace.of_kind("qp")

@@ -112,6 +112,10 @@ class NoiseModelParams(Strict):
     w_high: tuple[float, float] = _NOISE.w_high
     match_moments: bool = _NOISE.match_moments
     """Scale the truncated draws so their covariance is exactly R and Q."""
+    corners: bool = _NOISE.corners
+    """Stress runs: w and v at the corners of their boxes, not Gaussian draws."""
+    corner_hold: int = Field(_NOISE.corner_hold, ge=1)
+    """Draws each corner is held for (1: a new corner every draw)."""
 
 
 class PlantModel(Strict):

@@ -9,7 +9,7 @@ from .base import Index, Plant
 from .disturbance import PeriodicDisturbance
 from .lti import DiscreteLTIPlant, LTIPlant
 from .monitor import record_states
-from .noise import GaussianNoise, NoiseModel, as_noise, as_vector, noise_registry
+from .noise import BoxCornerNoise, GaussianNoise, NoiseModel, as_noise, as_vector, noise_registry
 from .ode import ODEPlant
 
 __all__ = [name for name in dir() if not name.startswith("_")]

@@ -153,6 +153,39 @@ class GaussianNoise(NoiseModel):
         return out[:n]
 
 
+@noise_registry.register("box_corners")
+class BoxCornerNoise(NoiseModel):
+    """Draws at the corners of the box [low, high]: the worst case a bounded
+    noise can be, for stress runs (a linear error system's extreme reachable
+    values are reached by vertex sequences).
+
+    Each corner is a uniformly random vertex, held for ``hold`` draws (1: a
+    new vertex every draw; large: a constant, which is the worst case for an
+    error that integrates the noise).
+    """
+
+    def __init__(self, low: Any, high: Any, hold: int = 1) -> None:
+        self.low = np.atleast_1d(np.asarray(low, dtype=float))
+        self.high = as_vector(high, self.low.size, "box high")
+        if np.any(self.low > self.high) or not np.all(np.isfinite(self.low)) \
+                or not np.all(np.isfinite(self.high)):
+            raise ConfigurationError("box corners: need finite low <= high")
+        if hold < 1:
+            raise ConfigurationError(f"box corners: hold must be >= 1, got {hold}")
+        self.dim = self.low.size
+        self.hold = int(hold)
+        self._left = 0
+        self._corner = self.low
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        if self._left == 0:
+            pick = rng.random(self.dim) < 0.5
+            self._corner = np.where(pick, self.high, self.low)
+            self._left = self.hold
+        self._left -= 1
+        return self._corner.copy()
+
+
 def as_noise(value: NoiseModel | Mapping[str, Any] | None) -> NoiseModel | None:
     """A noise model from an instance, ``{"model": name, **params}`` or None."""
     if value is None or isinstance(value, NoiseModel):

@@ -1,0 +1,206 @@
+"""Output-feedback tube DPC (controller ``tube_dpc``): the design at the real
+noise boxes, its tube checked independently of how it is computed, and the
+closed loop from the thesis's start with Gaussian and box-corner noise."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.linalg import block_diag
+
+import netsim as ns
+from dpc.casestudy.designs import THESIS_SETTINGS, trapezoid_error_mm, tube_settings
+from dpc.casestudy.model import carts_model
+from dpc.casestudy.params import THESIS_X0_DEVIATION, CaseStudy
+from dpc.mpc import tube_design as td
+from dpc.mpc.agent import TubeDPCAgent
+from dpc.mpc.state import ObserverState
+from netsim.experiments.runner import run_experiment
+
+CASE = CaseStudy()
+TAU = CASE.tau_s
+
+
+@pytest.fixture(scope="module")
+def design() -> td.TubeDesign:
+    return td.design(carts_model(CASE), tube_settings(CASE, TAU, 0.1))
+
+
+def test_the_design_covers_the_real_noise_boxes_and_is_feasible(design):
+    st = design.tube
+    nz = CASE.noise
+    # the guarantee's boxes are the noise model's own truncation boxes: it covers 100 %
+    assert (st.v_low, st.v_high, st.w_low, st.w_high) == (
+        tuple(nz.v_low), tuple(nz.v_high), tuple(nz.w_low), tuple(nz.w_high))
+    assert design.problems == []
+    assert design.error.rho < 1
+    for a, t in zip(design.agents, design.tubes):
+        # nonempty tightened sets with room for the nominal problem
+        assert np.all(a.X_hat.upper - a.X_hat.lower > 0)
+        assert np.all(a.U_hat.upper - a.U_hat.lower > 0)
+        # the estimation error is at least the measurement noise (a constant v
+        # at a corner is a legal sequence, and the observer converges to it)
+        assert np.all(t.e_high >= -np.asarray(nz.v_low) - 1e-9)
+        assert np.all(t.e_low <= -np.asarray(nz.v_high) + 1e-9)
+
+
+def _error_matrices(design: td.TubeDesign):
+    """Phi, G and the box, rebuilt from the equations (not from ErrorSystem)."""
+    model = design.model
+    A, B, K = model.A, model.B, design.kaux.K
+    L = design.L
+    P = block_diag(*[model.layout.position_select()] * model.n_agents)
+    n, p = A.shape[0], P.shape[1]
+    A_off = A - block_diag(*[A[model.state_slice(i), model.state_slice(i)]
+                             for i in range(model.n_agents)])
+    Phi = np.block([[A + B @ K, -B @ K @ P], [np.zeros((p, n)), (1 - L) * np.eye(p)]])
+    st = design.tube
+    nd = design.age_steps
+    # d = (w, v, delta, r, o): s gets P w + A_off delta, e gets (1-L) w - L v + L r + o
+    G = np.block([[P, np.zeros((n, p)), A_off, np.zeros((n, p)), np.zeros((n, p))],
+                  [(1 - L) * np.eye(p), -L * np.eye(p), np.zeros((p, n)), L * np.eye(p),
+                   np.eye(p)]])
+    M = model.n_agents
+    lo = np.concatenate([np.tile(st.w_low, M), np.tile(st.v_low, M), -np.tile(st.E_half, M),
+                         nd * np.tile(st.w_low, M), -np.tile(st.odometry_mm, M)])
+    hi = np.concatenate([np.tile(st.w_high, M), np.tile(st.v_high, M), np.tile(st.E_half, M),
+                         nd * np.tile(st.w_high, M), np.tile(st.odometry_mm, M)])
+    return Phi, G, lo, hi, P
+
+
+def test_the_tube_holds_for_vertex_sequences_simulated_independently(design):
+    """Containment, checked by simulation: random vertex disturbances, from
+    the start set's vertices, for 400 steps; every state inside S and every
+    feedback K (s - P e) inside Z^u."""
+    Phi, G, lo, hi, P = _error_matrices(design)
+    model = design.model
+    n = model.A.shape[0]
+    K = design.kaux.K
+    rng = np.random.default_rng(7)
+    runs, steps = 300, 400
+    st = design.tube
+    e_lo = -np.tile(st.v_high, 2) + design.age_steps * np.tile(st.w_low, 2) \
+        - np.tile(st.first_odometry_mm, 2)
+    e_hi = -np.tile(st.v_low, 2) + design.age_steps * np.tile(st.w_high, 2) \
+        + np.tile(st.first_odometry_mm, 2)
+    S_lo = np.concatenate([t.S_low for t in design.tubes])
+    S_hi = np.concatenate([t.S_high for t in design.tubes])
+    u_lo = np.concatenate([t.u_low for t in design.tubes])
+    u_hi = np.concatenate([t.u_high for t in design.tubes])
+    xi = np.zeros((runs, Phi.shape[0]))
+    xi[:, n:] = np.where(rng.random((runs, e_lo.size)) < 0.5, e_lo, e_hi)
+    checked, worst = 0, 0.0
+    for _ in range(steps):
+        s, e = xi[:, :n], xi[:, n:]
+        u = (s - e @ P.T) @ K.T
+        assert np.all(s <= S_hi + 1e-6) and np.all(s >= S_lo - 1e-6)
+        assert np.all(u <= u_hi + 1e-6) and np.all(u >= u_lo - 1e-6)
+        worst = max(worst, float(np.max(np.abs(s[:, 1]) / S_hi[1])))
+        checked += runs
+        d = np.where(rng.random((runs, lo.size)) < 0.5, lo, hi)
+        xi = xi @ Phi.T + d @ G.T
+    assert checked == runs * steps == 120_000
+    assert 0.3 < worst <= 1.0      # random vertices use a good part of the tube, never more
+
+
+def test_the_tube_is_tight_in_its_own_directions(design):
+    """The worst case is reached by simulation: from the worst start vertex
+    e(0), then the maximising vertex of every term, applied oldest first, for
+    t steps. The largest value over t (0 to 60, and 1500 from a zero start for
+    the limit) is the tube's bound: it is not a loose bound, and not too small.
+    Checked for agent 1's velocity and its Fx feedback, whose worst case comes
+    at the first step (the first estimate's error) and in the limit."""
+    Phi, G, lo, hi, P = _error_matrices(design)
+    n = design.model.A.shape[0]
+    K = design.kaux.K
+    st = design.tube
+    e_lo = -np.tile(st.v_high, 2) + design.age_steps * np.tile(st.w_low, 2) \
+        - np.tile(st.first_odometry_mm, 2)
+    e_hi = -np.tile(st.v_low, 2) + design.age_steps * np.tile(st.w_high, 2) \
+        + np.tile(st.first_odometry_mm, 2)
+    dirs = [np.eye(Phi.shape[0])[1], np.concatenate([K[0], -(K @ P)[0]])]
+    targets = [design.tubes[0].S_high[1], design.tubes[0].u_high[0]]
+
+    def worst(c, t, start):
+        xi = np.zeros(Phi.shape[0])
+        if start:
+            g0 = (np.linalg.matrix_power(Phi.T, t) @ c)[n:]
+            xi[n:] = np.where(g0 > 0, e_hi, e_lo)
+        for k in reversed(range(t)):
+            g = G.T @ np.linalg.matrix_power(Phi.T, k) @ c
+            xi = Phi @ xi + G @ np.where(g > 0, hi, lo)
+        return float(c @ xi)
+
+    for c, target in zip(dirs, targets):
+        reached = max([worst(c, t, True) for t in range(0, 61, 5)] + [worst(c, 1500, False)])
+        assert reached <= target + 1e-6
+        assert reached >= 0.999 * target, (reached, target)
+
+
+def test_the_trapezoid_bound_is_derived_from_the_bounds():
+    update, first = trapezoid_error_mm(CASE, 0.2, 0.1, 0.5)
+    m, k, hd = 0.2, 0.1, 0.1
+    jump = 0.1 ** 2 / 8 * 2 * 160 / m                                  # 2 mm per kink
+    smooth = 0.1 ** 3 / 12 * (k * 2 * 80 + hd * 2 * (160 + k * 2000 + hd * 160) / m) / m
+    assert update == pytest.approx(jump + 2 * smooth)
+    assert first == pytest.approx(4 * jump + 5 * smooth)
+
+
+def test_the_observer_drops_measurements_older_than_its_age_bound():
+    layout = carts_model(CASE).layout
+    obs = ObserverState(layout, [0.0, 0.0], 0.1, gain=0.5, max_age_s=0.3)
+
+    def inputs(pos, vel):
+        return ns.Inputs({"meas": tuple(pos), "vel": tuple(vel)}, "meas")
+
+    v = [ns.Measurement(np.array([10.0, 0.0]), 0.1 * k, "t", k) for k in range(9)]
+    first = ns.Measurement(np.array([100.0, 50.0]), 0.2, "s", 0)
+    x = obs.state(0.4, inputs([first], v[:5]))
+    # the first estimate: 100 + 10 mm/s over 0.2 s = 102 mm
+    assert x[[0, 2]] == pytest.approx([102.0, 50.0])
+    # 0.4 s later, the same (now 0.6 s old) measurement is not used: the
+    # estimate moves with the velocity alone and the step is counted stale
+    x = obs.state(0.8, inputs([], v[5:]))
+    assert x[[0, 2]] == pytest.approx([106.0, 50.0]) and obs.stale_steps == 1
+    # a fresh one is: phat = pred + L (y - pred) = 106 + 0.5 (110 - 106)
+    fresh = ns.Measurement(np.array([110.0, 50.0]), 0.8, "s", 1)
+    x = obs.state(0.8, inputs([fresh], []))
+    assert x[0] == pytest.approx(108.0)
+
+
+def test_initial_references_take_the_shortest_horizon(design):
+    x0 = np.asarray(THESIS_X0_DEVIATION, float)
+    init = TubeDPCAgent.references(design, x0)
+    N = init.horizon
+    assert 20 <= N <= 60
+    c = td.centralized_agent(design)
+    from dpc.mpc.qp import AgentQP
+
+    def ok(h):
+        return AgentQP(c, h).solve(x0, np.zeros((h, 8)), np.zeros((h, 4)), np.zeros((h, 8))).ok
+    assert ok(N) and not ok(N - 1)
+    assert np.allclose(init.x_ref[1][0], x0[4:])
+
+
+@pytest.mark.parametrize("seed,corners,hold", [(0, False, 1), (1, False, 1), (2, True, 1),
+                                               (3, True, 100_000)])
+def test_closed_loop_from_240_mm_stays_in_its_tube(seed, corners, hold, tmp_path):
+    """6.4's conditions (the UWB delay, v and w, the linearised carts) from
+    the thesis's start: Gaussian draws, random box corners, and a constant
+    corner (the worst case for an integrating error)."""
+    m = run_experiment("experiments/thesis/6_4_tube_dpc.yaml", tmp_path / "run", seed=seed,
+                       overrides={("outputs", "figures"): False, ("outputs", "mcap"): False,
+                                  ("setup", "case", "noise", "corners"): corners,
+                                  ("setup", "case", "noise", "corner_hold"): hold},
+                       progress=False)
+    assert m["qp"]["infeasible"] == 0 and m["qp"]["fallbacks"] == 0
+    # 300 jobs per agent at 0.03 + 0.2 k < 60 s; the first ones, before the
+    # first measurement arrives (about 0.2 s after its sample), have no state
+    # (start-up); once the observer has an estimate it always has one (the
+    # velocities arrive without delay), so no later step is skipped
+    for name, a in m["agents"].items():
+        assert a["jobs"] == 300 and a["steps"] + a["no_state"] == 300
+        assert 1 <= a["no_state"] <= 3
+        assert a["tube"]["checked"] == a["steps"] and a["tube"]["unchecked"] == 0
+        assert a["tube"]["exits"] == 0, name
+        for k in ("position", "velocity", "force"):
+            assert a["violations"][k]["count"] == 0
