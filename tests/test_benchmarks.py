@@ -16,6 +16,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
     ("dpc.py", ["--steps", "20"], "speed-up over cvxpy"),
     ("experiment.py", [], "x real time (target >= 50x)"),
     ("sweep.py", ["--runs", "4", "--duration", "2"], "speed-up"),
+    ("tube_step.py", ["--repeats", "1"], "tube DPC / robust DPC per step"),
 ])
 def test_benchmark_script_runs(script, args, expected):
     out = subprocess.run([sys.executable, str(BENCH / script), *args], capture_output=True,

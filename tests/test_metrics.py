@@ -49,3 +49,59 @@ def test_packet_and_timing_stats_from_a_trace():
     assert st["delay_mean_ms"] == pytest.approx(50.0) and st["delay_std_ms"] < 1e-9
     ts = metrics.timing_stats([0.001, 0.002, 0.003])
     assert ts["median_ms"] == pytest.approx(2.0) and ts["max_ms"] == pytest.approx(3.0)
+
+
+def test_overshoot_beyond_sees_a_swing_from_the_target():
+    """A signal that starts at its target and swings out to 30 then -12 has a
+    far-side overshoot of 0 by definition; beyond a band of 10 it overshoots by
+    30 - 10 = 20 (either side counts). From away, it is the far-side excursion
+    in the signal's units: the second-order formula times the initial error."""
+    t = np.linspace(0, 10, 10_001)
+    y = 30.0 * np.sin(np.pi * t / 5) * (t <= 5) - 12.0 * np.sin(np.pi * (t - 5) / 5) * (t > 5)
+    assert metrics.overshoot(y) == 0.0                      # the old definition: blind
+    assert metrics.overshoot_beyond(y, band=10.0) == pytest.approx(20.0, abs=1e-9)
+    assert metrics.overshoot_beyond(y, band=40.0) == 0.0    # stays within the band
+    assert metrics.overshoot_beyond(-y, band=10.0) == pytest.approx(20.0, abs=1e-9)
+    zeta, wn = 0.3, 2.0
+    t = np.linspace(0, 30, 300_001)
+    e = 120.0 * second_order_step(zeta, wn, t)
+    expected = 120.0 * math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2))
+    assert metrics.overshoot_beyond(e, band=5.0) == pytest.approx(expected, rel=1e-6)
+    with pytest.raises(ValueError):
+        metrics.overshoot_beyond(e, band=-1.0)
+
+
+def test_bound_exceedance_counts_samples_beyond_and_the_largest_value():
+    v = np.array([[10.0, -20.0], [85.0, 0.0], [-90.0, 81.0], [0.0, -79.0]])
+    assert metrics.bound_exceedance(v, 80.0) == {"samples": 4, "count": 2, "worst": 90.0}
+    assert metrics.bound_exceedance(v, [100.0, 80.0]) == {"samples": 4, "count": 1,
+                                                          "worst": 90.0}
+    assert metrics.bound_exceedance(np.zeros((0, 2)), 1.0)["count"] == 0
+
+
+def test_state_history_keeps_the_truth_where_sensors_sampled_and_never_integrates():
+    """dx/dt = 1 from 0: a sensor sampling every 0.1 s from 0.05 s and the state
+    traced every 0.2 s; the history holds x = t at both grids, nothing
+    elsewhere, and a record at an instant where the plant was not read (a
+    sample of another plant) stores nothing rather than integrating it."""
+    from netsim.plants.monitor import StateHistory
+
+    class Integrator(ns.Plant):
+        def __init__(self, sim):
+            super().__init__(sim, "i", [0.0], n_inputs=1, u0=[1.0])
+
+        def flow(self, t0, x0, u, dt):
+            return x0 + u * dt
+
+    sim = ns.Simulation(seed=0)
+    plant = Integrator(sim)
+    node = ns.Node(sim, "n")
+    ns.Sensor(node, plant, node, period_s=0.1, offset_s=0.05)
+    ns.record_states(plant, 0.2)
+    history = StateHistory(plant)
+    sim.call_at(0.33, ns.Phase.RELEASE, lambda: sim.record("sample", "other/sensor", y=[0.0]))
+    sim.run(1.0)
+    for t_s in (0.05, 0.15, 0.95, 0.0, 0.2, 0.8):
+        assert history.at(t_s) == pytest.approx([t_s], abs=1e-12)
+    assert history.at(0.33) is None and history.at(0.1) is None
+    assert len(history) == 10 + 5

@@ -204,3 +204,15 @@ def test_closed_loop_from_240_mm_stays_in_its_tube(seed, corners, hold, tmp_path
         assert a["tube"]["exits"] == 0, name
         for k in ("position", "velocity", "force"):
             assert a["violations"][k]["count"] == 0
+
+
+def test_steady_error_is_the_distance_after_the_transient():
+    from dpc.plugin.metrics import steady_error
+
+    t = np.arange(0.0, 30.0, 0.2)
+    pos = np.zeros((t.size, 2))
+    pos[t >= 20.0 - 1e-9] = [3.0, 4.0]          # 5 mm away from t = 20 s on
+    pos[t < 20.0 - 1e-9] = [300.0, 0.0]         # the transient is not counted
+    out = steady_error(t, pos)
+    assert out["rms_mm"] == pytest.approx(5.0) and out["max_mm"] == pytest.approx(5.0)
+    assert np.isnan(steady_error(t[:10], pos[:10])["rms_mm"])

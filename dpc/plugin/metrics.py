@@ -97,6 +97,7 @@ def run_metrics(sim: Simulation, series: Series,
         entry["tube"] = tubes[i]
         entry["violations"] = _violations(x[:, model.state_slice(i)], applied[i], layout,
                                           st.x_max, st.u_max)
+        entry["steady"] = steady_error(t, x[:, [s + k for k in layout.positions]])
         out["agents"][f"agent{i + 1}"] = entry
     # every controller's steps together (the centralised baseline is one controller)
     per = [_step_counts(a.stats, sim, a.source) for a in agents]
@@ -118,6 +119,23 @@ def run_metrics(sim: Simulation, series: Series,
     nets = sorted({r.source[4:] for r in sim.trace.of_kind("sent")})
     out["packets"] = {name: m.packet_stats(sim.trace, name) for name in nets}
     return out
+
+
+#: Where the transient is taken to end, for :func:`steady_error`.
+STEADY_FROM_S = 20.0
+
+
+def steady_error(t_s: np.ndarray, positions: np.ndarray,
+                 from_s: float = STEADY_FROM_S) -> dict[str, float]:
+    """The regulation error after the transient: the distance of the agent's
+    position from its equilibrium at every sample from ``from_s`` on, as its
+    RMS and maximum (mm); NaN for a run shorter than that."""
+    keep = np.asarray(t_s) >= from_s - 1e-9
+    if not keep.any():
+        return {"from_s": from_s, "rms_mm": float("nan"), "max_mm": float("nan")}
+    d = np.linalg.norm(np.asarray(positions)[keep], axis=1)
+    return {"from_s": from_s, "rms_mm": float(np.sqrt(np.mean(d * d))),
+            "max_mm": float(np.max(d))}
 
 
 def _labels(layout: AgentLayout, idx: Sequence[int]) -> list[str]:

@@ -1,0 +1,162 @@
+"""The comparison table of docs/robust-design.md, from a finished sweep of
+``experiments/sweeps/robust_comparison.yaml`` (or its stress runs):
+
+    python -m dpc.plugin.comparison runs/robust_comparison
+
+One row per variant: what its design covers of the real noise, the horizon it
+needs from the start, then over the runs: failed runs (with the first reason),
+infeasible QPs, skipped and fallback steps, the worst true |v|, |F|, |p| and the
+samples over the limits, the share of control steps outside the tube the
+design claims, how much of that tube is used, settling time, the error after
+the transient, and the QP solve time.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from netsim import SetupError, controller_registry
+from netsim.experiments import validate
+from netsim.sweeps import load, load_sweep
+
+from ..mpc.design import Design
+from ..mpc.tube_design import TubeDesign
+
+
+def _design_cell(design: Design, real_v: tuple[np.ndarray, np.ndarray]) -> tuple[str, str]:
+    """(the design's v box, whether it covers the real one)."""
+    lo, hi = real_v
+    if isinstance(design, TubeDesign) and design.tube is not None:
+        dlo, dhi = np.asarray(design.tube.v_low), np.asarray(design.tube.v_high)
+    elif design.settings.robust:
+        b = np.asarray(design.settings.v_bound, float)
+        dlo, dhi = -b, b
+    else:
+        return "none (nominal)", "no"
+    box = f"[{', '.join(f'{v:g}' for v in dlo)}]..[{', '.join(f'{v:g}' for v in dhi)}] mm"
+    covers = bool(np.all(dlo <= lo) and np.all(dhi >= hi))
+    share = np.prod(np.clip((np.minimum(dhi, hi) - np.maximum(dlo, lo)) / (hi - lo), 0, 1))
+    return box, ("yes, 100 %" if covers else f"no: {100 * share:.2g} % of the box")
+
+
+def variant_designs(sweep_file: Path) -> dict[str, dict[str, Any]]:
+    """Per variant: its design's coverage of the real v box, its state
+    (feasible or the first problem) and the horizon from the start."""
+    sweep = load_sweep(sweep_file)
+    out: dict[str, dict[str, Any]] = {}
+    for run in sweep.runs:
+        if run.variant in out:
+            continue
+        _, plugin, params = validate(run.experiment, dict(run.overrides))
+        design = plugin.design(params)   # type: ignore[attr-defined]
+        nz = params.case.noise
+        box, covers = _design_cell(design, (np.asarray(nz.v_low), np.asarray(nz.v_high)))
+        cell: dict[str, Any] = {"v_box": box, "covers": covers,
+                                "design": "feasible" if design.feasible else
+                                f"empty: {design.problems[0]}"}
+        if design.feasible:
+            cls = controller_registry.resolve(params.controller)
+            try:
+                init = cls.references(design, np.asarray(params.x0_deviation, float))
+                cell["horizon"] = str(init.horizon)
+            except SetupError as exc:
+                cell["horizon"] = f"none: {str(exc).splitlines()[0][:60]}"
+        else:
+            cell["horizon"] = "-"
+        out[run.variant] = cell
+    return out
+
+
+def _cols(rows: list[dict[str, Any]], pattern: str) -> np.ndarray:
+    """Per run, the sum over agents of ``metric.agents.<agent>.<pattern>``."""
+    out = []
+    for r in rows:
+        vals = [v for k, v in r.items() if k.startswith("metric.agents.")
+                and k.endswith("." + pattern) and v is not None]
+        out.append(float(np.nansum(vals)) if vals else math.nan)
+    return np.asarray(out)
+
+
+def _maxcols(rows: list[dict[str, Any]], pattern: str) -> np.ndarray:
+    out = []
+    for r in rows:
+        vals = [v for k, v in r.items() if k.startswith("metric.agents.")
+                and k.endswith("." + pattern) and v is not None and not math.isnan(v)]
+        out.append(max(vals) if vals else math.nan)
+    return np.asarray(out)
+
+
+def _fmt(v: float, digits: int = 1) -> str:
+    return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{digits}f}"
+
+
+def table(folder: Path, sweep_file: Path | None = None) -> str:
+    """The markdown table of a finished comparison sweep in ``folder``."""
+    data = load(folder)
+    sweep_file = sweep_file or folder / "sweep.yaml"
+    designs = variant_designs(sweep_file)
+    header = ["row", "design's v box", "covers the real noise", "design", "N from start",
+              "runs ok / all", "infeasible QPs", "skipped steps", "fallback steps",
+              "worst |v| mm/s", "worst |F| mN", "worst |p| mm", "samples over limits",
+              "steps outside tube", "tube used (max)", "settling s (median)",
+              "error after 20 s: RMS / max mm", "QP ms (median)"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for variant, info in designs.items():
+        rows = [r for r in data.rows if r["variant"] == variant]
+        ok = [r for r in rows if r["status"] == "ok"]
+        n_ok, n = len(ok), len(rows)
+        if not ok:
+            reason = next((r.get("error") for r in rows if r.get("error")), "")
+            cells = [variant, info["v_box"], info["covers"], info["design"], info["horizon"],
+                     f"0 / {n}: {str(reason)[:70]}"] + ["-"] * (len(header) - 6)
+            lines.append("| " + " | ".join(cells) + " |")
+            continue
+
+        def metric(name: str, rows_: list = ok) -> np.ndarray:
+            return np.asarray([r.get(name, math.nan) for r in rows_], float)
+
+        steps = float(np.nansum(_cols(ok, "tube.checked")))
+        exits = float(np.nansum(_cols(ok, "tube.exits")))
+        over = float(np.nansum(_cols(ok, "violations.velocity.count"))
+                     + np.nansum(_cols(ok, "violations.force.count"))
+                     + np.nansum(_cols(ok, "violations.position.count")))
+        rms = _maxcols(ok, "steady.rms_mm")
+        mx = _maxcols(ok, "steady.max_mm")
+        cells = [
+            variant, info["v_box"], info["covers"], info["design"], info["horizon"],
+            f"{n_ok} / {n}",
+            f"{int(np.nansum(metric('metric.qp.infeasible')))}",
+            f"{int(np.nansum(metric('metric.qp.no_state')))}",
+            f"{int(np.nansum(metric('metric.qp.fallbacks')))}",
+            _fmt(np.nanmax(_maxcols(ok, "violations.velocity.worst_mm_s"))),
+            _fmt(np.nanmax(_maxcols(ok, "violations.force.worst_mN"))),
+            _fmt(np.nanmax(_maxcols(ok, "violations.position.worst_mm"))),
+            f"{int(over)}",
+            f"{int(exits)} of {int(steps)} ({100 * exits / steps:.2f} %)" if steps else "-",
+            _fmt(np.nanmax(_maxcols(ok, "tube.used")), 2),
+            _fmt(float(np.nanmedian(metric("metric.settling_time_s")))),
+            f"{_fmt(float(np.nanmedian(rms)))} / {_fmt(float(np.nanmax(mx)))}",
+            _fmt(float(np.nanmedian(metric("wall.qp.time.median_ms"))), 2),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m dpc.plugin.comparison",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("dir", type=Path, help="the sweep's output folder")
+    parser.add_argument("--sweep", type=Path, default=None,
+                        help="the sweep file (default: DIR/sweep.yaml)")
+    args = parser.parse_args(argv)
+    print(table(args.dir, args.sweep))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,26 @@
+# Stress runs of output-feedback tube DPC (robust_comparison.yaml's "tube"
+# row) at the worst cases its guarantee covers, 200 seeds each:
+# - corners: v and w at random corners of their boxes at every draw;
+# - constant_corner: v and w each at one corner for the whole run (the
+#   worst case for an error that integrates the noise);
+# - delay_limit: every UWB measurement 0.4 s late (the age bound, 0.5 s, less
+#   the 0.1 s sampling period: the oldest a measurement the design uses can be).
+#   netsim sweep experiments/sweeps/robust_stress.yaml --out runs/robust_stress
+#   python -m dpc.plugin.comparison runs/robust_stress
+name: tube DPC stress runs
+base: ../thesis/6_4_tube_dpc.yaml
+seed: 2028
+replicates: 200
+retries: 1
+timeout_s: 600
+variants:
+  corners: {set: {setup.case.noise.corners: true}}
+  constant_corner: {set: {setup.case.noise.corners: true, setup.case.noise.corner_hold: 1000000}}
+  delay_limit: {set: {networks.uwb: {model: constant, delay_s: 0.4}}}
+metrics:
+  - qp.infeasible
+  - qp.fallbacks
+  - sum(agents.*.tube.exits)
+  - max(agents.*.tube.used)
+  - max(agents.*.violations.velocity.worst_mm_s)
+  - max(agents.*.violations.force.worst_mN)
