@@ -8,7 +8,7 @@ import pytest
 from scipy.linalg import block_diag
 
 import netsim as ns
-from dpc.casestudy.designs import THESIS_SETTINGS, trapezoid_error_mm, tube_settings
+from dpc.casestudy.designs import trapezoid_error_mm, tube_settings
 from dpc.casestudy.model import carts_model
 from dpc.casestudy.params import THESIS_X0_DEVIATION, CaseStudy
 from dpc.mpc import tube_design as td
