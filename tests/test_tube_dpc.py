@@ -216,3 +216,20 @@ def test_steady_error_is_the_distance_after_the_transient():
     out = steady_error(t, pos)
     assert out["rms_mm"] == pytest.approx(5.0) and out["max_mm"] == pytest.approx(5.0)
     assert np.isnan(steady_error(t[:10], pos[:10])["rms_mm"])
+
+
+def test_the_overlay_figure_plots_both_runs(tmp_path):
+    from dpc.plugin.overlay import overlay, robot_states
+
+    logs = []
+    for name, path in (("a", "experiments/thesis/6_3_dpc_delay_noise.yaml"),
+                       ("b", "experiments/thesis/6_4_tube_dpc.yaml")):
+        run_experiment(path, tmp_path / name, overrides={("duration_s",): 5.0,
+                                                          ("outputs", "figures"): False},
+                       progress=False)
+        logs.append(tmp_path / name / "run.mcap")
+    states = robot_states(logs[1])
+    assert sorted(states) == [1, 2] and len(states[1][0]) == 25      # 5 s every 0.2 s
+    assert states[2][1][0].tolist() == [240.0, 0.0, -240.0, 0.0]     # robot 2's start
+    n = overlay(logs, ["6.3", "6.4 tube"], tmp_path / "fig.png")
+    assert n == 2 * 2 * 2 * 25 and (tmp_path / "fig.png").stat().st_size > 10_000
