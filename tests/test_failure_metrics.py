@@ -260,3 +260,23 @@ def test_the_sweep_summary_has_the_failure_columns(tmp_path):
                 p + "axes.x.overshoot_mm"} <= columns
     assert {"metric.qp.no_state", "metric.qp.fallbacks", "metric.qp.infeasible",
             "metric.qp.jobs", "metric.max_violation.velocity_mm_s"} <= columns
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["6_2_dpc_with_delay.yaml", "6_3_dpc_delay_noise.yaml"])
+def test_nominal_dpc_exceeds_80_mm_s_on_every_seed(tmp_path, name):
+    """docs/cli.md's table: nominal DPC goes beyond the 80 mm/s velocity limit
+    on each of the 20 seeds of 6.2 and of 6.3, and every plan is checked."""
+    counts, worst = [], []
+    for seed in range(20):
+        m = run_experiment(THESIS / name, tmp_path / str(seed), seed, dict(QUIET),
+                           progress=False)
+        v = [a["violations"]["velocity"] for a in m["agents"].values()]
+        counts.append(sum(x["count"] for x in v))
+        worst.append(max(x["worst_mm_s"] for x in v))
+        for a in m["agents"].values():
+            assert a["tube"]["unchecked"] == 0 and a["tube"]["checked"] == a["steps"]
+    print(f"\n{name}: |v| > 80 mm/s on {sum(c > 0 for c in counts)} of 20 seeds, "
+          f"{min(counts)}-{max(counts)} samples per run, worst {min(worst):.1f}-"
+          f"{max(worst):.1f} mm/s")
+    assert all(c > 0 for c in counts) and min(worst) > 80.0
