@@ -23,6 +23,7 @@ import numpy as np
 from netsim import SetupError, controller_registry
 from netsim.experiments import validate
 from netsim.sweeps import load, load_sweep
+from netsim.sweeps.patterns import dotted
 
 from ..mpc.design import Design
 from ..mpc.tube_design import TubeDesign
@@ -52,7 +53,7 @@ def variant_designs(sweep_file: Path) -> dict[str, dict[str, Any]]:
     for run in sweep.runs:
         if run.variant in out:
             continue
-        _, plugin, params = validate(run.experiment, dict(run.overrides))
+        _, plugin, params = validate(run.experiment, {dotted(k): v for k, v in run.overrides})
         design = plugin.design(params)   # type: ignore[attr-defined]
         nz = params.case.noise
         box, covers = _design_cell(design, (np.asarray(nz.v_low), np.asarray(nz.v_high)))
@@ -101,7 +102,7 @@ def table(folder: Path, sweep_file: Path | None = None) -> str:
     sweep_file = sweep_file or folder / "sweep.yaml"
     designs = variant_designs(sweep_file)
     header = ["row", "design's v box", "covers the real noise", "design", "N from start",
-              "runs ok / all", "infeasible QPs", "skipped steps", "fallback steps",
+              "runs ok / all", "infeasible QPs", "skipped steps (start-up)", "fallback steps",
               "worst |v| mm/s", "worst |F| mN", "worst |p| mm", "samples over limits",
               "steps outside tube", "tube used (max)", "settling s (median)",
               "error after 20 s: RMS / max mm", "QP ms (median)"]
