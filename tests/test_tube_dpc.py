@@ -202,6 +202,7 @@ def test_closed_loop_from_240_mm_stays_in_its_tube(seed, corners, hold, tmp_path
         assert 1 <= a["no_state"] <= 3
         assert a["tube"]["checked"] == a["steps"] and a["tube"]["unchecked"] == 0
         assert a["tube"]["exits"] == 0, name
+        assert a["stale_steps"] == 0        # every step had a measurement under 0.5 s old
         for k in ("position", "velocity", "force"):
             assert a["violations"][k]["count"] == 0
 

@@ -79,6 +79,9 @@ class StateSource(ABC):
     measurement_port: str = "meas"
     #: Whether the state is for the control instant of a periodic job (item 2).
     clocked: bool = False
+    #: Jobs whose state could not use a fresh enough measurement (a source
+    #: with an age bound counts them; others have none).
+    stale_steps: int = 0
 
     @abstractmethod
     def inputs(self) -> dict[str, StateInput]:

@@ -94,6 +94,7 @@ def run_metrics(sim: Simulation, series: Series,
         if isinstance(agent, DPCAgent):   # an agent of the team: its own controller's counts
             entry.update(_step_counts(agent.stats, sim, agent.source))
             entry["missing_references"] = agent.neighbours.missing
+            entry["stale_steps"] = agent.state_source.stale_steps
         entry["tube"] = tubes[i]
         entry["violations"] = _violations(x[:, model.state_slice(i)], applied[i], layout,
                                           st.x_max, st.u_max)
