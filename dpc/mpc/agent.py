@@ -287,18 +287,24 @@ class RobustDPCAgent(DPCAgent):
         if periodic_offset_s is None:
             raise ConfigurationError(f"robust DPC agent {index + 1} is periodic: "
                                      "give periodic_offset_s")
+        self.check_design(design, goals)
         if state_source is None:
             if origin is None or velocity_period_s is None:
                 raise ConfigurationError("robust DPC's default state source needs the "
                                          "agent's origin and the velocities' period")
-            state_source = DelayCompensation(design.model.layout, origin, velocity_period_s,
-                                             rule=rule)
+            state_source = self.state_source_for(design.model.layout, origin, full_state=False,
+                                                 velocity_period_s=velocity_period_s,
+                                                 rule=rule, design=design)
         if not state_source.clocked:
             raise ConfigurationError(f"robust DPC agent {index + 1} predicts its state at the "
                                      f"control instant: {type(state_source).__name__} is not "
                                      "a clocked state source")
         super().__init__(design, init, index, peers, state_source, ref_port,
                          periodic_offset_s, goals)
+
+    @classmethod
+    def check_design(cls, design: Design, goals: Waypoints | None) -> None:
+        """Refuse a design (or goals) this kind of agent cannot run (default: none)."""
 
     @classmethod
     def state_source_for(cls, layout: AgentLayout, origin: Any, *, full_state: bool,
@@ -327,36 +333,14 @@ class TubeDPCAgent(RobustDPCAgent):
         As :class:`RobustDPCAgent`; path tracking is not supported yet.
     """
 
-    def __init__(
-        self,
-        design: Design,
-        init: InitialReferences,
-        index: int,
-        peers: dict[int, str] | None = None,
-        state_source: StateSource | None = None,
-        ref_port: str = "refs",
-        periodic_offset_s: float | None = None,
-        goals: Waypoints | None = None,
-        *,
-        origin: Any = None,
-        velocity_period_s: float | None = None,
-        rule: str = "trapezoid",
-    ) -> None:
+    @classmethod
+    def check_design(cls, design: Design, goals: Waypoints | None) -> None:
         if not isinstance(design, TubeDesign):
             raise ConfigurationError("tube DPC runs a TubeDesign (dpc.mpc.tube_design), "
                                      f"not a {type(design).__name__}")
         if goals is not None:
             raise ConfigurationError("tube DPC regulates to the equilibrium; path tracking "
                                      "needs robust_dpc")
-        if state_source is None:
-            if origin is None or velocity_period_s is None:
-                raise ConfigurationError("tube DPC's default state source needs the agent's "
-                                         "origin and the velocities' period")
-            state_source = self.state_source_for(design.model.layout, origin, full_state=False,
-                                                 velocity_period_s=velocity_period_s,
-                                                 rule=rule, design=design)
-        super().__init__(design, init, index, peers, state_source, ref_port,
-                         periodic_offset_s, goals)
 
     @classmethod
     def state_source_for(cls, layout: AgentLayout, origin: Any, *, full_state: bool,
