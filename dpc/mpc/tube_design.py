@@ -23,7 +23,6 @@ X, the input in U.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -307,7 +306,3 @@ def initial_references(d: TubeDesign, x0: np.ndarray) -> InitialReferences:
         u_ref.append(best.u_plan[:N, ui].copy())
     return InitialReferences(N, x_ref, u_ref)
 
-
-def with_gain(settings: TubeSettings, L: float) -> TubeSettings:
-    """The same settings with the observer gain fixed to ``L``."""
-    return dataclasses.replace(settings, L=L)

@@ -93,7 +93,7 @@ class Simulation(EventQueue):
         if time_s < now - 1e-9:
             raise SchedulingError(f"cannot schedule at {time_s} s: it is already {now} s")
         delay = round(time_s * 1e9) / 1e9 - now
-        # schedule_call inlined: every event of a run passes here
+        # a CallEvent scheduled directly: every event of a run passes here
         ev = CallEvent(self.env, fn, args)
         self.env.schedule(ev, phase, delay if delay > 0.0 else 0.0)
         return ev

@@ -61,14 +61,6 @@ class EventQueue:
     #: message's time.
     now = property(attrgetter("env._now"), doc="Simulated time in seconds.")
 
-    def schedule_call(self, delay_s: float, priority: int, fn: Callable[..., Any],
-                      args: tuple) -> CallEvent:
-        """Call ``fn(*args)`` ``delay_s`` (>= 0) seconds from now; at equal
-        times the smaller ``priority`` runs first, then first in first out."""
-        ev = CallEvent(self.env, fn, args)
-        self.env.schedule(ev, priority, delay_s)
-        return ev
-
     def run(self, until_s: float | None) -> None:
         """Process events strictly before ``until_s`` (all if None)."""
         self.env.run(until=until_s)
