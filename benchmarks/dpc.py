@@ -37,9 +37,9 @@ def record_problems(steps: int) -> list[tuple]:
     calls = []
     original = qp.AgentQP.solve
 
-    def recording(self, x, x_ref, u_ref, coupling, goal=None):
+    def recording(self, x, x_ref, u_ref, coupling, goal=None, u_goal=None):
         calls.append((self, np.array(x), np.array(x_ref), np.array(u_ref), np.array(coupling)))
-        return original(self, x, x_ref, u_ref, coupling, goal)
+        return original(self, x, x_ref, u_ref, coupling, goal, u_goal)
 
     d = design.design(carts_model(), THESIS_SETTINGS)
     qp.AgentQP.solve = recording

@@ -31,8 +31,8 @@ def closed_loop(nominal):
     calls = []
     original = qp.AgentQP.solve
 
-    def recording(self, x, x_ref, u_ref, coupling, goal=None):
-        sol = original(self, x, x_ref, u_ref, coupling, goal)
+    def recording(self, x, x_ref, u_ref, coupling, goal=None, u_goal=None):
+        sol = original(self, x, x_ref, u_ref, coupling, goal, u_goal)
         calls.append((self, np.array(x), np.array(x_ref), np.array(u_ref), np.array(coupling), sol))
         return sol
 

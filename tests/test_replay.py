@@ -68,7 +68,7 @@ def test_live_stream_matches_the_log(tmp_path):
     _verify(live)
     counts = Counter(topic for topic, _, _ in read_log(out / "run.mcap"))
     replayed = mcap_to_rrd(out / "run.mcap", tmp_path / "replay.rrd")
-    assert replayed["/arena/goal1"] == 4        # the four waypoints of 6.5
+    assert replayed["/arena/goal1"] == 5        # the five waypoints of 6.5
     assert replayed["/arena/tube1"] == counts["/ctrl1/plan"] == 98
     # live skips only the routine task events (releases, completions)
     live_rows = json.loads((out / "metrics.json").read_text())["run"]["live_rows"]

@@ -181,16 +181,20 @@ def test_initial_references_take_the_shortest_horizon(design):
     assert np.allclose(init.x_ref[1][0], x0[4:])
 
 
-@pytest.mark.parametrize("seed,corners,hold", [(0, False, 1), (1, False, 1), (2, True, 1),
-                                               (3, True, 100_000)])
-def test_closed_loop_from_240_mm_stays_in_its_tube(seed, corners, hold, tmp_path):
-    """6.4's conditions (the UWB delay, v and w, the linearised carts) from
-    the thesis's start: Gaussian draws, random box corners, and a constant
-    corner (the worst case for an integrating error)."""
+@pytest.mark.parametrize("seed,corners,hold,plant", [
+    (0, False, 1, "continuous"), (1, False, 1, "continuous"), (2, True, 1, "continuous"),
+    (3, True, 100_000, "continuous"), (4, False, 1, "nonlinear")])
+def test_closed_loop_from_240_mm_stays_in_its_tube(seed, corners, hold, plant, tmp_path):
+    """6.4's conditions (the UWB delay, v and w) from the thesis's start on
+    the linearised carts, where the guarantee is proven: Gaussian draws,
+    random box corners, and a constant corner (the worst case for an
+    integrating error); and once on the nonlinear carts, the file's default
+    (measured there, not proven)."""
     m = run_experiment("experiments/thesis/6_4_tube_dpc.yaml", tmp_path / "run", seed=seed,
                        overrides={("outputs", "figures"): False, ("outputs", "mcap"): False,
                                   ("setup", "case", "noise", "corners"): corners,
-                                  ("setup", "case", "noise", "corner_hold"): hold},
+                                  ("setup", "case", "noise", "corner_hold"): hold,
+                                  ("setup", "plant"): plant},
                        progress=False)
     assert m["qp"]["infeasible"] == 0 and m["qp"]["fallbacks"] == 0
     # 300 jobs per agent at 0.03 + 0.2 k < 60 s; the first ones, before the
@@ -205,6 +209,75 @@ def test_closed_loop_from_240_mm_stays_in_its_tube(seed, corners, hold, tmp_path
         assert a["stale_steps"] == 0        # every step had a measurement under 0.5 s old
         for k in ("position", "velocity", "force"):
             assert a["violations"][k]["count"] == 0
+
+
+def _waypoints(positions, rate=None, times=None):
+    from dpc.casestudy.carts import CART_LAYOUT
+    from dpc.mpc.paths import Waypoints
+    times = times or [0.0, 10.0][:len(positions)]
+    return Waypoints.of(times, positions, rate, layout=CART_LAYOUT)
+
+
+def test_the_goal_path_is_a_trajectory_of_the_model_that_holds_a_stretched_spring(design):
+    """g(k+1) = A g(k) + B ug(k) to rounding, and at rest at a goal that
+    stretches the spring, ug is the spring's force: k_el times the stretch,
+    along the spring (45 degrees), derived from (3.7) here, not from the model."""
+    model = design.model
+    a = 60.0      # each cart moves a along the spring's axis, outwards: stretch 2 a sqrt 2
+    wp = _waypoints([[[0, 0], [0, 0]], [[-a, -a], [a, a]]], rate=20.0)
+    path = td.goal_path(design, wp)
+    g, ug = path.team(0, 2000)
+    assert np.max(np.abs(g[1:] - g[:-1] @ model.A.T - ug[:-1] @ model.B.T)) < 1e-9
+    stretch = 2 * a * np.sqrt(2)
+    f = CASE.spring.k_el * stretch / np.sqrt(2)      # per axis, mN
+    # cart 1 is pulled towards cart 2 (+x, +y): holding it needs -f; cart 2 the opposite
+    assert ug[-1] == pytest.approx([-f, -f, f, f], abs=1e-6)
+    assert g[-1] == pytest.approx([-a, 0, -a, 0, a, 0, a, 0], abs=1e-6)
+    # the path starts at the first waypoint and moves no faster than the ramp allows
+    assert g[0] == pytest.approx(np.zeros(8))
+    for i in range(2):
+        w = path.window(37, i, 5)
+        assert w[0].shape == (6, 4) and w[1].shape == (6, 2)
+        assert w[0] == pytest.approx(g[37:43, 4 * i:4 * i + 4])
+
+
+def test_goal_paths_the_tightened_sets_cannot_hold_are_refused(design):
+    import dataclasses
+
+    from netsim import ConfigurationError
+    vmax = float(design.agents[0].X_hat.upper[1])        # Xhat's velocity bound, about 32 mm/s
+    # a goal moving at 1.5 vmax along each axis (the ramp's speed is the vector's)
+    # for 550 mm: the path, which follows it through K_aux, gets above vmax
+    with pytest.raises(ConfigurationError, match=r"leaves agent \d's Xhat .* vx"):
+        td.goal_path(design, _waypoints([[[0, 0], [0, 0]], [[-550, -550], [550, 550]]],
+                                        1.5 * vmax * np.sqrt(2)))
+    # a goal outside Xhat's positions (about +-605 mm)
+    with pytest.raises(ConfigurationError, match=r"Xhat .* x \[mm\]"):
+        td.goal_path(design, _waypoints([[[0, 0], [0, 0]], [[-700, -700], [700, 700]]], 5.0))
+    # with K_aux's decay 0.95, Xhat reaches 739 mm but Uhat only about 124-130 mN:
+    # a spring stretched by 2 x 700 sqrt 2 mm needs 140 mN per axis once the goals
+    # have got there (198 s at 5 mm/s)
+    faster = td.design(carts_model(CASE), dataclasses.replace(
+        tube_settings(CASE, TAU, 0.1, L=0.05), kaux_decay=0.95))
+    with pytest.raises(ConfigurationError, match="Uhat"):
+        td.goal_path(faster, _waypoints([[[0, 0], [0, 0]], [[-700, -700], [700, 700]]], 5.0))
+
+
+def test_path_tracking_with_a_stretched_spring_keeps_every_problem_feasible(tmp_path):
+    """6.5 on the linearised carts, where the guarantee is proven: every
+    waypoint reached, no infeasible QP, no step outside the tube."""
+    m = run_experiment("experiments/thesis/6_5_robust_path_tracking.yaml", tmp_path / "run",
+                       seed=11, overrides={("outputs", "figures"): False,
+                                           ("outputs", "mcap"): False,
+                                           ("setup", "plant"): "continuous"},
+                       progress=False)
+    assert m["qp"]["infeasible"] == 0 and m["qp"]["fallbacks"] == 0
+    assert len(m["waypoints"]) == 5
+    assert max(w["max_distance_mm"] for w in m["waypoints"]) < 25.0
+    for a in m["agents"].values():
+        assert a["tube"]["checked"] == a["steps"] >= 625 - 3
+        assert a["tube"]["exits"] == 0
+        assert all(a["violations"][k]["count"] == 0 for k in ("position", "velocity", "force"))
 
 
 def test_steady_error_is_the_distance_after_the_transient():

@@ -2,8 +2,8 @@
 carts (chapter 6) or as the E-PUCK replica in its laboratory (chapter 7).
 
 Owns: every parameter and thesis constant (:mod:`.params`), the carts on a
-spring graph (:mod:`.carts`) and their linear plants (:mod:`.linear_carts`,
-registry names ``discrete`` and ``continuous``), the carts as the DPC model
+spring graph (:mod:`.carts`) and the carts as plants (:mod:`.plants`,
+registry names ``discrete``, ``continuous`` and ``nonlinear``), the carts as the DPC model
 (:mod:`.model`) and the design settings of the thesis and of the robust study
 (:mod:`.designs`), the E-PUCK replica (:mod:`.epuck`), UWB (:mod:`.uwb`), the
 laboratory (:mod:`.lab`), the open-loop identification of w

@@ -6,6 +6,11 @@ Each agent runs on its own node: it gets its state from its
 measurement), solves its i-DPC problem, applies (4.12) / (5.7), extends its
 reference trajectory by x~_i(k+N) = xhat_i(k+N|k) and sends that to its
 neighbours as a message over the kernel's network.
+
+Why this module is long: the three agents are one control step
+(:meth:`DPCAgent.compute`) with hooks that the kinds override (the state
+source, the design, the initial references, the QP's start and the goal of
+each step); apart they would each need the others' step to be read.
 """
 
 from __future__ import annotations
@@ -20,13 +25,14 @@ from netsim import ConfigurationError, Controller, Fifo, Inputs, Port, controlle
 
 from .design import Design, DistributedModel, cached_design
 from .model import AgentLayout
-from .paths import Waypoints
+from .paths import GoalPath, Waypoints
 from .qp import AgentQP, QPSolution
 from .references import InitialReferences, NeighbourReferences, coupling_inputs
 from .references import initial_references as algorithm_4_1_references
 from .state import DelayCompensation, MeasuredState, NewestState, ObserverState, StateSource
 from .tube_design import TubeDesign, TubeSettings
 from .tube_design import design as tube_design
+from .tube_design import goal_path as tube_goal_path
 from .tube_design import initial_references as tube_references
 
 if TYPE_CHECKING:
@@ -131,9 +137,21 @@ class DPCAgent(Controller):
         return cached_design(model, settings)
 
     @classmethod
-    def references(cls, design: Design, x0: np.ndarray) -> InitialReferences:
-        """The initial references from the known start ``x0`` (Algorithm 4.1)."""
+    def references(cls, design: Design, x0: np.ndarray,
+                   goals: Waypoints | None = None) -> InitialReferences:
+        """The initial references from the known start ``x0`` (Algorithm 4.1;
+        chapter 4's and 5's agents start towards the equilibrium whatever
+        ``goals`` say, as 6.5 does)."""
         return algorithm_4_1_references(design, x0)
+
+    def goal_window(self, k: int, t_s: float) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The goal of step k's problem (control instant ``t_s``) and its
+        inputs: (None, None) to regulate to the equilibrium; for chapter 5's
+        6.5, the waypoints' goal state at ``t_s`` for every stage, and no
+        input goal (the thesis's |uhat|^2)."""
+        if self.goals is None:
+            return None, None
+        return self.goals.goal(t_s, self.index), None
 
     def qp_start(self, x: np.ndarray) -> np.ndarray:
         """The state the i-DPC problem starts from: the state itself (its
@@ -187,8 +205,9 @@ class DPCAgent(Controller):
         a, N, k = self.agent, self.N, self.k
         window = self.neighbours.window(k, N)
         c = coupling_inputs(self.design, self.index, window)
-        goal = None if self.goals is None else self.goals.goal(t_c, self.index)
-        sol = self.qp.solve(self.qp_start(x), self.x_ref, self.u_ref, c, goal)
+        goal, u_goal = self.goal_window(k, t_c)
+        sol = self.qp.solve(self.qp_start(x), self.x_ref, self.u_ref, c, goal,
+                            None if u_goal is None else u_goal[:N])
         self.stats.solve_times_s.append(sol.solve_time_s)
         fallback = False
         if not sol.ok:
@@ -225,8 +244,13 @@ class DPCAgent(Controller):
         # the reference trajectories move one step (4.4)
         x_new = sol.x_plan[N]
         self.x_ref = np.vstack([self.x_ref[1:], x_new])
-        tail = x_new if goal is None else x_new - goal
-        self.u_ref = np.vstack([self.u_ref[1:], a.K @ tail])
+        # the shifted plan's next input: K_aux about the goal at k + N, plus
+        # the input that holds the goal there (GoalPath), 0 at the equilibrium
+        goal_N = None if goal is None else (goal if goal.ndim == 1 else goal[N])
+        tail = a.K @ (x_new if goal_N is None else x_new - goal_N)
+        if u_goal is not None:
+            tail = tail + u_goal[N]
+        self.u_ref = np.vstack([self.u_ref[1:], tail])
         self._out = [
             (node_name, self.ref_port, {"agent": self.index, "step": k + N, "x": x_new.tolist()})
             for node_name in self.peers.values()
@@ -238,11 +262,12 @@ class DPCAgent(Controller):
         return u
 
     def _candidate(self, c: np.ndarray) -> QPSolution:
-        """The standard candidate: the previous plan shifted, with the K_aux tail."""
+        """The standard candidate: the previous plan shifted, with the tail
+        input the previous step appended to the references (K_aux about the
+        goal, 4.4)."""
         p = self.prev
         assert p is not None   # only called after a first plan
-        a = self.agent
-        u = np.vstack([p.u_plan[1:], a.K @ p.x_plan[self.N]])
+        u = np.vstack([p.u_plan[1:], self.u_ref[-1]])
         z = self.qp.plan_from(p.x_plan[1], u, c)
         return self.qp.unpack(z, False, "candidate", 0, 0.0)
 
@@ -329,8 +354,12 @@ class TubeDPCAgent(RobustDPCAgent):
     Parameters
     ----------
     design : TubeDesign
+    goals : Waypoints, optional
+        Path tracking: the agents track the team's :class:`GoalPath` of
+        these waypoints (checked against the tightened sets by
+        :func:`~dpc.mpc.tube_design.goal_path`).
     (others) :
-        As :class:`RobustDPCAgent`; path tracking is not supported yet.
+        As :class:`RobustDPCAgent`.
     """
 
     @classmethod
@@ -338,9 +367,6 @@ class TubeDPCAgent(RobustDPCAgent):
         if not isinstance(design, TubeDesign):
             raise ConfigurationError("tube DPC runs a TubeDesign (dpc.mpc.tube_design), "
                                      f"not a {type(design).__name__}")
-        if goals is not None:
-            raise ConfigurationError("tube DPC regulates to the equilibrium; path tracking "
-                                     "needs robust_dpc")
 
     @classmethod
     def state_source_for(cls, layout: AgentLayout, origin: Any, *, full_state: bool,
@@ -357,14 +383,35 @@ class TubeDPCAgent(RobustDPCAgent):
         return cached_design(model, tube, build=tube_design)
 
     @classmethod
-    def references(cls, design: Design, x0: np.ndarray) -> InitialReferences:
-        """The centralised plan of the shortest horizon that reaches the origin."""
+    def references(cls, design: Design, x0: np.ndarray,
+                   goals: Waypoints | None = None) -> InitialReferences:
+        """The centralised plan of the shortest horizon that reaches the
+        origin, or the goal path (``goals``)."""
         assert isinstance(design, TubeDesign)
         memo = design.__dict__.setdefault("_tube_references", {})
-        key = np.asarray(x0, float).tobytes()
+        key = (np.asarray(x0, float).tobytes(), id(goals))
         if key not in memo:
-            memo[key] = tube_references(design, x0)
+            memo[key] = tube_references(design, x0, cls._path(design, goals))
         return copy.deepcopy(memo[key])
+
+    @staticmethod
+    def _path(design: Design, goals: Waypoints | None) -> GoalPath | None:
+        """The team's goal path of ``goals`` (one per design and waypoints)."""
+        if goals is None:
+            return None
+        assert isinstance(design, TubeDesign)
+        # by identity: waypoints hold arrays (no hash); the entry keeps them alive
+        memo = design.__dict__.setdefault("_goal_paths", {})
+        if id(goals) not in memo:
+            memo[id(goals)] = (goals, tube_goal_path(design, goals))
+        return memo[id(goals)][1]
+
+    def goal_window(self, k: int, t_s: float) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """g_i(k..k+N) and ug_i(k..k+N) of the team's goal path."""
+        path = self._path(self.design, self.goals)
+        if path is None:
+            return None, None
+        return path.window(k, self.index, self.N)
 
     def qp_start(self, x: np.ndarray) -> np.ndarray:
         """xhat(k|k) = xhat(k|k-1): the previous plan's next state, or the

@@ -1,5 +1,9 @@
 """Goals in time for path tracking (thesis 6.5): a sequence of waypoints,
-each a goal position per agent that holds from its time on."""
+each a goal position per agent that holds from its time on
+(:class:`Waypoints`), and the goal trajectory of the whole team that tube DPC
+tracks (:class:`GoalPath`): states and inputs that the nominal model itself
+can follow, so that a goal that moves, or stretches the spring, keeps every
+agent's problem recursively feasible."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -9,7 +13,7 @@ import numpy as np
 
 from netsim import ConfigurationError
 
-from .model import AgentLayout
+from .model import AgentLayout, DistributedModel
 
 
 @dataclass(frozen=True)
@@ -77,3 +81,80 @@ class Waypoints:
         """Goal state of ``agent`` at time ``t_s``: its goal position, at rest."""
         p = self.position(t_s, agent)
         return self.layout.assemble(p, np.zeros_like(p))
+
+
+class GoalPath:
+    """A goal trajectory of the whole team that the nominal model follows:
+    g(k+1) = A g(k) + B ug(k) exactly (A, B the team's (3.12), coupling
+    included), with
+
+        ug(k) = u_eq(k) + K (g(k) - x_eq(k)),
+
+    where (x_eq(k), u_eq(k)) is the equilibrium at the waypoints' goal
+    positions at k tau (ramped if the waypoints have ``max_rate_mm_s``) and
+    K a stabilising gain of the team. g(0) = x_eq(0).
+
+    Why a trajectory and not the goal itself: tube DPC's terminal constraint
+    is xhat_i(k+N) = g_i(k+N). Because g is a trajectory of the model, the
+    shifted plan extended by ug_i(k+N) ends at g_i(k+N+1) whatever the
+    neighbours do (their references end on their g as well), so the
+    candidate solution stays feasible as the goal moves, and a goal that
+    stretches the spring is held by the force u_eq that balances it: 6.5's
+    "configurations far from the equilibria". The stage costs penalise
+    xhat - g and uhat - ug.
+
+    Parameters
+    ----------
+    model : DistributedModel
+    waypoints : Waypoints
+    K : array (m, n)
+        The team's feedback gain.
+
+    Raises
+    ------
+    ConfigurationError
+        If a waypoint is not an equilibrium of the model at rest (no input
+        holds the agents there).
+    """
+
+    def __init__(self, model: DistributedModel, waypoints: Waypoints, K: np.ndarray) -> None:
+        self.model, self.waypoints = model, waypoints
+        self.K = np.asarray(K, float)
+        self._g: list[np.ndarray] = [self.equilibrium(0)[0]]
+        self._u: list[np.ndarray] = []
+
+    def equilibrium(self, k: int) -> tuple[np.ndarray, np.ndarray]:
+        """(x_eq, u_eq) of the team at the goal positions of step k: at rest,
+        x_eq = A x_eq + B u_eq."""
+        m = self.model
+        t = k * m.tau_s
+        x = np.concatenate([self.waypoints.goal(t, i) for i in range(m.n_agents)])
+        r = x - m.A @ x
+        u, *_ = np.linalg.lstsq(m.B, r, rcond=None)
+        miss = float(np.max(np.abs(m.B @ u - r)))
+        if miss > 1e-6 * max(1.0, float(np.max(np.abs(x)))):
+            raise ConfigurationError(
+                f"goals at {t:.2f} s: {np.round(x, 1).tolist()} is not an equilibrium of the "
+                f"model (no input holds it at rest; off by {miss:.3g})")
+        return x, u
+
+    def _extend(self, k: int) -> None:
+        while len(self._g) <= k:
+            j = len(self._g) - 1
+            x_eq, u_eq = self.equilibrium(j)
+            u = u_eq + self.K @ (self._g[j] - x_eq)
+            self._u.append(u)
+            self._g.append(self.model.A @ self._g[j] + self.model.B @ u)
+
+    def team(self, k0: int, k1: int) -> tuple[np.ndarray, np.ndarray]:
+        """g(k0..k1) (k1 - k0 + 1, n) and ug(k0..k1) (k1 - k0 + 1, m)."""
+        self._extend(k1 + 1)
+        return np.array(self._g[k0:k1 + 1]), np.array(self._u[k0:k1 + 1])
+
+    def window(self, k: int, i: int, N: int) -> tuple[np.ndarray, np.ndarray]:
+        """Agent i's g_i(k..k+N) (N + 1, n_i) and ug_i(k..k+N) (N + 1, m_i):
+        the goals of one horizon and the tail input of the shifted plan."""
+        g, u = self.team(k, k + N)
+        m = self.model
+        ui = slice(sum(m.input_sizes[:i]), sum(m.input_sizes[:i + 1]))
+        return g[:, m.state_slice(i)], u[:, ui]

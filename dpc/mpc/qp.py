@@ -180,37 +180,50 @@ class AgentQP:
         return (2 * self.H.toarray(), np.zeros(self.nz), self.A_all.toarray(), b, lower)
 
     def solve(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
-              coupling: np.ndarray, goal: np.ndarray | None = None) -> QPSolution:
+              coupling: np.ndarray, goal: np.ndarray | None = None,
+              u_goal: np.ndarray | None = None) -> QPSolution:
         """Solve for measured (or predicted) state ``x``, own reference
         trajectories ``x_ref`` (N, n) and ``u_ref`` (N, m), and coupling inputs
         ``coupling`` (N, n) = sum_j A_ij xtilde_j(k + h).
 
-        ``goal`` (n,) shifts the costs and the terminal constraint to
-        xhat - x_goal (path tracking, thesis 6.5); other constraints stay.
+        ``goal`` shifts the costs and the terminal constraint to xhat - goal
+        (path tracking, thesis 6.5): one state (n,) for every stage, or one
+        per stage (N + 1, n) (a :class:`~dpc.mpc.paths.GoalPath`'s window);
+        ``u_goal`` (N, m) shifts the input costs to uhat - u_goal likewise
+        (default 0, the thesis's |uhat|^2). Other constraints stay.
         """
         b = self.rhs(x, x_ref, u_ref, coupling)
         t0 = time.perf_counter()
         if goal is None and self._goal is None:
             self._solver.update(b=b)
         else:
-            g = np.zeros(self.n) if goal is None else np.asarray(goal, float)
-            b[-len(self._cf):] += self.agent.X_f.A @ g       # xhat_N - goal in X_f
-            q = np.zeros(self.nz)
-            xg = np.tile(g, self.N + 1)
-            q[: self.n * (self.N + 1)] = -2.0 * (self.H[: len(xg), : len(xg)] @ xg)
+            zg = self._goal_vector(goal, u_goal)
+            if zg is not None:
+                b[-len(self._cf):] += self.agent.X_f.A @ zg[self.n * self.N:self.n * (self.N + 1)]
+            q = np.zeros(self.nz) if zg is None else -2.0 * (self.H @ zg)
             self._solver.update(q=q, b=b)
-            self._goal = None if goal is None else g
+            self._goal = zg
         sol = self._solver.solve()
         dt = time.perf_counter() - t0
         status = str(sol.status).split(".")[-1]
         ok = status in ("Solved", "AlmostSolved")
         out = self.unpack(np.asarray(sol.x), ok, status, int(sol.iterations), dt)
         if self._goal is not None:
-            # report the shifted cost: |xhat - goal|^2 terms, not |xhat|^2
-            xg = np.tile(self._goal, self.N + 1)
-            Hx = self.H[: len(xg), : len(xg)]
-            out.cost += float(xg @ (Hx @ xg)) - 2 * float(xg @ (Hx @ out.z[: len(xg)]))
+            # report the shifted cost: |z - z_goal|_H^2, not |z|_H^2
+            zg = self._goal
+            out.cost += float(zg @ (self.H @ zg)) - 2 * float(zg @ (self.H @ out.z))
         return out
+
+    def _goal_vector(self, goal: np.ndarray | None,
+                     u_goal: np.ndarray | None) -> np.ndarray | None:
+        """z_goal = [goal(0..N), u_goal(0..N-1)], or None without a goal."""
+        if goal is None:
+            return None
+        g = np.asarray(goal, float)
+        xg = np.tile(g, self.N + 1) if g.ndim == 1 else g[:self.N + 1].reshape(-1)
+        ug = np.zeros(self.m * self.N) if u_goal is None else \
+            np.asarray(u_goal, float)[:self.N].reshape(-1)
+        return np.concatenate([xg, ug])
 
     def unpack(self, z: np.ndarray, ok: bool, status: str, iterations: int,
                solve_time_s: float) -> QPSolution:

@@ -110,10 +110,10 @@ def _tube_report(d: TubeDesign) -> str:
         f"  known displacement error <= {_row(np.asarray(st.odometry_mm))} mm per update, "
         f"<= {_row(np.asarray(st.first_odometry_mm or st.odometry_mm))} mm at the start",
         f"  delta = xhat - xtilde in E = +-[{_row(np.asarray(st.E_half))}]",
-        f"observer gain L = {d.L} (room left to the nominal problem by L: "
-        + ", ".join(f"{L:g}: {100 * r:.1f} %" for L, r in d.candidates) + ")",
-        f"K_aux (LMI, decay {st.kaux_decay}): rho(F) = {d.kaux.rho_F:.4f}; error system "
-        f"rho(Phi) = {d.error.rho:.4f}",
+        f"observer gain L = {d.L}, K_aux by the LMI with decay {d.settings.kaux_decay} "
+        "(room left to the nominal problem by (decay, L): "
+        + ", ".join(f"({dec:g}, {L:g}): {100 * r:.1f} %" for dec, L, r in d.candidates) + ")",
+        f"K_aux: rho(F) = {d.kaux.rho_F:.4f}; error system rho(Phi) = {d.error.rho:.4f}",
         "the tube bounds every set the error reaches from the start (xhat(0) = x(0)), "
         "so it holds from the first step on",
     ]

@@ -16,6 +16,12 @@ Every agent keeps chapter 4's i-DPC problem with these sets
 - the initial references come from one centralised problem with these sets
   and the shortest horizon that reaches the origin (:func:`initial_references`).
 
+Path tracking (6.5) replaces the origin by a goal trajectory of the team
+that the nominal model follows (:class:`~dpc.mpc.paths.GoalPath`, checked
+against Xhat and Uhat by :func:`goal_path`): xhat_i(k+N) = g_i(k+N), the
+costs on xhat - g and uhat - ug. The error system does not depend on the
+goal (the model is linear), so the tube and the tightening are the same.
+
 The applied input is u = uhat + K (xbar - xhat) (5.7), xbar the observer's
 estimate (:class:`dpc.mpc.state.ObserverState`). So x - xhat stays in S at
 every step for every disturbance in the design's boxes, and the true state in
@@ -25,19 +31,28 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
-from scipy.linalg import block_diag
+from scipy.linalg import block_diag, solve_discrete_are
 
 from . import lmi, sets
+from netsim import ConfigurationError
+
 from .design import AgentDesign, Design, DesignError, DesignSettings
 from .error_tube import ErrorSystem, NoiseBoxes
 from .model import DistributedModel
+from .paths import GoalPath, Waypoints
 from .qp import AgentQP
 from .references import InitialReferences
 
 #: Gains L the design tries when none is given (1 is the predictor (5.2)).
 L_GRID = (1.0, 0.7, 0.5, 0.3, 0.2, 0.15, 0.1, 0.07, 0.05)
+#: K_aux's decay rates the design tries by default (the LMI of 4.3). The
+#: slowest, 0.99, is a time constant of 20 steps for the error: the room
+#: grows by a point or less per step beyond 0.97, and a slower K trades the
+#: velocity tube for a larger position tube and a slower error.
+KAUX_DECAY_GRID = (0.9, 0.93, 0.95, 0.97, 0.98, 0.99)
 #: A box far beyond every bound (a constraint that never binds).
 _BIG = 1e6
 
@@ -67,7 +82,10 @@ class TubeSettings:
         The observer's gain; None: the one of :data:`L_GRID` that leaves the
         nominal problem the most room.
     kaux_decay, kaux_objective :
-        K_aux by the LMI of 4.3, as chapter 4's design.
+        K_aux by the LMI of 4.3, as chapter 4's design. ``kaux_decay`` is a
+        value or a tuple (default :data:`KAUX_DECAY_GRID`): K is then chosen
+        with L, the pair (decay, L) that leaves the nominal problem the most
+        room.
     q0, r0, kappa :
         Stage weights and (4.15)'s kappa.
     horizon_max : int
@@ -87,7 +105,7 @@ class TubeSettings:
     odometry_mm: tuple[float, ...] = (0.0, 0.0)
     first_odometry_mm: tuple[float, ...] | None = None
     L: float | None = None
-    kaux_decay: float = 0.95
+    kaux_decay: float | tuple[float, ...] = KAUX_DECAY_GRID
     kaux_objective: str = "min_trace"
     q0: float = 1.0
     r0: float = 1.0
@@ -123,7 +141,8 @@ class TubeDesign(Design):
     age_steps: int = 0
     error: ErrorSystem | None = None
     tubes: list[AgentTube] = field(default_factory=list)
-    candidates: list[tuple[float, float]] = field(default_factory=list)
+    #: (kaux decay, L, room) of every pair the design tried.
+    candidates: list[tuple[float, float, float]] = field(default_factory=list)
 
     def claimed_tube(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """(A, b) with A (x - xhat) <= b: the box S_i on agent i's true-state error."""
@@ -185,9 +204,6 @@ def design(model: DistributedModel, settings: TubeSettings) -> TubeDesign:
     xs, us = list(model.state_sizes), list(model.input_sizes)
     n, m = model.layout.n_states, model.layout.n_inputs
     x_max, u_max = np.asarray(st.x_max, float), np.asarray(st.u_max, float)
-    kres = lmi.kaux_lmi(A, B, xs, us, decay=st.kaux_decay, objective=st.kaux_objective)
-    Q0, R0 = st.q0 * np.eye(n * M), st.r0 * np.eye(m * M)
-    term = lmi.terminal_weight(kres.F, kres.K, Q0, R0, xs, st.kappa)
     P = block_diag(*[model.layout.position_select()] * M)
     age_steps = int(math.ceil(st.age_s / model.tau_s - 1e-9))
     noise = NoiseBoxes(np.asarray(st.w_low, float), np.asarray(st.w_high, float),
@@ -196,17 +212,25 @@ def design(model: DistributedModel, settings: TubeSettings) -> TubeDesign:
                        None if st.first_odometry_mm is None
                        else np.asarray(st.first_odometry_mm, float))
     E_half = np.tile(np.asarray(st.E_half, float), M)
-    candidates: list[tuple[float, float]] = []
-    best: tuple[float, float, ErrorSystem, list[AgentTube]] | None = None
-    for L in ((st.L,) if st.L is not None else L_GRID):
-        es = ErrorSystem(A, B, kres.K, P, L, xs, noise, E_half)
-        tubes = _tubes(es, model, kres.K, P, st.terms)
-        room = min(_room(t, x_max, u_max) for t in tubes)
-        candidates.append((L, room))
-        if best is None or room > best[0] + 1e-12:
-            best = (room, L, es, tubes)
+    decays = st.kaux_decay if isinstance(st.kaux_decay, tuple) else (st.kaux_decay,)
+    candidates: list[tuple[float, float, float]] = []
+    best: tuple[float, float, float, Any, ErrorSystem, list[AgentTube]] | None = None
+    # K and L by the room they leave: the smallest share of any bound that
+    # the tightening leaves to the nominal problem (the largest normalised
+    # half-width of the tube, minimised)
+    for decay in decays:
+        kres = lmi.kaux_lmi(A, B, xs, us, decay=decay, objective=st.kaux_objective)
+        for L in ((st.L,) if st.L is not None else L_GRID):
+            es = ErrorSystem(A, B, kres.K, P, L, xs, noise, E_half)
+            tubes = _tubes(es, model, kres.K, P, st.terms)
+            room = min(_room(t, x_max, u_max) for t in tubes)
+            candidates.append((decay, L, room))
+            if best is None or room > best[0] + 1e-12:
+                best = (room, decay, L, kres, es, tubes)
     assert best is not None
-    _, L, es, tubes = best
+    _, decay, L, kres, es, tubes = best
+    Q0, R0 = st.q0 * np.eye(n * M), st.r0 * np.eye(m * M)
+    term = lmi.terminal_weight(kres.F, kres.K, Q0, R0, xs, st.kappa)
     Ab, Bb = model.blocks()
     zero_n = sets.HPolytope(sets.box_directions(n), np.zeros(2 * n))
     agents, problems = [], []
@@ -237,7 +261,7 @@ def design(model: DistributedModel, settings: TubeSettings) -> TubeDesign:
                           cal_e_shape=tuple(st.E_half),
                           w_bound=tuple(np.maximum(np.abs(st.w_low), np.abs(st.w_high))),
                           v_bound=tuple(np.maximum(np.abs(st.v_low), np.abs(st.v_high))),
-                          robust=True, kaux_decay=st.kaux_decay, q0=st.q0, r0=st.r0,
+                          robust=True, kaux_decay=decay, q0=st.q0, r0=st.r0,
                           kappa=st.kappa, horizon_max=st.horizon_max)
     return TubeDesign(settings=base, model=model, kaux=kres, terminal=term,
                       l=np.ones(M), M_P=np.zeros((M, M)), agents=agents,
@@ -265,14 +289,71 @@ def centralized_agent(d: TubeDesign) -> AgentDesign:
         X_hat=sets.Box(Xl, Xh), U_hat=sets.Box(Ul, Uh), X_f=zero)
 
 
-def initial_references(d: TubeDesign, x0: np.ndarray) -> InitialReferences:
-    """The shortest horizon N at which the team's centralised problem (the
-    tightened sets, the origin as terminal set) is feasible from ``x0``, and
-    its plan as every agent's references (so xhat - xtilde = 0 in E at k = 0).
+def goal_path(d: TubeDesign, waypoints: Waypoints, max_steps: int = 100_000) -> GoalPath:
+    """The team's :class:`GoalPath` of ``waypoints``, checked to stay in
+    every agent's Xhat and Uhat from the start until it has come to rest
+    at the last waypoint (its ramp done, within 1e-6 of the equilibrium;
+    after that it stays there).
 
-    Feasibility grows with N (a feasible plan extended by zeros stays
-    feasible), so N is found by bisection. Raises :class:`DesignError` if no
-    N up to ``horizon_max`` is feasible.
+    Raises
+    ------
+    ConfigurationError
+        Naming the first step, agent and bound the path leaves: a goal
+        outside the tightened sets, or one that moves faster than their
+        velocities (lower ``max_rate_mm_s``) or needs more force than Uhat
+        leaves (a spring stretched too far).
+    """
+    d.require_feasible()
+    # the path is computed ahead, for the whole team: a centralised LQR gain
+    # (Q = I, R = I in mm, mm/s and mN) follows the waypoints closely; the
+    # tube's K_aux is chosen for the tube and may be slow (decay 0.99)
+    A, B = d.model.A, d.model.B
+    X = solve_discrete_are(A, B, np.eye(len(A)), np.eye(B.shape[1]))
+    K = -np.linalg.solve(np.eye(B.shape[1]) + B.T @ X @ B, B.T @ X @ A)
+    path = GoalPath(d.model, waypoints, K)
+    tau = d.model.tau_s
+    k_end = int(math.ceil(waypoints.times_s[-1] / tau))
+    final, _ = path.equilibrium(max_steps)
+    while True:
+        x_eq, _ = path.equilibrium(k_end)
+        g_end, _ = path.team(k_end, k_end)
+        if np.allclose(x_eq, final, rtol=0, atol=1e-9) and \
+                np.max(np.abs(g_end[0] - final)) < 1e-6:
+            break
+        if k_end >= max_steps:
+            raise ConfigurationError(f"setup.goals: the goal path has not come to rest "
+                                     f"within {max_steps * tau:.0f} s")
+        k_end += 50
+    g, ug = path.team(0, k_end)
+    layout = d.model.layout
+    for i, a in enumerate(d.agents):
+        gi = g[:, d.model.state_slice(i)]
+        ui = ug[:, sum(d.model.input_sizes[:i]):sum(d.model.input_sizes[:i + 1])]
+        for vals, box, labels, what in ((gi, a.X_hat, layout.state_labels, "Xhat"),
+                                        (ui, a.U_hat, layout.input_labels, "Uhat")):
+            over = np.maximum(vals - box.upper, box.lower - vals)
+            if np.any(over > 0):
+                k, c = np.unravel_index(int(np.argmax(over)), over.shape)
+                raise ConfigurationError(
+                    f"setup.goals: the goal path leaves agent {i + 1}'s {what} at "
+                    f"{k * tau:.1f} s: {labels[c]} = {vals[k, c]:.1f}, bounds "
+                    f"[{box.lower[c]:.1f}, {box.upper[c]:.1f}] (a goal outside the tightened "
+                    "sets, moving too fast for them: lower max_rate_mm_s, or a spring "
+                    "stretched beyond what Uhat can hold)")
+    return path
+
+
+def initial_references(d: TubeDesign, x0: np.ndarray,
+                       path: GoalPath | None = None) -> InitialReferences:
+    """The shortest horizon N at which the team's centralised problem (the
+    tightened sets, the origin, or ``path``'s g(N), as terminal set) is
+    feasible from ``x0``, and its plan as every agent's references (so
+    xhat - xtilde = 0 in E at k = 0).
+
+    Feasibility grows with N for the origin (a feasible plan extended by
+    zeros stays feasible), so N is found by bisection; with a goal path the
+    bisection's N is feasible, if perhaps not the least. Raises
+    :class:`DesignError` if no N up to ``horizon_max`` is feasible.
     """
     d.require_feasible()
     x0 = np.asarray(x0, float)
@@ -281,12 +362,15 @@ def initial_references(d: TubeDesign, x0: np.ndarray) -> InitialReferences:
     def solve(N: int):
         qp = AgentQP(c, N)
         n = c.n
-        return qp.solve(x0, np.zeros((N, n)), np.zeros((N, c.m)), np.zeros((N, n)))
+        goal, u_goal = (None, None) if path is None else path.team(0, N)
+        return qp.solve(x0, np.zeros((N, n)), np.zeros((N, c.m)), np.zeros((N, n)), goal,
+                        None if u_goal is None else u_goal[:N])
 
     hmax = d.tube.horizon_max if d.tube is not None else 150
     top = solve(hmax)
+    target = "the origin" if path is None else "the goal path"
     if not top.ok:
-        raise DesignError(f"tube DPC: no plan reaches the origin from x(0) = "
+        raise DesignError(f"tube DPC: no plan reaches {target} from x(0) = "
                           f"{np.round(x0, 1).tolist()} within N = {hmax} steps "
                           f"({top.status}): x(0) is outside the feasible region")
     lo, hi, best = 0, hmax, top

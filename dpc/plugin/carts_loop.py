@@ -6,7 +6,7 @@ baseline on one node.
 Names are resolved by registries only: the controller through ``netsim``'s
 ``controller_registry`` (a DPC agent class makes a team, the centralised MPC
 one controller of the whole system), the plant through
-:data:`~dpc.casestudy.linear_carts.carts_plant_registry`. Which sensors an
+:data:`~dpc.casestudy.plants.carts_plant_registry`. Which sensors an
 agent gets follows from its state source's inputs.
 """
 
@@ -19,8 +19,8 @@ import numpy as np
 
 import netsim as ns
 
-from ..casestudy.linear_carts import carts_plant_registry
-from ..casestudy.params import UWB_RATE_HZ, NoiseParams
+from ..casestudy.plants import carts_plant_registry
+from ..casestudy.params import UWB_RATE_HZ, CaseStudy, NoiseParams
 from ..mpc.agent import DPCAgent
 from ..mpc.centralized import CentralizedMPC
 from ..mpc.design import Design
@@ -80,14 +80,17 @@ def carts_loop(sim: ns.Simulation, design: Design, x0: Any, *,
 
 
 def carts_plant(sim: ns.Simulation, design: Design, x0: Any, plant: str = "discrete",
-                process_noise: bool = False, noise: NoiseParams | None = None) -> ns.Plant:
+                process_noise: bool = False, noise: NoiseParams | None = None,
+                case: CaseStudy | None = None) -> ns.Plant:
     """The carts ``"carts"``: ``plant`` names an entry of
-    :data:`~dpc.casestudy.linear_carts.carts_plant_registry` (``"discrete"``,
-    the ME-ZOH model (3.12); ``"continuous"``, the linearised ODE (3.9)), with
-    w (Q, in its box (3.6), from ``noise``) shifting the positions every tau
-    if ``process_noise``."""
+    :data:`~dpc.casestudy.plants.carts_plant_registry` (``"discrete"``,
+    the ME-ZOH model (3.12); ``"continuous"``, the linearised ODE (3.9);
+    ``"nonlinear"``, the springs of (3.7) of ``case``, default the case
+    study's), with w (Q, in its box (3.6), from ``noise``) shifting the
+    positions every tau if ``process_noise``."""
     model = design.model
-    p = carts_plant_registry.create(plant, sim=sim, model=model, x0=np.asarray(x0, float))
+    p = carts_plant_registry.create(plant, sim=sim, model=model, case=case or CaseStudy(),
+                                    x0=np.asarray(x0, float))
     if process_noise:
         noise = noise or NoiseParams()
         P = model.layout.position_select()
@@ -114,11 +117,12 @@ def carts_dpc(
     init: InitialReferences | None = None,
     goals: Waypoints | None = None,
     exec_time: ns.ExecutionTime | float = 0.0,
+    case: CaseStudy | None = None,
 ) -> CartsLoop:
     """DPC on the linear carts, as in 6.1-6.5.
 
     ``controller`` is a DPC agent class or its registry name. ``plant``
-    names the carts' model (:func:`carts_plant`). Each agent's sensors
+    names the carts' model (:func:`carts_plant`, of ``case``). Each agent's sensors
     sample over ``sensor_network`` (None: no delay); with
     ``measurement_noise`` the positions carry v (R, in its box (3.3)); with
     ``process_noise`` w (Q, in its box (3.6)) shifts the positions every tau;
@@ -139,8 +143,8 @@ def carts_dpc(
     noise = noise or NoiseParams()
     x0 = np.asarray(x0, float)
     tau = model.tau_s
-    init = init or cls.references(design, x0)
-    p = carts_plant(sim, design, x0, plant, process_noise, noise)
+    init = init or cls.references(design, x0, goals)
+    p = carts_plant(sim, design, x0, plant, process_noise, noise, case)
     peer_network = peer_network or ns.IdealNetwork(sim, "peers")
     agents, nodes = [], []
     for i in range(model.n_agents):
@@ -186,7 +190,8 @@ def carts_centralized(sim: ns.Simulation, design: Design, x0: Any, *,
                       plant: str = "discrete", sensor_network: ns.Network | None = None,
                       measurement_noise: bool = False, process_noise: bool = False,
                       noise: NoiseParams | None = None, horizon: int | None = None,
-                      exec_time: ns.ExecutionTime | float = 0.0) -> CartsLoop:
+                      exec_time: ns.ExecutionTime | float = 0.0,
+                      case: CaseStudy | None = None) -> CartsLoop:
     """The centralised MPC baseline on the carts: one node measures the whole
     state every tau (over ``sensor_network``, with v on the positions if
     ``measurement_noise``) and drives every cart. The horizon defaults to
@@ -199,7 +204,7 @@ def carts_centralized(sim: ns.Simulation, design: Design, x0: Any, *,
     noise = noise or NoiseParams()
     x0 = np.asarray(x0, float)
     init = initial_references(design, x0)
-    p = carts_plant(sim, design, x0, plant, process_noise, noise)
+    p = carts_plant(sim, design, x0, plant, process_noise, noise, case)
     node = ns.Node(sim, "central")
     ns.Actuator(node, p, port="u")
     mpc = cls(design, horizon or init.horizon)

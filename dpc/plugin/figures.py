@@ -11,9 +11,13 @@ from ..mpc.design import Design
 
 def thesis_figures(folder: str | Path, t: np.ndarray, x: np.ndarray, u: np.ndarray,
                    design: Design, equilibrium: np.ndarray | None = None,
-                   body: str = "cart") -> list[Path]:
+                   body: str = "cart", goal: np.ndarray | None = None) -> list[Path]:
     """Write ``tracking_2d.png``, ``tracking_xy.png`` and ``inputs.png``
-    (``body`` names the agents in legends: "cart" for chapter 6, "robot" for 7)."""
+    (``body`` names the agents in legends: "cart" for chapter 6, "robot" for 7).
+
+    ``goal`` (T, M, 2), the goal positions (deviations) at the times ``t`` of
+    path tracking (6.5, as Fig. 6.14), is drawn dashed beside each agent's
+    path and coordinates."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -30,6 +34,9 @@ def thesis_figures(folder: str | Path, t: np.ndarray, x: np.ndarray, u: np.ndarr
         ax.plot(absx[:, 4 * i], absx[:, 4 * i + 2], color=c, label=f"{body} {i + 1}")
         ax.plot(absx[0, 4 * i], absx[0, 4 * i + 2], "o", color=c)
         ax.plot(eq[4 * i], eq[4 * i + 2], "x", color=c, markersize=10)
+        if goal is not None:
+            ax.plot(goal[:, i, 0] + eq[4 * i], goal[:, i, 1] + eq[4 * i + 2], "--", color=c,
+                    lw=1.0, alpha=0.8, label=f"goal {i + 1}")
     ax.plot(absx[-1, [0, 4]], absx[-1, [2, 6]], "k-", lw=0.8, label="spring (final)")
     ax.set_xlabel("X [mm]")
     ax.set_ylabel("Y [mm]")
@@ -45,6 +52,9 @@ def thesis_figures(folder: str | Path, t: np.ndarray, x: np.ndarray, u: np.ndarr
         for i in range(M):
             axes[k].plot(t, x[:, 4 * i + 2 * k], color=colours[i % len(colours)],
                          label=f"{body} {i + 1}")
+            if goal is not None:
+                axes[k].plot(t, goal[:, i, k], "--", color=colours[i % len(colours)], lw=1.0,
+                             label=f"goal {i + 1}")
         axes[k].axhline(0, color="k", lw=0.6)
         axes[k].set_ylabel(f"δ{label} [mm]")
         axes[k].grid(alpha=0.3)

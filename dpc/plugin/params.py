@@ -13,10 +13,11 @@ from netsim import RegistryError
 from netsim.experiments import ExecTimeSpec, Strict
 
 from ..casestudy.designs import ROBUST_SETTINGS, THESIS_SETTINGS, tube_settings
-from ..casestudy.linear_carts import carts_plant_registry
+from ..casestudy.plants import carts_plant_registry
 from ..casestudy.params import (ROBUST_START, THESIS_THETA0_RAD, THESIS_X0_DEVIATION, CaseStudy,
                                 NoiseParams, SpringParams)
 from ..mpc.design import DesignSettings
+from ..mpc.tube_design import KAUX_DECAY_GRID
 from .carts_loop import carts_controller
 from .replica_loop import replica_controller
 
@@ -81,13 +82,37 @@ class TubeModel(Strict):
     """Measurements older than this at a control instant are not used."""
     L: float | None = Field(None, gt=0, le=1)
     """The observer's gain; default: the one that leaves the most room."""
+    kaux_decay: float | list[float] | None = None
+    """K_aux's decay rate (the LMI of 4.3): a value, or several to choose K
+    with L by the room they leave; default the grid
+    :data:`dpc.mpc.tube_design.KAUX_DECAY_GRID` (0.9 to 0.99).
+    ``design.kaux_decay`` is chapter 4's and 5's, not this."""
+    horizon_max: int = Field(150, ge=1, le=1000)
+    """The longest horizon the initial references may take (the start's
+    distance over the tightened velocity sets: about 53 steps from 240 mm,
+    153 from 700 mm)."""
 
     def settings(self, case: CaseStudy, design: DesignSettings, sample_period_s: float) -> Any:
         st = tube_settings(case, case.tau_s, sample_period_s, E_half=self.E_half,
                            age_s=self.age_s, L=self.L)
         return dataclasses.replace(st, x_max=design.x_max, u_max=design.u_max,
-                                   kaux_decay=design.kaux_decay, q0=design.q0, r0=design.r0,
+                                   horizon_max=self.horizon_max,
+                                   kaux_decay=self._decay(),
+                                   q0=design.q0, r0=design.r0,
                                    kappa=design.kappa)
+
+    @field_validator("kaux_decay")
+    @classmethod
+    def _decays(cls, v: float | list[float] | None) -> float | list[float] | None:
+        values = v if isinstance(v, list) else [] if v is None else [v]
+        if v == [] or any(not 0 < d <= 1 for d in values):
+            raise ValueError("every decay rate must be in (0, 1], at least one")
+        return v
+
+    def _decay(self) -> float | tuple[float, ...]:
+        if self.kaux_decay is None:
+            return KAUX_DECAY_GRID
+        return tuple(self.kaux_decay) if isinstance(self.kaux_decay, list) else self.kaux_decay
 
 
 class SpringModel(Strict):
@@ -145,7 +170,7 @@ class GoalsModel(Strict):
 
 
 class CartsParams(Strict):
-    """Chapter 6's simulations: DPC agents on the linear carts."""
+    """Chapter 6's simulations: DPC agents on the carts (linear or nonlinear)."""
 
     controller: str = "dpc"
     """A controller registry name: ``dpc``, ``robust_dpc``, ``tube_dpc``
@@ -155,8 +180,9 @@ class CartsParams(Strict):
     horizon: int | None = Field(None, ge=1)
     """Centralised MPC's horizon; default Algorithm 4.1's for the same start."""
     plant: str = "discrete"
-    """A carts plant registry name: ``discrete`` (the ME-ZOH model) or
-    ``continuous`` (the linearised ODE)."""
+    """A carts plant registry name: ``discrete`` (the ME-ZOH model (3.12)),
+    ``continuous`` (the linearised ODE (3.9)) or ``nonlinear`` (the springs
+    of (3.7))."""
     x0_deviation: list[float] = Field(default_factory=lambda: THESIS_X0_DEVIATION.tolist())
     sensor_network: str | None = None
     measurement_noise: bool = False

@@ -124,7 +124,10 @@ class AgentsRun(Run):
 
     def figures(self, folder: Path) -> None:
         t, x, u = self.series()
-        thesis_figures(folder, t, x, u, self.design, self.equilibrium(), self.body)
+        goal = None if self.goals is None else np.array(
+            [[self.goals.position(float(ti), i) for i in range(len(self.design.agents))]
+             for ti in t])
+        thesis_figures(folder, t, x, u, self.design, self.equilibrium(), self.body, goal)
 
     def equilibrium(self) -> np.ndarray | None:
         """Absolute equilibrium [x, vx, y, vy] per agent (mm): figures draw

@@ -23,7 +23,7 @@ from .runs import CartsRun, ReplicaRun
 
 @setup_registry.register("dpc_carts")
 class CartsSetup(Setup):
-    """DPC on the linear carts (thesis 6.1-6.3, 6.5), or the centralised baseline."""
+    """DPC on the carts, linear or nonlinear (thesis chapter 6), or the centralised baseline."""
 
     Params: type[BaseModel] = CartsParams
 
@@ -52,7 +52,8 @@ class CartsSetup(Setup):
                           control_offset_s=p.control_offset_s, horizon=p.horizon,
                           plant=p.plant, sensor_network=net,
                           measurement_noise=p.measurement_noise, process_noise=p.process_noise,
-                          noise=case.noise, exec_time=exec_time_from_spec(p.controller_exec_time))
+                          noise=case.noise, case=case,
+                          exec_time=exec_time_from_spec(p.controller_exec_time))
         return CartsRun(sim, loop, d, case, p.settling_band_mm, goals)
 
 

@@ -11,6 +11,9 @@ name: robust networked DPC at the real noise
 base: ../thesis/6_4_tube_dpc.yaml
 seed: 2027
 replicates: 500
+# the linearised carts (3.9), where the tube's guarantee is proven (the base
+# file runs the nonlinear carts; robust_nonlinear.yaml measures those)
+set: {setup.plant: continuous}
 retries: 1
 timeout_s: 600
 variants:

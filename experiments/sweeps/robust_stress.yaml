@@ -11,6 +11,9 @@ name: tube DPC stress runs
 base: ../thesis/6_4_tube_dpc.yaml
 seed: 2028
 replicates: 200
+# the linearised carts (3.9), where the tube's guarantee is proven (the base
+# file runs the nonlinear carts; robust_nonlinear.yaml measures those)
+set: {setup.plant: continuous}
 retries: 1
 timeout_s: 600
 variants:

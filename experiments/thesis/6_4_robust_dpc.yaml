@@ -1,5 +1,10 @@
-# Thesis 6.4: robust networked DPC, same conditions as 6.3, with the design of
-# docs/robust-design.md (the thesis's bounds on v make the robust design empty).
+# Chapter 5's robust networked DPC as the thesis writes it (5.11)-(5.12), with
+# the largest bound on v whose design is feasible (|v| <= 0.5 mm, 0.0035 % of
+# the real noise box; the thesis's bounds make the design empty:
+# docs/robust-design.md, section 3). Its feasible region does not reach the
+# thesis's start (240 mm), so it starts at (120, -120) mm, on the linearised
+# carts. A comparison file: the thesis's 6.4 at its own conditions, with a
+# guarantee that covers the real noise, is 6_4_tube_dpc.yaml.
 name: "6.4 robust DPC"
 seed: 0
 duration_s: 60.0

@@ -1,30 +1,33 @@
-# Thesis 6.5: robust networked DPC following waypoints (shifted costs and
-# terminal constraint), same conditions as 6.4. Goals move at 5 mm/s towards
-# each waypoint so that the shifted terminal set stays reachable.
+# Thesis 6.5: robust networked DPC making the carts follow a path through
+# "configurations far from the equilibria", from the thesis's start
+# [0 0 0 0 240 0 -240 0], with 6.4's conditions (UWB delay, v and w in their
+# boxes, the nonlinear carts (3.7)) and output-feedback tube DPC.
+# The waypoints (deviations from the equilibria, mm) stretch the spring along
+# its axis (45 degrees) by 283 mm, carry the stretched pair 100 mm along x,
+# compress it by 141 mm and come back, 25 s apart; each goal moves at 15 mm/s. The agents
+# track the team's goal path (dpc.mpc.paths.GoalPath): a trajectory of the
+# nominal model through these waypoints, held against the spring by the
+# force that balances it (docs/robust-design.md, "Path tracking").
 name: "6.5 robust DPC path tracking"
 seed: 0
-duration_s: 80.0
+duration_s: 125.0
 networks:
   uwb: {model: gaussian, mean_s: 0.2062, std_s: 0.0414}
 setup:
   kind: dpc_carts
-  controller: robust_dpc
-  plant: continuous
-  x0_deviation: [0, 0, 0, 0, 120, 0, -120, 0]
+  controller: tube_dpc
+  plant: nonlinear
+  x0_deviation: [0, 0, 0, 0, 240, 0, -240, 0]
   sensor_network: uwb
   measurement_noise: true
   process_noise: true
   settling_band_mm: 25
   goals:
-    times_s: [0, 20, 40, 60]
+    times_s: [0, 25, 50, 75, 100]
     positions:
       - [[0, 0], [0, 0]]
-      - [[60, 0], [60, 0]]
-      - [[60, 60], [60, 60]]
+      - [[-100, -100], [100, 100]]
+      - [[0, -100], [200, 100]]
+      - [[50, 50], [-50, -50]]
       - [[0, 0], [0, 0]]
-    max_rate_mm_s: 5
-  design:
-    robust: true
-    kaux_decay: 0.95
-    cal_e_shape: [100, 40, 100, 40]
-    v_bound: [0.5, 0.5]
+    max_rate_mm_s: 15
