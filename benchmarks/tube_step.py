@@ -44,7 +44,8 @@ def steps_of(path: Path, out: Path) -> list[float]:
     DPCAgent.compute = timed   # type: ignore[method-assign]
     try:
         run_experiment(path, out, overrides={("outputs", "mcap"): False,
-                                             ("outputs", "figures"): False}, progress=False)
+                                             ("outputs", "figures"): False}, progress=False,
+                       force=True)     # its scratch folders, reused by every invocation
     finally:
         DPCAgent.compute = original   # type: ignore[method-assign]
     return times

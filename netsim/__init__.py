@@ -17,8 +17,9 @@ from .core import (Clock, ConstantTime, DeadlineMonotonic, EarliestDeadlineFirst
                    Measurement, Node, Packet, PeriodicTask, Phase, Register, Registry, Scheduler,
                    Segment, Simulation, Task, TaskStats, Trace, TraceRecord, UniformTime,
                    exec_time_registry, response_time_analysis, scheduler_registry, unwrap)
-from .errors import (ConfigurationError, LogError, NetsimError, RegistryError, ReportError,
-                     SchedulingError, SetupError, SimulationError, SweepError, ValidationError)
+from .errors import (ConfigurationError, LogError, NetsimError, OutputError, RegistryError,
+                     ReportError, SchedulingError, SetupError, SimulationError, SweepError,
+                     UsageError, ValidationError)
 from .networks import (BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwork, DelayModel,
                        DelayNetwork, EmpiricalDelay, EmpiricalDelayNetwork, GaussianDelay,
                        GaussianDelayNetwork, GilbertElliottLoss, IdealNetwork, LossModel,

@@ -1,27 +1,136 @@
-"""The ``netsim`` command line."""
+"""The ``netsim`` command line: parsing arguments and calling the layers.
+
+Every command returns an exit status of :mod:`netsim.errors` (the table is in
+docs/cli.md). Whatever a command raises is reported in one place,
+:func:`report_error`: one line per problem, never a traceback for a user's
+mistake; an internal error (an exception that is not a
+:class:`~netsim.errors.NetsimError`) gets one line naming the file its
+traceback was saved to, or the traceback itself with ``--debug``.
+"""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
-from typing import Sequence
+import tempfile
+import traceback
+from importlib import metadata as importlib_metadata
+from typing import Any, Callable, Sequence
+
+from .errors import (EXIT_CANNOT_RUN, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_OK,
+                     EXIT_USAGE, LogError, NetsimError, OutputError, ReportError, SweepError,
+                     UsageError, ValidationError, exit_status)
+
+DESCRIPTION = ("Discrete-event co-simulation of networked control systems: check, design, "
+               "run and replay experiment files, run Monte-Carlo sweeps and report on them "
+               "(docs/cli.md).")
+#: What ``netsim CMD --help`` says each command does (also its line in ``netsim --help``).
+COMMAND_HELP = {
+    "example": "run a built-in example and print its summary",
+    "validate": "check experiment files; every problem as file:line:column",
+    "run": "run an experiment: DIR/run.mcap, metrics.json, figures/",
+    "replay": "convert a netsim MCAP log to Rerun; open it or write an .rrd",
+    "recover": "make the log of a killed run a complete MCAP file that any MCAP reader opens",
+    "design": "print the design report of an experiment file; exit 3 if it is infeasible",
+    "sweep": "run a Monte-Carlo sweep file: DIR/journal.jsonl, summary.parquet (docs/sweep.md)",
+    "report": "tables (means, CIs, paired differences) and plots of a sweep's summary.parquet",
+}
+SET_HELP = ("override a field of the experiment, the value read as YAML "
+            "(setup.design.kaux_decay=0.98, setup.x0_deviation.4=100); repeatable")
+NO_DISPLAY = ("no display to open a Rerun viewer on (DISPLAY and WAYLAND_DISPLAY are unset): "
+              "{hint}")
+
+
+def _version() -> str:
+    try:
+        return importlib_metadata.version("netsim")
+    except importlib_metadata.PackageNotFoundError:   # a source tree that is not installed
+        from . import __version__
+        return __version__
+
+
+def _set_text(text: str) -> str:
+    """An argparse type: a ``--set`` that parses (``key.path=value``, the
+    value valid YAML); the text itself, which the commands parse again."""
+    import yaml
+
+    from .experiments.validation import parse_override
+
+    try:
+        parse_override(text)
+    except ValidationError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    except yaml.YAMLError as exc:
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise argparse.ArgumentTypeError(f"{text!r}: the value is not valid YAML: "
+                                         f"{problem}") from None
+    return text
+
+
+def _count(minimum: int) -> Callable[[str], int]:
+    """An argparse type: an integer of at least ``minimum``."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        return value
+
+    return parse
+
+
+def _number(low: float, high: float | None = None) -> Callable[[str], float]:
+    """An argparse type: a number above ``low`` (and below ``high``)."""
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not (value > low and (high is None or value < high)):
+            raise argparse.ArgumentTypeError(
+                f"must be > {low:g}" + (f" and < {high:g}" if high is not None else "")
+                + f", got {value:g}")
+        return value
+
+    return parse
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="netsim", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-    ex = sub.add_parser("example", help="run a built-in example and print its summary")
+    """The parser of every command; every argument has its help text."""
+    parser = argparse.ArgumentParser(prog="netsim", description=DESCRIPTION)
+    parser.add_argument("--version", action="version", version=f"netsim {_version()}",
+                        help="print netsim's version and exit")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true",
+                        help="on an error, print its traceback too (an internal error's is "
+                             "otherwise saved to a file)")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                title="commands",
+                                help="one of these; netsim COMMAND --help tells more")
+
+    def command(name: str) -> argparse.ArgumentParser:
+        return sub.add_parser(name, help=COMMAND_HELP[name], description=COMMAND_HELP[name],
+                              parents=[common])
+
+    ex = command("example")
     ex.add_argument("name", choices=["servo-can"], help="which example")
-    ex.add_argument("--duration", type=float, default=2.0, help="simulated seconds")
-    ex.add_argument("--seed", type=int, default=0)
+    ex.add_argument("--duration", type=_number(0.0), default=2.0, help="simulated seconds")
+    ex.add_argument("--seed", type=int, default=0, help="the simulation's seed")
     ex.add_argument("--no-interference", action="store_true",
                     help="servo-can: leave the interfering node out")
-    va = sub.add_parser("validate", help="check experiment files; exit 1 with every error")
-    va.add_argument("files", nargs="+")
-    ru = sub.add_parser("run", help="run an experiment: DIR/run.mcap, metrics.json, figures/")
-    ru.add_argument("file")
-    ru.add_argument("--out", required=True, help="output folder")
-    ru.add_argument("--seed", type=int, default=None)
-    ru.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
+    va = command("validate")
+    va.add_argument("files", nargs="+", metavar="FILE", help="experiment files")
+    ru = command("run")
+    ru.add_argument("file", help="the experiment file")
+    ru.add_argument("--out", required=True, metavar="DIR",
+                    help="output folder: new or empty (see --force)")
+    ru.add_argument("--force", action="store_true",
+                    help="clear --out first if it is not empty")
+    ru.add_argument("--seed", type=int, default=None, help="replace the file's seed")
+    ru.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                    type=_set_text, help=SET_HELP)
     ru.add_argument("--quiet", action="store_true", help="no progress bar")
     ru.add_argument("--live", action="store_true",
                     help="stream to a Rerun viewer while running (spawned unless --connect)")
@@ -30,135 +139,246 @@ def build_parser() -> argparse.ArgumentParser:
                          "rerun+http://127.0.0.1:9876/proxy (implies --live)")
     ru.add_argument("--live-rrd", default=None, metavar="FILE",
                     help="save the live stream to this .rrd (implies --live)")
-    rp = sub.add_parser("replay", help="convert an MCAP log to Rerun; open it or write an .rrd")
-    rp.add_argument("log")
-    rp.add_argument("--rrd", default=None, help="only write this .rrd file")
-    de = sub.add_parser("design", help="print the DPC design report of an experiment file")
-    de.add_argument("file")
-    de.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE")
-    sw = sub.add_parser("sweep", help="run a Monte-Carlo sweep file: DIR/journal.jsonl, "
-                        "summary.parquet (docs/sweep.md)")
-    sw.add_argument("file")
-    sw.add_argument("--out", default=None, help="output folder (required unless --dry-run)")
-    sw.add_argument("--workers", type=int, default=None,
+    rp = command("replay")
+    rp.add_argument("log", help="a run's MCAP log (DIR/run.mcap)")
+    rp.add_argument("--rrd", default=None, metavar="FILE",
+                    help="only write this .rrd file (no viewer)")
+    rc = command("recover")
+    rc.add_argument("log", help="the MCAP log of a run that was killed")
+    rc.add_argument("--out", default=None, metavar="FILE",
+                    help="where to write the complete log (default: RUN.recovered.mcap "
+                         "beside it)")
+    de = command("design")
+    de.add_argument("file", help="the experiment file")
+    de.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                    type=_set_text, help=SET_HELP)
+    sw = command("sweep")
+    sw.add_argument("file", help="the sweep file")
+    sw.add_argument("--out", default=None, metavar="DIR",
+                    help="output folder (required unless --dry-run): new or empty, "
+                         "or a sweep's with --resume")
+    sw.add_argument("--workers", type=_count(0), default=None, metavar="N",
                     help="local worker processes (default: one per core; 0: in this process)")
     sw.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                     help="run on this Dask distributed scheduler instead")
-    sw.add_argument("--resume", action="store_true", help="continue the sweep in --out")
+    again = sw.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true",
+                       help="continue the sweep in --out (it must be there)")
+    again.add_argument("--force", action="store_true",
+                       help="clear --out first if it is not empty (even of a sweep)")
     sw.add_argument("--retry-failed", action="store_true",
                     help="with --resume: run the failed runs again too")
     sw.add_argument("--keep-logs", action="store_true",
                     help="keep each run's run.mcap and metrics.json in DIR/runs/RUN_ID/")
     sw.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
-                    help="override a field of every variant's experiment")
-    sw.add_argument("--replicates", type=int, default=None, help="replace the file's replicates")
+                    type=_set_text, help="override a field of every variant's experiment, "
+                                         "the value read as YAML; repeatable")
+    sw.add_argument("--replicates", type=_count(1), default=None, metavar="N",
+                    help="replace the file's replicates")
     sw.add_argument("--dry-run", action="store_true",
                     help="validate and print the runs, run nothing")
     sw.add_argument("--quiet", action="store_true", help="no progress bar")
-    rr = sub.add_parser("report", help="tables (means, CIs, paired differences) and plots "
-                        "of a sweep's summary.parquet")
-    rr.add_argument("dir")
+    rr = command("report")
+    rr.add_argument("dir", help="a sweep's output folder")
     rr.add_argument("--metric", action="append", default=[], metavar="EXPR",
                     help="a metric path or max/min/sum/mean(pattern); repeatable")
-    rr.add_argument("--confidence", type=float, default=0.95, help="level of the intervals")
+    rr.add_argument("--confidence", type=_number(0.0, 1.0), default=0.95,
+                    help="level of the intervals (default 0.95)")
     rr.add_argument("--no-plots", action="store_true", help="tables only")
     return parser
 
 
 def _no_display() -> bool:
     """A Linux machine without a display, where a spawned viewer cannot open."""
-    import os
-
     return sys.platform.startswith("linux") and not (
         os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
-NO_DISPLAY = ("no display to open a Rerun viewer on (DISPLAY and WAYLAND_DISPLAY are unset): "
-              "{hint}")
+def _overrides(file: str, texts: list[str]) -> dict[tuple, Any]:
+    """The ``--set`` overrides of ``file``, each path checked against it: a
+    path the file does not have (an index past a list's end, a field inside
+    a number) is a :class:`UsageError`, before anything runs."""
+    import copy
+
+    from .experiments import load_yaml, parse_override, set_path
+
+    overrides = dict(parse_override(t) for t in texts)
+    if overrides:
+        data, _ = load_yaml(file)
+        for text, (loc, value) in zip(texts, overrides.items()):
+            try:
+                set_path(copy.deepcopy(data), loc, value)
+            except (IndexError, KeyError, TypeError, AttributeError) as exc:
+                raise UsageError(f"--set {text}: {file} has no such path "
+                                 f"({type(exc).__name__}: {exc})") from None
+    return overrides
+
+
+def _run(args: argparse.Namespace) -> int:
+    from .experiments.runner import run_experiment
+
+    if args.live and not (args.connect or args.live_rrd) and _no_display():
+        print(NO_DISPLAY.format(hint="stream with --connect URL to a viewer elsewhere, or "
+                                     "save the stream with --live-rrd FILE"), file=sys.stderr)
+        return EXIT_USAGE
+    metrics = run_experiment(args.file, args.out, args.seed, _overrides(args.file, args.set),
+                             progress=not args.quiet, live=args.live, live_url=args.connect,
+                             live_rrd=args.live_rrd, force=args.force)
+    run = metrics["run"]
+    print(f"{args.file}: {run['simulated_s']:g} simulated s in {run['wall_s']:.1f} s, "
+          f"{run['log_messages']} log messages -> {args.out}")
+    return EXIT_INTERRUPTED if run["interrupted"] else EXIT_OK
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from .experiments.validation import validate
+
+    status = EXIT_OK
+    for path in args.files:       # every file, each problem reported
+        try:
+            exp, _, _ = validate(path)
+        except (NetsimError, OSError) as exc:
+            status = max(status, report_error(exc, args, path))
+            continue
+        print(f"{path}: ok ({exp.name})")
+    return status
+
+
+def _design(args: argparse.Namespace) -> int:
+    from .experiments.validation import validate
+
+    _, plugin, params = validate(args.file, _overrides(args.file, args.set))
+    report = plugin.design_report(params)   # the report belongs to the plug-in
+    if report is None:
+        print(f"{args.file}: setup {type(plugin).__name__} has no design report",
+              file=sys.stderr)
+        return EXIT_INVALID
+    print(report.text)
+    if not report.feasible:
+        print(f"{args.file}: the design is infeasible (above: which set is empty and by how "
+              "much)", file=sys.stderr)
+        return EXIT_CANNOT_RUN
+    return EXIT_OK
+
+
+def _replay(args: argparse.Namespace) -> int:
+    from .logs import check_log
+    from .views.replay import mcap_to_rrd
+
+    if args.rrd is None and _no_display():
+        print(NO_DISPLAY.format(hint="write a file with --rrd OUT.rrd and open it where "
+                                     "there is one"), file=sys.stderr)
+        return EXIT_USAGE
+    info = check_log(args.log)
+    rows = mcap_to_rrd(args.log, args.rrd, spawn=args.rrd is None)
+    print(f"{args.log}: {len(rows)} series, {sum(rows.values())} rows"
+          + (f" -> {args.rrd}" if args.rrd else ""))
+    if not info.complete:
+        print(f"{args.log}: the log is truncated (its run was killed): replayed up to its "
+              f"last whole chunk; `netsim recover {args.log}` makes a complete copy that "
+              "other MCAP readers open", file=sys.stderr)
+    return EXIT_OK
+
+
+def _recover(args: argparse.Namespace) -> int:
+    from .logs import check_log, recover_log
+
+    if check_log(args.log).complete:
+        print(f"{args.log}: complete (its writer closed it): nothing to recover")
+        return EXIT_OK
+    out, messages = recover_log(args.log, args.out)
+    print(f"{args.log}: {messages} messages up to the last whole chunk -> {out}")
+    return EXIT_OK
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from .sweeps.sweep_command import main as sweep_main
+    return sweep_main(args)
+
+
+def _report(args: argparse.Namespace) -> int:
+    from .sweeps.report_command import main as report_main
+    return report_main(args)
+
+
+def _example(args: argparse.Namespace) -> int:
+    from .examples import servo_can
+    result = servo_can.run(duration_s=args.duration, seed=args.seed,
+                           interference=not args.no_interference)
+    print(result.summary())
+    return EXIT_OK
+
+
+COMMANDS: dict[str, Callable[[argparse.Namespace], int]] = {
+    "example": _example, "validate": _validate, "run": _run, "replay": _replay,
+    "recover": _recover, "design": _design, "sweep": _sweep, "report": _report}
+#: The argument each command's messages start with (what the error is about).
+SUBJECTS = {"example": "name", "validate": "files", "run": "file", "replay": "log",
+            "recover": "log", "design": "file", "sweep": "file", "report": "dir"}
+#: Errors whose message starts with the file or folder it is about.
+SELF_LOCATED = (ValidationError, LogError, SweepError, ReportError, OutputError)
+
+
+def error_message(exc: BaseException, command: str, subject: str) -> str:
+    """The message of an error that stops ``netsim COMMAND`` (about the file
+    ``subject``): one line, or one per located problem."""
+    status = exit_status(exc)
+    if isinstance(exc, KeyboardInterrupt):
+        return f"{subject}: interrupted"
+    if isinstance(exc, UsageError):
+        return f"netsim {command}: error: {exc}"
+    if status == EXIT_CANNOT_RUN:
+        return f"{subject}: cannot run: {exc}"
+    if isinstance(exc, SELF_LOCATED):
+        return str(exc)
+    if isinstance(exc, OSError) and exc.filename is not None:
+        return f"{exc.filename}: {exc.strerror or exc}"
+    return f"{subject}: {exc}"
+
+
+def report_error(exc: BaseException, args: argparse.Namespace, subject: str | None = None
+                 ) -> int:
+    """Report the error ``exc`` that stopped ``args.command``; returns its exit
+    status (:func:`netsim.errors.exit_status`).
+
+    An internal error's traceback goes to a file in the temporary folder,
+    whose name the message gives; ``--debug`` prints every error's traceback.
+    """
+    status = exit_status(exc)
+    if subject is None:
+        value = getattr(args, SUBJECTS[args.command])
+        subject = " ".join(value) if isinstance(value, list) else str(value)
+    if args.debug:
+        traceback.print_exception(exc, file=sys.stderr)
+    if status != EXIT_INTERNAL:
+        print(error_message(exc, args.command, subject), file=sys.stderr)
+        return status
+    first = (str(exc).splitlines() or [""])[0]
+    where = "printed above"
+    if not args.debug:
+        fd, name = tempfile.mkstemp(prefix=f"netsim-{args.command}-", suffix=".traceback.txt")
+        with os.fdopen(fd, "w") as fh:
+            fh.write(f"netsim {' '.join(args.argv)}\n")
+            traceback.print_exception(exc, file=fh)
+        where = f"saved to {name}"
+    print(f"{subject}: internal error (a bug in netsim or a plug-in, not in your input): "
+          f"{type(exc).__name__}: {first}; traceback {where}", file=sys.stderr)
+    return status
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the CLI with ``argv``; returns the exit code."""
-    args = build_parser().parse_args(argv)
-    if args.command == "run" and args.live and not (args.connect or args.live_rrd) \
-            and _no_display():
-        print(NO_DISPLAY.format(hint="stream with --connect URL to a viewer elsewhere, or "
-                                     "save the stream with --live-rrd FILE"), file=sys.stderr)
-        return 2
-    if args.command == "replay" and args.rrd is None and _no_display():
-        print(NO_DISPLAY.format(hint="write a file with --rrd OUT.rrd and open it where "
-                                     "there is one"), file=sys.stderr)
-        return 2
-    if args.command == "run":
-        from .errors import SetupError
-        from .experiments.issues import ExperimentError
-        from .experiments.runner import run_experiment
-        from .experiments.validation import parse_override
-
-        try:
-            overrides = dict(parse_override(s) for s in args.set)
-            metrics = run_experiment(args.file, args.out, args.seed, overrides,
-                                     progress=not args.quiet, live=args.live,
-                                     live_url=args.connect, live_rrd=args.live_rrd)
-        except ExperimentError as exc:
-            print(str(exc), file=sys.stderr)
-            return 1
-        except SetupError as exc:
-            print(f"{args.file}: cannot run: {exc}", file=sys.stderr)
-            return 1
-        run = metrics["run"]
-        print(f"{args.file}: {run['simulated_s']:g} simulated s in {run['wall_s']:.1f} s, "
-              f"{run['log_messages']} log messages -> {args.out}")
-        return 130 if run["interrupted"] else 0
-    if args.command == "replay":
-        from .views.replay import mcap_to_rrd
-
-        rows = mcap_to_rrd(args.log, args.rrd, spawn=args.rrd is None)
-        print(f"{args.log}: {len(rows)} series, {sum(rows.values())} rows"
-              + (f" -> {args.rrd}" if args.rrd else ""))
-        return 0
-    if args.command in ("validate", "design"):
-        from .experiments.issues import ExperimentError
-        from .experiments.validation import parse_override, validate
-
-        files = args.files if args.command == "validate" else [args.file]
-        failed = False
-        for path in files:
-            try:
-                overrides = dict(parse_override(s) for s in getattr(args, "set", []))
-                exp, plugin, params = validate(path, overrides)
-            except ExperimentError as exc:
-                print(str(exc), file=sys.stderr)
-                failed = True
-                continue
-            except (OSError, ValueError) as exc:
-                print(f"{path}: {exc}", file=sys.stderr)
-                failed = True
-                continue
-            if args.command == "validate":
-                print(f"{path}: ok ({exp.name})")
-            else:
-                text = plugin.design_report(params)   # the report belongs to the plug-in
-                if text is None:
-                    print(f"{path}: setup {type(plugin).__name__} has no design report",
-                          file=sys.stderr)
-                    failed = True
-                else:
-                    print(text)
-        return 1 if failed else 0
-    if args.command == "sweep":
-        from .sweeps.sweep_command import main as sweep_main
-        return sweep_main(args)
-    if args.command == "report":
-        from .sweeps.report_command import main as report_main
-        return report_main(args)
-    if args.command == "example":
-        from .examples import servo_can
-        result = servo_can.run(duration_s=args.duration, seed=args.seed,
-                               interference=not args.no_interference)
-        print(result.summary())
-        return 0
-    return 2
+    """Run the CLI with ``argv`` (default ``sys.argv[1:]``); returns the exit
+    status, also for argparse's own errors (2), ``--help`` and ``--version`` (0)."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+    args.argv = argv        # for the traceback file of an internal error
+    try:
+        return COMMANDS[args.command](args)
+    except (Exception, KeyboardInterrupt) as exc:   # noqa: BLE001 - reported, by class
+        return report_error(exc, args)
 
 
 def entry() -> None:

@@ -23,23 +23,59 @@ class                     also a                      raised when
 ``LogError``              ``ValueError``              a file is not a log netsim can read
 ``SweepError``            ``RuntimeError``            a sweep cannot be run or resumed
 ``ReportError``           ``ValueError``              a sweep folder cannot be reported on
+``OutputError``           ``OSError``                 an output path cannot be used (an existing
+                                                      file, a folder that is not empty)
+``UsageError``            ``ValueError``              the command line is wrong (a ``--set``
+                                                      path the file does not have)
 ========================  ==========================  ==========================================
+
+Each class also says how the ``netsim`` command ends when it stops on one:
+its :attr:`NetsimError.exit_status`, one of the ``EXIT_*`` codes below
+(docs/cli.md has the table); :func:`exit_status` maps any exception, also one
+netsim did not raise on purpose, to its code.
 
 This module imports nothing of netsim: every layer may import it.
 """
 from __future__ import annotations
 
+#: The exit codes of the ``netsim`` command (docs/cli.md, "Exit status").
+EXIT_OK = 0
+#: An input or output named on the command line cannot be used: a missing or
+#: invalid file (``file:line:column`` messages), an output folder that is in
+#: the way, a log that is not netsim's.
+EXIT_INVALID = 1
+#: The command line itself is wrong (argparse's own errors, a bad ``--set``).
+EXIT_USAGE = 2
+#: Valid input that cannot be carried out: an infeasible design, an initial
+#: state outside the feasible region, a run that cannot go on.
+EXIT_CANNOT_RUN = 3
+#: An exception netsim did not raise on purpose (a bug): its traceback is saved.
+EXIT_INTERNAL = 4
+#: Ctrl-C (128 + SIGINT, as shells report it).
+EXIT_INTERRUPTED = 130
+
 
 class NetsimError(Exception):
-    """Root of every exception netsim and its plug-ins raise on purpose."""
+    """Root of every exception netsim and its plug-ins raise on purpose.
+
+    A subclass of a plug-in that sets no :attr:`exit_status` of its own
+    inherits :data:`EXIT_CANNOT_RUN`: an error raised on purpose by a valid
+    experiment's code is a run that cannot be carried out."""
+
+    #: How the ``netsim`` command exits when it stops on this error.
+    exit_status: int = EXIT_CANNOT_RUN
 
 
 class ConfigurationError(NetsimError, ValueError):
     """A component was given values it cannot work with."""
 
+    exit_status = EXIT_INVALID
+
 
 class RegistryError(NetsimError, KeyError):
     """A name that its registry does not know; the message lists the known names."""
+
+    exit_status = EXIT_INVALID
 
     def __str__(self) -> str:   # KeyError would quote the message
         return str(self.args[0]) if self.args else ""
@@ -56,6 +92,8 @@ class SimulationError(NetsimError, RuntimeError):
 class ValidationError(NetsimError, ValueError):
     """An input file is invalid."""
 
+    exit_status = EXIT_INVALID
+
 
 class SetupError(NetsimError, RuntimeError):
     """A setup cannot be built for a stated reason (an infeasible design, an
@@ -65,10 +103,59 @@ class SetupError(NetsimError, RuntimeError):
 class LogError(NetsimError, ValueError):
     """A file that is not a log netsim can read."""
 
+    exit_status = EXIT_INVALID
+
 
 class SweepError(NetsimError, RuntimeError):
-    """A sweep cannot be run or resumed (its reason is the message)."""
+    """A sweep cannot be run or resumed in its output folder (the message
+    names the folder and the reason)."""
+
+    exit_status = EXIT_INVALID
 
 
 class ReportError(NetsimError, ValueError):
     """A sweep folder cannot be reported on."""
+
+    exit_status = EXIT_INVALID
+
+
+class OutputError(NetsimError, OSError):
+    """An output path cannot be used as it is (the message names it)."""
+
+    exit_status = EXIT_INVALID
+
+    def __str__(self) -> str:   # OSError would format errno and filename
+        return str(self.args[0]) if self.args else ""
+
+
+class UsageError(NetsimError, ValueError):
+    """The command line is wrong in a way its parser cannot see (a ``--set``
+    path that the experiment file does not have)."""
+
+    exit_status = EXIT_USAGE
+
+
+def exit_status(exc: BaseException) -> int:
+    """The exit code of the ``netsim`` command that stops on ``exc``.
+
+    Parameters
+    ----------
+    exc
+        Any exception.
+
+    Returns
+    -------
+    int
+        ``exc.exit_status`` for a :class:`NetsimError`;
+        :data:`EXIT_INTERRUPTED` for Ctrl-C; :data:`EXIT_INVALID` for an
+        ``OSError`` (a path named on the command line that is missing, a
+        folder, unwritable: the file system's answer, not a bug);
+        :data:`EXIT_INTERNAL` for anything else.
+    """
+    if isinstance(exc, NetsimError):
+        return exc.exit_status
+    if isinstance(exc, KeyboardInterrupt):
+        return EXIT_INTERRUPTED
+    if isinstance(exc, OSError):
+        return EXIT_INVALID
+    return EXIT_INTERNAL

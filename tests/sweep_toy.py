@@ -1,8 +1,10 @@
 """A fast setup kind for the sweep tests (a sweep file names this file under
 ``imports``): a networked second-order loop with a static gain, a few
 milliseconds per run, and fault injection: ``exit_code`` makes the run call
-``os._exit`` at 0.5 s (a crashing worker), ``raise_error`` raises there,
-``sleep_s`` sleeps there on the wall clock (a hung run)."""
+``os._exit`` at 0.5 s (a crashing worker), ``exit_once`` does so only in
+the one run that creates the file it names (a worker lost once: the retry
+succeeds), ``raise_error`` raises there, ``sleep_s`` sleeps there on the
+wall clock (a hung run)."""
 from __future__ import annotations
 
 import os
@@ -24,6 +26,7 @@ class ToyParams(BaseModel):
     sensor_network: str | None = None
     noise_std: float = Field(0.01, ge=0)
     exit_code: int | None = None
+    exit_once: str | None = None
     raise_error: bool = False
     sleep_s: float = Field(0.0, ge=0)
 
@@ -41,11 +44,22 @@ class ToySetup(Setup):
         ns.record_states(plant, 0.05)
         if p.exit_code is not None:
             sim.call_at(0.5, ns.Phase.MONITOR, os._exit, p.exit_code)
+        if p.exit_once is not None:
+            sim.call_at(0.5, ns.Phase.MONITOR, _exit_once, p.exit_once)
         if p.sleep_s > 0:
             sim.call_at(0.5, ns.Phase.MONITOR, time.sleep, p.sleep_s)
         if p.raise_error:
             sim.call_at(0.5, ns.Phase.MONITOR, _boom)
         return ToyRun(sim, plant)
+
+
+def _exit_once(marker: str) -> None:
+    """End the process if this run is the first to create ``marker`` (atomic)."""
+    try:
+        os.close(os.open(marker, os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+    except FileExistsError:
+        return
+    os._exit(3)
 
 
 def _boom() -> None:

@@ -1,12 +1,10 @@
 """MCAP logs: read back, byte-identical for the same seed, readable after a kill."""
-import os
-import signal
 import subprocess
 import sys
-import time
 
 from netsim.examples import servo_can
 from netsim.logs import McapLogger, read_log, read_metadata
+from procs import ENV, kill_once_written
 
 
 def logged_run(path, seed, duration_s=0.5, task_events="records"):
@@ -67,12 +65,8 @@ def test_a_killed_run_keeps_its_flushed_chunks(tmp_path):
             "sim, _ = servo_can.build(seed=1)\n"
             f"log = McapLogger(sim, r'{path}', flush_period_s=0.5, task_events='records')\n"
             "sim.run(10_000.0)\n")
-    proc = subprocess.Popen([sys.executable, "-c", code])
-    deadline = time.time() + 60
-    while time.time() < deadline and (not path.exists() or path.stat().st_size < 200_000):
-        time.sleep(0.05)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    proc = subprocess.Popen([sys.executable, "-c", code], env=ENV)
+    kill_once_written(proc, path, 200_000, timeout_s=60)
     msgs = list(read_log(path))
     assert len(msgs) > 1000
     # the file holds exactly the records up to one of the flushes (every 0.5 s) ...

@@ -115,13 +115,14 @@ def test_classic_controllers_read_the_port_they_are_given():
 
 ROOTED = [errors.ConfigurationError, errors.RegistryError, errors.SchedulingError,
           errors.SimulationError, errors.ValidationError, errors.SetupError, errors.LogError,
-          errors.SweepError, errors.ReportError]
+          errors.SweepError, errors.ReportError, errors.OutputError, errors.UsageError]
 
 
 @pytest.mark.parametrize("cls", ROOTED)
 def test_every_error_has_the_root_and_a_builtin(cls):
     assert issubclass(cls, errors.NetsimError)
-    assert any(issubclass(cls, b) for b in (ValueError, KeyError, RuntimeError))
+    assert any(issubclass(cls, b) for b in (ValueError, KeyError, RuntimeError, OSError))
+    assert cls.exit_status in (errors.EXIT_INVALID, errors.EXIT_USAGE, errors.EXIT_CANNOT_RUN)
 
 
 def test_errors_of_every_layer_are_netsim_errors():

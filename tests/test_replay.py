@@ -9,6 +9,7 @@ import pytest
 
 from netsim.cli import main
 from netsim.logs import read_log
+from procs import ENV, kill_once_written
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -116,21 +117,15 @@ def _verify(rrd):
 def test_a_run_killed_with_sigkill_replays(tmp_path):
     """``netsim run`` killed halfway: its log holds every message up to the last
     flush (one per simulated second), and ``replay`` reads it."""
-    import signal
     import sys
-    import time
 
     out = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "netsim.cli", "run",
                              str(ROOT / "experiments/thesis/6_4_robust_dpc_replica.yaml"),
                              "--out", str(out), "--quiet", "--set", "duration_s=3600"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
     log = out / "run.mcap"
-    deadline = time.time() + 120
-    while time.time() < deadline and (not log.exists() or log.stat().st_size < 400_000):
-        time.sleep(0.05)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    kill_once_written(proc, log, 400_000)
     msgs = list(read_log(log))
     last_s = msgs[-1][1] / 1e9
     assert last_s > 5.0

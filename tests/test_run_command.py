@@ -4,6 +4,7 @@ from pathlib import Path
 
 from netsim.cli import main
 from netsim.logs import read_log, read_metadata
+from procs import ENV
 
 ROOT = Path(__file__).resolve().parents[1]
 THESIS = ROOT / "experiments" / "thesis"
@@ -41,8 +42,8 @@ def test_6_1_settles_without_overshoot_and_6_2_overshoots_and_settles_later(tmp_
     axes61 = m61["agents"]["agent2"]["axes"]
     assert axes61["x"]["overshoot_mm"] == 0.0 and axes61["y"]["overshoot_mm"] == 0.0
     assert m61["max_violation"] == {"position_mm": 0.0, "velocity_mm_s": 0.0, "force_mN": 0.0}
-    for seed in range(3):
-        _, m62 = run(tmp_path, "6_2_dpc_with_delay.yaml", "--seed", str(seed))
+    for seed in range(3):       # a folder each: --out must be new or empty
+        _, m62 = run(tmp_path / f"seed{seed}", "6_2_dpc_with_delay.yaml", "--seed", str(seed))
         axes62 = m62["agents"]["agent2"]["axes"]
         assert axes62["x"]["overshoot_mm"] > 1.0
         assert m62["settling_time_s"] > m61["settling_time_s"]
@@ -82,7 +83,7 @@ def test_ctrl_c_stops_cleanly_with_the_log_finished(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "netsim.cli", "run",
                              str(THESIS / "6_2_dpc_with_delay.yaml"), "--out", str(out),
                              "--quiet", "--set", "duration_s=100000"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     deadline = time.time() + 120
     log = out / "run.mcap"
     while time.time() < deadline and (not log.exists() or log.stat().st_size < 100_000):
@@ -102,6 +103,6 @@ def test_infeasible_design_is_reported_not_a_traceback(tmp_path, capsys):
     code = main(["run", str(THESIS / "6_4_robust_dpc.yaml"), "--out", str(out), "--quiet",
                  "--set", "setup.design.v_bound=[95,80]"])
     err = capsys.readouterr().err
-    assert code == 1
+    assert code == 3            # valid input that cannot be carried out (was 1)
     assert "cannot run: infeasible DPC design" in err and "Xhat is empty" in err
     assert "Traceback" not in err and not out.exists()

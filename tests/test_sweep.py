@@ -20,6 +20,7 @@ from scipy import stats
 
 from netsim.cli import main
 from netsim.experiments import ExperimentError
+from procs import ENV, alive, descendants
 from netsim.sweeps import (Journal, analyse, compare_summaries, load, load_sweep, report, run_seed,
                            summary_table, t_interval)
 
@@ -185,15 +186,15 @@ variants:
     for r in table.values():
         v = r["variant"]
         if v == "ok":
-            assert r["status"] == "ok" and r["attempts"] == 1 and r["metric.iae"] > 0
+            assert r["status"] == "ok" and r["wall.attempts"] == 1 and r["metric.iae"] > 0
         elif v == "crash":        # retried once, then recorded
-            assert (r["status"], r["attempts"], r["error"]) == \
+            assert (r["status"], r["wall.attempts"], r["error"]) == \
                 ("failed", 2, "worker died with exit code 3")
         elif v == "error":        # deterministic: not retried
-            assert r["status"] == "failed" and r["attempts"] == 1
+            assert r["status"] == "failed" and r["wall.attempts"] == 1
             assert r["error"].startswith("FloatingPointError: the toy loop diverged")
         else:
-            assert (r["status"], r["attempts"], r["error"]) == \
+            assert (r["status"], r["wall.attempts"], r["error"]) == \
                 ("failed", 2, "timed out after 3 s")
         assert r["metric.iae"] is None or v == "ok"
     journal = Journal(out / "journal.jsonl").read()
@@ -243,6 +244,82 @@ def test_output_folder_rules(tmp_path, capsys):
     assert "pyarrow" in manifest["versions"]
 
 
+def test_resume_needs_a_sweep_and_force_starts_afresh(tmp_path, capsys):
+    path = toy_sweep(tmp_path, GRID.replace("replicates: 5", "replicates: 1"))
+    missing = tmp_path / "missing"
+    assert main(["sweep", str(path), "--out", str(missing), "--resume", "--quiet"]) == 1
+    assert "no sweep to resume here (no such folder)" in capsys.readouterr().err
+    assert not missing.exists()                      # it did not start a new sweep
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("not a sweep")
+    assert main(["sweep", str(path), "--out", str(out), "--resume", "--quiet"]) == 1
+    assert "no journal.jsonl or manifest.json" in capsys.readouterr().err
+    assert main(["sweep", str(path), "--out", str(out), "--quiet"]) == 1      # not empty
+    assert "--force to clear it" in capsys.readouterr().err
+    assert main(["sweep", str(path), "--out", str(out), "--quiet", "--workers", "0",
+                 "--force"]) == 0
+    assert not (out / "notes.txt").exists()
+    assert main(["sweep", str(path), "--out", str(out), "--quiet"]) == 1      # holds a sweep
+    assert "--force starts it afresh" in capsys.readouterr().err
+    assert main(["sweep", str(path), "--out", str(out), "--quiet", "--workers", "0",
+                 "--force"]) == 0
+    assert len((out / "journal.jsonl").read_text().splitlines()) == 4   # only the new runs
+    assert len(json.loads((out / "manifest.json").read_text())["sessions"]) == 1
+    assert main(["sweep", str(path), "--out", str(out), "--resume", "--force"]) == 2
+    # --force never deletes the sweep's own files
+    assert main(["sweep", str(path), "--out", str(tmp_path), "--force", "--quiet"]) == 1
+    assert "--force would delete" in capsys.readouterr().err and path.exists()
+
+
+def test_a_retried_run_gives_the_uninterrupted_table(tmp_path):
+    """A worker lost once (the run that first reaches 0.5 s ends its process):
+    the run is retried, and every column but ``wall.*`` equals the table of a
+    sweep in which no worker was lost; ``wall.attempts`` tells them apart."""
+    tables = {}
+    for name in ("whole", "retried"):
+        marker = tmp_path / f"{name}.crashed"
+        if name == "whole":
+            marker.touch()                          # no run crashes
+        body = GRID.replace("replicates: 5", "replicates: 2") + \
+            f"set: {{setup.exit_once: {str(marker)!r}}}\n"
+        path = toy_sweep(tmp_path, body, name=f"{name}.yaml")
+        assert main(["sweep", str(path), "--out", str(tmp_path / name), "--workers", "2",
+                     "--quiet"]) == 0
+        tables[name] = tmp_path / name / "summary.parquet"
+    attempts = sorted(r["wall.attempts"] for r in rows(tables["retried"]))
+    assert attempts == [1] * 7 + [2]
+    assert all(r["wall.attempts"] == 1 for r in rows(tables["whole"]))
+    assert compare_summaries(tables["whole"], tables["retried"]) == []
+
+
+def test_workers_and_fork_server_end_with_a_killed_sweep(tmp_path):
+    """kill -9 of the sweep process while its workers are in (hung) runs: the
+    fork server, the workers and the resource tracker are gone within 10 s
+    (before, they lived until their runs ended, a minute here)."""
+    path = toy_sweep(tmp_path, "seed: 1\nreplicates: 4\nset: {setup.sleep_s: 60}\n")
+    proc = subprocess.Popen([sys.executable, "-m", "netsim.cli", "sweep", str(path), "--out",
+                             str(tmp_path / "out"), "--workers", "2", "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and len(descendants(proc.pid)) < 3:
+            time.sleep(0.1)     # the fork server and two workers (and a resource tracker)
+        time.sleep(2.0)         # the workers are asleep in their runs by now
+        children = descendants(proc.pid)
+        assert len(children) >= 3, children
+    finally:
+        proc.kill()
+        proc.wait()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and any(alive(c) for c in children):
+        time.sleep(0.1)
+    survivors = [c for c in children if alive(c)]
+    for c in survivors:          # leave nothing behind, whatever the outcome
+        os.kill(c, signal.SIGKILL)
+    assert survivors == []
+
+
 def test_keep_logs_writes_each_runs_mcap(tmp_path):
     path = toy_sweep(tmp_path, GRID.replace("replicates: 5", "replicates: 1"))
     out = tmp_path / "out"
@@ -280,7 +357,7 @@ def test_kill_9_then_resume_equals_an_uninterrupted_sweep(tmp_path):
     killed = tmp_path / "killed"
     proc = subprocess.Popen([sys.executable, "-m", "netsim.cli", "sweep", str(path), "--out",
                              str(killed), "--workers", "2", "--quiet"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
     journal = killed / "journal.jsonl"
 
     def wait_for(lines: int) -> None:
@@ -337,10 +414,10 @@ def synthetic_sweep(folder: Path, n: int = 30) -> dict:
         for variant, values in (("a", a), ("b", b)):
             rows_.append({"run_id": f"p000-{variant}-r{r:03d}", "point": 0, "variant": variant,
                           "replicate": r, "seed": 1000 + r, "status": "ok", "error": None,
-                          "attempts": 1, "metric.settling_time_s": float(values[r])})
+                          "wall.attempts": 1, "metric.settling_time_s": float(values[r])})
     rows_.append({"run_id": "p000-b-r999", "point": 0, "variant": "b", "replicate": 999,
                   "seed": 7, "status": "failed", "error": "worker died with exit code 9",
-                  "attempts": 2, "metric.settling_time_s": None})
+                  "wall.attempts": 2, "metric.settling_time_s": None})
     folder.mkdir()
     import pyarrow.parquet as pq_
     pq_.write_table(summary_table(rows_), folder / "summary.parquet")
@@ -433,7 +510,7 @@ def test_workers_that_cannot_start_stop_the_sweep(tmp_path, capfd):
     path.write_text(path.read_text().replace(f"imports: [{TOY}]",
                                              f"imports: [{TOY}, {plugin}]"))
     assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "2",
-                 "--quiet"]) == 1
+                 "--quiet"]) == 3     # the sweep cannot be carried out (was 1)
     # (the workers' own traceback goes to the fork server's stderr, which
     # pytest captured in whichever test started it)
     assert "sweep workers fail to start (worker died with exit code 1)" in capfd.readouterr().err

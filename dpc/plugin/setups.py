@@ -8,7 +8,7 @@ from pydantic import BaseModel
 
 from netsim import Network, Simulation, controller_registry
 from netsim.core.exectime import exec_time_from_spec
-from netsim.experiments import Setup, setup_registry
+from netsim.experiments import DesignReport, Setup, setup_registry
 
 from ..casestudy.carts import CART_LAYOUT
 from ..casestudy.model import carts_model
@@ -37,8 +37,10 @@ class CartsSetup(Setup):
                                params.tube.settings(case, settings, SAMPLE_PERIOD_S))
 
     def design_report(self, params: CartsParams | ReplicaParams  # type: ignore[override]
-                      ) -> str:
-        return report(self.design(params))
+                      ) -> DesignReport:
+        """The report of :meth:`design`, feasible when no set is empty."""
+        d = self.design(params)
+        return DesignReport(report(d), d.feasible)
 
     def build(self, sim: Simulation, params: CartsParams,  # type: ignore[override]
               networks: dict[str, Network]) -> CartsRun:

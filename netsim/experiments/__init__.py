@@ -2,14 +2,15 @@
 
 Owns: YAML loading with node marks and located issues, the generic file
 model, validation, the setup plug-in contract and its registry, the runner
-(``netsim run``) and the metric functions runs and sweeps share.
+(``netsim run``), the rules of output folders, and the metric functions runs
+and sweeps share.
 May import: every layer below (``core``, ``networks``, ``plants``,
 ``blocks``, ``logs``, ``views``) and ``netsim.errors``; never a plug-in.
 """
 from ..errors import SetupError
 from .issues import ExperimentError, Issue, field_name, locate, pydantic_issues
 from .model import ExecTimeSpec, ExperimentFile, Outputs, Strict
-from .plugin import Run, Setup, load_plugins, setup_registry
+from .plugin import DesignReport, Run, Setup, load_plugins, setup_registry
 from .validation import parse_override, set_path, validate
 from .yaml_loader import load_yaml
 

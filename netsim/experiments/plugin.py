@@ -9,6 +9,7 @@ finds it without netsim importing the plug-in by name.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
@@ -56,6 +57,23 @@ class Run(ABC):
         return {}
 
 
+@dataclass(frozen=True)
+class DesignReport:
+    """What :meth:`Setup.design_report` returns.
+
+    Attributes
+    ----------
+    text
+        What ``netsim design`` prints.
+    feasible
+        Whether the design can be run; ``netsim design`` exits with status 3
+        when it cannot (the text says why).
+    """
+
+    text: str
+    feasible: bool
+
+
 class Setup(ABC):
     """A kind of experiment (the ``setup`` section of a file).
 
@@ -69,8 +87,10 @@ class Setup(ABC):
        that cannot be carried out (an infeasible design) raises
        :class:`~netsim.errors.SetupError` with the reason, before anything is
        written;
-    3. :meth:`design_report` returns the text ``netsim design`` prints, or
-       None if the kind has no design;
+    3. :meth:`design_report` returns a :class:`DesignReport` (the text
+       ``netsim design`` prints and whether the design is feasible), or None
+       if the kind has no design; it raises only for a design that cannot
+       even be computed (a :class:`~netsim.errors.NetsimError`);
     4. the class is registered in :data:`setup_registry` under the name files
        give as ``kind``, by a module declared under the ``netsim.setups``
        entry-point group.
@@ -82,7 +102,7 @@ class Setup(ABC):
     def build(self, sim: Simulation, params: BaseModel, networks: dict[str, Network]) -> Run:
         """The experiment, built in ``sim``."""
 
-    def design_report(self, params: BaseModel) -> str | None:
+    def design_report(self, params: BaseModel) -> DesignReport | None:
         """The design report of ``params`` (default: this kind has none)."""
         return None
 

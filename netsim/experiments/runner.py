@@ -17,6 +17,7 @@ from ..core.kernel import Phase, Simulation
 from ..logs.topics import aliased_topics, default_topic
 from ..logs.writer import McapLogger
 from ..networks.base import make_network
+from .out_dir import check_out_dir, make_out_dir
 from .validation import set_path, validate
 from .yaml_loader import load_yaml
 
@@ -50,18 +51,33 @@ def git_revision() -> str:
 def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = None,
                    overrides: dict[tuple, Any] | None = None,
                    progress: bool = True, live: bool = False, live_url: str | None = None,
-                   live_rrd: str | Path | None = None) -> dict[str, Any]:
+                   live_rrd: str | Path | None = None, force: bool = False) -> dict[str, Any]:
     """Run an experiment file; writes ``run.mcap``, ``metrics.json`` and
     ``figures/*.png`` into ``out_dir`` and returns the metrics.
 
     With ``live`` the run is also streamed to a Rerun viewer: spawned, or the
     one at ``live_url``; ``live_rrd`` also saves the stream (or alone is a
     live stream to a file, for tests and headless machines).
+
+    ``out_dir`` must be empty or new (:func:`check_out_dir`, checked before
+    anything runs); with ``force`` a folder that is not empty is cleared,
+    once the run has been built (a setup that cannot be built leaves the
+    folder as it was).
+
+    Raises
+    ------
+    ExperimentError
+        The file is invalid (every problem, located).
+    OutputError
+        ``out_dir`` cannot take the run's files.
+    SetupError
+        The setup cannot be built (an infeasible design); nothing is written.
     """
     overrides = dict(overrides or {})
     if seed is not None:
         overrides[("seed",)] = seed
     t_setup = time.perf_counter()
+    check_out_dir(out_dir, force, [path])
     exp, plugin, params = validate(path, overrides)     # raises with every error first
     data, _ = load_yaml(path)
     for loc, value in overrides.items():
@@ -69,8 +85,7 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
     sim = Simulation(seed=exp.seed)
     networks = {name: make_network(sim, name, **spec) for name, spec in exp.networks.items()}
     built = plugin.build(sim, params, networks)     # SetupError: nothing written yet
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = make_out_dir(out_dir, clear=force)
     aliases = built.topic_aliases()
     topic_for = aliased_topics(aliases) if aliases else default_topic
     attached = built.attachments()

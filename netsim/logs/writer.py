@@ -20,8 +20,16 @@ from mcap.writer import CompressionType, Writer
 
 from ..core.kernel import Phase, Simulation
 from ..core.trace import TraceRecord, to_ns
-from .topics import JOB_KINDS, PACKET_KINDS, TASK_KINDS, default_topic
 from ..errors import ConfigurationError
+from .reader import NETSIM_LIBRARY
+from .topics import JOB_KINDS, PACKET_KINDS, TASK_KINDS, default_topic
+
+
+def wall_clock_file(log: str | Path) -> Path:
+    """The side file of a log's wall-clock fields: ``run.mcap`` ->
+    ``run.wallclock.jsonl``."""
+    return Path(log).with_suffix(".wallclock.jsonl")
+
 
 def _json_default(value: Any) -> Any:
     if isinstance(value, np.ndarray):
@@ -80,7 +88,7 @@ class McapLogger:
         self._stream = self.path.open("wb")
         self._writer = Writer(self._stream, compression=CompressionType.ZSTD,
                               chunk_size=1 << 30)   # chunks end at flushes, not by size
-        self._writer.start(profile="", library="netsim")
+        self._writer.start(profile="", library=NETSIM_LIBRARY)   # check_log looks for it
         self._channels: dict[str, int] = {}
         self._schemas: dict[str, int] = {}
         self._seq = 0
@@ -125,7 +133,7 @@ class McapLogger:
         if wall:
             data = {k: v for k, v in data.items() if k not in wall}
             if self._side is None:
-                self._side = self.path.with_suffix(".wallclock.jsonl").open("w")
+                self._side = wall_clock_file(self.path).open("w")
             self._side.write(json.dumps({"topic": topic, "t_ns": record.time_ns, **wall},
                                         default=_json_default) + "\n")
         self.write(topic, record.time_s, {"t_s": record.time_s, "kind": record.kind, **data},

@@ -18,6 +18,8 @@ from .spec import VariantSpec
 
 #: Distinct values of a parameter validated one by one (more: a spread of them).
 CHECK_VALUES_MAX = 64
+#: The "file" of an issue caused by the command line's ``--set``.
+COMMAND_LINE = "(command line)"
 
 
 def check_against_experiments(sweep: Sweep, marks: dict) -> list[Issue]:
@@ -41,7 +43,7 @@ def check_against_experiments(sweep: Sweep, marks: dict) -> list[Issue]:
     found: dict[tuple, tuple[list[str], list[str]]] = {}
 
     def report(loc: tuple | None, fld: str, inner: list[Issue], what: str, exp: Path) -> None:
-        where = ("(command line)", 0, 0) if loc is None else (file, *locate(marks, loc))
+        where = (COMMAND_LINE, 0, 0) if loc is None else (file, *locate(marks, loc))
         for i in inner:
             whats, files = found.setdefault((*where, fld, i.field, i.message), ([], []))
             if what not in whats:

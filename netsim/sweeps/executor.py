@@ -20,7 +20,7 @@ import socket
 from datetime import datetime, timezone
 from typing import Any, Callable, Iterable, Protocol
 
-from ..errors import SweepError
+from ..errors import EXIT_CANNOT_RUN, SweepError
 
 Result = dict[str, Any]
 OnResult = Callable[[Result], None]
@@ -28,7 +28,9 @@ OnResult = Callable[[Result], None]
 
 class PoolError(SweepError):
     """The worker processes cannot run anything (they die as they start, or
-    the cluster cannot be reached)."""
+    the cluster cannot be reached): the sweep cannot be carried out."""
+
+    exit_status = EXIT_CANNOT_RUN
 
 
 class Executor(Protocol):

@@ -10,8 +10,9 @@ from typing import Any
 
 from pydantic import ValidationError as PydanticValidationError
 
+from ..errors import EXIT_USAGE
 from ..experiments import ExperimentError, Issue, load_yaml, locate, parse_override, pydantic_issues
-from .checks import check_against_experiments
+from .checks import COMMAND_LINE, check_against_experiments
 from .expansion import AddIssue, expand_parameters, make_points, make_runs
 from .patterns import METRIC_RE, NAME_RE, PATH_RE
 from .plugins import import_plugin
@@ -40,7 +41,8 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None,
     Raises
     ------
     ExperimentError
-        With every problem (file:line:column), before anything runs.
+        With every problem (file:line:column), before anything runs; its
+        ``exit_status`` is the usage error's if a ``--set`` is one of them.
     """
     path = Path(path)
     file = str(path)
@@ -74,7 +76,7 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None,
         try:
             loc, value = parse_override(text)
         except ValueError as exc:
-            issues.append(Issue("(command line)", 0, 0, "--set", str(exc)))
+            issues.append(Issue(COMMAND_LINE, 0, 0, "--set", str(exc)))
             continue
         cli[".".join(str(p) for p in loc)] = value
     here = path.resolve().parent
@@ -105,7 +107,7 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None,
         _check_path_syntax(loc, issue)
     for k in cli:
         if not PATH_RE.match(k) or k.split(".")[0] == "seed":
-            issues.append(Issue("(command line)", 0, 0, f"--set {k}",
+            issues.append(Issue(COMMAND_LINE, 0, 0, f"--set {k}",
                                 "not a dotted path of the experiment (and not seed)"))
     for i, m in enumerate(spec.metrics):
         if not METRIC_RE.match(m):
@@ -129,7 +131,10 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None,
     if len(imports) == len(spec.imports):       # else every setup kind may look unknown
         issues += check_against_experiments(sweep, marks)
     if issues:
-        raise ExperimentError(sorted(issues, key=lambda i: (i.file, i.line, i.column)))
+        err = ExperimentError(sorted(issues, key=lambda i: (i.file, i.line, i.column)))
+        if any(i.file == COMMAND_LINE for i in issues):
+            err.exit_status = EXIT_USAGE     # a wrong --set: the command line is wrong
+        raise err
     sweep.runs = make_runs(sweep)
     return sweep
 

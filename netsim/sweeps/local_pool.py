@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 import time
 from collections import deque
 from typing import Any, Iterable
@@ -31,6 +32,11 @@ class LocalPool:
     worker dies (its pipe ends, its process exits) or overruns ``timeout_s``,
     that run alone is charged an attempt and the worker is replaced.
 
+    When the parent dies (``kill -9``), every worker ends at once, in the
+    middle of its run (a lifeline pipe that only the parent can write to
+    reaches end of file), and so does the fork server, which lives as long
+    as one of its children does.
+
     ``preload``: modules the fork server imports once (netsim, the setup
     plug-ins), so that workers start warm.
     """
@@ -46,11 +52,13 @@ class LocalPool:
         self.name = f"local:{workers}"
         self.ctx = mp.get_context("forkserver")
         self.ctx.set_forkserver_preload([*FORKSERVER_PRELOAD, *preload])
+        self._lifeline: Any = None      # (read end, write end) while run() runs
 
     def _spawn(self) -> "_Worker":
         parent, child = self.ctx.Pipe()
-        proc = self.ctx.Process(target=_worker_main, args=(child, self.imports), daemon=True,
-                                name="netsim-sweep-worker")
+        proc = self.ctx.Process(target=_worker_main, args=(child, self.imports,
+                                                           self._lifeline[0]),
+                                daemon=True, name="netsim-sweep-worker")
         proc.start()
         child.close()
         return _Worker(proc, parent)
@@ -71,6 +79,9 @@ class LocalPool:
             else:
                 on_result(failed(task, reason, attempts[task["run_id"]]))
 
+        # nothing is ever written to it: its read end, in every worker, reaches
+        # end of file when the write end closes, i.e. when this process ends
+        self._lifeline = self.ctx.Pipe(duplex=False)
         try:
             # the fork server (started with the first worker) and so every worker
             # inherit the pinned environment; this process keeps its own
@@ -139,6 +150,9 @@ class LocalPool:
         finally:
             for w in workers:
                 w.stop()
+            for end in self._lifeline:
+                end.close()
+            self._lifeline = None
 
 
 def _exit_reason(code: int | None) -> str:
@@ -194,10 +208,13 @@ class _Worker:
         self.close()
 
 
-def _worker_main(conn: Any, imports: list[str]) -> None:
+def _worker_main(conn: Any, imports: list[str], lifeline: Any) -> None:
     """A worker's loop: receive a task, run it, send the result; stop on None
-    or when the parent's end of the pipe closes."""
+    or when the parent's end of the pipe closes, and at once, even in a run,
+    when the ``lifeline`` says the parent died."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)    # the parent decides what Ctrl-C means
+    threading.Thread(target=_end_with_parent, args=(lifeline,), daemon=True,
+                     name="netsim-lifeline").start()
     for entry in imports:
         import_plugin(entry)
     conn.send("ready")
@@ -213,3 +230,13 @@ def _worker_main(conn: Any, imports: list[str]) -> None:
             conn.send(result)
         except OSError:
             return
+
+
+def _end_with_parent(lifeline: Any) -> None:
+    """Wait (a thread of the worker) until the parent's end of ``lifeline``
+    closes, then end the worker: its run's result would have nowhere to go."""
+    try:
+        lifeline.poll(None)     # readable only at end of file: nothing is ever sent
+    except OSError:
+        pass
+    os._exit(1)

@@ -6,6 +6,9 @@ from typing import IO
 
 from ..errors import SweepError
 
+#: The lock's file in the output folder.
+LOCK_FILE = ".lock"
+
 
 def hold_lock(out: Path) -> IO[str]:
     """Hold ``DIR/.lock`` while the sweep writes there (released by the kernel
@@ -13,10 +16,10 @@ def hold_lock(out: Path) -> IO[str]:
     closed). Raises :class:`SweepError` if another sweep holds it."""
     import fcntl
 
-    f = open(out / ".lock", "w")
+    f = open(out / LOCK_FILE, "w")
     try:
         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
         f.close()
-        raise SweepError("another netsim sweep is writing to this folder") from None
+        raise SweepError(f"{out}: another netsim sweep is writing to this folder") from None
     return f

@@ -15,6 +15,7 @@ import yaml
 from ..errors import SweepError
 from .executor import now_iso
 from .runs import Sweep
+from .summary import EXECUTION_COLUMNS
 
 
 def package_versions() -> dict[str, str]:
@@ -42,22 +43,22 @@ def new_manifest(sweep: Sweep) -> dict[str, Any]:
             "git_revision": git_revision(), "versions": package_versions(),
             "python": sys.version.split()[0], "platform": platform.platform(),
             "files": sweep.file_hashes(), "fingerprint": sweep.fingerprint,
-            "wall_clock_columns": ["wall.run_s", "wall.worker", "wall.finished_at"]
+            "wall_clock_columns": list(EXECUTION_COLUMNS)
             + [f"wall.{p}" for p in sweep.wall_clock_patterns],
             "seeding": "seed of replicate r = SeedSequence(seed, spawn_key=(r,))"
                        ".generate_state(1)[0], shared by every variant and point",
             "sessions": [], "complete": False}
 
 
-def check_same_sweep(manifest: dict[str, Any], sweep: Sweep) -> None:
-    """Raise :class:`SweepError` if the folder's ``manifest`` is of another
-    sweep than ``sweep`` (naming the files that changed, if any did)."""
+def check_same_sweep(manifest: dict[str, Any], sweep: Sweep, out: Path) -> None:
+    """Raise :class:`SweepError` if the ``manifest`` of the folder ``out`` is
+    of another sweep than ``sweep`` (naming the files that changed, if any did)."""
     if manifest["fingerprint"] == sweep.fingerprint:
         return
     changed = [f for f, h in sweep.file_hashes().items()
                if manifest.get("files", {}).get(f, h) != h]
     raise SweepError(
-        "holds a different sweep: " + (f"changed since it started: {', '.join(changed)}"
+        f"{out}: holds a different sweep: " + (f"changed since it started: {', '.join(changed)}"
                                        if changed else
                                        f"{manifest['runs']} runs there, "
                                        f"{len(sweep.runs)} here, or other values")

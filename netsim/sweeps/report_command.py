@@ -24,11 +24,10 @@ This module puts the report together (:func:`report`) and is the command
 """
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 from typing import Any, Sequence
 
-from ..errors import ReportError
+from ..errors import EXIT_OK, ReportError
 from .analysis import analyse
 from .report_data import headline_metrics, load, point_keys
 from .report_plots import plot
@@ -72,10 +71,7 @@ def report(folder: str | Path, metrics: Sequence[str] | None = None, level: floa
 
 
 def main(args: Any) -> int:
-    """``netsim report`` (called by :mod:`netsim.cli`)."""
-    try:
-        print(report(args.dir, args.metric or None, args.confidence, plots=not args.no_plots))
-    except ReportError as exc:
-        print(str(exc), file=sys.stderr)
-        return 1
-    return 0
+    """``netsim report`` (called by :mod:`netsim.cli`); a :class:`ReportError`
+    propagates to the command line, which reports it."""
+    print(report(args.dir, args.metric or None, args.confidence, plots=not args.no_plots))
+    return EXIT_OK

@@ -17,7 +17,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..errors import SweepError
+from ..errors import SweepError, UsageError
+from ..experiments.out_dir import check_out_dir, make_out_dir
 from .dask_pool import DaskPool
 from .executor import Executor, now_iso
 from .inline import InlinePool
@@ -25,7 +26,7 @@ from .journal import Journal, journal_entry
 from .jsonio import write_json
 from .loading import load_sweep
 from .local_pool import LocalPool
-from .lock import hold_lock
+from .lock import LOCK_FILE, hold_lock
 from .manifest import check_same_sweep, new_manifest, write_resolved
 from .progress import RunProgress
 from .runs import Sweep
@@ -75,7 +76,8 @@ def make_executor(sweep: Sweep, workers: int | None, scheduler: Any) -> Executor
 def run_sweep(file: str | Path, out: str | Path, *, workers: int | None = None,
               scheduler: Any = None, resume: bool = False, retry_failed: bool = False,
               keep_logs: bool = False, overrides: list[str] | None = None,
-              replicates: int | None = None, progress: bool = True) -> SweepOutcome:
+              replicates: int | None = None, progress: bool = True,
+              force: bool = False) -> SweepOutcome:
     """Run (or with ``resume``, continue) a sweep into ``out``.
 
     Parameters
@@ -97,32 +99,52 @@ def run_sweep(file: str | Path, out: str | Path, *, workers: int | None = None,
         As for :func:`~netsim.sweeps.loading.load_sweep`.
     progress
         Draw a progress bar on stderr.
+    force
+        Start afresh in ``out`` even if it is not empty (a sweep or anything
+        else there is deleted first; see
+        :func:`~netsim.experiments.out_dir.check_out_dir`); not with ``resume``.
 
     Raises
     ------
     ExperimentError
         The sweep file is invalid (before anything runs).
     SweepError
-        ``out`` holds another sweep, or one without ``resume``, or another
-        process is writing there; :class:`~netsim.sweeps.executor.PoolError`
-        when the workers cannot run anything.
+        ``out`` holds another sweep, or one without ``resume``, or none with
+        ``resume``, or another process is writing there;
+        :class:`~netsim.sweeps.executor.PoolError` when the workers cannot
+        run anything.
+    OutputError
+        ``out`` is a file, or a folder that is not empty (without ``force``).
     """
+    if resume and force:
+        raise UsageError("--resume continues the sweep in --out, --force deletes it: "
+                         "not both")
     sweep = load_sweep(file, overrides, replicates)      # every error before anything runs
     out = Path(out)
     journal = Journal(out / "journal.jsonl")
     manifest_path = out / "manifest.json"
-    if journal.path.exists() or manifest_path.exists():
-        if not resume:
-            raise SweepError("already holds a sweep: --resume continues it, or choose "
-                             "another --out")
+    holds_sweep = journal.path.exists() or manifest_path.exists()
+    manifest = None
+    if resume:
+        if not holds_sweep:
+            raise SweepError(f"{out}: no sweep to resume here ("
+                             + ("no such folder" if not out.exists() else
+                                "no journal.jsonl or manifest.json")
+                             + "): start it without --resume")
         manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else None
         if manifest is not None:
-            check_same_sweep(manifest, sweep)
+            check_same_sweep(manifest, sweep, out)
+    elif holds_sweep and not force:
+        raise SweepError(f"{out}: already holds a sweep: --resume continues it, --force "
+                         "starts it afresh, or choose another --out")
     else:
-        manifest = None
+        check_out_dir(out, force, [sweep.file, *sweep.experiments.values(),
+                                      *(i for i in sweep.imports if i.endswith(".py"))])
     pool = make_executor(sweep, workers, scheduler)     # connect before anything is written
-    out.mkdir(parents=True, exist_ok=True)
+    make_out_dir(out)
     lock = hold_lock(out)
+    if force:       # only now: the lock says no other sweep is writing here
+        make_out_dir(out, clear=True, keep=[LOCK_FILE])
     if manifest is None:
         manifest = new_manifest(sweep)
         write_resolved(out, sweep)

@@ -1,6 +1,8 @@
 """``summary.parquet``: one row per journalled run (its parameters, status
-and flattened metrics, wall-clock values apart in ``wall.*`` columns), and
-the comparison of two summaries on their deterministic columns."""
+and flattened metrics; what depends on how the run was executed, not on the
+sweep file and its seed, apart in ``wall.*`` columns: wall-clock values, the
+worker, the attempts), and the comparison of two summaries on their
+deterministic columns."""
 from __future__ import annotations
 
 import json
@@ -14,6 +16,10 @@ from .runs import Sweep
 
 #: Metrics left out of the summary (the seed has its own column).
 SKIPPED_METRICS = ("run.seed",)
+#: The ``wall.*`` columns of how each run was executed, and the journal
+#: fields they come from.
+EXECUTION_COLUMNS = {"wall.run_s": "wall_s", "wall.worker": "worker",
+                     "wall.finished_at": "finished_at", "wall.attempts": "attempts"}
 
 
 def flatten(tree: Any, prefix: str = "") -> dict[str, Any]:
@@ -48,13 +54,14 @@ def summary_rows(sweep: Sweep, entries: dict[str, dict[str, Any]]) -> list[dict[
         for p in sweep.parameters:
             row[f"param.{p}"] = run.params.get(p)
         row.update(replicate=run.replicate, seed=run.seed, status=e["status"],
-                   error=_first_line(e.get("error")), attempts=e.get("attempts"))
+                   error=_first_line(e.get("error")))
         for k, v in flatten(e.get("metrics") or {}).items():
             if k in skipped:
                 continue
             row[("wall." if any(g.match(k) for g in wall) else "metric.") + k] = v
-        row.update({"wall.run_s": e.get("wall_s"), "wall.worker": e.get("worker"),
-                    "wall.finished_at": e.get("finished_at")})
+        # how the run was executed: a worker lost and the run retried is one
+        # more attempt, not another result
+        row.update({k: e.get(f) for k, f in EXECUTION_COLUMNS.items()})
         rows.append(row)
     return rows
 
@@ -94,7 +101,7 @@ def summary_table(rows: list[dict[str, Any]]) -> Any:
             if not k.startswith(("metric.", "wall.")) and k not in head:
                 head.append(k)
     if not head:
-        head = ["run_id", "point", "variant", "replicate", "seed", "status", "error", "attempts"]
+        head = ["run_id", "point", "variant", "replicate", "seed", "status", "error"]
     tail = sorted({k for row in rows for k in row if k.startswith("metric.")}) + \
         sorted({k for row in rows for k in row if k.startswith("wall.")})
     return pa.table({k: _column([row.get(k) for row in rows]) for k in head + tail})

@@ -5,9 +5,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..errors import SweepError
-from ..experiments import ExperimentError
-from .executor import PoolError
+from ..errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from .loading import load_sweep
 from .runner import run_sweep
 from .runs import Sweep
@@ -38,33 +36,23 @@ def describe(sweep: Sweep) -> str:
 
 def main(args: Any) -> int:
     """``netsim sweep`` (called by :mod:`netsim.cli` with its parsed arguments);
-    returns the exit status."""
+    returns the exit status. Errors propagate: the command line reports them
+    (:func:`netsim.errors.exit_status`)."""
     if not args.dry_run and not args.out:
-        print("netsim sweep: --out DIR is required (or --dry-run)", file=sys.stderr)
-        return 2
+        print("netsim sweep: error: --out DIR is required (or --dry-run)", file=sys.stderr)
+        return EXIT_USAGE
+    if args.dry_run:
+        print(describe(load_sweep(args.file, args.set, args.replicates)))
+        return EXIT_OK
     try:
-        if args.dry_run:
-            print(describe(load_sweep(args.file, args.set, args.replicates)))
-            return 0
-        outcome = run_sweep(args.file, args.out, workers=args.workers,
-                            scheduler=args.scheduler, resume=args.resume,
-                            retry_failed=args.retry_failed, keep_logs=args.keep_logs,
-                            overrides=args.set, replicates=args.replicates,
-                            progress=not args.quiet)
-    except ExperimentError as exc:
-        print(str(exc), file=sys.stderr)
-        return 1
-    except PoolError as exc:     # before SweepError, its base: it is the file's workers' fault
-        print(f"{args.file}: {exc}", file=sys.stderr)
-        return 1
-    except SweepError as exc:
-        print(f"{args.out}: {exc}", file=sys.stderr)
-        return 1
+        o = run_sweep(args.file, args.out, workers=args.workers, scheduler=args.scheduler,
+                      resume=args.resume, retry_failed=args.retry_failed,
+                      keep_logs=args.keep_logs, overrides=args.set,
+                      replicates=args.replicates, progress=not args.quiet, force=args.force)
     except KeyboardInterrupt:
         print(f"\ninterrupted; the finished runs are in {args.out}/journal.jsonl and "
               f"summary.parquet; --resume continues", file=sys.stderr)
-        return 130
-    o = outcome
+        return EXIT_INTERRUPTED
     print(f"{args.file}: {o.ok} ok, {o.failed} failed of {o.total} runs ({o.ran} run now, "
           f"{o.skipped} done before) in {o.wall_s:.1f} s -> {o.out}/summary.parquet")
-    return 0
+    return EXIT_OK

@@ -52,8 +52,9 @@ def execute(task: dict[str, Any]) -> Result:
             out = Path(task["log_dir"])
         else:
             out = Path(scratch := tempfile.mkdtemp(prefix="netsim-run-"))
+        # the run's own folder: a retried run (its worker died) replaces what it left
         metrics = run_experiment(task["experiment"], out, seed=task["seed"],
-                                 overrides=overrides, progress=False)
+                                 overrides=overrides, progress=False, force=True)
         if metrics.get("run", {}).get("interrupted"):
             raise KeyboardInterrupt
         result.update(status="ok", metrics=metrics)

@@ -5,13 +5,14 @@ import json
 from pathlib import Path
 from typing import Any
 
-from ..logs.reader import read_attachments, read_log
+from ..logs.reader import check_log, read_attachments, read_log
+from ..logs.writer import wall_clock_file
 from .converter import ARENA_ATTACHMENT, RerunConverter
 
 
 def wall_clock_rows(path: str | Path) -> list[tuple[str, int, dict[str, Any]]]:
     """The wall-clock fields of a log (QP solve times), from its side file."""
-    side = Path(path).with_suffix(".wallclock.jsonl")
+    side = wall_clock_file(path)
     if not side.exists():
         return []
     out = []
@@ -37,7 +38,16 @@ def series_of(path: str | Path) -> tuple[dict[str, tuple[list[int], list[list[fl
 def mcap_to_rrd(path: str | Path, rrd: str | Path | None = None, spawn: bool = False,
                 application_id: str = "netsim") -> dict[str, int]:
     """Convert an MCAP log; write ``rrd`` and/or spawn a viewer. Returns the
-    number of rows sent on each entity."""
+    number of rows sent on each entity.
+
+    Raises
+    ------
+    LogError
+        ``path`` is not a netsim log (:func:`~netsim.logs.reader.check_log`);
+        nothing is written. A log whose writer was killed is replayed up to
+        its last whole chunk.
+    """
+    check_log(path)
     import rerun as rr
 
     arena = read_attachments(path).get(ARENA_ATTACHMENT)

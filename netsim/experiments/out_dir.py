@@ -1,0 +1,77 @@
+"""The rules of an output folder (``--out`` of ``netsim run`` and ``netsim
+sweep``): new or empty, so that old and new files never mix, or cleared on
+request (``--force``), never when that would delete what the command reads."""
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+from typing import Iterable
+
+from ..errors import OutputError
+
+
+def check_out_dir(out: str | Path, force: bool = False, inputs: Iterable[str | Path] = ()
+                  ) -> None:
+    """Check, before anything runs, that ``out`` can take a run's (or a
+    sweep's) files without mixing them with older ones.
+
+    Parameters
+    ----------
+    out
+        The output folder; it need not exist.
+    force
+        A folder that is not empty will be cleared (:func:`make_out_dir`):
+        allowed unless it holds one of ``inputs``, the working directory or
+        the home directory, which clearing would delete.
+    inputs
+        The files the command reads (the experiment or sweep file).
+
+    Raises
+    ------
+    OutputError
+        ``out`` is a file, or a folder that is not empty (without ``force``),
+        or one that ``force`` must not clear.
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"{out}: exists and is not a folder: choose another --out")
+    if not out.is_dir() or not any(out.iterdir()):
+        return
+    if not force:
+        raise OutputError(f"{out}: not empty ({sum(1 for _ in out.iterdir())} entries); old and "
+                          "new files would mix: choose another --out, or --force to clear it")
+    here = out.resolve()
+    precious = [Path.cwd(), Path.home(), *(Path(i) for i in inputs)]
+    for p in precious:
+        if p.resolve().is_relative_to(here):
+            raise OutputError(f"{out}: --force would delete {p}: choose another --out")
+
+
+def make_out_dir(out: str | Path, clear: bool = False, keep: Iterable[str] = ()) -> Path:
+    """Create the output folder ``out`` (and its parents), first emptying it
+    with ``clear`` (but the entries named in ``keep``); call
+    :func:`check_out_dir` first.
+
+    Raises
+    ------
+    OutputError
+        The folder cannot be created or cleared (the file system's reason).
+    """
+    out = Path(out)
+    try:
+        if clear and out.is_dir():
+            for entry in out.iterdir():
+                if entry.name in keep:
+                    continue
+                if entry.is_dir() and not entry.is_symlink():
+                    shutil.rmtree(entry)
+                else:
+                    entry.unlink()
+        out.mkdir(parents=True, exist_ok=True)
+        if not os.access(out, os.W_OK):
+            raise PermissionError(13, "Permission denied")
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot use it as the output folder: "
+                          f"{exc.strerror or exc}") from None
+    return out
