@@ -10,22 +10,20 @@ import time
 from typing import Any
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, Field
 
 import netsim as ns
-from netsim.experiments import Run, Setup, setup_registry
+from netsim.experiments import Integer, NetworkRef, Real, Run, Setup, Strict, setup_registry
 
 
-class ToyParams(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-    gain: float = Field(2.0, gt=0)
-    damping_gain: float = Field(1.0, ge=0)
-    sensor_network: str | None = None
-    noise_std: float = Field(0.01, ge=0)
-    exit_code: int | None = None
+class ToyParams(Strict):
+    gain: Real = Field(2.0, gt=0)
+    damping_gain: Real = Field(1.0, ge=0)
+    sensor_network: NetworkRef | None = None
+    noise_std: Real = Field(0.01, ge=0)
+    exit_code: Integer | None = None
     raise_error: bool = False
-    sleep_s: float = Field(0.0, ge=0)
+    sleep_s: Real = Field(0.0, ge=0)
 
 
 @setup_registry.register("toy_loop")

@@ -27,6 +27,8 @@ from .params import BLUETOOTH_DELAY_MEAN_S, BLUETOOTH_DELAY_STD_S, UWB_RATE_HZ, 
 from .uwb import BiasField, PolynomialCalibration, UwbTag, uwb_network
 
 #: A receiver's mailbox for its robot's UWB positions.
+#: The network forces travel over to the robots (``bluetooth=True``).
+BLUETOOTH_NETWORK = "bluetooth"
 POSITION_PORT = "meas"
 #: A receiver's mailbox for its robot's velocities (telemetry).
 VELOCITY_PORT = "vel"
@@ -110,7 +112,8 @@ def build_lab(
     host = Node(sim, "host")
     net = uwb if uwb is not None else uwb_network(sim)
     bt = (
-        GaussianDelayNetwork(sim, "bluetooth", BLUETOOTH_DELAY_MEAN_S, BLUETOOTH_DELAY_STD_S)
+        GaussianDelayNetwork(sim, BLUETOOTH_NETWORK, BLUETOOTH_DELAY_MEAN_S,
+                             BLUETOOTH_DELAY_STD_S)
         if bluetooth
         else None
     )

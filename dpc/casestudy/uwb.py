@@ -17,9 +17,13 @@ from netsim import GaussianDelayNetwork, Network, Node, Sensor, Simulation
 from .params import UWB_DELAY_MEAN_S, UWB_DELAY_STD_S, UWB_RATE_HZ, NoiseParams
 
 
+#: The name of the default UWB network (:func:`uwb_network`).
+UWB_NETWORK = "uwb"
+
+
 def uwb_network(
     sim: Simulation,
-    name: str = "uwb",
+    name: str = UWB_NETWORK,
     mean_s: float = UWB_DELAY_MEAN_S,
     std_s: float = UWB_DELAY_STD_S,
 ) -> Network:

@@ -32,6 +32,8 @@ from ..mpc.state import Signal, StateInput
 #: Period of the position and telemetry samples of chapter 5's agents: the
 #: UWB rate (3.1.1).
 SAMPLE_PERIOD_S = 1.0 / UWB_RATE_HZ
+#: The network between agents (ideal), built by every loop here.
+PEER_NETWORK = "peers"
 
 
 @dataclass
@@ -141,7 +143,7 @@ def carts_dpc(
     tau = model.tau_s
     init = init or cls.references(design, x0)
     p = carts_plant(sim, design, x0, plant, process_noise, noise)
-    peer_network = peer_network or ns.IdealNetwork(sim, "peers")
+    peer_network = peer_network or ns.IdealNetwork(sim, PEER_NETWORK)
     agents, nodes = [], []
     for i in range(model.n_agents):
         node = ns.Node(sim, f"agent{i + 1}")
@@ -209,7 +211,7 @@ def carts_centralized(sim: ns.Simulation, design: Design, x0: Any, *,
               period_s=model.tau_s, noise=_position_noise(v, model.layout, model.n_agents),
               name="sensor")
     return CartsLoop(sim, design, init, p, [mpc], [node], sensor_network,
-                     ns.IdealNetwork(sim, "peers"))
+                     ns.IdealNetwork(sim, PEER_NETWORK))
 
 
 class _PositionNoise(ns.NoiseModel):

@@ -7,11 +7,12 @@ from __future__ import annotations
 import dataclasses
 from typing import Annotated, Any, Callable, Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from netsim import RegistryError
-from netsim.experiments import ExecTimeSpec, Strict
+from netsim.experiments import ExecTimeSpec, Integer, NetworkRef, Real, Strict
 
+from ..casestudy.carts import CART_LAYOUT
 from ..casestudy.designs import ROBUST_SETTINGS, THESIS_SETTINGS, tube_settings
 from ..casestudy.linear_carts import carts_plant_registry
 from ..casestudy.params import (ROBUST_START, THESIS_THETA0_RAD, THESIS_X0_DEVIATION, CaseStudy,
@@ -24,6 +25,10 @@ _DESIGN = THESIS_SETTINGS
 _CASE = CaseStudy()
 _SPRING = SpringParams()
 _NOISE = NoiseParams()
+#: The carts (robots) of the case study: ``case.masses_kg`` gives one mass each.
+_N_AGENTS = len(_CASE.masses_kg)
+#: An agent's state: p_x, v_x, p_y, v_y.
+_N_STATE = len(CART_LAYOUT.state_labels)
 
 
 def _registered(resolve: Callable[[str], object], name: str) -> str:
@@ -41,24 +46,24 @@ class DesignModel(Strict):
     (default: the thesis's, :data:`dpc.casestudy.designs.THESIS_SETTINGS`)."""
 
     robust: bool = _DESIGN.robust
-    alpha: float = Field(_DESIGN.alpha, gt=0, lt=1)
+    alpha: Real = Field(_DESIGN.alpha, gt=0, lt=1)
     kaux: Literal["lmi", "lqr"] = _DESIGN.kaux
-    kaux_decay: float = Field(_DESIGN.kaux_decay, gt=0, le=1)
+    kaux_decay: Real = Field(_DESIGN.kaux_decay, gt=0, le=1)
     kaux_objective: Literal["min_trace", "feasibility"] = _DESIGN.kaux_objective
-    lqr_q: tuple[float, float, float, float] = _DESIGN.lqr_q
-    lqr_r: float = Field(_DESIGN.lqr_r, gt=0)
-    x_max: tuple[float, float, float, float] = _DESIGN.x_max
-    u_max: tuple[float, float] = _DESIGN.u_max
-    q0: float = Field(_DESIGN.q0, gt=0)
-    r0: float = Field(_DESIGN.r0, gt=0)
-    kappa: float = Field(_DESIGN.kappa, ge=0)
-    cal_e_shape: tuple[float, float, float, float] = _DESIGN.cal_e_shape
-    l_margin: float = Field(_DESIGN.l_margin, ge=0, lt=1)
-    w_bound: tuple[float, float] = _DESIGN.w_bound
-    v_bound: tuple[float, float] = _DESIGN.v_bound
-    template_depth_max: int = Field(_DESIGN.template_depth_max, ge=1)
-    template_tolerance: float = Field(_DESIGN.template_tolerance, ge=0)
-    horizon_max: int = Field(_DESIGN.horizon_max, ge=1)
+    lqr_q: tuple[Real, Real, Real, Real] = _DESIGN.lqr_q
+    lqr_r: Real = Field(_DESIGN.lqr_r, gt=0)
+    x_max: tuple[Real, Real, Real, Real] = _DESIGN.x_max
+    u_max: tuple[Real, Real] = _DESIGN.u_max
+    q0: Real = Field(_DESIGN.q0, gt=0)
+    r0: Real = Field(_DESIGN.r0, gt=0)
+    kappa: Real = Field(_DESIGN.kappa, ge=0)
+    cal_e_shape: tuple[Real, Real, Real, Real] = _DESIGN.cal_e_shape
+    l_margin: Real = Field(_DESIGN.l_margin, ge=0, lt=1)
+    w_bound: tuple[Real, Real] = _DESIGN.w_bound
+    v_bound: tuple[Real, Real] = _DESIGN.v_bound
+    template_depth_max: Integer = Field(_DESIGN.template_depth_max, ge=1)
+    template_tolerance: Real = Field(_DESIGN.template_tolerance, ge=0)
+    horizon_max: Integer = Field(_DESIGN.horizon_max, ge=1)
 
     @classmethod
     def of(cls, settings: DesignSettings) -> "DesignModel":
@@ -75,11 +80,11 @@ class TubeModel(Strict):
     (``case.noise``: the real ones), its bounds ``design.x_max`` and
     ``design.u_max``."""
 
-    E_half: tuple[float, float, float, float] = (20.0, 5.0, 20.0, 5.0)
+    E_half: tuple[Real, Real, Real, Real] = (20.0, 5.0, 20.0, 5.0)
     """Half-widths of E_i, the box of xhat_i - xtilde_i (mm, mm/s)."""
-    age_s: float = Field(0.5, gt=0)
+    age_s: Real = Field(0.5, gt=0)
     """Measurements older than this at a control instant are not used."""
-    L: float | None = Field(None, gt=0, le=1)
+    L: Real | None = Field(None, gt=0, le=1)
     """The observer's gain; default: the one that leaves the most room."""
 
     def settings(self, case: CaseStudy, design: DesignSettings, sample_period_s: float) -> Any:
@@ -93,29 +98,42 @@ class TubeModel(Strict):
 class SpringModel(Strict):
     """The virtual spring and damper (3.7); the thesis leaves the values out."""
 
-    k_el: float = Field(_SPRING.k_el, gt=0)
+    k_el: Real = Field(_SPRING.k_el, gt=0)
     """Spring constant, mN/mm (= N/m)."""
-    h: float = Field(_SPRING.h, ge=0)
+    h: Real = Field(_SPRING.h, ge=0)
     """Damping, mN per mm/s (= N s/m)."""
-    l0_mm: float = Field(_SPRING.l0_mm, gt=0)
+    l0_mm: Real = Field(_SPRING.l0_mm, gt=0)
     """Rest length, mm."""
 
 
 class NoiseModelParams(Strict):
     """Noise of 3.1.2 and 3.2: covariances and boxes (mm^2, mm)."""
 
-    R: tuple[tuple[float, float], tuple[float, float]] = _NOISE.R
-    v_low: tuple[float, float] = _NOISE.v_low
-    v_high: tuple[float, float] = _NOISE.v_high
-    Q: tuple[tuple[float, float], tuple[float, float]] = _NOISE.Q
-    w_low: tuple[float, float] = _NOISE.w_low
-    w_high: tuple[float, float] = _NOISE.w_high
+    R: tuple[tuple[Real, Real], tuple[Real, Real]] = _NOISE.R
+    v_low: tuple[Real, Real] = _NOISE.v_low
+    v_high: tuple[Real, Real] = _NOISE.v_high
+    Q: tuple[tuple[Real, Real], tuple[Real, Real]] = _NOISE.Q
+    w_low: tuple[Real, Real] = _NOISE.w_low
+    w_high: tuple[Real, Real] = _NOISE.w_high
     match_moments: bool = _NOISE.match_moments
     """Scale the truncated draws so their covariance is exactly R and Q."""
     corners: bool = _NOISE.corners
     """Stress runs: w and v at the corners of their boxes, not Gaussian draws."""
-    corner_hold: int = Field(_NOISE.corner_hold, ge=1)
+    corner_hold: Integer = Field(_NOISE.corner_hold, ge=1)
     """Draws each corner is held for (1: a new corner every draw)."""
+
+    @model_validator(mode="after")
+    def _noise_models(self) -> "NoiseModelParams":
+        # the noise models' own checks (covariances symmetric and positive
+        # semidefinite, boxes with low <= high), without the costly moment matching
+        noise = dataclasses.replace(self.noise_params(), match_moments=False)
+        noise.measurement_noise()
+        noise.process_noise(_N_AGENTS)
+        return self
+
+    def noise_params(self) -> NoiseParams:
+        """These values as the case study's :class:`NoiseParams`."""
+        return NoiseParams(**self.model_dump())
 
 
 class PlantModel(Strict):
@@ -123,25 +141,48 @@ class PlantModel(Strict):
     masses, the spring, the control period and the noise. Defaults:
     docs/case-study.md."""
 
-    masses_kg: tuple[Annotated[float, Field(gt=0)], Annotated[float, Field(gt=0)]] = \
+    masses_kg: tuple[Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)]] = \
         _CASE.masses_kg
     spring: SpringModel = Field(default_factory=SpringModel)
-    tau_s: float = Field(_CASE.tau_s, gt=0)
+    tau_s: Real = Field(_CASE.tau_s, gt=0)
     noise: NoiseModelParams = Field(default_factory=NoiseModelParams)
 
     def case_study(self) -> CaseStudy:
         return CaseStudy(masses_kg=tuple(self.masses_kg),
                          spring=SpringParams(**self.spring.model_dump()),
-                         noise=NoiseParams(**self.noise.model_dump()), tau_s=self.tau_s)
+                         noise=self.noise.noise_params(), tau_s=self.tau_s)
 
 
 class GoalsModel(Strict):
     """Waypoints in time for path tracking (6.5): P positions of every agent
     (deviations, mm) from each time on, optionally approached at a bounded speed."""
 
-    times_s: list[float]
-    positions: list[list[tuple[float, float]]]
-    max_rate_mm_s: float | None = Field(None, gt=0)
+    times_s: list[Real] = Field(min_length=1)
+    """Increasing times, s; the first waypoint holds from the first."""
+    positions: list[list[tuple[Real, Real]]]
+    """One entry per time: the (x, y) goal of each agent."""
+    max_rate_mm_s: Real | None = Field(None, gt=0)
+
+    @field_validator("times_s")
+    @classmethod
+    def _increasing(cls, times: list[float]) -> list[float]:
+        if any(b <= a for a, b in zip(times, times[1:])):
+            raise ValueError(f"times must increase, got {times}")
+        return times
+
+    @field_validator("positions")
+    @classmethod
+    def _one_per_time_and_agent(cls, positions: list[list[tuple[float, float]]],
+                                info: ValidationInfo) -> list[list[tuple[float, float]]]:
+        times = info.data.get("times_s")
+        if times is not None and len(positions) != len(times):
+            raise ValueError(f"one entry per time of times_s ({len(times)}), got "
+                             f"{len(positions)}")
+        for i, goal in enumerate(positions):
+            if len(goal) != _N_AGENTS:
+                raise ValueError(f"entry {i}: one (x, y) per agent ({_N_AGENTS}), got "
+                                 f"{len(goal)}")
+        return positions
 
 
 class CartsParams(Strict):
@@ -152,22 +193,23 @@ class CartsParams(Strict):
     (output-feedback tube DPC, robust at the real noise), or
     ``centralized_mpc``, the baseline of dpc/mpc/centralized.py (one node, the
     whole state, DPC's costs, bounds and terminal sets, no tubes)."""
-    horizon: int | None = Field(None, ge=1)
+    horizon: Integer | None = Field(None, ge=1)
     """Centralised MPC's horizon; default Algorithm 4.1's for the same start."""
     plant: str = "discrete"
     """A carts plant registry name: ``discrete`` (the ME-ZOH model) or
     ``continuous`` (the linearised ODE)."""
-    x0_deviation: list[float] = Field(default_factory=lambda: THESIS_X0_DEVIATION.tolist())
-    sensor_network: str | None = None
+    x0_deviation: list[Real] = Field(default_factory=lambda: THESIS_X0_DEVIATION.tolist())
+    sensor_network: NetworkRef | None = None
+    """The network measurements travel over (a name in ``networks``); default none."""
     measurement_noise: bool = False
     process_noise: bool = False
-    control_offset_s: float = Field(0.03, ge=0)
+    control_offset_s: Real = Field(0.03, ge=0)
     controller_exec_time: ExecTimeSpec = 0.0
     """CPU time of each controller job between reading the state and sending the
     input: seconds, or ``{model: measured, scale: 10}`` (the solver's own wall
     time, scaled to a slower CPU), ``{model: gaussian, mean_s, std_s}``, ..."""
     goals: GoalsModel | None = None
-    settling_band_mm: float | None = Field(None, gt=0)
+    settling_band_mm: Real | None = Field(None, gt=0)
     """Settling means staying within this distance of the equilibrium (default:
     2 % of the largest initial deviation; with noise, a band above the noise)."""
     design: DesignModel = Field(default_factory=DesignModel)
@@ -178,6 +220,14 @@ class CartsParams(Strict):
     @classmethod
     def _controller(cls, name: str) -> str:
         return _registered(carts_controller, name)
+
+    @field_validator("x0_deviation")
+    @classmethod
+    def _one_state_per_agent(cls, x0: list[float]) -> list[float]:
+        if len(x0) != _N_AGENTS * _N_STATE:
+            raise ValueError(f"{_N_AGENTS * _N_STATE} values ({', '.join(CART_LAYOUT.state_labels)}"
+                             f" of each of the {_N_AGENTS} carts), got {len(x0)}")
+        return x0
 
     @field_validator("plant")
     @classmethod
@@ -191,21 +241,21 @@ class ReplicaParams(Strict):
 
     controller: str = "robust_dpc"
     """A DPC agent's controller registry name: ``robust_dpc`` or ``dpc``."""
-    p0_deviation: tuple[tuple[float, float], tuple[float, float]] = \
+    p0_deviation: tuple[tuple[Real, Real], tuple[Real, Real]] = \
         tuple(map(tuple, ROBUST_START.tolist()))
     """Initial P positions of the robots, deviations from the equilibria (mm)."""
-    theta0: tuple[float, float] = THESIS_THETA0_RAD
+    theta0: tuple[Real, Real] = THESIS_THETA0_RAD
     """Initial headings (rad); 7.1 faces the robots at pi/2 and 0, 7.2 both at 0."""
-    uwb_network: str | None = None
+    uwb_network: NetworkRef | None = None
     """The tags' network (a name in ``networks``); default the Gaussian 206.2 / 41.4 ms."""
     bluetooth: bool = True
     process_noise: bool = True
-    control_offset_s: float = Field(0.03, ge=0)
+    control_offset_s: Real = Field(0.03, ge=0)
     controller_exec_time: ExecTimeSpec = 0.0
     """As in ``dpc_carts``."""
     predictor: Literal["trapezoid", "euler"] = "trapezoid"
-    record_period_s: float = Field(0.1, gt=0)
-    settling_band_mm: float | None = Field(None, gt=0)
+    record_period_s: Real = Field(0.1, gt=0)
+    settling_band_mm: Real | None = Field(None, gt=0)
     design: DesignModel = Field(default_factory=lambda: DesignModel.of(ROBUST_SETTINGS))
     """Default: the robust design of docs/robust-design.md."""
     tube: TubeModel = Field(default_factory=TubeModel)

@@ -17,6 +17,7 @@ from ..mpc.agent import DPCAgent
 from ..mpc.design import Design
 from ..mpc.references import InitialReferences
 from ..mpc.state import Signal, StateSource
+from .carts_loop import PEER_NETWORK
 
 #: What the lab posts to each controller node.
 _LAB_SIGNALS = {POSITION_PORT: Signal.POSITION, VELOCITY_PORT: Signal.VELOCITY}
@@ -80,7 +81,7 @@ def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: A
     dev = np.asarray(p0_deviation, float).reshape(M, len(layout.positions))
     x0 = np.concatenate([layout.assemble(d, np.zeros_like(d)) for d in dev])
     init = init or cls.references(design, x0)
-    peers_net = ns.IdealNetwork(sim, "peers")
+    peers_net = ns.IdealNetwork(sim, PEER_NETWORK)
     agents = []
     for i, node in enumerate(nodes):
         source = cls.state_source_for(layout, lab.equilibrium[i], full_state=False,

@@ -11,11 +11,13 @@ from netsim.core.exectime import exec_time_from_spec
 from netsim.experiments import Setup, setup_registry
 
 from ..casestudy.carts import CART_LAYOUT
+from ..casestudy.lab import BLUETOOTH_NETWORK
 from ..casestudy.model import carts_model
+from ..casestudy.uwb import UWB_NETWORK
 from ..mpc.design import Design
 from ..mpc.paths import Waypoints
 from ..mpc.report import report
-from .carts_loop import SAMPLE_PERIOD_S, carts_loop
+from .carts_loop import PEER_NETWORK, SAMPLE_PERIOD_S, carts_loop
 from .params import CartsParams, ReplicaParams
 from .replica_loop import replica_dpc
 from .runs import CartsRun, ReplicaRun
@@ -40,6 +42,9 @@ class CartsSetup(Setup):
                       ) -> str:
         return report(self.design(params))
 
+    def own_networks(self, params: CartsParams) -> set[str]:  # type: ignore[override]
+        return {PEER_NETWORK}
+
     def build(self, sim: Simulation, params: CartsParams,  # type: ignore[override]
               networks: dict[str, Network]) -> CartsRun:
         p = params
@@ -61,6 +66,10 @@ class ReplicaSetup(CartsSetup):
     """Robust networked DPC (or chapter 4's DPC) on the E-PUCK replica (thesis 7.1, 7.2)."""
 
     Params: type[BaseModel] = ReplicaParams
+
+    def own_networks(self, params: ReplicaParams) -> set[str]:  # type: ignore[override]
+        return {PEER_NETWORK} | ({BLUETOOTH_NETWORK} if params.bluetooth else set()) \
+            | (set() if params.uwb_network else {UWB_NETWORK})
 
     def build(self, sim: Simulation, params: ReplicaParams,  # type: ignore[override]
               networks: dict[str, Network]) -> ReplicaRun:

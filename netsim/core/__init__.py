@@ -3,7 +3,8 @@
 Owns: the simulation and its same-instant phases (:mod:`.kernel`), the only
 adapter to SimPy's internals (:mod:`.simpy_adapter`), seeds, the trace,
 registries, nodes with their CPU and scheduling policies, tasks, segments and
-jobs, execution-time models, clocks, mailboxes and the messages they hold,
+jobs, execution-time models, the truncated draws they and the delay models
+share (:mod:`.draws`), clocks, mailboxes and the messages they hold,
 and the disk cache of deterministic set-up results. Synchronisation and
 servers belong here too.
 

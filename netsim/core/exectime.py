@@ -5,6 +5,7 @@ for the segment's execution time, which comes from one of these models.
 """
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any
@@ -12,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigurationError
+from .draws import check_truncated_normal, truncated_normal
 from .registry import Registry
 
 exec_time_registry: Registry["ExecutionTime"] = Registry("execution-time model")
@@ -50,8 +52,9 @@ class ConstantTime(ExecutionTime):
     time_s: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.time_s < 0:
-            raise ConfigurationError(f"execution time must be >= 0, got {self.time_s} s")
+        if not 0 <= self.time_s < math.inf:     # also refuses NaN
+            raise ConfigurationError(f"execution time must be >= 0 and finite, got "
+                                     f"{self.time_s} s")
 
     def sample(self, rng: np.random.Generator, wall_s: float) -> float:
         return self.time_s
@@ -66,8 +69,9 @@ class UniformTime(ExecutionTime):
     high_s: float
 
     def __post_init__(self) -> None:
-        if not 0 <= self.low_s <= self.high_s:
-            raise ConfigurationError(f"need 0 <= low_s <= high_s, got {self.low_s}, {self.high_s}")
+        if not 0 <= self.low_s <= self.high_s < math.inf:
+            raise ConfigurationError(f"need 0 <= low_s <= high_s, finite, got {self.low_s}, "
+                                     f"{self.high_s}")
 
     def sample(self, rng: np.random.Generator, wall_s: float) -> float:
         return float(rng.uniform(self.low_s, self.high_s))
@@ -76,21 +80,18 @@ class UniformTime(ExecutionTime):
 @exec_time_registry.register("gaussian")
 @dataclass(frozen=True)
 class GaussianTime(ExecutionTime):
-    """Gaussian with mean and std, truncated below at ``min_s`` by redrawing."""
+    """Gaussian with mean and std, truncated below at ``min_s`` by redrawing
+    (finite parameters, ``mean_s >= min_s``: :mod:`netsim.core.draws`)."""
 
     mean_s: float
     std_s: float
     min_s: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.std_s < 0 or self.min_s < 0:
-            raise ConfigurationError("std_s and min_s must be >= 0")
+        check_truncated_normal(self.mean_s, self.std_s, self.min_s)
 
     def sample(self, rng: np.random.Generator, wall_s: float) -> float:
-        while True:
-            value = rng.normal(self.mean_s, self.std_s)
-            if value >= self.min_s:
-                return float(value)
+        return truncated_normal(rng, self.mean_s, self.std_s, self.min_s)
 
 
 @exec_time_registry.register("measured")
@@ -106,8 +107,9 @@ class MeasuredTime(ExecutionTime):
     min_s: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.scale < 0 or self.min_s < 0:
-            raise ConfigurationError("scale and min_s must be >= 0")
+        if not (0 <= self.scale < math.inf and 0 <= self.min_s < math.inf):
+            raise ConfigurationError(f"scale and min_s must be >= 0 and finite, got "
+                                     f"{self.scale}, {self.min_s}")
 
     @property
     def needs_wall_time(self) -> bool:
@@ -140,6 +142,6 @@ def exec_time_from_spec(spec: "ExecutionTime | float | int | dict[str, Any] | No
                          + ", ".join(exec_time_registry.names()))
     try:
         return exec_time_registry.get(model)(**params)
-    except TypeError as exc:
+    except TypeError as exc:     # files are checked before (netsim.experiments.components)
         raise ConfigurationError(f"{model}: {exc}") from None
 

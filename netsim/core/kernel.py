@@ -92,7 +92,11 @@ class Simulation(EventQueue):
         now = self.now
         if time_s < now - 1e-9:
             raise SchedulingError(f"cannot schedule at {time_s} s: it is already {now} s")
-        delay = round(time_s * 1e9) / 1e9 - now
+        try:
+            delay = round(time_s * 1e9) / 1e9 - now
+        except (OverflowError, ValueError):     # inf, NaN: no nanosecond is that time
+            raise SchedulingError(f"cannot schedule at {time_s} s: not a time the "
+                                  "simulation can represent") from None
         # a CallEvent scheduled directly: every event of a run passes here
         ev = CallEvent(self.env, fn, args)
         self.env.schedule(ev, phase, delay if delay > 0.0 else 0.0)
@@ -104,7 +108,11 @@ class Simulation(EventQueue):
         if delay_s < 0.0:
             raise SchedulingError(f"negative delay {delay_s} s")
         now = self.now
-        delay = round((now + delay_s) * 1e9) / 1e9 - now
+        try:
+            delay = round((now + delay_s) * 1e9) / 1e9 - now
+        except (OverflowError, ValueError):     # inf, NaN: no nanosecond is that time
+            raise SchedulingError(f"cannot schedule {delay_s} s after {now} s: not a time "
+                                  "the simulation can represent") from None
         ev = CallEvent(self.env, fn, args)
         self.env.schedule(ev, phase, delay if delay > 0.0 else 0.0)
         return ev

@@ -4,9 +4,13 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, TypeAdapter
+from pydantic import ValidationError as PydanticValidationError
+from pydantic_core import PydanticCustomError
 
-from ..core.exectime import exec_time_from_spec
+from ..core.exectime import exec_time_from_spec, exec_time_registry
+from .components import check_component, problems_text
+from .fields import Integer, Real
 
 
 class Strict(BaseModel):
@@ -15,15 +19,35 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
+_SECONDS = TypeAdapter(Real)
+
+
 def _check_exec_time(spec: Any) -> Any:
-    exec_time_from_spec(spec)     # ValueError -> a pydantic error at the field's line
-    return spec
+    # every problem becomes a pydantic error at the field's line
+    if isinstance(spec, dict):
+        problems, checked = check_component(exec_time_registry, spec)
+        if problems:
+            raise _spec_error(problems_text(problems))
+        return checked
+    try:
+        seconds = _SECONDS.validate_python(spec)
+        exec_time_from_spec(seconds)
+    except PydanticValidationError as exc:
+        raise _spec_error(exc.errors()[0]["msg"] + " (seconds, or {model: <name>, ...} of "
+                          + ", ".join(exec_time_registry.names()) + ")") from None
+    except ValueError as exc:
+        raise _spec_error(str(exc)) from None
+    return seconds
+
+
+def _spec_error(message: str) -> PydanticCustomError:
+    return PydanticCustomError("component", "{message}", {"message": message})
 
 
 #: An execution time in a setup's parameters: seconds, or ``{model: name, ...}``
 #: of :data:`netsim.core.exectime.exec_time_registry` (constant, uniform, gaussian,
 #: measured); build it with :func:`netsim.core.exectime.exec_time_from_spec`.
-ExecTimeSpec = Annotated[float | dict[str, Any], AfterValidator(_check_exec_time)]
+ExecTimeSpec = Annotated[Any, AfterValidator(_check_exec_time)]
 
 
 class Outputs(Strict):
@@ -31,7 +55,7 @@ class Outputs(Strict):
 
     mcap: bool = True
     figures: bool = True
-    flush_period_s: float = Field(1.0, gt=0)
+    flush_period_s: Real = Field(1.0, gt=0)
     wall_clock_in_log: bool = False
     """Put the wall-clock fields (QP solve times) into the MCAP itself; by
     default they go to ``run.wallclock.jsonl`` beside it, so that the same seed
@@ -42,8 +66,8 @@ class ExperimentFile(Strict):
     """The top level of an experiment file."""
 
     name: str
-    seed: int = Field(0, ge=0)
-    duration_s: float = Field(gt=0)
+    seed: Integer = Field(0, ge=0)
+    duration_s: Real = Field(gt=0)
     networks: dict[str, dict[str, Any]] = Field(default_factory=dict)
     setup: dict[str, Any]
     outputs: Outputs = Field(default_factory=Outputs)

@@ -73,7 +73,10 @@ class Setup(ABC):
        None if the kind has no design;
     4. the class is registered in :data:`setup_registry` under the name files
        give as ``kind``, by a module declared under the ``netsim.setups``
-       entry-point group.
+       entry-point group;
+    5. :meth:`own_networks` names the networks ``build`` makes itself (their
+       names are components of the simulation, so the file's networks must
+       not take them); default none.
     """
 
     Params: type[BaseModel]
@@ -85,6 +88,10 @@ class Setup(ABC):
     def design_report(self, params: BaseModel) -> str | None:
         """The design report of ``params`` (default: this kind has none)."""
         return None
+
+    def own_networks(self, params: BaseModel) -> set[str]:
+        """Names of the networks :meth:`build` makes itself (default: none)."""
+        return set()
 
 
 setup_registry: Registry[Setup] = Registry("experiment setup", Setup)

@@ -17,7 +17,7 @@ from ..core.kernel import Phase, Simulation
 from ..logs.topics import aliased_topics, default_topic
 from ..logs.writer import McapLogger
 from ..networks.base import make_network
-from .validation import set_path, validate
+from .validation import check_network_nodes, set_path, validate
 from .yaml_loader import load_yaml
 
 PACKAGES = ("netsim", "numpy", "scipy", "simpy", "clarabel", "mcap", "pydantic")
@@ -63,12 +63,13 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
         overrides[("seed",)] = seed
     t_setup = time.perf_counter()
     exp, plugin, params = validate(path, overrides)     # raises with every error first
-    data, _ = load_yaml(path)
+    data, marks = load_yaml(path)
     for loc, value in overrides.items():
         set_path(data, loc, value)
     sim = Simulation(seed=exp.seed)
     networks = {name: make_network(sim, name, **spec) for name, spec in exp.networks.items()}
     built = plugin.build(sim, params, networks)     # SetupError: nothing written yet
+    check_network_nodes(path, marks, sim, networks)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     aliases = built.topic_aliases()

@@ -1,133 +1,124 @@
 """Checking an experiment file: all errors at once, each at its line.
 
 The generic part of a file is checked here: name, seed, duration, outputs,
-and the networks by registry name with their parameters (each network is
-built once in a scratch simulation, so a negative delay is caught by the
-model's own check). The ``setup`` section belongs to a setup plug-in (see
-:mod:`netsim.experiments.plugin`) and is checked by that plug-in's model.
+and the networks by registry name with their parameters
+(:func:`~.components.check_component`: each network is built once in a
+scratch simulation, so a negative delay is caught by the model's own check;
+a network's ``file`` is resolved relative to the experiment file and must
+exist and parse). The ``setup`` section belongs to a setup plug-in (see
+:mod:`netsim.experiments.plugin`) and is checked by that plug-in's model,
+with the names of the file's networks in the validation context, so that
+its :data:`~.fields.NetworkRef` fields must name one of them.
 """
 from __future__ import annotations
 
-import inspect
-import typing
 from pathlib import Path
 from typing import Any, Callable
 
 import yaml
-from pydantic import ConfigDict, TypeAdapter
 from pydantic import ValidationError as PydanticValidationError
 
 from ..core.kernel import Simulation
-from ..networks.base import network_registry
+from ..core.node import Node
+from ..errors import ValidationError
+from ..networks.base import Network, network_registry
 from ..networks.loss import loss_registry
+from .components import check_component
+from .fields import NETWORKS
 from .issues import ExperimentError, Issue, field_name, locate, pydantic_issues
 from .model import ExperimentFile
 from .plugin import Setup, load_plugins, setup_registry
 from .yaml_loader import load_yaml
-from ..errors import ValidationError
-
-
-def _type_problems(fn: Callable, values: dict[str, Any]) -> list[tuple[tuple, str]]:
-    """Values that do not fit ``fn``'s type hints (a string where a number
-    belongs), as (location, pydantic's message); hints pydantic cannot check
-    are left to the constructor."""
-    try:
-        hints = typing.get_type_hints(fn)
-    except Exception:   # an unresolvable annotation: construction decides
-        return []
-    out = []
-    for key, value in values.items():
-        hint = hints.get(key)
-        if hint is None:
-            continue
-        try:
-            TypeAdapter(hint, config=ConfigDict(arbitrary_types_allowed=True)
-                        ).validate_python(value)
-        except PydanticValidationError as exc:
-            err = exc.errors()[0]
-            out.append(((key, *err["loc"]), err["msg"]))
-        except Exception:
-            continue
-    return out
-
-
-def _check_network(name: str, spec: dict[str, Any]) -> list[tuple[tuple, str]]:
-    """Problems of one network spec, as (location, message)."""
-    spec = dict(spec)
-    model = spec.pop("model", None)
-    if model is None:
-        return [((), "missing 'model' (one of " + ", ".join(network_registry.names()) + ")")]
-    if model not in network_registry:
-        return [(("model",), f"unknown network {model!r}; known: "
-                 + ", ".join(network_registry.names()))]
-    cls = network_registry.get(model)
-    allowed = set(inspect.signature(cls.__init__).parameters) - {"self", "sim", "name"}
-    unknown = [k for k in spec if k not in allowed]
-    if unknown:
-        return [((k,), f"unknown parameter of network {model!r}; known: "
-                 + ", ".join(sorted(allowed))) for k in unknown]
-    wrong = _type_problems(cls.__init__, spec)
-    loss = spec.get("loss")
-    if isinstance(loss, dict) and loss.get("model") in loss_registry:
-        wrong += [(("loss", *loc), msg) for loc, msg in _type_problems(
-            loss_registry.get(loss["model"]).__init__, {k: v for k, v in loss.items()
-                                                         if k != "model"})]
-    if wrong:
-        return wrong
-    try:
-        cls(Simulation(), name, **spec)
-    except (TypeError, ValueError, KeyError) as exc:
-        # name the offending parameter: its name, or its stem ("delay" of delay_s),
-        # appears in the model's own message
-        msg = str(exc)
-        key = next((k for k in spec if k in msg), None) or \
-            next((k for k in spec if k.split("_")[0] in msg), None)
-        return [((key,) if key else (), str(exc).strip("'\""))]
-    return []
 
 
 def validate(path: str | Path, overrides: dict[tuple, Any] | None = None,
              loader: Callable[[str | Path], tuple[Any, dict]] = load_yaml
              ) -> tuple[ExperimentFile, Setup, Any]:
     """Check an experiment file; returns (experiment, setup plug-in, setup params)
-    or raises :class:`ExperimentError` with every problem found."""
+    or raises :class:`ExperimentError` with every problem found.
+
+    ``overrides`` (``--set``) apply to the file's data before it is checked.
+    The returned experiment's networks have their file names resolved
+    (absolute), so that they can be built from any working directory.
+    """
     file = str(path)
     data, marks = loader(path)
-    for loc, value in (overrides or {}).items():
-        set_path(data, loc, value)
     if not isinstance(data, dict):
         raise ExperimentError([Issue(file, 1, 1, "(top level)", "expected a mapping of fields")])
     issues: list[Issue] = []
+
+    def issue(loc: tuple, message: str) -> None:
+        line, col = locate(marks, loc)
+        issues.append(Issue(file, line, col, field_name(loc), message))
+
+    for loc, value in (overrides or {}).items():
+        try:
+            set_path(data, loc, value)
+        except (TypeError, IndexError, KeyError, AttributeError) as exc:
+            issue(loc, f"cannot set {field_name(loc)}={value!r} here: {type(exc).__name__}: {exc}")
+    networks = data.get("networks")
+    if isinstance(networks, dict):
+        base_dir = Path(file).resolve().parent
+        for name, spec in networks.items():
+            if not isinstance(spec, dict):
+                continue      # the file model reports it
+            problems, networks[name] = check_component(
+                network_registry, spec, lambda cls, p, name=name: cls(Simulation(), name, **p),
+                base_dir=base_dir, nested={"loss": loss_registry})
+            for loc, msg in problems:
+                issue(("networks", name) + loc, msg)
     exp = None
     try:
         exp = ExperimentFile.model_validate(data)
     except PydanticValidationError as exc:
         issues += pydantic_issues(file, exc, marks)
-    for name, spec in (data.get("networks") or {}).items():
-        if not isinstance(spec, dict):
-            continue
-        for loc, msg in _check_network(name, spec):
-            line, col = locate(marks, ("networks", name) + loc)
-            issues.append(Issue(file, line, col, field_name(("networks", name) + loc), msg))
     plugin, params = None, None
     setup = data.get("setup")
     if isinstance(setup, dict):
         load_plugins()
         kind = setup.get("kind")
-        if kind not in setup_registry:
-            line, col = locate(marks, ("setup", "kind"))
-            issues.append(Issue(file, line, col, "setup.kind", f"unknown setup {kind!r}; known: "
-                                + ", ".join(setup_registry.names())))
+        if not isinstance(kind, str) or kind not in setup_registry:
+            issue(("setup", "kind"), ("missing 'kind'" if kind is None else
+                                      f"unknown setup {kind!r}") + "; known: "
+                  + ", ".join(setup_registry.names()))
         else:
             plugin = setup_registry.create(kind)
             body = {k: v for k, v in setup.items() if k != "kind"}
+            # the names a NetworkRef may take (none if the section is missing;
+            # unchecked if it is not a mapping: that is reported already)
+            defined = list(networks or ()) if isinstance(networks, dict | None) else None
             try:
-                params = plugin.Params.model_validate(body)
+                params = plugin.Params.model_validate(body, context={NETWORKS: defined})
             except PydanticValidationError as exc:
                 issues += pydantic_issues(file, exc, marks, ("setup",))
+            else:
+                for name in sorted(plugin.own_networks(params) & set(defined or ())):
+                    issue(("networks", name), f"setup {kind!r} builds a network {name!r} "
+                          "itself with these settings: rename this one, or name it where "
+                          "the setup takes a network")
     if issues:
         raise ExperimentError(sorted(issues, key=lambda i: (i.line, i.column)))
     return exp, plugin, params
+
+
+def check_network_nodes(path: str | Path, marks: dict[tuple, Any], sim: Simulation,
+                        networks: dict[str, Network]) -> None:
+    """Once a setup is built (its nodes exist): every node a network's
+    parameters name (a TDMA schedule's slot owners) must be a node of ``sim``,
+    else :class:`ExperimentError` at that name's line, listing the nodes. A
+    slot owned by a misspelt node would otherwise be silently wasted."""
+    nodes = sorted(n for n, c in sim.components.items() if isinstance(c, Node))
+    issues = []
+    for name, net in networks.items():
+        for param, names in net.node_names().items():
+            for i, node in enumerate(names):
+                if node not in nodes:
+                    loc = ("networks", name, param, i)
+                    issues.append(Issue(str(path), *locate(marks, loc), field_name(loc),
+                                        f"no node {node!r} in this setup; nodes: "
+                                        + (", ".join(nodes) or "(none)")))
+    if issues:
+        raise ExperimentError(issues)
 
 
 def parse_override(text: str) -> tuple[tuple, Any]:

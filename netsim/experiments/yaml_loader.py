@@ -1,5 +1,24 @@
 """YAML with node marks: the safe loader, plus the (line, column) of every
-mapping key and list item, so that every problem can be located."""
+mapping key and list item, so that every problem can be located.
+
+Every input file (experiments, sweeps) is read here, and reading is total:
+a file is either data or an :class:`~.issues.ExperimentError` naming the file
+and the line, never a traceback, a hang or a silent choice. The rules:
+
+- the file is UTF-8 text (a binary file is refused, naming the file and
+  where its first bad byte is);
+- values are plain YAML: mappings, lists, strings, numbers, booleans, null
+  and timestamps. Any other tag (``!foo``, ``!!python/name:os.system``,
+  ``!!binary``, ``!!set``) is an error at its line, and so is a merge key
+  ``<<``, which this loader does not expand;
+- keys are plain scalars (their text is the key), each at most once per
+  mapping: a duplicate is an error at its line, where a YAML library would
+  silently keep the last one;
+- aliases expand to at most :data:`ALIAS_VALUES` values in all, and an alias
+  may not contain itself: a "billion laughs" file is refused at the alias
+  that exceeds the budget instead of filling the memory;
+- nesting deeper than Python's recursion allows is refused.
+"""
 from __future__ import annotations
 
 from pathlib import Path
@@ -7,43 +26,168 @@ from typing import Any
 
 import yaml
 
-from .issues import ExperimentError, Issue, Location
+from .issues import ExperimentError, Issue, Location, field_name
+
+#: Values that aliases may expand to in one file (an experiment needs a few).
+ALIAS_VALUES = 10_000
+
+_YAML = "tag:yaml.org,2002:"
+_PLAIN_TAGS = {_YAML + t for t in ("null", "bool", "int", "float", "str", "timestamp")}
 
 
 def load_yaml(path: str | Path) -> tuple[Any, dict[tuple, Location]]:
     """The document and, for every mapping key and list item, its (line, column)
-    (the key's position, which is where a reader looks for the field)."""
+    (the key's position, which is where a reader looks for the field).
+
+    Raises
+    ------
+    ExperimentError
+        The file cannot be read, is not UTF-8 text, is not valid YAML, or
+        breaks one of the rules of this module; each issue at its line.
+    """
     path = Path(path)
-    text = path.read_text()
+    file = str(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ExperimentError([Issue(file, 1, 1, "(file)", f"cannot read: "
+                                     f"{exc.strerror or exc}")]) from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        col = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise ExperimentError([Issue(file, line, col, "(file)", f"not a UTF-8 text file "
+                                     f"(byte 0x{raw[exc.start]:02x} at offset {exc.start})")]
+                              ) from None
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.reader.ReaderError as exc:     # a control character: a binary file
+        line = text.count("\n", 0, exc.position) + 1
+        raise ExperimentError([Issue(file, line, 1, "(file)", "not a YAML text file: "
+                                     f"character #x{exc.character:04x} is not allowed")]
+                              ) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
         line, col = (mark.line + 1, mark.column + 1) if mark else (1, 1)
         problem = getattr(exc, "problem", None) or str(exc)
-        issue = Issue(str(path), line, col, "(syntax)", f"bad YAML: {problem}")
+        issue = Issue(file, line, col, "(syntax)", f"bad YAML: {problem}")
         raise ExperimentError([issue]) from None
+    except RecursionError:
+        raise ExperimentError([Issue(file, 1, 1, "(syntax)", "nested too deeply")]) from None
     marks: dict[tuple, Location] = {}
     if node is None:
         return {}, marks
-    marks[()] = (node.start_mark.line + 1, node.start_mark.column + 1)
-    data = _construct(node, (), marks)
+    marks[()] = _mark(node)
+    builder = _Builder(file, marks)
+    try:
+        data = builder.value(node, (), None)
+    except _Abort:
+        pass
+    except RecursionError:
+        builder.issue(node, "nested too deeply")
+    if builder.issues:
+        raise ExperimentError(sorted(builder.issues, key=lambda i: (i.line, i.column)))
     return data, marks
 
 
-def _construct(node: yaml.Node, path: tuple, marks: dict[tuple, Location]) -> Any:
-    if isinstance(node, yaml.MappingNode):
-        out = {}
+def _mark(node: yaml.Node) -> Location:
+    return node.start_mark.line + 1, node.start_mark.column + 1
+
+
+def _tag(node: yaml.Node) -> str:
+    """A tag as written (``!!python/name:os.system``, ``!foo``)."""
+    return "!!" + node.tag.removeprefix(_YAML) if node.tag.startswith(_YAML) else node.tag
+
+
+class _Abort(Exception):
+    """Stop building: the alias budget is spent (the issue is recorded)."""
+
+
+class _Builder:
+    """Builds the data of a composed document, recording the marks and the
+    issues of the rules above."""
+
+    def __init__(self, file: str, marks: dict[tuple, Location]) -> None:
+        self.file = file
+        self.marks = marks
+        self.issues: list[Issue] = []
+        self.seen: set[int] = set()        # nodes built once: meeting one again is an alias
+        self.open: set[int] = set()        # nodes being built: meeting one is a recursive alias
+        self.expanded = 0
+        self.scalars = yaml.SafeLoader("")
+
+    def issue(self, node: yaml.Node, message: str, field: str = "(syntax)") -> None:
+        line, col = _mark(node)
+        self.issues.append(Issue(self.file, line, col, field, message))
+
+    def value(self, node: yaml.Node, path: tuple, site: tuple | None) -> Any:
+        """The data of ``node`` at ``path``; ``site`` is the path where the alias
+        being expanded is used (None outside aliases)."""
+        field = field_name(path)
+        key = id(node)
+        if key in self.open:
+            self.issue(node, "an alias that contains itself", field)
+            return None
+        if site is None and key in self.seen:
+            site = path
+        self.seen.add(key)
+        if site is not None:
+            self.expanded += 1
+            if self.expanded > ALIAS_VALUES:
+                self.issues.append(Issue(self.file, *self.marks[site], field_name(site),
+                                         f"aliases expand to more than {ALIAS_VALUES} "
+                                         "values; write them out"))
+                raise _Abort
+        if isinstance(node, yaml.ScalarNode):
+            return self.scalar(node, field)
+        expected = _YAML + ("map" if isinstance(node, yaml.MappingNode) else "seq")
+        if node.tag != expected:
+            self.issue(node, f"tag {_tag(node)} is not allowed (plain YAML values only)", field)
+            return None
+        self.open.add(key)
+        try:
+            if isinstance(node, yaml.MappingNode):
+                return self.mapping(node, path, site)
+            return self.sequence(node, path, site)
+        finally:
+            self.open.discard(key)
+
+    def scalar(self, node: yaml.ScalarNode, field: str) -> Any:
+        if node.tag not in _PLAIN_TAGS:
+            self.issue(node, f"tag {_tag(node)} is not allowed (plain YAML values only)", field)
+            return None
+        try:
+            return self.scalars.construct_object(node, deep=True)
+        except Exception:   # noqa: BLE001 - !!int abc, 2021-13-45: the text does not fit its tag
+            self.issue(node, f"{node.value!r} is not a valid {_tag(node)}", field)
+            return None
+
+    def mapping(self, node: yaml.MappingNode, path: tuple, site: tuple | None) -> dict:
+        out: dict[str, Any] = {}
+        first: dict[str, Location] = {}
         for key_node, value_node in node.value:
+            if not isinstance(key_node, yaml.ScalarNode) or key_node.tag not in _PLAIN_TAGS:
+                what = ("merge keys (<<) are not expanded; write the keys out"
+                        if key_node.tag == _YAML + "merge" else "a key must be a plain scalar")
+                self.issue(key_node, what, field_name(path))
+                continue
             key = key_node.value
-            marks[path + (key,)] = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
-            out[key] = _construct(value_node, path + (key,), marks)
+            here = _mark(key_node)
+            if key in first:
+                self.issue(key_node, f"duplicate key (first at line {first[key][0]})",
+                           field_name(path + (key,)))
+                continue
+            first[key] = here
+            self.marks.setdefault(path + (key,), here)
+            out[key] = self.value(value_node, path + (key,), site)
         return out
-    if isinstance(node, yaml.SequenceNode):
+
+    def sequence(self, node: yaml.SequenceNode, path: tuple, site: tuple | None) -> list:
         items = []
         for i, item in enumerate(node.value):
-            marks[path + (i,)] = (item.start_mark.line + 1, item.start_mark.column + 1)
-            items.append(_construct(item, path + (i,), marks))
+            self.marks.setdefault(path + (i,), _mark(item))
+            # an alias item's own mark is its anchor's: the list is where it is used
+            used = site or (path if id(item) in self.seen else None)
+            items.append(self.value(item, path + (i,), used))
         return items
-    loader = yaml.SafeLoader("")
-    return loader.construct_object(node, deep=True)

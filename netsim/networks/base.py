@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 from ..core.kernel import Simulation
 from ..core.messages import Packet
@@ -84,6 +84,12 @@ class Network(ABC):
     def is_lost(self, packet: Packet) -> bool:
         """Ask the loss model whether ``packet`` is lost (one draw per call)."""
         return self.loss is not None and self.loss.lost(self._loss_rng, (packet.src, packet.dst))
+
+    def node_names(self) -> dict[str, Sequence[str]]:
+        """Names of nodes this network's parameters give, by parameter (a TDMA
+        schedule's slot owners); they must be nodes of the simulation once the
+        loops are built. Default: none."""
+        return {}
 
     @abstractmethod
     def transmit(self, packet: Packet) -> None:

@@ -6,12 +6,14 @@ networks of :mod:`netsim.networks.point_to_point` draw from them.
 from __future__ import annotations
 
 import csv
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..core.draws import check_truncated_normal, truncated_normal
 from ..errors import ConfigurationError
 
 
@@ -39,8 +41,8 @@ class ConstantDelay(DelayModel):
     delay_s: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.delay_s < 0:
-            raise ConfigurationError(f"delay must be >= 0, got {self.delay_s} s")
+        if not 0 <= self.delay_s < math.inf:     # also refuses NaN
+            raise ConfigurationError(f"delay must be >= 0 and finite, got {self.delay_s} s")
 
     def sample(self, rng: np.random.Generator) -> float:
         return self.delay_s
@@ -50,6 +52,8 @@ class ConstantDelay(DelayModel):
 class GaussianDelay(DelayModel):
     """Gaussian delay truncated below at ``min_s`` (by redrawing).
 
+    The parameters are finite, ``std_s`` and ``min_s`` are >= 0 and
+    ``mean_s >= min_s``, so that redrawing ends (:mod:`netsim.core.draws`).
     The case study's UWB delay (thesis 3.1.1, 206.2 ms mean and 41.4 ms std)
     is one such model; its numbers live with the case study, not here.
     """
@@ -59,29 +63,26 @@ class GaussianDelay(DelayModel):
     min_s: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.std_s < 0 or self.min_s < 0:
-            raise ConfigurationError("std_s and min_s must be >= 0")
-        if self.std_s == 0 and self.mean_s < self.min_s:
-            raise ConfigurationError("a zero-std delay below min_s can never be drawn")
+        check_truncated_normal(self.mean_s, self.std_s, self.min_s)
 
     def sample(self, rng: np.random.Generator) -> float:
-        while True:
-            d = self.mean_s + self.std_s * rng.standard_normal()
-            if d >= self.min_s:
-                return d
+        return truncated_normal(rng, self.mean_s, self.std_s, self.min_s)
 
 
 @dataclass(frozen=True)
 class EmpiricalDelay(DelayModel):
-    """Delays resampled (with replacement) from measured values."""
+    """Delays resampled (with replacement) from measured values (finite, >= 0)."""
 
     values_s: tuple[float, ...]
 
     def __post_init__(self) -> None:
         if len(self.values_s) == 0:
             raise ConfigurationError("an empirical delay needs at least one value")
-        if min(self.values_s) < 0:
-            raise ConfigurationError("measured delays must be >= 0")
+        bad = next((i for i, v in enumerate(self.values_s) if not 0 <= v < math.inf), None)
+        if bad is not None:
+            raise ConfigurationError(f"values_s: measured delays must be >= 0 and finite; "
+                                     f"value {bad + 1} of {len(self.values_s)} is "
+                                     f"{self.values_s[bad]}")
         object.__setattr__(self, "_array", np.asarray(self.values_s, dtype=float))
 
     def sample(self, rng: np.random.Generator) -> float:
@@ -92,22 +93,39 @@ class EmpiricalDelay(DelayModel):
     def from_csv(cls, path: str | Path, column: str, scale_s: float = 1.0) -> "EmpiricalDelay":
         """Read ``column`` of a CSV file (lines starting with ``#`` are
         comments), times ``scale_s`` seconds per unit."""
-        return cls(tuple(v * scale_s for v in read_csv_column(path, column)))
+        if not 0 < scale_s < math.inf:
+            raise ConfigurationError(f"scale_s must be > 0 and finite, got {scale_s}")
+        values = read_csv_column(path, column)
+        try:
+            return cls(tuple(v * scale_s for v in values))
+        except ConfigurationError as exc:
+            raise ConfigurationError(f"{path}: column {column!r}: {exc}") from None
 
 
 def read_csv_column(path: str | Path, column: str) -> list[float]:
-    """The numbers of one column of a CSV file with ``#`` comment lines."""
+    """The numbers of one column of a CSV file (UTF-8) with ``#`` comment lines."""
     path = Path(path)
-    with path.open(newline="") as fh:
-        lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
-    reader = csv.DictReader(lines)
-    if reader.fieldnames is None or column not in reader.fieldnames:
-        raise ConfigurationError(f"{path}: no column {column!r}; columns: {reader.fieldnames}")
+    try:
+        with path.open(newline="", encoding="utf-8") as fh:
+            lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+    except UnicodeDecodeError as exc:
+        raise ConfigurationError(f"{path}: not a UTF-8 text file (byte {exc.start})") from None
+    try:
+        reader = csv.DictReader(lines)
+        if reader.fieldnames is None or column not in reader.fieldnames:
+            raise ConfigurationError(f"{path}: no column {column!r}; columns: "
+                                     f"{reader.fieldnames}")
+        rows = list(reader)
+    except csv.Error as exc:      # a NUL byte, an unterminated quote: not a CSV file
+        raise ConfigurationError(f"{path}: not a CSV file: {exc}") from None
     values = []
-    for lineno, row in enumerate(reader, start=2):
+    for lineno, row in enumerate(rows, start=2):
         try:
-            values.append(float(row[column]))
+            value = float(row[column])
         except (TypeError, ValueError):
+            value = math.nan
+        if not math.isfinite(value):
             raise ConfigurationError(f"{path}: data row {lineno}: column {column!r} is "
-                             f"not a number: {row[column]!r}") from None
+                                     f"not a finite number: {row[column]!r}")
+        values.append(value)
     return values

@@ -45,7 +45,7 @@ class BernoulliLoss(LossModel):
 
     def __post_init__(self) -> None:
         if not 0 <= self.p <= 1:
-            raise ConfigurationError(f"loss probability must be in [0, 1], got {self.p}")
+            raise ConfigurationError(f"p (the loss probability) must be in [0, 1], got {self.p}")
 
     def lost(self, rng: np.random.Generator, link: tuple[str, str]) -> bool:
         return bool(rng.random() < self.p)

@@ -1,6 +1,7 @@
 """Shared media: one frame at a time on one medium (the base of CAN and TDMA)."""
 from __future__ import annotations
 
+import math
 from typing import Any, Mapping
 
 from ..core.kernel import Phase, Simulation
@@ -23,8 +24,15 @@ class SharedMedium(Network):
                  overhead_bits: int = 0, min_frame_bits: int = 0,
                  propagation_s: float = 0.0,
                  loss: LossModel | Mapping[str, Any] | None = None) -> None:
-        if not rate_bps > 0:
-            raise ConfigurationError(f"network {name!r}: rate must be positive, got {rate_bps}")
+        if not 0 < rate_bps < math.inf:
+            raise ConfigurationError(f"network {name!r}: rate must be positive and finite, "
+                                     f"got {rate_bps}")
+        if not 0 <= propagation_s < math.inf:
+            raise ConfigurationError(f"network {name!r}: propagation_s must be >= 0 and "
+                                     f"finite, got {propagation_s}")
+        for field, bits in (("overhead_bits", overhead_bits), ("min_frame_bits", min_frame_bits)):
+            if bits < 0:
+                raise ConfigurationError(f"network {name!r}: {field} must be >= 0, got {bits}")
         super().__init__(sim, name, loss)
         self.rate_bps = float(rate_bps)
         self.overhead_bits = overhead_bits

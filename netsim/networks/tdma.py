@@ -30,8 +30,9 @@ class TDMABus(SharedMedium):
                  schedule: Sequence[str], overhead_bits: int = 0,
                  min_frame_bits: int = 0, propagation_s: float = 0.0,
                  loss: LossModel | Mapping[str, Any] | None = None) -> None:
-        if not slot_s > 0:
-            raise ConfigurationError(f"network {name!r}: slot_s must be positive")
+        if not 0 < slot_s < math.inf:
+            raise ConfigurationError(f"network {name!r}: slot_s must be positive and finite, "
+                                     f"got {slot_s}")
         if not schedule:
             raise ConfigurationError(f"network {name!r}: empty TDMA schedule")
         super().__init__(sim, name, rate_bps, overhead_bits, min_frame_bits,
@@ -40,6 +41,9 @@ class TDMABus(SharedMedium):
         self.schedule = tuple(schedule)
         self.cycle_s = len(self.schedule) * self.slot_s
         self._free_at: dict[str, float] = {}
+
+    def node_names(self) -> dict[str, Sequence[str]]:
+        return {"schedule": self.schedule}
 
     def slots_of(self, node: str) -> list[int]:
         """Indices of the slots ``node`` owns."""

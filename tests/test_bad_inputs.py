@@ -1,0 +1,471 @@
+"""Issue 12: every bad input gets a clear error, located at its file and line,
+before anything runs: no hang, no traceback, no silently different
+experiment. One test (or one parametrized case) per kind of mistake; the
+property-based counterpart is tests/test_fuzz_inputs.py."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import netsim as ns
+from netsim.cli import main
+from netsim.core.draws import MAX_TRIES
+from netsim.errors import NetsimError, SchedulingError, SimulationError
+from netsim.experiments import ExperimentError, load_yaml, validate
+from netsim.experiments.runner import run_experiment
+from netsim.networks.delay import GaussianDelay
+from netsim.sweeps.loading import load_sweep
+from netsim.sweeps.plugins import import_plugin
+from time_limit import time_limit
+
+ROOT = Path(__file__).resolve().parents[1]
+TOY = Path(__file__).resolve().parent / "sweep_toy.py"
+CSV = ROOT / "experiments" / "data" / "uwb_delay_table_3_1.csv"
+
+HEAD = "name: t\nduration_s: 10\n"
+CARTS = "setup:\n  kind: dpc_carts\n"
+
+
+def no_hang(seconds: int = 20):
+    """Fail (with :class:`time_limit.Hang`) instead of waiting for ever."""
+    return time_limit(seconds)
+
+
+def refused(path: Path, load=validate) -> list:
+    """The issues of a file that must not validate (within a time bound), each
+    printed as ``file:line:column: field: message``."""
+    with no_hang(), pytest.raises(ExperimentError) as err:
+        load(path)
+    issues = err.value.issues
+    assert issues
+    for i in issues:
+        assert str(i).startswith(f"{path}:{i.line}:{i.column}: ") and i.line >= 1, i
+    return issues
+
+
+def expect(issues: list, line: int, field: str, *words: str) -> None:
+    """One issue at ``line`` of ``field`` whose message has every word."""
+    found = [i for i in issues if i.line == line and i.field == field
+             and all(w in i.message for w in words)]
+    assert found, "\n".join(map(str, issues))
+
+
+def write(tmp_path: Path, text: str | bytes, name: str = "bad.yaml") -> Path:
+    path = tmp_path / name
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text)
+    return path
+
+
+# -- numbers: finite, and numbers (not booleans) --------------------------------------------
+
+NUMBERS = {
+    "infinite_duration": ("name: t\nduration_s: .inf\n" + CARTS, 2, "duration_s", "finite"),
+    "nan_duration": ("name: t\nduration_s: .nan\n" + CARTS, 2, "duration_s", "finite"),
+    "bool_duration": ("name: t\nduration_s: true\n" + CARTS, 2, "duration_s", "boolean"),
+    "bool_seed": ("name: t\nseed: true\nduration_s: 1\n" + CARTS, 2, "seed", "boolean"),
+    "nan_constant_delay": (HEAD + "networks:\n  n:\n    model: constant\n    delay_s: .nan\n"
+                           + CARTS, 6, "networks.n.delay_s", "finite"),
+    "inf_gaussian_std": (HEAD + "networks:\n  n:\n    model: gaussian\n    mean_s: 0.2\n"
+                         "    std_s: .inf\n" + CARTS, 7, "networks.n.std_s", "finite"),
+    "nan_gaussian_mean": (HEAD + "networks:\n  n:\n    model: gaussian\n    mean_s: .nan\n"
+                          "    std_s: 0.1\n" + CARTS, 6, "networks.n.mean_s", "finite"),
+    "bool_delay": (HEAD + "networks:\n  n:\n    model: constant\n    delay_s: true\n" + CARTS,
+                   6, "networks.n.delay_s", "boolean"),
+    "nan_inline_empirical": (HEAD + "networks:\n  n:\n    model: empirical\n"
+                             "    values_s: [0.1, .nan]\n" + CARTS, 6,
+                             "networks.n.values_s.1", "finite"),
+    "negative_inline_empirical": (HEAD + "networks:\n  n:\n    model: empirical\n"
+                                  "    values_s: [0.1, -0.2]\n" + CARTS, 6,
+                                  "networks.n.values_s", ">= 0", "value 2"),
+    "infinite_mass": (HEAD + CARTS + "  case:\n    masses_kg: [.inf, 0.2]\n", 6,
+                      "setup.case.masses_kg.0", "finite"),
+    "zero_mass": (HEAD + CARTS + "  case:\n    masses_kg: [0.2, 0]\n", 6,
+                  "setup.case.masses_kg.1", "greater than 0"),
+    "negative_mass": (HEAD + CARTS + "  case:\n    masses_kg: [-1, 0.2]\n", 6,
+                      "setup.case.masses_kg.0", "greater than 0"),
+    "infinite_gain": (HEAD + CARTS + "  design:\n    lqr_r: .inf\n", 6, "setup.design.lqr_r",
+                      "finite"),
+    "bool_gain": (HEAD + CARTS + "  case:\n    spring:\n      k_el: true\n", 7,
+                  "setup.case.spring.k_el", "boolean"),
+    "infinite_period": (HEAD + CARTS + "  case:\n    tau_s: .inf\n", 6, "setup.case.tau_s",
+                        "finite"),
+    "bool_horizon": (HEAD + CARTS + "  horizon: true\n", 5, "setup.horizon", "boolean"),
+    "infinite_exec_time": (HEAD + CARTS + "  controller_exec_time: .inf\n", 5,
+                           "setup.controller_exec_time", "finite"),
+    "bool_exec_time": (HEAD + CARTS + "  controller_exec_time: true\n", 5,
+                       "setup.controller_exec_time", "boolean", "constant, gaussian"),
+    "nan_tdma_slot": (HEAD + "networks:\n  n: {model: tdma, rate_bps: 1.0e6, slot_s: .nan, "
+                      "schedule: [a]}\n" + CARTS, 4, "networks.n.slot_s", "finite"),
+    "negative_overhead": (HEAD + "networks:\n  n: {model: can, overhead_bits: -5}\n" + CARTS,
+                          4, "networks.n.overhead_bits", ">= 0"),
+    "infinite_flush_period": (HEAD + CARTS + "outputs:\n  flush_period_s: .inf\n", 6,
+                              "outputs.flush_period_s", "finite"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NUMBERS))
+def test_numbers_are_finite_and_not_booleans(tmp_path, case):
+    text, line, field, *words = NUMBERS[case]
+    expect(refused(write(tmp_path, text)), line, field, *words)
+
+
+def test_numbers_still_accept_integers_and_integral_floats(tmp_path):
+    """An int where a float belongs is that float; 3.0 where an int belongs
+    (a sweep range's values) is 3."""
+    exp, _, params = validate(write(tmp_path, "name: t\nseed: 2.0\nduration_s: 5\n" + CARTS
+                                    + "  horizon: 7.0\n  case: {masses_kg: [1, 0.2]}\n"))
+    assert exp.seed == 2 and exp.duration_s == 5.0 and params.horizon == 7
+    assert params.case.masses_kg == (1.0, 0.2)
+
+
+# -- references -------------------------------------------------------------------------------
+
+def test_a_misspelt_sensor_network_is_refused_naming_the_networks(tmp_path, capsys):
+    """Before: validate passed and the run ran without the UWB delay."""
+    path = write(tmp_path, HEAD + "networks:\n  uwb: {model: gaussian, mean_s: 0.2, "
+                 "std_s: 0.04}\n  radio: {model: ideal}\n" + CARTS + "  sensor_network: uwbb\n")
+    expect(refused(path), 8, "setup.sensor_network", "no network 'uwbb'", "defined: radio, uwb")
+    assert main(["validate", str(path)]) == 1
+    assert f"{path}:8:" in capsys.readouterr().err
+
+
+def test_a_network_reference_without_a_networks_section_is_refused(tmp_path):
+    path = write(tmp_path, HEAD + CARTS + "  sensor_network: uwb\n")
+    expect(refused(path), 5, "setup.sensor_network", "no network 'uwb'", "(none)")
+
+
+def test_a_misspelt_uwb_network_of_the_replica_is_refused(tmp_path):
+    path = write(tmp_path, HEAD + "networks:\n  uwb: {model: ideal}\nsetup:\n"
+                 "  kind: dpc_replica\n  uwb_network: uwv\n")
+    expect(refused(path), 7, "setup.uwb_network", "no network 'uwv'", "defined: uwb")
+
+
+def test_a_netsim_only_setup_checks_its_network_references_too(tmp_path):
+    import_plugin(str(TOY))
+    path = write(tmp_path, HEAD + "networks:\n  radio: {model: ideal}\nsetup:\n"
+                 "  kind: toy_loop\n  sensor_network: raido\n")
+    expect(refused(path), 7, "setup.sensor_network", "no network 'raido'", "defined: radio")
+
+
+def test_a_network_named_like_one_the_setup_builds_is_refused(tmp_path):
+    """The replica builds 'uwb' unless uwb_network names one: a file network
+    'uwb' that nothing names would be silently unused (and clash at build)."""
+    path = write(tmp_path, HEAD + "networks:\n  uwb: {model: ideal}\n  peers: {model: ideal}\n"
+                 "setup:\n  kind: dpc_replica\n")
+    issues = refused(path)
+    expect(issues, 4, "networks.uwb", "builds a network 'uwb'")
+    expect(issues, 5, "networks.peers", "builds a network 'peers'")
+
+
+def test_an_unknown_setup_kind_of_any_type_is_located(tmp_path):
+    expect(refused(write(tmp_path, HEAD + "setup:\n  kind: [dpc_carts]\n")), 4, "setup.kind",
+           "unknown setup", "dpc_carts, dpc_replica")
+    expect(refused(write(tmp_path, HEAD + "setup:\n  horizon: 3\n")), 3, "setup.kind",
+           "missing 'kind'")
+
+
+def test_a_tdma_slot_owner_that_is_no_node_is_refused_before_the_run(tmp_path):
+    """Node names are known once the setup is built: the run stops there,
+    before writing anything, at the schedule's line."""
+    import_plugin(str(TOY))
+    path = write(tmp_path, HEAD + "networks:\n  bus: {model: tdma, rate_bps: 1.0e6, "
+                 "slot_s: 0.01,\n        schedule: [sensor, contoller]}\nsetup:\n"
+                 "  kind: toy_loop\n  sensor_network: bus\n")
+    validate(path)
+    out = tmp_path / "out"
+    with pytest.raises(ExperimentError) as err:
+        run_experiment(path, out, progress=False)
+    expect(err.value.issues, 5, "networks.bus.schedule.1", "no node 'contoller'",
+           "actuator, controller, sensor")
+    assert not out.exists()
+
+
+# -- vector lengths ---------------------------------------------------------------------------
+
+LENGTHS = {
+    "x0_too_short": (HEAD + CARTS + "  x0_deviation: [0, 0, 0, 240]\n", 5, "setup.x0_deviation",
+                     "8 values", "got 4"),
+    "x0_too_long": (HEAD + CARTS + "  x0_deviation: [0, 0, 0, 0, 0, 0, 0, 0, 1]\n", 5,
+                    "setup.x0_deviation", "8 values", "got 9"),
+    "p0_three_robots": (HEAD + "setup:\n  kind: dpc_replica\n"
+                        "  p0_deviation: [[0, 0], [1, 1], [2, 2]]\n", 5, "setup.p0_deviation",
+                        "at most 2 items"),
+    "theta0_one": (HEAD + "setup:\n  kind: dpc_replica\n  theta0: [0.0]\n", 5,
+                   "setup.theta0.1", "required"),
+    "three_masses": (HEAD + CARTS + "  case:\n    masses_kg: [0.2, 0.2, 0.2]\n", 6,
+                     "setup.case.masses_kg", "at most 2 items"),
+    "goal_positions_per_time": (HEAD + CARTS + "  goals:\n    times_s: [0, 20]\n"
+                                "    positions: [[[0, 0], [0, 0]]]\n", 7,
+                                "setup.goals.positions", "one entry per time", "got 1"),
+    "goal_positions_per_agent": (HEAD + CARTS + "  goals:\n    times_s: [0]\n"
+                                 "    positions: [[[0, 0]]]\n", 7, "setup.goals.positions",
+                                 "per agent (2)", "got 1"),
+    "goal_times_decrease": (HEAD + CARTS + "  goals:\n    times_s: [10, 0]\n"
+                            "    positions: [[[0, 0], [0, 0]], [[0, 0], [0, 0]]]\n", 6,
+                            "setup.goals.times_s", "increase"),
+    "noise_box_upside_down": (HEAD + CARTS + "  case:\n    noise:\n      v_low: [100, -75]\n", 6,
+                              "setup.case.noise", "low must be <= high"),
+    "covariance_not_symmetric": (HEAD + CARTS + "  case:\n    noise:\n"
+                                 "      R: [[845, 1], [360, 566]]\n", 6, "setup.case.noise",
+                                 "symmetric"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(LENGTHS))
+def test_vector_lengths_fit_the_plant_and_the_agents(tmp_path, case):
+    """Before: x0_deviation of the wrong length was a numpy traceback at run."""
+    text, line, field, *words = LENGTHS[case]
+    expect(refused(write(tmp_path, text)), line, field, *words)
+
+
+# -- files named by a file ----------------------------------------------------------------------
+
+def test_an_empirical_network_file_is_relative_to_the_experiment_file(tmp_path, monkeypatch):
+    folder = tmp_path / "exp"
+    (folder / "data").mkdir(parents=True)
+    (folder / "data" / "d.csv").write_text(CSV.read_text())
+    path = write(folder, "name: t\nduration_s: 2\nnetworks:\n  uwb: {model: empirical, "
+                 "file: data/d.csv, column: delay_ms, scale_s: 0.001}\n" + CARTS
+                 + "  sensor_network: uwb\noutputs: {figures: false, mcap: false}\n",
+                 "e.yaml")
+    monkeypatch.chdir(tmp_path)        # not the experiment's folder
+    exp, _, _ = validate(path)
+    assert exp.networks["uwb"]["file"] == str(folder / "data" / "d.csv")
+    m = run_experiment(path, tmp_path / "out", progress=False)
+    assert m["packets"]["uwb"]["delivered"] > 0
+
+
+CSVS = {
+    "nan": ("test,delay_ms\n1,200\n2,nan\n", "data row 3", "not a finite number"),
+    "inf": ("test,delay_ms\n1,inf\n", "data row 2", "not a finite number"),
+    "text": ("test,delay_ms\n1,fast\n", "data row 2", "'fast'"),
+    "negative": ("test,delay_ms\n1,200\n2,-10\n", ">= 0", "value 2 of 2"),
+    "no_column": ("test,delay\n1,200\n", "no column 'delay_ms'",),
+    "binary": (b"\x89PNG\r\n\x1a\n\xff\xfe", "not a UTF-8 text file"),
+    "nul": (b"test,delay_ms\n1,\x00200\n", "not a finite number"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CSVS))
+def test_an_empirical_network_file_must_parse_at_validation(tmp_path, case):
+    """Before: a NaN was an OverflowError after set-up, with a partial run.mcap."""
+    content, *words = CSVS[case]
+    csv = tmp_path / "d.csv"
+    csv.write_bytes(content if isinstance(content, bytes) else content.encode())
+    path = write(tmp_path, HEAD + "networks:\n  uwb:\n    model: empirical\n    file: d.csv\n"
+                 "    column: delay_ms\n" + CARTS)
+    expect(refused(path), 6, "networks.uwb.file", str(csv), *words)
+
+
+def test_a_missing_network_file_is_refused_with_its_resolved_path(tmp_path):
+    path = write(tmp_path, HEAD + "networks:\n  uwb:\n    model: empirical\n"
+                 "    file: nowhere.csv\n    column: delay_ms\n" + CARTS)
+    expect(refused(path), 6, "networks.uwb.file", f"no such file: {tmp_path / 'nowhere.csv'}")
+
+
+# -- delay models that cannot loop ------------------------------------------------------------
+
+LOOPS = {
+    "negative_mean": ("mean_s: -1\n    std_s: 0.1", "networks.n.mean_s", "below min_s"),
+    "mean_below_min": ("mean_s: 0.1\n    std_s: 0.0\n    min_s: 0.2", "networks.n.mean_s",
+                       "below min_s"),
+    "nan_std": ("mean_s: 0.2\n    std_s: .nan", "networks.n.std_s", "finite"),
+    "negative_std": ("mean_s: 0.2\n    std_s: -0.1", "networks.n.std_s", ">= 0"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(LOOPS))
+def test_a_gaussian_delay_that_would_loop_for_ever_is_refused(tmp_path, case):
+    """Before: validate passed and run hung in the truncation's redraw loop."""
+    params, field, words = LOOPS[case]
+    path = write(tmp_path, HEAD + "networks:\n  n:\n    model: gaussian\n    " + params + "\n"
+                 + CARTS)
+    expect(refused(path), 6 if field.endswith("mean_s") else 7, field, words)
+
+
+def test_a_gaussian_execution_time_that_would_loop_for_ever_is_refused(tmp_path):
+    path = write(tmp_path, HEAD + CARTS + "  controller_exec_time: {model: gaussian, "
+                 "mean_s: -1, std_s: 0}\n")
+    expect(refused(path), 5, "setup.controller_exec_time", "mean_s (-1.0) is below min_s")
+
+
+def test_the_truncated_sampler_gives_up_after_a_bounded_number_of_tries():
+    """A model built around the check (its fields set after construction)
+    stops with a SimulationError instead of hanging."""
+    delay = GaussianDelay(0.2, 0.04)
+    object.__setattr__(delay, "mean_s", -1e3)
+    rng = np.random.default_rng(0)
+    with no_hang(), pytest.raises(SimulationError, match=f"in {MAX_TRIES} tries"):
+        delay.sample(rng)
+    time = ns.GaussianTime(0.001, 0.0)
+    object.__setattr__(time, "mean_s", float("nan"))
+    with no_hang(), pytest.raises(SimulationError):
+        time.sample(rng, 0.0)
+
+
+def test_the_truncated_draws_of_existing_seeds_are_unchanged():
+    """Rejection sampling as before: the same numbers for the same stream."""
+    rng, ref = np.random.default_rng(7), np.random.default_rng(7)
+    delay = GaussianDelay(0.2062, 0.0414)
+    expected = []
+    while len(expected) < 500:
+        d = 0.2062 + 0.0414 * ref.standard_normal()
+        if d >= 0.0:
+            expected.append(d)
+    assert [delay.sample(rng) for _ in range(500)] == expected
+
+
+def test_a_time_the_kernel_cannot_represent_is_a_scheduling_error():
+    """A finite but huge delay (1e300 s) overflows the nanosecond grid."""
+    sim = ns.Simulation()
+    for bad in (1e300, float("inf"), float("nan")):
+        with pytest.raises(SchedulingError, match="cannot"):
+            sim.call_in(bad, ns.Phase.DELIVER, print)
+        with pytest.raises(SchedulingError, match="cannot"):
+            sim.call_at(bad, ns.Phase.DELIVER, print)
+
+
+# -- messages name fields, not Python internals -------------------------------------------------
+
+MESSAGES = {
+    "loss_as_a_name": ("loss: bernoulli", "networks.n.loss",
+                       "expected a mapping {model: <loss model>, ...}",
+                       "bernoulli, gilbert_elliott"),
+    "unknown_loss_parameter": ("loss: {model: gilbert_elliott, p_good_bad: 0.1, p_bad_good: 0.5,"
+                               " p: 0.1}", "networks.n.loss.p",
+                               "unknown parameter of loss model 'gilbert_elliott'",
+                               "known: loss_bad, loss_good, p_bad_good, p_good_bad"),
+    "missing_loss_parameter": ("loss: {model: gilbert_elliott, p_good_bad: 0.1}",
+                               "networks.n.loss", "missing parameter 'p_bad_good'"),
+    "unknown_loss_model": ("loss: {model: burst}", "networks.n.loss.model",
+                           "unknown loss model 'burst'", "bernoulli, gilbert_elliott"),
+    "loss_probability": ("loss: {model: bernoulli, p: 1.5}", "networks.n.loss.p", "[0, 1]"),
+    "unknown_network_parameter": ("jitter_s: 0.1", "networks.n.jitter_s",
+                                  "unknown parameter of network 'constant'", "delay_s, loss"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(MESSAGES))
+def test_messages_name_the_field_and_the_accepted_names(tmp_path, case):
+    """Before: ``loss.is-instance[LossModel]`` and ``GilbertElliottLoss.__init__()
+    got an unexpected keyword argument``."""
+    extra, field, *words = MESSAGES[case]
+    path = write(tmp_path, HEAD + "networks:\n  n:\n    model: constant\n    delay_s: 0.1\n    "
+                 + extra + "\n" + CARTS)
+    issues = refused(path)
+    expect(issues, 7, field, *words)
+    for i in issues:
+        assert "__init__" not in str(i) and "is-instance" not in str(i), i
+
+
+def test_a_missing_network_parameter_is_named(tmp_path):
+    path = write(tmp_path, HEAD + "networks:\n  n:\n    model: gaussian\n    mean_s: 0.2\n"
+                 + CARTS)
+    expect(refused(path), 4, "networks.n", "missing parameter 'std_s' of network 'gaussian'")
+
+
+def test_an_unknown_execution_time_parameter_is_named(tmp_path):
+    path = write(tmp_path, HEAD + CARTS + "  controller_exec_time: {model: constant, time: 1}\n")
+    expect(refused(path), 5, "setup.controller_exec_time",
+           "time: unknown parameter of execution-time model 'constant'; known: time_s")
+
+
+def test_networks_as_a_list_is_a_message_at_its_line(tmp_path):
+    """Before: AttributeError: 'list' object has no attribute 'items'."""
+    path = write(tmp_path, HEAD + "networks:\n  - uwb\n  - radio\n" + CARTS
+                 + "  sensor_network: uwb\n")
+    expect(refused(path), 3, "networks", "valid dictionary")
+
+
+def test_an_override_into_a_list_is_a_message_at_its_line(tmp_path):
+    path = write(tmp_path, HEAD + "networks: [uwb]\n" + CARTS)
+    with pytest.raises(ExperimentError) as err:
+        validate(path, {("networks", "uwb", "mean_s"): 0.1})
+    expect(err.value.issues, 3, "networks.uwb.mean_s", "cannot set")
+
+
+# -- YAML loading -------------------------------------------------------------------------------
+
+BOMB = ("a0: &a0 [lol, lol, lol, lol, lol, lol, lol, lol, lol, lol]\n"
+        + "".join(f"a{n}: &a{n} [{', '.join([f'*a{n - 1}'] * 10)}]\n" for n in range(1, 10)))
+
+YAMLS = {
+    "alias_bomb": (BOMB, 4, "a3", "aliases expand to more than 10000 values"),
+    "recursive_alias": (HEAD + "x: &x [1, *x]\n", 3, "x.1", "contains itself"),
+    "duplicate_key": (HEAD + "duration_s: 20\n" + CARTS, 3, "duration_s",
+                      "duplicate key (first at line 2)"),
+    "duplicate_nested_key": (HEAD + CARTS + "  controller: dpc\n  controller: robust_dpc\n", 6,
+                             "setup.controller", "duplicate key (first at line 5)"),
+    "unknown_tag": ("name: !foo t\nduration_s: 1\n" + CARTS, 1, "name", "tag !foo"),
+    "python_tag": ("name: !!python/name:os.system t\nduration_s: 1\n" + CARTS, 1, "name",
+                   "tag !!python/name:os.system is not allowed"),
+    "python_object_mapping": (HEAD + "setup: !!python/object:dict {kind: dpc_carts}\n", 3,
+                              "setup", "tag !!python/object:dict"),
+    "set_tag": (HEAD + "networks: !!set {a, b}\n" + CARTS, 3, "networks", "tag !!set"),
+    "merge_key": (HEAD + "base: &b {kind: dpc_carts}\nsetup:\n  <<: *b\n", 5, "setup",
+                  "merge keys (<<) are not expanded"),
+    "complex_key": (HEAD + "? [a, b]\n: 1\n" + CARTS, 3, "(top level)", "plain scalar"),
+    "bad_timestamp": ("name: 2021-13-45\nduration_s: 1\n" + CARTS, 1, "name",
+                      "not a valid !!timestamp"),
+    "bad_int": (HEAD + CARTS + "  horizon: !!int ten\n", 5, "setup.horizon", "not a valid !!int"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(YAMLS))
+def test_yaml_that_a_loader_would_misread_is_refused_at_its_line(tmp_path, case):
+    """Before: the alias bomb hung while memory grew; a duplicate key silently
+    won; a tag was a ConstructorError traceback."""
+    text, line, field, words = YAMLS[case]
+    expect(refused(write(tmp_path, text)), line, field, words)
+
+
+def test_a_binary_or_non_utf8_file_is_refused_naming_the_file(tmp_path, capsys):
+    for name, content, words in (("latin1.yaml", "name: caf\xe9\n".encode("latin-1"),
+                                  "not a UTF-8 text file"),
+                                 ("image.yaml", b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR",
+                                  "not a UTF-8 text file"),
+                                 ("nul.yaml", b"name: t\x00\nduration_s: 1\n",
+                                  "not a YAML text file")):
+        path = write(tmp_path, content, name)
+        issues = refused(path)
+        assert words in issues[0].message and issues[0].field == "(file)", issues
+        assert main(["validate", str(path)]) == 1
+        assert str(path) in capsys.readouterr().err
+
+
+def test_a_missing_file_is_an_experiment_error_naming_it(tmp_path):
+    path = tmp_path / "none.yaml"
+    issues = refused(path)
+    assert issues[0].field == "(file)" and "cannot read" in issues[0].message
+
+
+def test_sweep_files_go_through_the_same_loader(tmp_path):
+    """netsim/sweeps/loading.py reads with netsim.experiments.load_yaml: a
+    duplicate key or a tag in a sweep file is refused at its line too."""
+    base = ROOT / "experiments" / "thesis" / "6_4_tube_dpc.yaml"
+    sweep = f"name: s\nbase: {base}\nseed: 1\nreplicates: 2\nreplicates: 3\n"
+    expect(refused(write(tmp_path, sweep, "sweep.yaml"), load_sweep), 5, "replicates",
+           "duplicate key")
+    sweep = f"name: !!python/name:os.system s\nbase: {base}\nseed: 1\nreplicates: 2\n"
+    expect(refused(write(tmp_path, sweep, "sweep.yaml"), load_sweep), 1, "name", "tag")
+    sweep = f"name: s\nbase: {base}\nseed: 1\nreplicates: 2\n" + BOMB
+    expect(refused(write(tmp_path, sweep, "sweep.yaml"), load_sweep), 8, "a3", "aliases expand")
+
+
+def test_plain_yaml_still_loads_with_its_marks(tmp_path):
+    """Anchors within the budget, explicit standard tags and timestamps load."""
+    data, marks = load_yaml(write(tmp_path, "a: &x [1, 2]\nb: *x\nc: !!str 5\nd: 2021-01-01\n"
+                                  "e: ~\n"))
+    assert data["a"] == data["b"] == [1, 2] and data["c"] == "5" and data["e"] is None
+    assert str(data["d"]) == "2021-01-01" and marks[("b",)] == (2, 1)
+
+
+def test_every_netsim_error_here_is_also_the_builtin_callers_expect():
+    """The new refusals keep the exception types existing callers catch."""
+    assert issubclass(ExperimentError, (NetsimError, ValueError))
+    assert issubclass(SchedulingError, ValueError) and issubclass(SimulationError, RuntimeError)
