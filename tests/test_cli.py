@@ -32,7 +32,7 @@ def netsim(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
 # (arguments, exit code, what stderr says); {tmp} is a fresh folder, {file} a file in it
 CASES = {
     "run_missing_file": (["run", "/nonexistent.yaml", "--out", "{tmp}/o"], 1,
-                         "/nonexistent.yaml: No such file or directory"),
+                         "/nonexistent.yaml:1:1: (file): cannot read: No such file or directory"),
     "run_a_folder": (["run", str(THESIS), "--out", "{tmp}/o"], 1, "Is a directory"),
     "validate_missing_file": (["validate", "/nonexistent.yaml"], 1, "No such file"),
     "validate_a_folder": (["validate", str(THESIS)], 1, "Is a directory"),

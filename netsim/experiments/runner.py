@@ -18,7 +18,7 @@ from ..logs.topics import aliased_topics, default_topic
 from ..logs.writer import McapLogger
 from ..networks.base import make_network
 from .out_dir import check_out_dir, make_out_dir
-from .validation import set_path, validate
+from .validation import check_network_nodes, set_path, validate
 from .yaml_loader import load_yaml
 
 PACKAGES = ("netsim", "numpy", "scipy", "simpy", "clarabel", "mcap", "pydantic")
@@ -79,12 +79,13 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
     t_setup = time.perf_counter()
     check_out_dir(out_dir, force, [path])
     exp, plugin, params = validate(path, overrides)     # raises with every error first
-    data, _ = load_yaml(path)
+    data, marks = load_yaml(path)
     for loc, value in overrides.items():
         set_path(data, loc, value)
     sim = Simulation(seed=exp.seed)
     networks = {name: make_network(sim, name, **spec) for name, spec in exp.networks.items()}
     built = plugin.build(sim, params, networks)     # SetupError: nothing written yet
+    check_network_nodes(path, marks, sim, networks)
     out = make_out_dir(out_dir, clear=force)
     aliases = built.topic_aliases()
     topic_for = aliased_topics(aliases) if aliases else default_topic
