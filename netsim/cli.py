@@ -27,7 +27,7 @@ DESCRIPTION = ("Discrete-event co-simulation of networked control systems: check
 #: What ``netsim CMD --help`` says each command does (also its line in ``netsim --help``).
 COMMAND_HELP = {
     "example": "run a built-in example and print its summary",
-    "validate": "check experiment files; every problem as file:line:column",
+    "validate": "check experiment and sweep files; every problem as file:line:column",
     "run": "run an experiment: DIR/run.mcap, metrics.json, figures/",
     "replay": "convert a netsim MCAP log to Rerun; open it or write an .rrd",
     "recover": "make the log of a killed run a complete MCAP file that any MCAP reader opens",
@@ -231,11 +231,19 @@ def _run(args: argparse.Namespace) -> int:
 
 
 def _validate(args: argparse.Namespace) -> int:
+    from .experiments import load_yaml
     from .experiments.validation import validate
+    from .sweeps.loading import load_sweep
 
     status = EXIT_OK
     for path in args.files:       # every file, each problem reported
         try:
+            data, _ = load_yaml(path)
+            # a sweep file names a base experiment and has no setup of its own
+            if isinstance(data, dict) and "base" in data and "setup" not in data:
+                sweep = load_sweep(path)
+                print(f"{path}: ok (sweep {sweep.spec.name!r}, {len(sweep.runs)} runs)")
+                continue
             exp, _, _ = validate(path)
         except (NetsimError, OSError) as exc:
             status = max(status, report_error(exc, args, path))

@@ -469,3 +469,36 @@ def test_every_netsim_error_here_is_also_the_builtin_callers_expect():
     """The new refusals keep the exception types existing callers catch."""
     assert issubclass(ExperimentError, (NetsimError, ValueError))
     assert issubclass(SchedulingError, ValueError) and issubclass(SimulationError, RuntimeError)
+
+
+@pytest.mark.parametrize("line,field,text,words", [
+    # 2^70 replicates used to hang the expansion
+    (4, "replicates", "replicates: 1180591620717411303424\n", ("less than or equal to 1000000",)),
+    (4, "replicates", "replicates: .inf\n", ("finite",)),
+    (4, "replicates", "replicates: true\n", ("boolean",)),
+    (5, "timeout_s", "replicates: 2\ntimeout_s: .nan\n", ("finite",)),
+    (7, "parameters.setup.control_offset_s.range.stop",
+     "replicates: 2\nparameters:\n  setup.control_offset_s:\n"
+     "    range: {start: 0, stop: .inf, num: 3}\n",
+     ("finite",)),
+    # 1000 replicates x a grid of 2000: more runs than a sweep may ask for, refused
+    # before anything is expanded
+    (1, "(top level)", "replicates: 1000\nparameters:\n  setup.control_offset_s:\n"
+     "    range: {start: 0, stop: 0.1, num: 2000}\n", ("2000000 runs", "1000000")),
+])
+def test_sweep_numbers_are_finite_and_bounded(tmp_path, line, field, text, words):
+    base = ROOT / "experiments" / "thesis" / "6_1_nominal_dpc.yaml"
+    sweep = f"name: s\nbase: {base}\nseed: 1\n" + text
+    expect(refused(write(tmp_path, sweep, "sweep.yaml"), load_sweep), line, field, *words)
+
+
+def test_validate_checks_sweep_files_as_sweeps(tmp_path, capsys):
+    """``netsim validate`` on a sweep file validates it as a sweep (it used to
+    report the sweep's keys as unknown experiment fields)."""
+    good = ROOT / "experiments" / "sweeps" / "robust_stress.yaml"
+    assert main(["validate", str(good)]) == 0
+    assert "ok (sweep 'tube DPC stress runs', 600 runs)" in capsys.readouterr().out
+    base = ROOT / "experiments" / "thesis" / "6_1_nominal_dpc.yaml"
+    bad = write(tmp_path, f"name: s\nbase: {base}\nseed: 1\nreplicates: .inf\n", "sweep.yaml")
+    assert main(["validate", str(bad)]) == 1
+    assert f"{bad}:4:1: replicates: Input should be a finite number" in capsys.readouterr().err

@@ -13,15 +13,19 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from ..experiments import Strict
+from ..experiments import Integer, Real, Strict
+
+#: The most runs a sweep file may ask for: a bound that keeps a typo (an
+#: exponent, a huge range) from hanging the expansion or filling the disk.
+MAX_RUNS = 1_000_000
 
 
 class RangeSpec(Strict):
     """``num`` evenly spaced values from ``start`` to ``stop`` (both included)."""
 
-    start: float
-    stop: float
-    num: int = Field(ge=1)
+    start: Real
+    stop: Real
+    num: Integer = Field(ge=1, le=MAX_RUNS)
     scale: Literal["linear", "log"] = "linear"
 
     @model_validator(mode="after")
@@ -44,9 +48,9 @@ class SampleSpec(Strict):
     Latin hypercube (``lhs``). All sampled parameters of a sweep are drawn
     jointly (one design over all of them), so they share ``n`` and ``method``."""
 
-    low: float
-    high: float
-    n: int = Field(ge=1)
+    low: Real
+    high: Real
+    n: Integer = Field(ge=1, le=MAX_RUNS)
     method: Literal["uniform", "lhs"] = "lhs"
     scale: Literal["linear", "log"] = "linear"
     integer: bool = False
@@ -100,13 +104,38 @@ class SweepFile(Strict):
     name: str
     description: str | None = None
     base: str
-    seed: int = Field(ge=0)
-    replicates: int = Field(ge=1)
-    retries: int = Field(1, ge=0)
-    timeout_s: float | None = Field(None, gt=0)
+    seed: Integer = Field(ge=0, lt=2**63)
+    replicates: Integer = Field(ge=1, le=MAX_RUNS)
+    retries: Integer = Field(1, ge=0, le=100)
+    timeout_s: Real | None = Field(None, gt=0)
     imports: list[str] = Field(default_factory=list)
     set: dict[str, Any] = Field(default_factory=dict)
     variants: dict[str, VariantSpec | None] = Field(default_factory=dict)
     parameters: dict[str, ParameterSpec] = Field(default_factory=dict)
     metrics: list[str] = Field(default_factory=list)
     wall_clock_metrics: list[str] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _bounded(self) -> "SweepFile":
+        """Refuse more than :data:`MAX_RUNS` runs before anything is expanded:
+        grid parameters multiply (a group counts once), samples add one
+        design of ``n`` points, variants and replicates multiply."""
+        total = self.replicates * max(1, len(self.variants))
+        groups: dict[str, int] = {}
+        for spec in self.parameters.values():
+            if spec.sample is not None:
+                size = spec.sample.n
+            elif spec.values is not None:
+                size = len(spec.values)
+            else:
+                size = spec.range.num
+            if spec.group is not None:
+                groups[spec.group] = size
+            elif spec.sample is None:
+                total *= size
+        total *= int(np.prod(list(groups.values()), dtype=object)) if groups else 1
+        samples = [spec.sample.n for spec in self.parameters.values() if spec.sample is not None]
+        total *= samples[0] if samples else 1
+        if total > MAX_RUNS:
+            raise ValueError(f"{total} runs: more than the {MAX_RUNS} a sweep file may ask for")
+        return self
