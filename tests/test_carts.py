@@ -3,6 +3,7 @@ vs linear model."""
 import math
 
 import numpy as np
+import pytest
 
 import netsim as ns
 from dpc.casestudy import carts
@@ -148,3 +149,32 @@ def test_model_comparison_prints_and_draws(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "initial deviation (240, -240) mm" in text
     assert out.stat().st_size > 10_000
+
+
+def test_the_nonlinear_plant_is_3_7_in_deviations():
+    """``setup.plant: nonlinear``: its derivative is (3.7) at equilibrium +
+    state, so it matches the linear model (3.9) to second order near the
+    equilibrium, and differs across the spring, where (3.9) has no force."""
+    from dpc.casestudy.model import carts_model
+    from dpc.casestudy.plants import carts_plant_registry
+
+    case = CaseStudy()
+    model = carts_model(case)
+    sim = ns.Simulation(seed=0)
+    plant = carts_plant_registry.create("nonlinear", sim=sim, model=model, case=case,
+                                        x0=np.zeros(8))
+    u = np.array([3.0, -2.0, 1.0, 4.0])
+    for scale in (1e-3, 1e-2):
+        dx = scale * np.array([5.0, 1.0, -3.0, 2.0, 4.0, -1.0, 2.0, 0.5])
+        lin = model.A_cont @ dx + model.B_cont @ u
+        # the error of the linearisation is second order in the deviation
+        assert np.max(np.abs(plant.derivative(0.0, dx, u) - lin)) < 0.1 * scale ** 2
+    # 240 mm across the spring (the thesis's start): the spring, stretched from
+    # 500 mm to sqrt(500^2 + 2 240^2) = 604.6 mm, pulls cart 1 with
+    # k (l - l0) = 10.46 mN along the spring's new direction; (3.9) gives 0
+    x = np.array([0, 0, 0, 0, 240, 0, -240, 0], float)
+    l = np.hypot(500.0, 240 * np.sqrt(2))
+    force = case.spring.k_el * (l - 500.0)
+    acc1 = plant.derivative(0.0, x, np.zeros(4))[[1, 3]]
+    assert np.hypot(*acc1) * 0.2 == pytest.approx(force, rel=1e-9)
+    assert np.allclose((model.A_cont @ x)[[1, 3]], 0.0, atol=1e-12)

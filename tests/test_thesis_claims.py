@@ -105,3 +105,19 @@ def test_6_5_reaches_every_waypoint(tmp_path):
     assert dist.shape[1] == 5 and dist.max() < 25.0
     assert inf == 0
     assert min(checked) >= 625 - 3 and exits == 0
+
+
+def test_6_2_moves_both_carts_only_on_the_nonlinear_plant(tmp_path):
+    """The reason 6.2 runs the nonlinear carts (docs/case-study.md): the
+    thesis sees "oscillations for both carts"; from (240, -240) mm cart 2 is
+    displaced across the spring, so on the linearised plant cart 1 never
+    moves, on (3.7) it does."""
+    excursion = {}
+    for plant in ("continuous", "nonlinear"):
+        m = run_experiment(THESIS / "6_2_dpc_with_delay.yaml", tmp_path / plant, 0,
+                           {**QUIET, ("setup", "plant"): plant}, progress=False)
+        excursion[plant] = max(ax["max_excursion_mm"]
+                               for ax in m["agents"]["agent1"]["axes"].values())
+    print(f"\ncart 1's largest excursion in 6.2: {excursion}")
+    assert excursion["continuous"] < 1e-6
+    assert excursion["nonlinear"] > 3.0
