@@ -5,7 +5,7 @@ QP solver (Clarabel, as both call it).
 A step is a whole ``compute`` of the agent: its state source (the observer,
 or the predictor (5.2)), the neighbours' references, the QP, the plan's
 bookkeeping. Each controller runs its own thesis file (tube DPC
-``6_4_tube_dpc.yaml`` from 240 mm, N = 53; robust DPC ``6_4_robust_dpc.yaml``
+``6_4_tube_dpc.yaml`` from 240 mm, N = 39; robust DPC ``6_4_robust_dpc.yaml``
 from 120 mm, the start it can take, N = 35), 60 s, no log; the two are
 interleaved for ``--repeats`` rounds and each step's CPU time
 (``time.process_time``) is kept. Prints the medians and their ratio.

@@ -78,7 +78,7 @@ def test_6_3_overshoots_and_6_4_beats_it_on_the_same_seeds(tmp_path):
     assert np.all(d_over > 0)
     # nominal DPC's velocity is not tightened: on a lucky seed it settles
     # before tube DPC, whose approach the tightened velocity set (about
-    # 23 mm/s) paces to 9-10.5 s on every seed
+    # 32 mm/s: 240 mm in 7.5 s) paces on every seed
     late = np.nan_to_num(t3, nan=1e9) > t4
     print(f"6.3 settles later than 6.4 on {int(late.sum())} of 20; 6.4 settling "
           f"{t4.min():.1f}-{t4.max():.1f} s")

@@ -94,8 +94,8 @@ class TubeModel(Strict):
     ``design.kaux_decay`` is chapter 4's and 5's, not this."""
     horizon_max: Integer = Field(150, ge=1, le=1000)
     """The longest horizon the initial references may take (the start's
-    distance over the tightened velocity sets: about 53 steps from 240 mm,
-    153 from 700 mm)."""
+    distance over the tightened velocity sets: about 39 steps from 240 mm,
+    95 from 600 mm)."""
 
     def settings(self, case: CaseStudy, design: DesignSettings, sample_period_s: float) -> Any:
         st = tube_settings(case, case.tau_s, sample_period_s, E_half=self.E_half,
