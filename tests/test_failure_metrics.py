@@ -280,3 +280,23 @@ def test_nominal_dpc_exceeds_80_mm_s_on_every_seed(tmp_path, name):
           f"{min(counts)}-{max(counts)} samples per run, worst {min(worst):.1f}-"
           f"{max(worst):.1f} mm/s")
     assert all(c > 0 for c in counts) and min(worst) > 80.0
+
+
+def test_a_run_settles_only_when_every_axis_does():
+    """The run's settling time was max() over the axes: an axis that never
+    settles (nan) was lost when an axis at 0.0 (one that starts at its goal)
+    came first, so a run where a robot never settled reported 0.0 s."""
+    import math
+
+    from netsim.experiments.metrics import settled_all, settling_time
+
+    t = np.arange(0.0, 10.0, 0.1)
+    at_goal = np.zeros_like(t)                      # settled from the start: 0.0
+    far = np.full_like(t, 100.0)                    # never within 2 %: nan
+    approach = 100.0 * np.exp(-t)                   # within 2 % from t = ln 50 = 3.91 s on
+    axes = [settling_time(t, y, reference=100.0) for y in (at_goal, far, approach)]
+    assert axes[0] == 0.0 and math.isnan(axes[1]) and axes[2] == pytest.approx(4.0)
+    assert max(axes) == 4.0                          # the old definition: the nan is lost
+    assert math.isnan(settled_all(axes)) and math.isnan(settled_all(axes[::-1]))
+    assert settled_all([axes[0], axes[2]]) == pytest.approx(4.0)
+    assert math.isnan(settled_all([]))

@@ -22,6 +22,7 @@ import numpy as np
 
 from netsim import SetupError, controller_registry
 from netsim.experiments import validate
+from netsim.experiments.metrics import settled_all
 from netsim.sweeps import load, load_sweep
 from netsim.sweeps.patterns import dotted
 
@@ -92,6 +93,24 @@ def _maxcols(rows: list[dict[str, Any]], pattern: str) -> np.ndarray:
     return np.asarray(out)
 
 
+def _settling(rows: list[dict[str, Any]]) -> str:
+    """The median over runs of the run's settling time, from its axes'
+    (:func:`netsim.experiments.metrics.settled_all`: a run with an axis
+    that never settles has none, so the median counts it as later than
+    all), and how many runs never settle."""
+    per_run = []
+    for r in rows:
+        axes = [v for k, v in r.items() if k.startswith("metric.agents.")
+                and k.endswith(".settling_time_s")]
+        per_run.append(settled_all(axes) if axes else math.nan)
+    never = int(sum(math.isnan(t) for t in per_run))
+    if not per_run:
+        return "-"
+    median = float(np.median([math.inf if math.isnan(t) else t for t in per_run]))
+    text = "never" if math.isinf(median) else _fmt(median)
+    return text + (f" ({never} never)" if never else "")
+
+
 def _fmt(v: float, digits: int = 1) -> str:
     return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{digits}f}"
 
@@ -140,7 +159,7 @@ def table(folder: Path, sweep_file: Path | None = None) -> str:
             f"{int(over)}",
             f"{int(exits)} of {int(steps)} ({100 * exits / steps:.2f} %)" if steps else "-",
             _fmt(np.nanmax(_maxcols(ok, "tube.used")), 2),
-            _fmt(float(np.nanmedian(metric("metric.settling_time_s")))),
+            _settling(ok),
             f"{_fmt(float(np.nanmedian(rms)))} / {_fmt(float(np.nanmax(mx)))}",
             _fmt(float(np.nanmedian(metric("wall.qp.time.median_ms"))), 2),
         ]

@@ -115,8 +115,8 @@ def run_metrics(sim: Simulation, series: Series,
         "position_mm": max(v["position"]["excess_mm"] for v in viol),
         "velocity_mm_s": max(v["velocity"]["excess_mm_s"] for v in viol),
         "force_mN": max(v["force"]["excess_mN"] for v in viol)}
-    out["settling_time_s"] = max(a["axes"][k]["settling_time_s"] for a in out["agents"].values()
-                                 for k in a["axes"])
+    out["settling_time_s"] = m.settled_all(a["axes"][k]["settling_time_s"]
+                                           for a in out["agents"].values() for k in a["axes"])
     nets = sorted({r.source[4:] for r in sim.trace.of_kind("sent")})
     out["packets"] = {name: m.packet_stats(sim.trace, name) for name in nets}
     return out

@@ -4,6 +4,7 @@ how many samples and how far), packet and QP statistics. Plain functions on
 arrays, so sweeps and reports share them."""
 from __future__ import annotations
 
+import math
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -24,6 +25,16 @@ def settling_time(t_s: np.ndarray, y: np.ndarray, target: float = 0.0, band: flo
         return float(t_s[0])
     last = int(np.nonzero(outside)[0][-1])
     return float(t_s[last + 1]) if last + 1 < len(t_s) else float("nan")
+
+
+def settled_all(times_s: Iterable[float | None]) -> float:
+    """The settling time of several signals together: the latest of theirs,
+    nan if any never settles (a nan must not be lost in a max: Python's max
+    skips it or keeps it depending on where it stands)."""
+    vals = [math.nan if t is None else float(t) for t in times_s]
+    if not vals or any(math.isnan(t) for t in vals):
+        return math.nan
+    return max(vals)
 
 
 def overshoot(y: np.ndarray, target: float = 0.0) -> float:
