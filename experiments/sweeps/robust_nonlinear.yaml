@@ -1,6 +1,6 @@
 # Nominal DPC and output-feedback tube DPC on the nonlinear carts (3.7), the
 # plant the thesis's chapter 6 describes (docs/case-study.md), at 6.3/6.4's
-# conditions from 240 mm, 200 paired seeds per row. The tube's guarantee is
+# conditions from 240 mm, 500 paired seeds per row. The tube's guarantee is
 # proven for the linearised carts (3.9) (robust_comparison.yaml); here the
 # linearisation error is an unmodelled disturbance, and these rows measure
 # what it does.
@@ -9,7 +9,7 @@
 name: networked DPC on the nonlinear carts
 base: ../thesis/6_4_tube_dpc.yaml
 seed: 2027
-replicates: 200
+replicates: 500
 retries: 1
 timeout_s: 600
 set: {setup.plant: nonlinear}
