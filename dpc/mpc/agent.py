@@ -1,5 +1,5 @@
-"""DPC agents as ``netsim`` controllers (registry names ``dpc`` and
-``robust_dpc``).
+"""DPC agents as ``netsim`` controllers (registry names ``dpc``,
+``robust_dpc`` and ``tube_dpc``).
 
 Each agent runs on its own node: it gets its state from its
 :class:`~dpc.mpc.state.StateSource` (measured, or predicted from a delayed

@@ -77,7 +77,7 @@ def carts_loop(sim: ns.Simulation, design: Design, x0: Any, *,
                          control_offset_s=control_offset_s, **common)
     if goals is not None:
         raise ns.SetupError("setup.goals: the centralised baseline regulates to the "
-                            "equilibrium; path tracking needs dpc or robust_dpc")
+                            "equilibrium; path tracking needs dpc, robust_dpc or tube_dpc")
     return carts_centralized(sim, design, x0, controller=cls, horizon=horizon, **common)
 
 
