@@ -307,3 +307,30 @@ def test_the_overlay_figure_plots_both_runs(tmp_path):
     assert states[2][1][0].tolist() == [240.0, 0.0, -240.0, 0.0]     # robot 2's start
     n = overlay(logs, ["6.3", "6.4 tube"], tmp_path / "fig.png")
     assert n == 2 * 2 * 2 * 25 and (tmp_path / "fig.png").stat().st_size > 10_000
+
+
+def test_an_age_bound_no_measurement_can_meet_is_refused(tmp_path):
+    """Every delay at or above the observer's age bound would skip every
+    control step (each job without a state): refused before the run, naming
+    the field, the bound and the network's least delay."""
+    from netsim import ConfigurationError
+    from netsim.networks.delay import ConstantDelay, EmpiricalDelay, GaussianDelay
+
+    assert ConstantDelay(0.6).least_s == 0.6
+    assert GaussianDelay(0.2, 0.04, min_s=0.05).least_s == 0.05
+    assert EmpiricalDelay((0.3, 0.7, 0.5)).least_s == 0.3
+    quiet = {("outputs", "figures"): False, ("outputs", "mcap"): False}
+    with pytest.raises(ConfigurationError,
+                       match=r"setup.tube.age_s: 0.5 s is not above the least delay of "
+                             r"network 'uwb' \(0.6 s\)"):
+        run_experiment("experiments/thesis/6_4_tube_dpc.yaml", tmp_path / "a", seed=0,
+                       overrides={**quiet, ("networks", "uwb"): {"model": "constant",
+                                                                 "delay_s": 0.6}},
+                       progress=False)
+    # a longer age bound makes the same network usable
+    m = run_experiment("experiments/thesis/6_4_tube_dpc.yaml", tmp_path / "b", seed=0,
+                       overrides={**quiet, ("networks", "uwb"): {"model": "constant",
+                                                                 "delay_s": 0.6},
+                                  ("setup", "tube", "age_s"): 0.8, ("duration_s",): 4.0},
+                       progress=False)
+    assert m["qp"]["steps"] > 0

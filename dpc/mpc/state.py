@@ -279,6 +279,17 @@ class ObserverState(DelayCompensation):
         self.max_age_s = float(max_age_s)
         super().__init__(layout, origin, velocity_period_s, rule, position_port, velocity_port)
 
+    def check_delay(self, least_delay_s: float, network: str) -> None:
+        """Refuse a position network none of whose measurements could be
+        used: a measurement is at least its delay old when it arrives, so
+        with every delay at or above the age bound every control step would
+        have no state."""
+        if least_delay_s >= self.max_age_s:
+            raise ConfigurationError(
+                f"setup.tube.age_s: {self.max_age_s:g} s is not above the least delay of "
+                f"network {network!r} ({least_delay_s:g} s): no position measurement would "
+                "ever be young enough to use, and every control step would be skipped")
+
     def reset(self) -> None:
         super().reset()
         self._estimate: np.ndarray | None = None

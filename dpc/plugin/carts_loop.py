@@ -27,7 +27,7 @@ from ..mpc.design import Design
 from ..mpc.model import AgentLayout, DistributedModel
 from ..mpc.paths import Waypoints
 from ..mpc.references import InitialReferences, initial_references
-from ..mpc.state import Signal, StateInput
+from ..mpc.state import ObserverState, Signal, StateInput
 
 #: Period of the position and telemetry samples of chapter 5's agents: the
 #: UWB rate (3.1.1).
@@ -157,6 +157,8 @@ def carts_dpc(
         # the carts' states are deviations already: the equilibrium is the origin
         source = cls.state_source_for(layout, np.zeros(len(layout.positions)), full_state=True,
                                       velocity_period_s=SAMPLE_PERIOD_S, design=design)
+        if isinstance(source, ObserverState) and sensor_network is not None:
+            source.check_delay(sensor_network.least_delay_s, sensor_network.name)
         agent = cls(design, init, i, peers=peers, state_source=source,
                     periodic_offset_s=control_offset_s, goals=goals)
         ns.ControlTask(node, agent, node, dst_port="u", period_s=tau if agent.periodic else None,

@@ -16,7 +16,7 @@ from ..casestudy.params import UWB_RATE_HZ, CaseStudy
 from ..mpc.agent import DPCAgent
 from ..mpc.design import Design
 from ..mpc.references import InitialReferences
-from ..mpc.state import Signal, StateSource
+from ..mpc.state import ObserverState, Signal, StateSource
 from .carts_loop import PEER_NETWORK
 
 #: What the lab posts to each controller node.
@@ -88,6 +88,8 @@ def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: A
                                       velocity_period_s=1.0 / UWB_RATE_HZ, rule=rule,
                                       design=design)
         _check_fits_lab(source)
+        if isinstance(source, ObserverState):
+            source.check_delay(lab.uwb.least_delay_s, lab.uwb.name)
         peers = {j: names[j] for j in design.agents[i].A_ij}
         agent = cls(design, init, i, peers=peers, state_source=source,
                     periodic_offset_s=control_offset_s)

@@ -56,6 +56,12 @@ class Network(ABC):
         self._loss_rng = sim.rng(f"net/{name}/loss")
         sim.add(self._source, self)
 
+    @property
+    def least_delay_s(self) -> float:
+        """A lower bound of every packet's delay (0 unless a network knows
+        better): what a receiver can rely on before it is built."""
+        return 0.0
+
     def _node(self, node: "Node | str") -> "Node":
         if isinstance(node, str):
             try:

@@ -26,12 +26,19 @@ class DelayModel(ABC):
        only from ``rng`` (the network's own stream), so runs are reproducible;
     2. draws are independent: a model keeps no state between packets;
     3. invalid parameters raise :class:`~netsim.errors.ConfigurationError`
-       on construction, never at the first draw.
+       on construction, never at the first draw;
+    4. ``least_s`` is a lower bound of every draw (default 0), so that a
+       consumer can refuse a set-up no packet can satisfy.
     """
 
     @abstractmethod
     def sample(self, rng: np.random.Generator) -> float:
         """One packet's delay."""
+
+    @property
+    def least_s(self) -> float:
+        """No draw is shorter than this."""
+        return 0.0
 
 
 @dataclass(frozen=True)
@@ -45,6 +52,10 @@ class ConstantDelay(DelayModel):
             raise ConfigurationError(f"delay must be >= 0 and finite, got {self.delay_s} s")
 
     def sample(self, rng: np.random.Generator) -> float:
+        return self.delay_s
+
+    @property
+    def least_s(self) -> float:
         return self.delay_s
 
 
@@ -68,6 +79,10 @@ class GaussianDelay(DelayModel):
     def sample(self, rng: np.random.Generator) -> float:
         return truncated_normal(rng, self.mean_s, self.std_s, self.min_s)
 
+    @property
+    def least_s(self) -> float:
+        return self.min_s
+
 
 @dataclass(frozen=True)
 class EmpiricalDelay(DelayModel):
@@ -88,6 +103,10 @@ class EmpiricalDelay(DelayModel):
     def sample(self, rng: np.random.Generator) -> float:
         arr = self._array  # type: ignore[attr-defined]
         return float(arr[rng.integers(len(arr))])
+
+    @property
+    def least_s(self) -> float:
+        return float(min(self.values_s))
 
     @classmethod
     def from_csv(cls, path: str | Path, column: str, scale_s: float = 1.0) -> "EmpiricalDelay":

@@ -23,6 +23,10 @@ class DelayNetwork(Network):
         self.delay = delay
         self._delay_rng = sim.rng(f"net/{name}/delay")
 
+    @property
+    def least_delay_s(self) -> float:
+        return self.delay.least_s
+
     def transmit(self, packet: Packet) -> None:
         if self.is_lost(packet):
             self.drop(packet, "loss")
