@@ -273,11 +273,13 @@ def _replay(args: argparse.Namespace) -> int:
     from .logs import check_log
     from .views.replay import mcap_to_rrd
 
+    # The file first: a wrong file is the user's first mistake to hear about,
+    # whatever the display.
+    info = check_log(args.log)
     if args.rrd is None and _no_display():
         print(NO_DISPLAY.format(hint="write a file with --rrd OUT.rrd and open it where "
                                      "there is one"), file=sys.stderr)
         return EXIT_USAGE
-    info = check_log(args.log)
     rows = mcap_to_rrd(args.log, args.rrd, spawn=args.rrd is None)
     print(f"{args.log}: {len(rows)} series, {sum(rows.values())} rows"
           + (f" -> {args.rrd}" if args.rrd else ""))

@@ -123,11 +123,13 @@ class DPCAgent(Controller):
     @classmethod
     def state_source_for(cls, layout: AgentLayout, origin: Any, *, full_state: bool,
                          velocity_period_s: float, rule: str = "trapezoid",
-                         design: Design | None = None) -> StateSource:
+                         design: Design | None = None, start: Any = None) -> StateSource:
         """The state source of this kind of agent where the whole state is
         measured (``full_state``: the carts of 6.1-6.3) or positions and the
         known velocities arrive on separate ports (the replica): chapter 4
-        takes the newest as the state now."""
+        takes the newest as the state now. ``start`` is the agent's known
+        x(0) (a deviation), for the sources that begin from it
+        (:class:`TubeDPCAgent`'s observer); the others ignore it."""
         return MeasuredState() if full_state else NewestState(layout, origin)
 
     @classmethod
@@ -162,6 +164,11 @@ class DPCAgent(Controller):
     def periodic(self) -> bool:
         """Released every tau (else by each measurement)."""
         return self.periodic_offset_s is not None
+
+    @property
+    def knows_start(self) -> bool:  # type: ignore[override]
+        """Computes from the first job: its state source begins from x(0)."""
+        return self.state_source.knows_start
 
     def ports(self) -> dict[str, Port]:
         """The state source's ports and the neighbours' references (a FIFO)."""
@@ -334,7 +341,7 @@ class RobustDPCAgent(DPCAgent):
     @classmethod
     def state_source_for(cls, layout: AgentLayout, origin: Any, *, full_state: bool,
                          velocity_period_s: float, rule: str = "trapezoid",
-                         design: Design | None = None) -> StateSource:
+                         design: Design | None = None, start: Any = None) -> StateSource:
         """Always the predictor (5.2): chapter 5 uses positions and the known
         velocities even where the whole state could be measured."""
         return DelayCompensation(layout, origin, velocity_period_s, rule=rule)
@@ -371,12 +378,12 @@ class TubeDPCAgent(RobustDPCAgent):
     @classmethod
     def state_source_for(cls, layout: AgentLayout, origin: Any, *, full_state: bool,
                          velocity_period_s: float, rule: str = "trapezoid",
-                         design: Design | None = None) -> StateSource:
+                         design: Design | None = None, start: Any = None) -> StateSource:
         """The observer with the design's gain and age bound."""
         if not isinstance(design, TubeDesign) or design.tube is None:
             raise ConfigurationError("tube DPC's observer takes its gain from a TubeDesign")
         return ObserverState(layout, origin, velocity_period_s, design.L, design.tube.age_s,
-                             rule=rule)
+                             rule=rule, start=start)
 
     @classmethod
     def make_design(cls, model: DistributedModel, settings: Any, tube: TubeSettings) -> Design:

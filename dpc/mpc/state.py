@@ -82,6 +82,9 @@ class StateSource(ABC):
     #: Jobs whose state could not use a fresh enough measurement (a source
     #: with an age bound counts them; others have none).
     stale_steps: int = 0
+    #: Whether the source begins from the known x(0), so that the agent
+    #: computes before its first measurement (:attr:`netsim.Controller.knows_start`).
+    knows_start: bool = False
 
     @abstractmethod
     def inputs(self) -> dict[str, StateInput]:
@@ -255,7 +258,10 @@ class ObserverState(DelayCompensation):
     A measurement older than ``max_age_s`` at the control instant is not used
     (the error set covers the w of ``ceil(max_age_s / tau)`` steps): the
     estimate then runs on the known velocities alone, and the step is counted
-    in :attr:`stale_steps`. The first estimate is the first usable
+    in :attr:`stale_steps`. The first estimate is the known start x(0)
+    (``start``, the state Algorithm 4.1's references and xhat(0) start from,
+    so that estimate, nominal and references agree at k = 0 and every agent
+    acts from its first control instant on), or without it the first usable
     measurement predicted to now.
 
     Parameters
@@ -266,17 +272,21 @@ class ObserverState(DelayCompensation):
         L, in (0, 1].
     max_age_s : float
         The age bound of the design.
+    start : (n,) array, optional
+        The agent's known x(0), a deviation from ``origin``, at t = 0.
     """
 
     def __init__(self, layout: AgentLayout, origin: Any, velocity_period_s: float, gain: float,
                  max_age_s: float, rule: str = "trapezoid", position_port: str = "meas",
-                 velocity_port: str = "vel") -> None:
+                 velocity_port: str = "vel", start: Any = None) -> None:
         if not 0 < gain <= 1:
             raise ConfigurationError(f"the observer gain must be in (0, 1], got {gain}")
         if max_age_s <= 0:
             raise ConfigurationError(f"max_age_s must be positive, got {max_age_s}")
         self.gain = float(gain)
         self.max_age_s = float(max_age_s)
+        self.start = None if start is None else np.asarray(start, float).reshape(layout.n_states)
+        self.knows_start = self.start is not None
         super().__init__(layout, origin, velocity_period_s, rule, position_port, velocity_port)
 
     def check_delay(self, least_delay_s: float, network: str) -> None:
@@ -294,6 +304,11 @@ class ObserverState(DelayCompensation):
         super().reset()
         self._estimate: np.ndarray | None = None
         self._estimate_s = 0.0
+        if self.start is not None:
+            # x(0) known: the estimate starts there, with the velocity sample at t = 0
+            pos, vel = list(self.layout.positions), list(self.layout.velocities)
+            self._estimate = self.start[pos] + self.origin
+            self._vel[0] = self.start[vel].copy()
         #: Control instants without a measurement young enough to use.
         self.stale_steps = 0
 

@@ -63,9 +63,9 @@ def carts_controller(controller: str | type[ns.Controller]) -> type[ns.Controlle
 def carts_loop(sim: ns.Simulation, design: Design, x0: Any, *,
                controller: str | type[ns.Controller] = "dpc", goals: Waypoints | None = None,
                control_offset_s: float = 0.03, horizon: int | None = None,
-               **common: Any) -> CartsLoop:
+               known_start: bool = False, **common: Any) -> CartsLoop:
     """The loop ``controller`` needs: :func:`carts_dpc` for a DPC agent class
-    (with ``goals`` and ``control_offset_s``), :func:`carts_centralized` for
+    (with ``goals``, ``control_offset_s`` and ``known_start``), :func:`carts_centralized` for
     the centralised MPC (with ``horizon``); ``common`` goes to either.
 
     Raises :class:`~netsim.errors.SetupError` for goals with the centralised
@@ -74,7 +74,7 @@ def carts_loop(sim: ns.Simulation, design: Design, x0: Any, *,
     cls = carts_controller(controller)
     if issubclass(cls, DPCAgent):   # a team: one node per agent, references exchanged
         return carts_dpc(sim, design, x0, controller=cls, goals=goals,
-                         control_offset_s=control_offset_s, **common)
+                         control_offset_s=control_offset_s, known_start=known_start, **common)
     if goals is not None:
         raise ns.SetupError("setup.goals: the centralised baseline regulates to the "
                             "equilibrium; path tracking needs dpc, robust_dpc or tube_dpc")
@@ -120,6 +120,7 @@ def carts_dpc(
     goals: Waypoints | None = None,
     exec_time: ns.ExecutionTime | float = 0.0,
     case: CaseStudy | None = None,
+    known_start: bool = False,
 ) -> CartsLoop:
     """DPC on the linear carts, as in 6.1-6.5.
 
@@ -136,6 +137,8 @@ def carts_dpc(
     tau at ``k tau + control_offset_s`` with the predictor (5.2): the newest
     (delayed, noisy) position, sampled at the UWB rate, plus the integral of
     the known velocities, which a telemetry task reports without delay (5.1).
+    With ``known_start``, tube DPC's observers begin from x(0) and the agents
+    act from their first control instant.
     """
     cls = ns.controller_registry.resolve(controller)
     if not issubclass(cls, DPCAgent):
@@ -156,7 +159,8 @@ def carts_dpc(
         peers = {j: f"agent{j + 1}" for j in design.agents[i].A_ij}
         # the carts' states are deviations already: the equilibrium is the origin
         source = cls.state_source_for(layout, np.zeros(len(layout.positions)), full_state=True,
-                                      velocity_period_s=SAMPLE_PERIOD_S, design=design)
+                                      velocity_period_s=SAMPLE_PERIOD_S, design=design,
+                                      start=init.x_ref[i][0] if known_start else None)
         if isinstance(source, ObserverState) and sensor_network is not None:
             source.check_delay(sensor_network.least_delay_s, sensor_network.name)
         agent = cls(design, init, i, peers=peers, state_source=source,

@@ -230,6 +230,12 @@ class CartsParams(Strict):
     measurement_noise: bool = False
     process_noise: bool = False
     control_offset_s: Real = Field(0.03, ge=0)
+    known_start: bool = False
+    """Tube DPC's agents know x(0) (the references' start): their observers
+    begin from it and they act from the first control instant, instead of
+    waiting for the first measurement (the others ignore it). Off here, so
+    that chapter 6's tables stand as measured; the replica's files need it
+    (``dpc_replica``, where it is on by default)."""
     controller_exec_time: ExecTimeSpec = 0.0
     """CPU time of each controller job between reading the state and sending the
     input: seconds, or ``{model: measured, scale: 10}`` (the solver's own wall
@@ -266,7 +272,7 @@ class ReplicaParams(Strict):
     saturation, UWB noise and delay, Bluetooth, telemetry)."""
 
     controller: str = "robust_dpc"
-    """A DPC agent's controller registry name: ``robust_dpc`` or ``dpc``."""
+    """A DPC agent's controller registry name: ``robust_dpc``, ``tube_dpc`` or ``dpc``."""
     p0_deviation: tuple[tuple[Real, Real], tuple[Real, Real]] = \
         tuple(map(tuple, ROBUST_START.tolist()))
     """Initial P positions of the robots, deviations from the equilibria (mm)."""
@@ -277,6 +283,11 @@ class ReplicaParams(Strict):
     bluetooth: bool = True
     process_noise: bool = True
     control_offset_s: Real = Field(0.03, ge=0)
+    known_start: bool = True
+    """As in ``dpc_carts``, on by default: started away from the spring's rest
+    length, the virtual spring pulls the robots from t = 0, and an agent that
+    waited for its first measurement (about 0.2 s, up to 0.4 s) would meet
+    robots already at 150 mm/s and more, outside its tube."""
     controller_exec_time: ExecTimeSpec = 0.0
     """As in ``dpc_carts``."""
     predictor: Literal["trapezoid", "euler"] = "trapezoid"

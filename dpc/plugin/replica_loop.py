@@ -57,7 +57,8 @@ def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: A
                 process_noise: bool = True, control_offset_s: float = 0.03,
                 rule: str = "trapezoid", init: InitialReferences | None = None,
                 case: CaseStudy | None = None, uwb: ns.Network | None = None,
-                exec_time: ns.ExecutionTime | float = 0.0) -> ReplicaLoop:
+                exec_time: ns.ExecutionTime | float = 0.0,
+                known_start: bool = False) -> ReplicaLoop:
     """DPC on the E-PUCK replica laboratory of ``case`` (default the case
     study's; ``design`` must be of its carts).
 
@@ -66,6 +67,8 @@ def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: A
     newest position and the known velocities (5.2, by ``rule``) and solves
     (5.11)-(5.12); chapter 4's DPC (``"dpc"``) uses the newest measurement as
     if it were the current state (velocities from telemetry), as 6.2-6.3 do.
+    With ``known_start``, tube DPC's observers begin from x(0) and the agents
+    act from their first control instant (``ObserverState``'s ``start``).
     """
     cls = replica_controller(controller)
     case = case or CaseStudy()
@@ -86,7 +89,8 @@ def replica_dpc(sim: ns.Simulation, design: Design, p0_deviation: Any, theta0: A
     for i, node in enumerate(nodes):
         source = cls.state_source_for(layout, lab.equilibrium[i], full_state=False,
                                       velocity_period_s=1.0 / UWB_RATE_HZ, rule=rule,
-                                      design=design)
+                                      design=design,
+                                      start=init.x_ref[i][0] if known_start else None)
         _check_fits_lab(source)
         if isinstance(source, ObserverState):
             source.check_delay(lab.uwb.least_delay_s, lab.uwb.name)

@@ -59,7 +59,7 @@ class CartsSetup(Setup):
                           control_offset_s=p.control_offset_s, horizon=p.horizon,
                           plant=p.plant, sensor_network=net,
                           measurement_noise=p.measurement_noise, process_noise=p.process_noise,
-                          noise=case.noise, case=case,
+                          noise=case.noise, case=case, known_start=p.known_start,
                           exec_time=exec_time_from_spec(p.controller_exec_time))
         return CartsRun(sim, loop, d, case, p.settling_band_mm, goals)
 
@@ -83,6 +83,7 @@ class ReplicaSetup(CartsSetup):
         loop = replica_dpc(sim, d, p.p0_deviation, p.theta0, controller=p.controller,
                            bluetooth=p.bluetooth, process_noise=p.process_noise,
                            control_offset_s=p.control_offset_s, rule=p.predictor,
+                           known_start=p.known_start,
                            exec_time=exec_time_from_spec(p.controller_exec_time),
                            uwb=networks.get(p.uwb_network) if p.uwb_network else None,
                            case=case)

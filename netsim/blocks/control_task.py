@@ -36,8 +36,9 @@ class ControlTask:
     period_s : float, optional
         Time-triggered with this period; otherwise released by every post to
         the controller's measurement port. No job computes before that port
-        has received something: earlier jobs send nothing and leave the other
-        ports' items where they are.
+        has received something (unless the controller ``knows_start``):
+        earlier jobs send nothing and leave the other ports' items where they
+        are.
     peer_network : Network, optional
         Carries the controller's :meth:`Controller.outbox` messages.
 
@@ -84,7 +85,8 @@ class ControlTask:
         return Inputs(ports, self._port, trigger)
 
     def _compute(self, job: Job) -> None:
-        if job.message is None and self._meas_box.accepted == 0:
+        if job.message is None and self._meas_box.accepted == 0 \
+                and not self.controller.knows_start:
             job.data["u"] = None     # no measurement yet
             return
         inputs = self.read_inputs(job)

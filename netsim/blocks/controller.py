@@ -103,8 +103,9 @@ class Controller(ABC):
        :class:`Port` (a register or a FIFO); the task that runs it creates them
        on its node. One of them is :attr:`measurement_port`: without a period
        the task is released by its posts, and no job computes before it has
-       received something. The default is one register ``"meas"`` that
-       rejects stale packets;
+       received something, unless :attr:`knows_start` (a controller that
+       knows the plant's state at t = 0 computes from its first job). The
+       default is one register ``"meas"`` that rejects stale packets;
     2. :meth:`reset` forgets all internal state; it is called once before a
        run;
     3. :meth:`attach` is called once with the task that runs the controller
@@ -121,6 +122,8 @@ class Controller(ABC):
 
     #: The port measurements arrive on (item 1).
     measurement_port: str = "meas"
+    #: Whether jobs compute before the first measurement arrives (item 1).
+    knows_start: bool = False
 
     def ports(self) -> dict[str, Port]:
         """The input ports, by mailbox name."""
