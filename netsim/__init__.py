@@ -12,11 +12,13 @@ uses. No module inside netsim imports it; each imports the layer it needs.
 """
 from .blocks import (PID, Actuator, Controller, ControlTask, Inputs, NetworkedLoop, Port, Sensor,
                      StaticGain, controller_registry, networked_loop)
-from .core import (Clock, ConstantTime, DeadlineMonotonic, EarliestDeadlineFirst, EventTask,
-                   ExecutionTime, Fifo, FixedPriority, GaussianTime, Job, Mailbox, MeasuredTime,
-                   Measurement, Node, Packet, PeriodicTask, Phase, Register, Registry, Scheduler,
-                   Segment, Simulation, Task, TaskStats, Trace, TraceRecord, UniformTime,
-                   exec_time_registry, response_time_analysis, scheduler_registry, unwrap)
+from .core import (FINISHED, Clock, ConstantTime, DeadlineMonotonic, EarliestDeadlineFirst,
+                   EventTask, ExecutionTime, Fifo, FixedPriority, GaussianTime, Handler, Job,
+                   Mailbox, MeasuredTime, Measurement, Node, Packet, PeriodicTask, Phase, Register,
+                   Registry, Scheduler, Segment, Simulation, Task, TaskStats, Timer, Trace,
+                   TraceRecord, UniformTime, create_periodic_timer, create_timer,
+                   exec_time_registry, remove_timer, response_time_analysis, scheduler_registry,
+                   segments_of, unwrap)
 from .errors import (ConfigurationError, LogError, NetsimError, OutputError, RegistryError,
                      ReportError, SchedulingError, SetupError, SimulationError, SweepError,
                      UsageError, ValidationError)

@@ -9,11 +9,18 @@ this fixed order, and in insertion (FIFO) order within a phase:
 1. ``PLANT``     process-noise impulses and other changes of the plant itself;
 2. ``COMPLETE``  ends of task segments (outputs of computations that end now);
 3. ``DELIVER``   network deliveries (data arriving now is visible now);
-4. ``RELEASE``   task releases: periodic sensors sample, controllers start;
-5. ``DEADLINE``  deadline checks (a job that ends exactly at its deadline meets it);
-6. ``MEDIUM``    arbitration of shared media (every frame queued at this instant
+4. ``TIMER``     expiries of timers (:mod:`.timers`) and external triggers: their
+   interrupt handlers see the instant's deliveries, and being handlers they
+   run before any task released at the same instant;
+5. ``RELEASE``   task releases: periodic sensors sample, controllers start;
+   sleeping jobs wake;
+6. ``DEADLINE``  deadline checks (a job that ends exactly at its deadline meets
+   it), and so deadline-overrun handlers; ends of execution-time budgets
+   (a job whose last segment ends exactly when its budget does has not
+   overrun it);
+7. ``MEDIUM``    arbitration of shared media (every frame queued at this instant
    takes part, whatever phase queued it);
-7. ``MONITOR``   observers and loggers, which see the instant's final state.
+8. ``MONITOR``   observers and loggers, which see the instant's final state.
 
 Event times are snapped to whole nanoseconds (the resolution of the logs), so
 grids computed in different ways, ``0.2 + 2 * 0.2`` and ``3 * 0.2``, fall on
@@ -45,6 +52,7 @@ class Phase(IntEnum):
     PLANT = 10
     COMPLETE = 20
     DELIVER = 30
+    TIMER = 35
     RELEASE = 40
     DEADLINE = 50
     MEDIUM = 60
