@@ -12,13 +12,14 @@ uses. No module inside netsim imports it; each imports the layer it needs.
 """
 from .blocks import (PID, Actuator, Controller, ControlTask, Inputs, NetworkedLoop, Port, Sensor,
                      StaticGain, controller_registry, networked_loop)
-from .core import (FINISHED, Clock, ConstantTime, DeadlineMonotonic, EarliestDeadlineFirst,
-                   EventTask, ExecutionTime, Fifo, FixedPriority, GaussianTime, Handler, Job,
-                   Mailbox, MeasuredTime, Measurement, Node, Packet, PeriodicTask, Phase, Register,
-                   Registry, Scheduler, Segment, Simulation, Task, TaskStats, Timer, Trace,
-                   TraceRecord, UniformTime, create_periodic_timer, create_timer,
-                   exec_time_registry, remove_timer, response_time_analysis, scheduler_registry,
-                   segments_of, unwrap)
+from .core import (FINISHED, RETURNED, Clock, ConstantTime, DeadlineMonotonic,
+                   EarliestDeadlineFirst, Event, EventTask, ExecutionTime, Fifo, FixedPriority,
+                   GaussianTime, Handler, Job, Mailbox, MeasuredTime, Measurement, Monitor, Node,
+                   Packet, PeriodicTask, Phase, Register, Registry, Scheduler, Segment, Semaphore,
+                   Simulation, Task, TaskStats, Timer, Trace, TraceRecord, UniformTime,
+                   create_periodic_timer, create_timer, edf_schedulable, exec_time_registry,
+                   pip_blocking, processor_demand, remove_timer, response_time_analysis,
+                   scheduler_registry, segments_of, unwrap)
 from .errors import (ConfigurationError, LogError, NetsimError, OutputError, RegistryError,
                      ReportError, SchedulingError, SetupError, SimulationError, SweepError,
                      UsageError, ValidationError)

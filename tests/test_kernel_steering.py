@@ -30,20 +30,23 @@ def test_code_returns_its_execution_time_and_finished_ends_the_job():
         ran.append("second")
         return -1        # TrueTime's "finished": no time
 
-    t = node.add_task(ns.PeriodicTask("t", [ns.Segment(first, 0.5), ns.Segment(second, 0.5)],
-                                      period_s=0.01))
+    t = node.add_task(ns.PeriodicTask("t", [ns.Segment(first, ns.RETURNED),
+                                            ns.Segment(second, ns.RETURNED)], period_s=0.01))
     sim.run(0.015)
-    # job 0: 3 ms returned (the 0.5 s model unused), then the second segment ends it;
+    # job 0: 3 ms returned, then the second segment ends it;
     # job 1: FINISHED in its first segment, the second never runs
     assert t.stats.response_times_s == [pytest.approx(0.003), 0.0]
     assert ran == ["first", "second", "first"]
-    # a returned bool is not a time: the model's 1 ms
+    # outside RETURNED segments a returned number is not a time: the model's 1 ms
     sim, node = one_node()
-    box = node.mailbox("box")
-    t = node.add_task(ns.PeriodicTask("t", ns.Segment(lambda j: box.post(1), 0.001),
-                                      period_s=1.0))
+    t = node.add_task(ns.PeriodicTask("t", ns.Segment(lambda j: 7, 0.001), period_s=1.0))
     sim.run(0.5)
     assert t.stats.response_times_s == [pytest.approx(0.001)]
+    # a RETURNED segment whose code returns nothing is an error, not a silent 0
+    sim, node = one_node()
+    node.add_task(ns.PeriodicTask("t", ns.Segment(lambda j: None, ns.RETURNED), period_s=1.0))
+    with pytest.raises(ns.SimulationError, match="not an execution time"):
+        sim.run(0.5)
 
 
 def test_set_next_segment_loops_and_branches():

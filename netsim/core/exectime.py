@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, SimulationError
 from .draws import check_truncated_normal, truncated_normal
 from .registry import Registry
 
@@ -117,6 +117,27 @@ class MeasuredTime(ExecutionTime):
 
     def sample(self, rng: np.random.Generator, wall_s: float) -> float:
         return max(self.min_s, self.scale * wall_s)
+
+
+@dataclass(frozen=True)
+class ReturnedTime(ExecutionTime):
+    """The segment's code returns its own execution time, as a TrueTime code
+    function does (seconds; negative, or ``FINISHED``, ends the job).
+
+    Opt-in (:data:`RETURNED`), so that code which happens to return a number
+    (``lambda job: event.notify_all()`` returns a count) keeps its model's
+    time. The task reads the returned value; this model is never sampled,
+    and it is not in :data:`exec_time_registry`: experiment files name the
+    models of blocks whose code returns nothing.
+    """
+
+    def sample(self, rng: np.random.Generator, wall_s: float) -> float:
+        raise SimulationError("a segment with RETURNED time must return its execution time "
+                              "from its code")
+
+
+#: Execution time of a segment whose code returns it (:class:`ReturnedTime`).
+RETURNED = ReturnedTime()
 
 
 def as_exec_time(value: ExecutionTime | float | int | None) -> ExecutionTime:

@@ -3,10 +3,14 @@
 A segment's code runs at the segment's start (in zero simulated time), as in
 TrueTime; from there it steers its job the way a TrueTime code function does:
 
-- return a number: the segment's execution time, instead of the segment's
-  model (``ttSetX``-free equivalent of a code function's return value);
-- return :data:`FINISHED` (or a negative number, TrueTime's ``-1``): the job
-  ends now, without running the segment's time or any later segment;
+- return :data:`FINISHED`: the job ends now, without running the segment's
+  time or any later segment;
+- in a segment whose execution time is
+  :data:`~netsim.core.exectime.RETURNED`, return the segment's execution
+  time in seconds, as a TrueTime code function does (negative, TrueTime's
+  ``-1``, ends the job like FINISHED); elsewhere a returned value other than
+  FINISHED is ignored, so that code returning a number by the way (a count,
+  a flag) keeps the model's time;
 - :meth:`Job.set_next_segment`: the segment after this one
   (``ttSetNextSegment``, for loops and branches; 0-based here);
 - :meth:`Job.sleep`, :meth:`Job.sleep_until`: the job gives up the CPU when
@@ -191,21 +195,15 @@ class Job:
         return f"Job({self.task.source}#{self.index})"
 
 
-def code_result_time(result: Any) -> float | None:
-    """What a segment's code returned, read as TrueTime reads a code
-    function's value: an execution time in seconds, -1.0 for
-    :data:`FINISHED` (or any negative number), or None (use the model).
-
-    Booleans are not times (``Mailbox.post`` returns one, and code such as
-    ``lambda job: box.post(x)`` must keep meaning "the model's time")."""
-    if result is None or isinstance(result, bool):
-        return None
+def code_result_time(result: Any, source: str) -> float:
+    """What the code of a RETURNED segment returned, read as TrueTime reads a
+    code function's value: an execution time in seconds, or -1.0 for
+    :data:`FINISHED` (any negative number also ends the job)."""
     if result is FINISHED:
         return -1.0
-    if isinstance(result, (int, float)):
+    if isinstance(result, (int, float)) and not isinstance(result, bool):
         value = float(result)
-        if value != value or value == math.inf:
-            raise SimulationError(f"segment code returned {result!r}: not an execution time")
-        return value
-    return None
-
+        if value == value and value != math.inf:
+            return value
+    raise SimulationError(f"{source}: segment code returned {result!r}, not an execution "
+                          "time in seconds (its segment's time is RETURNED)")

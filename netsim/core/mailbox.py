@@ -6,7 +6,15 @@ mailbox keeps, and so what a reader gets, is chosen by its class:
 - :class:`Register` holds the newest item (a sample-and-hold variable, the
   default): reading it does not consume it.
 - :class:`Fifo` queues up to ``capacity`` items in arrival order; a reader
-  takes them out. When it is full the oldest is dropped (traced ``overflow``).
+  takes them out. When a plain :meth:`~Mailbox.post` (a network delivery)
+  finds it full the oldest is dropped (traced ``overflow``); tasks have
+  TrueTime's mailbox primitives besides: :meth:`Fifo.try_post` fails on a
+  full FIFO (``ttTryPost``), :meth:`Fifo.post_wait` blocks the posting job
+  until there is room (``ttPost``), :meth:`Fifo.fetch_wait` blocks the
+  fetching job until there is an item (``ttFetch``, read with
+  :meth:`Fifo.retrieve`, ``ttRetrieve``) and :meth:`Fifo.fetch` does not
+  (``ttTryFetch``). Blocked posters and fetchers queue first come, first
+  served (:mod:`.waiting`).
 
 Either can reject stale packets (sent earlier than one already accepted from
 the same node) and release event-triggered tasks on every accepted post.
@@ -18,8 +26,10 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 from ..errors import ConfigurationError
 from .messages import Measurement, Packet
+from .waiting import WaitQueue
 
 if TYPE_CHECKING:
+    from .jobs import Job
     from .kernel import Simulation
     from .tasks import Task
 
@@ -124,7 +134,9 @@ class Register(Mailbox):
 
 class Fifo(Mailbox):
     """A queue of at most ``capacity`` items in arrival order; the oldest is
-    dropped (traced ``overflow``) when a post finds it full."""
+    dropped (traced ``overflow``) when a plain post finds it full, and the
+    blocking and failing posts and fetches of the module docstring wait or
+    refuse instead."""
 
     kind = "fifo"
 
@@ -135,22 +147,89 @@ class Fifo(Mailbox):
         super().__init__(sim, source, drop_stale)
         self.capacity = capacity
         self._items: deque[Any] = deque()
+        self._fetchers = WaitQueue(f"{source}:fetch")
+        self._posters = WaitQueue(f"{source}:post")
+        self._posting: dict["Job", Any] = {}     # job -> the item it waits to post
+        self.refused = 0
 
     def _keep(self, item: Any) -> None:
+        fetcher = self._fetchers._pop()
+        if fetcher is not None:
+            # a job blocked in fetch_wait gets the item straight away
+            fetcher.fetched = item
+            fetcher.node.wake(fetcher)
+            return
         items = self._items
         if len(items) >= self.capacity:
             dropped = items.popleft()
             self.sim.record("overflow", self.source, seq=getattr(dropped, "seq", None))
         items.append(item)
 
+    def full(self) -> bool:
+        """Whether a post now would find no room (and no waiting fetcher)."""
+        return len(self._items) >= self.capacity and not self._fetchers._waiting
+
+    def try_post(self, item: Any) -> bool:
+        """Post ``item`` if there is room (``ttTryPost``); a full FIFO refuses
+        it (traced ``post_refused``) and nothing is dropped."""
+        if self.full():
+            self.refused += 1
+            self.sim.record("post_refused", self.source, seq=getattr(item, "seq", None))
+            return False
+        return self.post(item)
+
+    def post_wait(self, job: "Job", item: Any) -> bool:
+        """Post ``item``, or make ``job`` wait until there is room (``ttPost``);
+        returns whether it was posted now."""
+        if not self.full():
+            self.post(item)
+            return True
+        self._posters._wait(job)
+        self._posting[job] = item
+        return False
+
+    def fetch_wait(self, job: "Job") -> Any:
+        """Take the oldest item, or make ``job`` wait for one (``ttFetch``).
+        Either way :meth:`retrieve` then reads it; returns it, or None while waiting."""
+        if self._items:
+            job.fetched = self._items.popleft()
+            self._admit_poster()
+            return job.fetched
+        self._fetchers._wait(job)
+        return None
+
+    @staticmethod
+    def retrieve(job: "Job") -> Any:
+        """What ``job``'s last :meth:`fetch_wait` got (``ttRetrieve``)."""
+        return job.fetched
+
+    def cancel(self, job: "Job") -> None:
+        """Forget ``job`` (killed while blocked here)."""
+        self._fetchers.cancel(job)
+        self._posters.cancel(job)
+        self._posting.pop(job, None)
+
+    def _admit_poster(self) -> None:
+        while not self.full():
+            poster = self._posters._pop()
+            if poster is None:
+                return
+            self.post(self._posting.pop(poster))
+            poster.node.wake(poster)
+
     def fetch(self) -> Any:
-        """Remove and return the oldest item, or None if empty."""
-        return self._items.popleft() if self._items else None
+        """Remove and return the oldest item, or None if empty (``ttTryFetch``)."""
+        if not self._items:
+            return None
+        item = self._items.popleft()
+        self._admit_poster()
+        return item
 
     def take(self) -> tuple[Any, ...]:
         """Every item kept, oldest first; they are removed."""
         items = tuple(self._items)
         self._items.clear()
+        self._admit_poster()
         return items
 
     def __len__(self) -> int:

@@ -6,11 +6,14 @@ released first, then to the one created first, so schedules are deterministic.
 """
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING, Any
 
+from .analysis import response_time_analysis
 from .registry import Registry
+
+__all__ = ["DeadlineMonotonic", "EarliestDeadlineFirst", "FixedPriority", "Scheduler",
+           "as_scheduler", "response_time_analysis", "scheduler_registry"]
 
 if TYPE_CHECKING:
     from .tasks import Job
@@ -67,25 +70,3 @@ def as_scheduler(value: "Scheduler | str") -> Scheduler:
     if isinstance(value, Scheduler):
         return value
     return scheduler_registry.create(value)
-
-
-def response_time_analysis(exec_times_s: "list[float]", periods_s: "list[float]",
-                           max_iter: int = 10_000) -> list[float]:
-    """Worst-case response times under preemptive fixed priority.
-
-    Tasks are given in priority order (most urgent first), independent, with
-    deadlines no longer than periods. Iterates Joseph and Pandya's recurrence
-    R = C_i + sum_{j < i} ceil(R / T_j) C_j to its fixed point; a task whose
-    response time exceeds its period gets ``inf``.
-    """
-    out: list[float] = []
-    for i, (c_i, t_i) in enumerate(zip(exec_times_s, periods_s)):
-        r = c_i + sum(exec_times_s[:i])
-        for _ in range(max_iter):
-            nxt = c_i + sum(math.ceil(r / periods_s[j] - 1e-12) * exec_times_s[j]
-                            for j in range(i))
-            if nxt == r or nxt > t_i * 1e3:
-                break
-            r = nxt
-        out.append(r if r <= t_i else math.inf)
-    return out

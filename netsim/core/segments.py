@@ -22,10 +22,11 @@ class Segment:
     Parameters
     ----------
     code : callable(job), optional
-        Runs when the segment starts; None for pure computation time. What
-        it returns is read as in :mod:`.jobs` (None: use ``exec_time``).
+        Runs when the segment starts; None for pure computation time.
+        Returning FINISHED ends the job (:mod:`.jobs`).
     exec_time : ExecutionTime or float
-        CPU time the segment then takes (seconds, or a model).
+        CPU time the segment then takes (seconds, or a model), or
+        :data:`~netsim.core.exectime.RETURNED`: whatever the code returns.
     """
 
     code: SegmentCode | None = None

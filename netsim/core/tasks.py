@@ -24,7 +24,7 @@ from collections import deque
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Sequence
 
 from ..errors import ConfigurationError, SimulationError
-from .exectime import ExecutionTime
+from .exectime import RETURNED, ExecutionTime
 from .jobs import FINISHED, Job, code_result_time
 from .kernel import Phase
 from .segments import Segment, SegmentCode, TaskStats
@@ -223,11 +223,12 @@ class Task:
         else:
             result = code(job) if code is not None else None
             wall = 0.0
-        if result is not None:
-            returned = code_result_time(result)
-            if returned is not None:
-                return returned
-        return seg.exec_time.sample(self._rng, wall)
+        if result is FINISHED:
+            return -1.0
+        model = seg.exec_time
+        if model is RETURNED:
+            return code_result_time(result, self.source)
+        return model.sample(self._rng, wall)
 
     def job_finished(self, job: Job) -> Job | None:
         """Bookkeeping at a job's end (its node calls this); returns the
@@ -375,9 +376,9 @@ class EventTask(Task):
 def segments_of(code: Callable[[int, Job], Any], count: int) -> list[Segment]:
     """``count`` segments that call a TrueTime-style code function
     ``code(segment, job)`` with the segment's number (1-based, as TrueTime
-    numbers them); what it returns is read as in :mod:`.jobs` (an
-    execution time, or FINISHED)."""
-    return [Segment(lambda job, k=k: code(k, job)) for k in range(1, count + 1)]
+    numbers them) and take the execution time it returns (:data:`RETURNED`;
+    negative or FINISHED ends the job)."""
+    return [Segment(lambda job, k=k: code(k, job), RETURNED) for k in range(1, count + 1)]
 
 
 def make_task(name: str, segments: Sequence[Segment], *, period_s: float | None,
