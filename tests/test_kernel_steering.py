@@ -233,3 +233,22 @@ def test_cpu_speed_and_context_switches():
     assert t.stats.response_times_s == pytest.approx([0.0022, 0.0022])
     assert t.stats.exec_times_s == pytest.approx([0.0022, 0.0022])
     assert math.isinf(ns.PeriodicTask("x", ns.Segment(None), period_s=1.0).wcet_s)
+
+
+def test_task_logs_reach_the_mcap_job_messages(tmp_path):
+    from netsim.logs import McapLogger, read_log
+    sim, node = one_node()
+    t = node.add_task(ns.PeriodicTask("t", ns.Segment(None, 0.015), period_s=0.010))
+    log = McapLogger(sim, tmp_path / "run.mcap", task_events="jobs")
+    sim.call_at(0.005, ns.Phase.RELEASE, t.kill_job)
+    sim.run(0.04)
+    log.close()
+    jobs = [p for _, _, p in read_log(tmp_path / "run.mcap") if p["kind"] == "job"]
+    # job 0 killed at 5 ms (a kill event, no job message); job 1 (arrived at 10)
+    # starts at 10, ends at 25; job 2 (arrived at 20) waits for it: release and
+    # start latency 5 ms, ends at 40 - not within the run
+    kills = [p for _, _, p in read_log(tmp_path / "run.mcap") if p["kind"] == "kill"]
+    assert [k["job"] for k in kills] == [0]
+    assert [(j["job"], j["release_latency_s"], j["exec_s"]) for j in jobs] == \
+        [(1, 0.0, pytest.approx(0.015))]
+    assert t.stats.start_latencies_s == [0.0]

@@ -6,7 +6,8 @@ from typing import Callable
 
 from ..core.trace import TraceRecord
 
-TASK_KINDS = {"release", "start", "finish", "preempt", "resume", "deadline_miss", "overrun"}
+TASK_KINDS = {"release", "start", "finish", "preempt", "resume", "deadline_miss", "overrun",
+              "block", "wake", "kill", "wcet_overrun"}
 JOB_KINDS = {"release", "start", "finish", "preempt", "resume"}   # folded into ``job`` messages
 PACKET_KINDS = {"sent", "tx_start", "tx_end", "delivered", "dropped"}
 

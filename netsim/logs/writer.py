@@ -24,6 +24,9 @@ from ..errors import ConfigurationError
 from .reader import NETSIM_LIBRARY
 from .topics import JOB_KINDS, PACKET_KINDS, TASK_KINDS, default_topic
 
+#: The task-log fields of a ``finish`` record that the job message carries.
+_JOB_LOGS = ("release_latency_s", "start_latency_s", "exec_s")
+
 
 def wall_clock_file(log: str | Path) -> Path:
     """The side file of a log's wall-clock fields: ``run.mcap`` ->
@@ -124,6 +127,9 @@ class McapLogger:
         if self._jobs is not None and record.kind in JOB_KINDS:
             self._job_event(record)
             return
+        if self._jobs is not None and record.kind == "kill":
+            # a killed job never finishes: forget it, and log the kill itself
+            self._jobs.pop((record.source, record.data["job"]), None)
         schema = ("netsim.TaskEvent" if record.kind in TASK_KINDS else
                   "netsim.PacketEvent" if record.kind in PACKET_KINDS else
                   f"netsim.{record.kind}")
@@ -159,7 +165,9 @@ class McapLogger:
             del self._jobs[key]
             self.write(job.pop("topic"), record.time_s, {
                 "t_s": record.time_s, "kind": "job", "job": key[1], **job,
-                "finish_s": record.time_s, "response_s": record.data["response_s"]},
+                "finish_s": record.time_s, "response_s": record.data["response_s"],
+                # TrueTime's task logs (release and start latency, execution time)
+                **{k: record.data[k] for k in _JOB_LOGS if k in record.data}},
                 "netsim.Job")
 
     def write(self, topic: str, time_s: float, payload: dict[str, Any],
