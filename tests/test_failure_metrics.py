@@ -300,3 +300,18 @@ def test_a_run_settles_only_when_every_axis_does():
     assert math.isnan(settled_all(axes)) and math.isnan(settled_all(axes[::-1]))
     assert settled_all([axes[0], axes[2]]) == pytest.approx(4.0)
     assert math.isnan(settled_all([]))
+
+
+def test_a_run_interrupted_between_two_robots_records_still_has_its_series():
+    """Ctrl-C can land between robot 1's and robot 2's state records of one
+    instant: the series keeps the instants both robots have (it used to fail
+    on 41 records against 40)."""
+    sim, run = build("6_2_dpc_with_delay.yaml", {("duration_s",): 1.0, **QUIET})
+    t, x, _ = run.series()
+    last2 = max(i for i, r in enumerate(sim.trace.records)
+                if r.kind == "state" and r.source == "robot2")
+    del sim.trace.records[last2]                  # the interrupt came before it
+    t_cut, x_cut, u_cut = run.series()
+    assert len(t_cut) == len(t) - 1 and x_cut.shape == (len(t) - 1, x.shape[1])
+    assert np.array_equal(x_cut, x[:-1]) and len(u_cut) == len(t) - 1
+    assert run.metrics()["agents"]["agent2"]["steps"] > 0

@@ -108,10 +108,13 @@ class AgentsRun(Run):
         for r in self.sim.trace.of_kind("state"):
             if r.source in per:
                 per[r.source].append(r)
-        first = per[self.robots[0]]
-        t = np.array([r.time_s for r in first])
-        x = np.hstack([np.array([r.data["x"] for r in per[n]]) for n in self.robots])
-        u = np.hstack([np.array([r.data["u"] for r in per[n]]) for n in self.robots])
+        # a run interrupted between two robots' records of one instant has
+        # one record more for the first: keep the instants every robot has
+        n = min(len(v) for v in per.values())
+        rows = {name: v[:n] for name, v in per.items()}
+        t = np.array([r.time_s for r in rows[self.robots[0]]])
+        x = np.hstack([np.array([r.data["x"] for r in rows[name]]) for name in self.robots])
+        u = np.hstack([np.array([r.data["u"] for r in rows[name]]) for name in self.robots])
         return t, x, u
 
     def metrics(self) -> dict[str, Any]:
