@@ -1,4 +1,6 @@
-"""The base of every network: sending, loss, delivery into mailboxes, tracing.
+"""The base of every network: sending, loss, delivery into mailboxes, tracing,
+broadcast, and the per-node pre- and post-processing delays of TrueTime's
+network interfaces.
 
 Families subclass :class:`Network` (point-to-point delay networks, shared
 media such as CAN and TDMA) and register under a name in
@@ -6,18 +8,36 @@ media such as CAN and TDMA) and register under a name in
 """
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
-from typing import Any, Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any, Mapping, Sequence, Union
 
-from ..core.kernel import Simulation
+from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..core.node import Node
 from ..core.registry import Registry
-from ..errors import RegistryError
+from ..errors import ConfigurationError, RegistryError
 from .loss import LossModel, as_loss_model
 
 network_registry: Registry["Network"] = Registry("network")
+
+#: The destination of a broadcast: every other node that has the port's mailbox.
+BROADCAST = "*"
+#: A delay for every node, or one per node name (absent nodes: 0).
+NodeDelays = Union[float, Mapping[str, float]]
+
+
+def node_delay_table(network: str, field: str, value: NodeDelays) -> tuple[float, dict[str, float]]:
+    """``(default, per node)`` of a :data:`NodeDelays`, checked >= 0 and finite."""
+    table = dict(value) if isinstance(value, Mapping) else {}
+    default = 0.0 if isinstance(value, Mapping) else float(value)
+    for key, v in [("", default)] + list(table.items()):
+        if not 0 <= v < math.inf:
+            where = f"[{key!r}]" if key else ""
+            raise ConfigurationError(f"network {network!r}: {field}{where} must be >= 0 and "
+                                     f"finite, got {v}")
+    return default, {k: float(v) for k, v in table.items()}
 
 
 @dataclass
@@ -32,8 +52,17 @@ class NetworkStats:
 class Network(ABC):
     """Base of all networks: sending, loss, delivery into mailboxes, tracing.
 
-    Subclasses implement :meth:`transmit`, which must eventually call
-    :meth:`deliver` or :meth:`drop` for the packet.
+    Contract:
+
+    1. :meth:`send` numbers and traces a packet and hands it to
+       :meth:`transmit` after the sender's pre-processing delay;
+    2. a subclass implements :meth:`transmit`, which must eventually call
+       :meth:`deliver` or :meth:`drop` for the packet;
+    3. :meth:`deliver` of a packet to :data:`BROADCAST` hands a copy to every
+       receiver (:meth:`broadcast_receivers`); each copy is posted after its
+       receiver's post-processing delay;
+    4. every random draw comes from the network's own streams
+       (``net/<name>/...``), so a seed gives one trace.
 
     Parameters
     ----------
@@ -42,10 +71,16 @@ class Network(ABC):
         Unique name; also the key of its random streams (``net/<name>/...``).
     loss : LossModel or dict, optional
         Packet loss, combined with the network's own timing.
+    pre_delay_s, post_delay_s : float or mapping of node name to float
+        TrueTime's per-node interface delays: from ``send`` to the medium at
+        the sender, and from the medium to the mailbox at the receiver.
     """
 
     def __init__(self, sim: Simulation, name: str,
-                 loss: LossModel | Mapping[str, Any] | None = None) -> None:
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
+        self._pre_s = node_delay_table(name, "pre_delay_s", pre_delay_s)
+        self._post_s = node_delay_table(name, "post_delay_s", post_delay_s)
         self.sim = sim
         self.name = name
         self.loss = as_loss_model(loss)
@@ -58,9 +93,11 @@ class Network(ABC):
 
     @property
     def least_delay_s(self) -> float:
-        """A lower bound of every packet's delay (0 unless a network knows
-        better): what a receiver can rely on before it is built."""
-        return 0.0
+        """A lower bound of every packet's delay (the least pre- plus the least
+        post-processing delay unless a network knows better): what a receiver
+        can rely on before it is built."""
+        return sum(min(default, *table.values(), default) for default, table
+                   in (self._pre_s, self._post_s))
 
     def _node(self, node: "Node | str") -> "Node":
         if isinstance(node, str):
@@ -74,7 +111,7 @@ class Network(ABC):
              size_bits: int = 0, priority: int = 0) -> Packet:
         """Send ``payload`` from ``src`` to mailbox ``port`` of ``dst``."""
         dst_name = dst if isinstance(dst, str) else dst.name
-        if dst_name not in self.sim.components:
+        if dst_name != BROADCAST and dst_name not in self.sim.components:
             self._node(dst_name)  # raises the clear error
         self._seq += 1
         sim = self.sim
@@ -84,8 +121,28 @@ class Network(ABC):
         if sim.trace.enabled:
             sim.record("sent", self._source, seq=packet.seq, src=packet.src, dst=dst_name,
                        port=port, size_bits=size_bits, priority=priority)
-        self.transmit(packet)
+        pre_s = self.pre_delay_s(src.name)
+        if pre_s > 0:
+            sim.call_in(pre_s, Phase.RELEASE, self.transmit, packet)
+        else:
+            self.transmit(packet)
         return packet
+
+    def pre_delay_s(self, node: str) -> float:
+        """The pre-processing delay of sender ``node``."""
+        default, table = self._pre_s
+        return table.get(node, default)
+
+    def post_delay_s(self, node: str) -> float:
+        """The post-processing delay of receiver ``node``."""
+        default, table = self._post_s
+        return table.get(node, default)
+
+    def broadcast_receivers(self, packet: Packet) -> list[str]:
+        """Who a broadcast reaches: every node but the sender that has a mailbox
+        named ``packet.port`` (the nodes listening on that port), by name."""
+        return [name for name, c in self.sim.components.items()
+                if isinstance(c, Node) and name != packet.src and packet.port in c.mailboxes]
 
     def is_lost(self, packet: Packet) -> bool:
         """Ask the loss model whether ``packet`` is lost (one draw per call)."""
@@ -102,7 +159,21 @@ class Network(ABC):
         """Carry ``packet``: schedule its delivery or drop it (item 3 above)."""
 
     def deliver(self, packet: Packet) -> None:
-        """Hand ``packet`` to its destination mailbox (now)."""
+        """The medium hands ``packet`` over now: to its destination (or, a
+        broadcast, to a copy for every receiver), each after its receiver's
+        post-processing delay."""
+        if packet.dst == BROADCAST:
+            for receiver in self.broadcast_receivers(packet):
+                self.deliver(replace(packet, dst=receiver))
+            return
+        post_s = self.post_delay_s(packet.dst)
+        if post_s > 0:
+            self.sim.call_in(post_s, Phase.DELIVER, self.post, packet)
+        else:
+            self.post(packet)
+
+    def post(self, packet: Packet) -> None:
+        """Post ``packet`` into its destination mailbox (now), traced ``delivered``."""
         sim = self.sim
         now = sim.now
         packet.arrival_s = now

@@ -9,7 +9,7 @@ from typing import Any, Mapping, Sequence
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..errors import ConfigurationError
-from .base import Network, network_registry
+from .base import Network, NodeDelays, network_registry
 from .delay import ConstantDelay, DelayModel, EmpiricalDelay, GaussianDelay
 from .loss import LossModel
 
@@ -18,14 +18,15 @@ class DelayNetwork(Network):
     """Point-to-point network: each packet gets an independent delay."""
 
     def __init__(self, sim: Simulation, name: str, delay: DelayModel,
-                 loss: LossModel | Mapping[str, Any] | None = None) -> None:
-        super().__init__(sim, name, loss)
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
+        super().__init__(sim, name, loss, pre_delay_s, post_delay_s)
         self.delay = delay
         self._delay_rng = sim.rng(f"net/{name}/delay")
 
     @property
     def least_delay_s(self) -> float:
-        return self.delay.least_s
+        return self.delay.least_s + super().least_delay_s
 
     def transmit(self, packet: Packet) -> None:
         if self.is_lost(packet):
@@ -41,8 +42,9 @@ class IdealNetwork(DelayNetwork):
     instant, in the ``DELIVER`` phase)."""
 
     def __init__(self, sim: Simulation, name: str,
-                 loss: LossModel | Mapping[str, Any] | None = None) -> None:
-        super().__init__(sim, name, ConstantDelay(0.0), loss)
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
+        super().__init__(sim, name, ConstantDelay(0.0), loss, pre_delay_s, post_delay_s)
 
 
 @network_registry.register("constant")
@@ -50,8 +52,9 @@ class ConstantDelayNetwork(DelayNetwork):
     """A constant delay ``delay_s``."""
 
     def __init__(self, sim: Simulation, name: str, delay_s: float,
-                 loss: LossModel | Mapping[str, Any] | None = None) -> None:
-        super().__init__(sim, name, ConstantDelay(delay_s), loss)
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
+        super().__init__(sim, name, ConstantDelay(delay_s), loss, pre_delay_s, post_delay_s)
 
 
 @network_registry.register("gaussian")
@@ -60,8 +63,10 @@ class GaussianDelayNetwork(DelayNetwork):
 
     def __init__(self, sim: Simulation, name: str, mean_s: float, std_s: float,
                  min_s: float = 0.0,
-                 loss: LossModel | Mapping[str, Any] | None = None) -> None:
-        super().__init__(sim, name, GaussianDelay(mean_s, std_s, min_s), loss)
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
+        super().__init__(sim, name, GaussianDelay(mean_s, std_s, min_s), loss,
+                         pre_delay_s, post_delay_s)
 
 
 @network_registry.register("empirical")
@@ -79,7 +84,8 @@ class EmpiricalDelayNetwork(DelayNetwork):
     def __init__(self, sim: Simulation, name: str, values_s: Sequence[float] | None = None,
                  file: str | Path | None = None, column: str | None = None,
                  scale_s: float = 1.0,
-                 loss: LossModel | Mapping[str, Any] | None = None) -> None:
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
         if (values_s is None) == (file is None):
             raise ConfigurationError("give either values_s or file (with column)")
         if file is not None:
@@ -88,4 +94,4 @@ class EmpiricalDelayNetwork(DelayNetwork):
             delay = EmpiricalDelay.from_csv(file, column, scale_s)
         else:
             delay = EmpiricalDelay(tuple(float(v) for v in values_s))  # type: ignore[union-attr]
-        super().__init__(sim, name, delay, loss)
+        super().__init__(sim, name, delay, loss, pre_delay_s, post_delay_s)

@@ -1,55 +1,110 @@
-"""Shared media: one frame at a time on one medium (the base of CAN and TDMA)."""
+"""Shared wired media: the channel that carries frames, under a MAC that decides
+when they start (the base of CAN, TDMA, CSMA/CD, round robin, FDMA, FlexRay).
+
+The split follows ns-3's (wifi, lr-wpan): the PHY
+(:class:`~netsim.networks.phy.FramePhy`) times a frame, the channel (this
+class) carries it from its first bit to its delivery, and the MAC (each
+protocol's subclass) queues frames and starts them.
+"""
 from __future__ import annotations
 
-import math
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
-from ..errors import ConfigurationError
-from .base import Network
+from .base import Network, NodeDelays
 from .loss import LossModel
+from .phy import FramePhy
+
+
+@dataclass(eq=False)
+class Transmission:
+    """A frame on the medium: its packet, when it started and how long it lasts."""
+
+    packet: Packet
+    start_s: float
+    duration_s: float
+    aborted: bool = False
 
 
 class SharedMedium(Network):
-    """A medium that carries one frame at a time at ``rate_bps``.
+    """A wired medium shared by several senders.
 
-    A frame of a packet of ``size_bits`` occupies the medium for
-    ``max(min_frame_bits, size_bits + overhead_bits) / rate_bps`` seconds and
-    is delivered ``propagation_s`` after its last bit. Lost frames still use
-    the medium.
+    Contract:
+
+    1. the PHY, :attr:`phy`, gives each frame's bits and airtime
+       (:meth:`frame_time_s`), nothing else;
+    2. the channel is this class: :meth:`start_frame` puts a frame on the
+       medium and returns its :class:`Transmission`; at its end the loss
+       model is asked once and the packet is delivered ``propagation_s``
+       later (or dropped: lost frames still use the medium);
+       :meth:`abort_frame` ends a frame early (a collision, a preemption)
+       without delivering it; :attr:`active` holds the frames on the medium
+       (several at once only where the MAC allows it, e.g. FDMA's bands);
+    3. the MAC is the subclass: :meth:`transmit` queues the frame and decides
+       when it starts; :meth:`medium_free` is called after every frame ends
+       (a MAC that aborts a frame continues by itself);
+    4. every packet ends in :meth:`deliver` or :meth:`drop` (a broadcast
+       frame is delivered to every receiver).
+
+    Parameters
+    ----------
+    rate_bps, overhead_bits, min_frame_bits, propagation_s :
+        The PHY's parameters (:class:`~netsim.networks.phy.FramePhy`), unless
+        ``phy`` is given.
+    phy : FramePhy, optional
+        A PHY of the subclass's own (CAN's, with bit stuffing).
     """
 
     def __init__(self, sim: Simulation, name: str, rate_bps: float,
                  overhead_bits: int = 0, min_frame_bits: int = 0,
                  propagation_s: float = 0.0,
-                 loss: LossModel | Mapping[str, Any] | None = None) -> None:
-        if not 0 < rate_bps < math.inf:
-            raise ConfigurationError(f"network {name!r}: rate must be positive and finite, "
-                                     f"got {rate_bps}")
-        if not 0 <= propagation_s < math.inf:
-            raise ConfigurationError(f"network {name!r}: propagation_s must be >= 0 and "
-                                     f"finite, got {propagation_s}")
-        for field, bits in (("overhead_bits", overhead_bits), ("min_frame_bits", min_frame_bits)):
-            if bits < 0:
-                raise ConfigurationError(f"network {name!r}: {field} must be >= 0, got {bits}")
-        super().__init__(sim, name, loss)
-        self.rate_bps = float(rate_bps)
-        self.overhead_bits = overhead_bits
-        self.min_frame_bits = min_frame_bits
-        self.propagation_s = propagation_s
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0,
+                 phy: FramePhy | None = None) -> None:
+        self.phy = phy or FramePhy(name, float(rate_bps), overhead_bits, min_frame_bits,
+                                   propagation_s)
+        super().__init__(sim, name, loss, pre_delay_s, post_delay_s)
+        self.active: list[Transmission] = []
+        # the PHY's parameters, as attributes of the network (as before the split)
+        self.rate_bps = self.phy.rate_bps
+        self.overhead_bits = self.phy.overhead_bits
+        self.min_frame_bits = self.phy.min_frame_bits
+        self.propagation_s = self.phy.propagation_s
+
+    @property
+    def busy(self) -> bool:
+        """Carrier sense: a frame is on the medium."""
+        return bool(self.active)
 
     def frame_time_s(self, packet: Packet) -> float:
         """Time the packet's frame occupies the medium."""
-        bits = max(self.min_frame_bits, packet.size_bits + self.overhead_bits)
-        return bits / self.rate_bps
+        return self.phy.airtime_s(packet)
 
-    def start_frame(self, packet: Packet, duration_s: float) -> None:
+    def start_frame(self, packet: Packet, duration_s: float) -> Transmission:
+        """Put ``packet``'s frame on the medium now for ``duration_s``."""
+        tx = Transmission(packet, self.sim.now, duration_s)
+        self.active.append(tx)
         self.sim.record("tx_start", self._source, seq=packet.seq, src=packet.src,
                         duration_s=duration_s)
-        self.sim.call_in(duration_s, Phase.DELIVER, self.end_frame, packet)
+        self.sim.call_in(duration_s, Phase.DELIVER, self._frame_done, tx)
+        return tx
+
+    def abort_frame(self, tx: Transmission, reason: str) -> None:
+        """End ``tx`` now without delivering it (the MAC keeps the packet)."""
+        tx.aborted = True
+        self.active.remove(tx)
+        self.sim.record("tx_abort", self._source, seq=tx.packet.seq, src=tx.packet.src,
+                        reason=reason)
+
+    def _frame_done(self, tx: Transmission) -> None:
+        if not tx.aborted:
+            self.active.remove(tx)
+            self.end_frame(tx.packet)
 
     def end_frame(self, packet: Packet) -> None:
+        """The frame's last bit has left: loss, delivery, then the MAC's turn."""
         self.sim.record("tx_end", self._source, seq=packet.seq, src=packet.src)
         if self.is_lost(packet):
             self.drop(packet, "loss")
@@ -60,4 +115,4 @@ class SharedMedium(Network):
         self.medium_free()
 
     def medium_free(self) -> None:
-        """Hook: the medium has become free."""
+        """Hook: a frame has ended."""

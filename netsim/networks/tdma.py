@@ -7,7 +7,7 @@ from typing import Any, Mapping, Sequence
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..errors import ConfigurationError
-from .base import network_registry
+from .base import NodeDelays, network_registry
 from .loss import LossModel
 from .shared import SharedMedium
 
@@ -29,14 +29,15 @@ class TDMABus(SharedMedium):
     def __init__(self, sim: Simulation, name: str, rate_bps: float, slot_s: float,
                  schedule: Sequence[str], overhead_bits: int = 0,
                  min_frame_bits: int = 0, propagation_s: float = 0.0,
-                 loss: LossModel | Mapping[str, Any] | None = None) -> None:
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
         if not 0 < slot_s < math.inf:
             raise ConfigurationError(f"network {name!r}: slot_s must be positive and finite, "
                                      f"got {slot_s}")
         if not schedule:
             raise ConfigurationError(f"network {name!r}: empty TDMA schedule")
         super().__init__(sim, name, rate_bps, overhead_bits, min_frame_bits,
-                         propagation_s, loss)
+                         propagation_s, loss, pre_delay_s, post_delay_s)
         self.slot_s = float(slot_s)
         self.schedule = tuple(schedule)
         self.cycle_s = len(self.schedule) * self.slot_s

@@ -1,0 +1,76 @@
+"""The physical layer of a wired medium: how many bits a frame has and how long
+it occupies the medium (ns-3's PHY; the channel and the MAC are
+:mod:`netsim.networks.shared` and each protocol's module).
+
+TrueTime's convention is the default: a frame is ``max(size, minimum frame
+size)`` bits and takes ``bits / rate`` seconds. A protocol that adds its own
+overhead (CAN's 47 bits, bit stuffing) is another PHY, chosen as data.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..core.messages import Packet
+from ..errors import ConfigurationError
+
+
+def check_rate(network: str, rate_bps: float) -> None:
+    """A data rate must be positive and finite (NaN refused)."""
+    if not 0 < rate_bps < math.inf:
+        raise ConfigurationError(f"network {network!r}: rate must be positive and finite, "
+                                 f"got {rate_bps}")
+
+
+def check_nonnegative(network: str, field: str, value: float) -> None:
+    """A count of bits or a duration must be >= 0 and finite (NaN refused)."""
+    if not 0 <= value < math.inf:
+        raise ConfigurationError(f"network {network!r}: {field} must be >= 0 and finite, "
+                                 f"got {value}")
+
+
+@dataclass(frozen=True)
+class FramePhy:
+    """Frame timing on a wired medium.
+
+    Contract:
+
+    1. ``frame_bits(packet)`` is the number of bits the packet's frame puts on
+       the medium, at least ``min_frame_bits``;
+    2. ``airtime_s(packet)`` is ``frame_bits(packet) / rate_bps``;
+    3. invalid parameters raise :class:`~netsim.errors.ConfigurationError` on
+       construction, naming the network.
+
+    Parameters
+    ----------
+    network : str
+        The network's name (for messages).
+    rate_bps : float
+    overhead_bits : int
+        Added to every packet's ``size_bits`` (0: TrueTime's convention, the
+        overhead is part of the size or of the minimum frame).
+    min_frame_bits : int
+        Shorter frames are padded to this.
+    propagation_s : float
+        From a frame's last bit to its delivery.
+    """
+
+    network: str
+    rate_bps: float
+    overhead_bits: int = 0
+    min_frame_bits: int = 0
+    propagation_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_rate(self.network, self.rate_bps)
+        check_nonnegative(self.network, "propagation_s", self.propagation_s)
+        for field in ("overhead_bits", "min_frame_bits"):
+            check_nonnegative(self.network, field, getattr(self, field))
+
+    def frame_bits(self, packet: Packet) -> int:
+        """Bits of the packet's frame on the medium."""
+        return max(self.min_frame_bits, packet.size_bits + self.overhead_bits)
+
+    def airtime_s(self, packet: Packet) -> float:
+        """Seconds the frame occupies the medium."""
+        return self.frame_bits(packet) / self.rate_bps
