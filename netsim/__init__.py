@@ -20,8 +20,8 @@ from .core import (Clock, ConstantTime, DeadlineMonotonic, EarliestDeadlineFirst
 from .errors import (ConfigurationError, LogError, NetsimError, OutputError, RegistryError,
                      ReportError, SchedulingError, SetupError, SimulationError, SweepError,
                      UsageError, ValidationError)
-from .networks import (BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwork, DelayModel,
-                       DelayNetwork, EmpiricalDelay, EmpiricalDelayNetwork, GaussianDelay,
+from .networks import (BROADCAST, BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwork,
+                       CSMACDBus, DelayModel, DelayNetwork, FDMABus, RoundRobinBus, EmpiricalDelay, EmpiricalDelayNetwork, GaussianDelay,
                        GaussianDelayNetwork, GilbertElliottLoss, IdealNetwork, LossModel,
                        Network, SharedMedium, TDMABus, loss_registry, make_network,
                        network_registry)

@@ -1,0 +1,132 @@
+"""CSMA/CD (Ethernet on a shared cable), as TrueTime models it."""
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import Any, Mapping
+
+from ..core.kernel import Phase, Simulation
+from ..core.messages import Packet
+from ..errors import ConfigurationError
+from .base import NodeDelays, network_registry
+from .loss import LossModel
+from .phy import check_nonnegative
+from .shared import SharedMedium, Transmission
+
+
+@network_registry.register("csma_cd")
+class CSMACDBus(SharedMedium):
+    """CSMA/CD: 1-persistent carrier sense, collision detection, truncated
+    binary exponential backoff.
+
+    A node with a frame waits while the medium is busy and sends as soon as
+    it is idle. Frames that start within ``collision_window_s`` of each
+    other (TrueTime: 1 us, a 200 m cable) collide: the frame on the medium
+    is aborted, the medium carries a jam of ``jam_bits`` (TrueTime: none),
+    and every sender involved backs off ``R * min_frame_bits / rate_bps``
+    (at least twice the window) after the jam, ``R`` drawn uniformly from
+    ``0 .. 2**K - 1`` with ``K`` its collisions in a row, at most
+    ``max_backoff_exponent``. A sender drops a frame that has collided
+    ``retry_limit + 1`` times (TrueTime: no limit, ``None``).
+
+    Frames take ``max(min_frame_bits, size + overhead_bits) / rate_bps``;
+    ``min_frame_bits`` must be positive (it is the backoff's unit).
+    """
+
+    def __init__(self, sim: Simulation, name: str, rate_bps: float,
+                 min_frame_bits: int, overhead_bits: int = 0,
+                 collision_window_s: float = 1e-6, jam_bits: int = 0,
+                 max_backoff_exponent: int = 10, retry_limit: int | None = None,
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
+        if not min_frame_bits > 0:
+            raise ConfigurationError(f"network {name!r}: min_frame_bits must be > 0 for "
+                                     f"CSMA/CD (the backoff unit), got {min_frame_bits}")
+        check_nonnegative(name, "collision_window_s", collision_window_s)
+        check_nonnegative(name, "jam_bits", jam_bits)
+        if max_backoff_exponent < 0 or (retry_limit is not None and retry_limit < 0):
+            raise ConfigurationError(f"network {name!r}: max_backoff_exponent and retry_limit "
+                                     "must be >= 0")
+        super().__init__(sim, name, rate_bps, overhead_bits, min_frame_bits, 0.0, loss,
+                         pre_delay_s, post_delay_s)
+        self.collision_window_s = collision_window_s
+        self.jam_s = jam_bits / self.rate_bps
+        self.max_backoff_exponent = max_backoff_exponent
+        self.retry_limit = retry_limit
+        self.collisions = 0
+        self._rng = sim.rng(f"net/{name}/backoff")
+        self._queues: dict[str, deque[Packet]] = {}
+        self._collided: dict[str, int] = {}      # collisions in a row, per node
+        self._backoff_until: dict[str, float] = {}
+        self._sending: dict[str, Transmission] = {}
+        self._jam_until = -math.inf
+        self._contention_pending = False
+
+    def transmit(self, packet: Packet) -> None:
+        self._queues.setdefault(packet.src, deque()).append(packet)
+        self._request_contention()
+
+    def _request_contention(self, delay_s: float = 0.0) -> None:
+        if delay_s > 0:
+            self.sim.call_in(delay_s, Phase.MEDIUM, self._contend)
+        elif not self._contention_pending:
+            self._contention_pending = True
+            self.sim.call_in(0.0, Phase.MEDIUM, self._contend)
+
+    def _ready(self) -> list[str]:
+        now = self.sim.now + 1e-12
+        return [n for n, q in self._queues.items() if q and n not in self._sending
+                and self._backoff_until.get(n, -math.inf) <= now]
+
+    def _contend(self) -> None:
+        self._contention_pending = False
+        now = self.sim.now
+        ready = self._ready()
+        if not ready or now < self._jam_until - 1e-12:
+            return
+        if self.active:
+            tx = self.active[0]
+            if now < tx.start_s + self.collision_window_s:
+                self._collide(ready + [tx.packet.src])
+            return       # 1-persistent: they try again when the medium is free
+        if len(ready) > 1:
+            self._collide(ready)
+            return
+        node = ready[0]
+        packet = self._queues[node][0]
+        self._sending[node] = self.start_frame(packet, self.frame_time_s(packet))
+
+    def _collide(self, nodes: list[str]) -> None:
+        self.collisions += 1
+        for tx in list(self.active):
+            self.abort_frame(tx, "collision")
+            del self._sending[tx.packet.src]
+        self._jam_until = self.sim.now + self.jam_s
+        if self.jam_s > 0:     # frames queued during the jam go when it ends
+            self._request_contention(self.jam_s)
+        unit_s = self.min_frame_bits / self.rate_bps
+        for node in nodes:
+            k = self._collided.get(node, 0) + 1
+            packet = self._queues[node][0]
+            if self.retry_limit is not None and k > self.retry_limit:
+                self._queues[node].popleft()
+                self._collided[node] = 0
+                self.drop(packet, "collisions")
+                wait_s = self.jam_s
+            else:
+                self._collided[node] = k
+                r = int(self._rng.integers(0, 2 ** min(k, self.max_backoff_exponent)))
+                wait_s = self.jam_s + max(r * unit_s, 2 * self.collision_window_s)
+                self.sim.record("backoff", self._source, src=node, seq=packet.seq,
+                                collisions=k, slots=r, wait_s=wait_s)
+            self._backoff_until[node] = self.sim.now + wait_s
+            self._request_contention(wait_s)
+
+    def end_frame(self, packet: Packet) -> None:
+        del self._sending[packet.src]
+        self._queues[packet.src].popleft()
+        self._collided[packet.src] = 0
+        super().end_frame(packet)
+
+    def medium_free(self) -> None:
+        self._request_contention()

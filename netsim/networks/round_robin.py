@@ -1,0 +1,104 @@
+"""Round robin (token bus), as TrueTime models it."""
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import Any, Mapping, Sequence
+
+from ..core.kernel import Phase, Simulation
+from ..core.messages import Packet
+from ..errors import ConfigurationError
+from .base import NodeDelays, network_registry
+from .loss import LossModel
+from .shared import SharedMedium
+
+
+def member_queues(network: str, nodes: Sequence[str], what: str) -> dict[str, deque[Packet]]:
+    """One FIFO per member node, in order; the list must be non-empty, without repeats."""
+    if not nodes or len(set(nodes)) != len(nodes):
+        raise ConfigurationError(f"network {network!r}: {what} must list each node once, "
+                                 f"got {list(nodes)}")
+    return {n: deque() for n in nodes}
+
+
+def queue_of(network: str, queues: dict[str, deque[Packet]], packet: Packet) -> deque[Packet]:
+    """The sender's FIFO; a sender that is no member is an error."""
+    try:
+        return queues[packet.src]
+    except KeyError:
+        raise ConfigurationError(f"network {network!r}: node {packet.src!r} is not one of "
+                                 f"its nodes {list(queues)}") from None
+
+
+@network_registry.register("round_robin")
+class RoundRobinBus(SharedMedium):
+    """Round robin: the nodes take turns, in the order of ``nodes``, to send
+    one frame each; the token starts at the first node at time 0. After a
+    frame, and after a turn with nothing to send, the medium is idle for
+    ``min_frame_bits / rate_bps`` (passing the token).
+
+    Idle turns are not simulated one by one: the next turn of a node with a
+    frame is computed from the cycle, so an idle bus costs no events.
+    """
+
+    def __init__(self, sim: Simulation, name: str, rate_bps: float, nodes: Sequence[str],
+                 min_frame_bits: int = 0, overhead_bits: int = 0,
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
+        super().__init__(sim, name, rate_bps, overhead_bits, min_frame_bits, 0.0, loss,
+                         pre_delay_s, post_delay_s)
+        self.nodes = tuple(nodes)
+        self._queues = member_queues(name, self.nodes, "nodes")
+        self.token_s = self.min_frame_bits / self.rate_bps
+        self._turn_s = 0.0       # the token reaches nodes[_turn_i] at _turn_s
+        self._turn_i = 0
+        self._sending = False
+        self._token = 0
+
+    def node_names(self) -> dict[str, Sequence[str]]:
+        return {"nodes": self.nodes}
+
+    def transmit(self, packet: Packet) -> None:
+        queue_of(self.name, self._queues, packet).append(packet)
+        if not self._sending:
+            self._schedule_turn()
+
+    def turn_time_s(self, index: int, earliest_s: float) -> float:
+        """When the token next reaches ``nodes[index]``, at or after ``earliest_s``,
+        if no frame is sent meanwhile."""
+        n = len(self.nodes)
+        k0 = (index - self._turn_i) % n
+        if self.token_s == 0.0:
+            return max(self._turn_s, earliest_s)
+        t = self._turn_s + k0 * self.token_s
+        cycle_s = n * self.token_s
+        if t < earliest_s - 1e-12:
+            t += math.ceil((earliest_s - t) / cycle_s - 1e-9) * cycle_s
+        return t
+
+    def _schedule_turn(self) -> None:
+        now = self.sim.now
+        n = len(self.nodes)
+        best = None
+        for i, node in enumerate(self.nodes):
+            if self._queues[node]:
+                key = (self.turn_time_s(i, now), (i - self._turn_i) % n)
+                if best is None or key < best[0]:
+                    best = (key, i)
+        if best is not None:
+            self._token += 1
+            self.sim.call_at(best[0][0], Phase.MEDIUM, self._turn, self._token, best[1])
+
+    def _turn(self, token: int, index: int) -> None:
+        if token != self._token or self._sending:
+            return
+        packet = self._queues[self.nodes[index]].popleft()
+        self._sending = True
+        self._turn_i = index
+        self.start_frame(packet, self.frame_time_s(packet))
+
+    def medium_free(self) -> None:
+        self._sending = False
+        self._turn_s = self.sim.now + self.token_s
+        self._turn_i = (self._turn_i + 1) % len(self.nodes)
+        self._schedule_turn()

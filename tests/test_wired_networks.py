@@ -1,0 +1,220 @@
+"""Issue 14, wired protocols with TrueTime's semantics: CSMA/CD, round robin,
+FDMA, CAN's frame format and stuffing, broadcast, pre/post-processing
+delays. Every expected number is worked out by hand from the protocol."""
+from collections import Counter
+
+import numpy as np
+import pytest
+
+import netsim as ns
+from netsim.networks.can import count_stuff_bits, crc15, frame_bits_stream
+
+
+def nodes(sim, *names):
+    out = {n: ns.Node(sim, n) for n in names}
+    for node in out.values():
+        node.mailbox("in")
+    return out
+
+
+def at(sim, t, net, src, dst, bits, payload=None, prio=0):
+    sim.call_at(t, ns.Phase.RELEASE, net.send, src, dst, "in", payload, bits, prio)
+
+
+def kinds(sim, kind):
+    return sim.trace.of_kind(kind)
+
+
+# -- CSMA/CD --------------------------------------------------------------------------------
+
+def test_csma_cd_one_sender_frames_take_max_size_minimum_over_rate():
+    """80 kbit/s and 80-bit minimum frames (TrueTime's networked example)."""
+    sim = ns.Simulation()
+    bus = ns.CSMACDBus(sim, "eth", rate_bps=80_000, min_frame_bits=80)
+    n = nodes(sim, "a", "b")
+    for i, bits in enumerate((0, 40, 80, 200)):
+        at(sim, i * 0.1, bus, n["a"], "b", bits)
+    for _ in range(3):                       # a queue: back to back, no collisions
+        at(sim, 1.0, bus, n["a"], "b", 160)
+    sim.run(2.0)
+    durations = [r.data["duration_s"] for r in kinds(sim, "tx_start")]
+    assert durations == pytest.approx([80 / 8e4, 80 / 8e4, 80 / 8e4, 200 / 8e4] + [2e-3] * 3)
+    starts = [r.time_s for r in kinds(sim, "tx_start")][4:]
+    assert starts == pytest.approx([1.0, 1.002, 1.004])
+    assert bus.collisions == 0 and bus.stats.delivered == 7
+
+
+def test_csma_cd_two_waiting_nodes_collide_first_with_probability_one():
+    sim = ns.Simulation(seed=1)
+    bus = ns.CSMACDBus(sim, "eth", rate_bps=80_000, min_frame_bits=80)
+    n = nodes(sim, "a", "b", "c", "rx")
+    at(sim, 0.0, bus, n["c"], "rx", 800)             # 10 ms on the cable
+    at(sim, 0.001, bus, n["a"], "rx", 80)
+    at(sim, 0.002, bus, n["b"], "rx", 80)
+    sim.run(1.0)
+    first = kinds(sim, "backoff")[:2]
+    assert [r.time_s for r in first] == pytest.approx([0.01, 0.01])
+    assert {r.data["src"] for r in first} == {"a", "b"}
+    assert all(r.data["collisions"] == 1 and r.data["slots"] in (0, 1) for r in first)
+    assert bus.stats.delivered == 3
+
+
+@pytest.mark.parametrize("retry_limit", [0, 2, 5])
+def test_csma_cd_every_frame_is_delivered_or_dropped_at_the_retry_limit(retry_limit):
+    sim = ns.Simulation(seed=retry_limit + 3)
+    bus = ns.CSMACDBus(sim, "eth", rate_bps=80_000, min_frame_bits=80,
+                       retry_limit=retry_limit, max_backoff_exponent=3)
+    senders = nodes(sim, "s1", "s2", "s3", "s4", "rx")
+    for k in range(60):                              # all four at the same instants
+        for s in ("s1", "s2", "s3", "s4"):
+            at(sim, k * 0.02, bus, senders[s], "rx", 80)
+    sim.run(10.0)
+    assert bus.stats.sent == 240 == bus.stats.delivered + bus.stats.dropped
+    backoffs = Counter(r.data["seq"] for r in kinds(sim, "backoff"))
+    dropped = {r.data["seq"] for r in kinds(sim, "dropped")}
+    assert all(r.data["reason"] == "collisions" for r in kinds(sim, "dropped"))
+    # a dropped frame collided retry_limit + 1 times: a backoff after each but the last
+    assert all(backoffs[s] == retry_limit for s in dropped)
+    assert all(backoffs[s] <= retry_limit for s in backoffs)
+    if retry_limit == 0:       # four frames at each instant always collide: all dropped
+        assert bus.stats.dropped == 240 and not backoffs
+    unit = 80 / 80_000
+    for r in kinds(sim, "backoff"):       # truncated binary exponential backoff
+        k, slots = r.data["collisions"], r.data["slots"]
+        assert 0 <= slots <= 2 ** min(k, 3) - 1
+        assert r.data["wait_s"] == pytest.approx(max(slots * unit, 2e-6))
+    # frames that were delivered never overlapped on the cable
+    done = {r.data["seq"] for r in kinds(sim, "tx_end")}
+    spans = sorted((r.time_s, r.time_s + r.data["duration_s"]) for r in kinds(sim, "tx_start")
+                   if r.data["seq"] in done)
+    assert all(e0 <= s1 + 1e-12 for (_, e0), (s1, _) in zip(spans, spans[1:]))
+
+
+def test_csma_cd_same_seed_same_trace():
+    def trace(seed):
+        sim = ns.Simulation(seed=seed)
+        bus = ns.CSMACDBus(sim, "eth", rate_bps=80_000, min_frame_bits=80)
+        s = nodes(sim, "a", "b", "c")
+        for k in range(20):
+            for name in ("a", "b"):
+                at(sim, k * 0.005, bus, s[name], "c", 80)
+        sim.run(2.0)
+        return [(r.time_s, r.kind, tuple(sorted(r.data.items()))) for r in sim.trace.records]
+    assert trace(4) == trace(4) and trace(4) != trace(5)
+
+
+# -- round robin, FDMA ----------------------------------------------------------------------
+
+def test_round_robin_turns_and_token_time_by_hand():
+    """1000 bit/s, 10-bit minimum frame: passing the token takes 10 ms."""
+    sim = ns.Simulation()
+    bus = ns.RoundRobinBus(sim, "rr", rate_bps=1000, nodes=["a", "b", "c"], min_frame_bits=10)
+    n = nodes(sim, "a", "b", "c", "rx")
+    for name in ("c", "b", "a"):                      # queued in reverse: order is the token's
+        at(sim, 0.0, bus, n[name], "rx", 100)
+    # after c's frame ends at 0.32 the token idles: a 0.33, b 0.34, c 0.35, 0.38, ...;
+    # c's frame queued at 0.51 waits for c's turn at 0.53
+    at(sim, 0.51, bus, n["c"], "rx", 100)
+    sim.run(2.0)
+    starts = [(r.data["src"], r.time_s) for r in kinds(sim, "tx_start")]
+    assert [s for s, _ in starts] == ["a", "b", "c", "c"]
+    assert [t for _, t in starts] == pytest.approx([0.0, 0.11, 0.22, 0.53])
+    assert [r.time_s for r in kinds(sim, "delivered")] == pytest.approx([0.1, 0.21, 0.32, 0.63])
+
+
+def test_fdma_senders_share_the_rate_and_never_wait_for_each_other():
+    sim = ns.Simulation()
+    bus = ns.FDMABus(sim, "f", rate_bps=1000, nodes=["a", "b"], shares=[0.5, 0.25])
+    n = nodes(sim, "a", "b", "rx")
+    at(sim, 0.0, bus, n["a"], "rx", 100)      # 100 / 500 bit/s = 0.2 s
+    at(sim, 0.0, bus, n["b"], "rx", 100)      # 100 / 250 bit/s = 0.4 s, then its second
+    at(sim, 0.0, bus, n["b"], "rx", 100)
+    sim.run(2.0)
+    arrivals = sorted((r.data["src"], r.time_s) for r in kinds(sim, "delivered"))
+    assert arrivals == [("a", pytest.approx(0.2)), ("b", pytest.approx(0.4)),
+                        ("b", pytest.approx(0.8))]
+    with pytest.raises(ValueError, match="summing to at most 1"):
+        ns.FDMABus(sim, "g", rate_bps=1000, nodes=["a", "b"], shares=[0.7, 0.6])
+
+
+# -- broadcast and interface delays, on every kind of network -------------------------------
+
+DELAYS = {"pre_delay_s": 0.001, "post_delay_s": {"b": 0.002}}
+
+
+@pytest.mark.parametrize("make", [
+    lambda sim: ns.ConstantDelayNetwork(sim, "n", 0.003, **DELAYS),
+    lambda sim: ns.CANBus(sim, "n", rate_bps=1e4, overhead_bits=0, min_frame_bits=0, **DELAYS),
+    lambda sim: ns.TDMABus(sim, "n", rate_bps=1e4, slot_s=0.01, schedule=["a"], **DELAYS),
+    lambda sim: ns.CSMACDBus(sim, "n", rate_bps=1e4, min_frame_bits=30, **DELAYS),
+    lambda sim: ns.RoundRobinBus(sim, "n", rate_bps=1e4, nodes=["a", "b"], **DELAYS),
+    lambda sim: ns.FDMABus(sim, "n", rate_bps=1e4, nodes=["a"], shares=[1.0], **DELAYS),
+], ids=["constant", "can", "tdma", "csma_cd", "round_robin", "fdma"])
+def test_broadcast_and_pre_post_delays(make):
+    """30 bits at 10 kbit/s: 3 ms on every medium here (the constant network:
+    3 ms too); a pre-processing delay of 1 ms at the sender, post-processing
+    2 ms at b and 0 at c."""
+    sim = ns.Simulation()
+    net = make(sim)
+    n = nodes(sim, "a", "b", "c")
+    ns.Node(sim, "deaf")                     # no mailbox "in": not a receiver
+    at(sim, 0.0, net, n["a"], ns.BROADCAST, 30)
+    sim.run(1.0)
+    got = {r.data["dst"]: r.data["delay_s"] for r in kinds(sim, "delivered")}
+    assert got == {"b": pytest.approx(0.006), "c": pytest.approx(0.004)}
+    assert net.stats.delivered == 2 and net.stats.sent == 1
+
+
+def test_pre_post_delays_from_a_file_spec_and_the_least_delay():
+    sim = ns.Simulation()
+    net = ns.make_network(sim, "n", "constant", delay_s=0.01,
+                          pre_delay_s={"a": 0.002, "b": 0.001}, post_delay_s=0.003)
+    assert net.least_delay_s == pytest.approx(0.01 + 0.0 + 0.003)   # others have no pre-delay
+    with pytest.raises(ValueError, match=r"pre_delay_s\['a'\] must be >= 0"):
+        ns.make_network(sim, "m", "ideal", pre_delay_s={"a": -1.0})
+
+
+# -- CAN: frame format, stuffing, TrueTime timing --------------------------------------------
+
+def test_can_frame_formats_stuffing_and_truetime_timing():
+    sim = ns.Simulation()
+    std = ns.CANBus(sim, "std", rate_bps=1e6)
+    ext = ns.CANBus(sim, "ext", rate_bps=1e6, extended_id=True)
+    worst = ns.CANBus(sim, "worst", rate_bps=1e6, stuffing="worst")
+    worst_ext = ns.CANBus(sim, "worst_ext", rate_bps=1e6, stuffing="worst", extended_id=True)
+    tt = ns.CANBus(sim, "tt", rate_bps=1e6, truetime_timing=True)
+    p = ns.Packet(1, "x", "a", "b", "in", None, size_bits=64)
+    assert std.phy.frame_bits(p) == 64 + 47          # SOF..EOF+IFS of an 11-bit-ID frame
+    assert ext.phy.frame_bits(p) == 64 + 67
+    # worst case (Davis et al. 2007): floor((34 + 64 - 1) / 4) = 24; extended (54 + 63) / 4 = 29
+    assert worst.phy.frame_bits(p) == 64 + 47 + 24
+    assert worst_ext.phy.frame_bits(p) == 64 + 67 + 29
+    assert tt.phy.frame_bits(p) == 64 and tt.frame_time_s(p) == pytest.approx(64e-6)
+    with pytest.raises(ValueError, match="truetime_timing"):
+        ns.CANBus(sim, "bad", truetime_timing=True, stuffing="worst")
+
+
+def test_can_actual_stuffing_counts_the_real_bit_stream():
+    # identifier 0, no data: SOF, 11 ID bits, RTR, IDE, r0 and DLC are 19 zeros and
+    # the CRC of zeros is 0, so 34 zeros: a stuff bit after every 5, 6 in all
+    empty = ns.Packet(1, "x", "a", "b", "in", b"", size_bits=0, priority=0)
+    bits = frame_bits_stream(empty, extended_id=False)
+    assert bits == [0] * 34 and crc15([0] * 19) == 0
+    assert count_stuff_bits(bits) == 6
+    assert count_stuff_bits([1, 1, 1, 1, 1, 1, 1, 1, 1, 1]) == 2
+    assert count_stuff_bits([0, 1] * 20) == 0
+    sim = ns.Simulation()
+    bus = ns.CANBus(sim, "can", rate_bps=1e6, stuffing="actual")
+    assert bus.phy.frame_bits(empty) == 47 + 6 < 47 + (34 - 1) // 4
+    with pytest.raises(ValueError, match="bytes payload"):
+        bus.phy.frame_bits(ns.Packet(2, "x", "a", "b", "in", 3.0, size_bits=8))
+
+
+def test_can_rejects_a_sender_outside_the_arbitration_rules_nothing_else_changes():
+    """The default CAN bus times frames exactly as before the PHY split."""
+    sim = ns.Simulation()
+    bus = ns.CANBus(sim, "can", rate_bps=125_000)
+    assert (bus.overhead_bits, bus.min_frame_bits, bus.rate_bps) == (47, 47, 125_000.0)
+    assert bus.frame_time_s(ns.Packet(1, "x", "a", "b", "in", None, 16)) == pytest.approx(
+        63 / 125_000)
+    assert np.isclose(bus.frame_time_s(ns.Packet(1, "x", "a", "b", "in", None, 0)), 47 / 125_000)
