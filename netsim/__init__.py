@@ -21,10 +21,10 @@ from .errors import (ConfigurationError, LogError, NetsimError, OutputError, Reg
                      ReportError, SchedulingError, SetupError, SimulationError, SweepError,
                      UsageError, ValidationError)
 from .networks import (BROADCAST, BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwork,
-                       CSMACDBus, DelayModel, DelayNetwork, FDMABus, RoundRobinBus, EmpiricalDelay, EmpiricalDelayNetwork, GaussianDelay,
-                       GaussianDelayNetwork, GilbertElliottLoss, IdealNetwork, LossModel,
-                       Network, SharedMedium, TDMABus, loss_registry, make_network,
-                       network_registry)
+                       CSMACDBus, DelayModel, DelayNetwork, EmpiricalDelay,
+                       EmpiricalDelayNetwork, FDMABus, GaussianDelay, GaussianDelayNetwork,
+                       GilbertElliottLoss, IdealNetwork, LossModel, Network, RoundRobinBus,
+                       SharedMedium, TDMABus, loss_registry, make_network, network_registry)
 from .plants import (BoxCornerNoise, DiscreteLTIPlant, GaussianNoise, LTIPlant, NoiseModel,
                      ODEPlant, PeriodicDisturbance, Plant, noise_registry, record_states)
 
