@@ -24,7 +24,8 @@ from .networks import (BROADCAST, BernoulliLoss, CANBus, ConstantDelay, Constant
                        CSMACDBus, DelayModel, DelayNetwork, EmpiricalDelay,
                        EmpiricalDelayNetwork, FDMABus, GaussianDelay, GaussianDelayNetwork,
                        GilbertElliottLoss, IdealNetwork, LossModel, Network, RoundRobinBus,
-                       SharedMedium, TDMABus, loss_registry, make_network, network_registry)
+                       SharedMedium, SwitchedEthernet, TDMABus, loss_registry, make_network,
+                       network_registry)
 from .plants import (BoxCornerNoise, DiscreteLTIPlant, GaussianNoise, LTIPlant, NoiseModel,
                      ODEPlant, PeriodicDisturbance, Plant, noise_registry, record_states)
 

@@ -218,3 +218,61 @@ def test_can_rejects_a_sender_outside_the_arbitration_rules_nothing_else_changes
     assert bus.frame_time_s(ns.Packet(1, "x", "a", "b", "in", None, 16)) == pytest.approx(
         63 / 125_000)
     assert np.isclose(bus.frame_time_s(ns.Packet(1, "x", "a", "b", "in", None, 0)), 47 / 125_000)
+
+
+# -- switched Ethernet ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("k", [1, 2, 4])
+def test_switched_ethernet_latency_through_k_switches(k):
+    """a - s1 - ... - sk - b: k + 1 store-and-forward hops of 1000 bits at
+    1 Mbit/s plus k switch delays of 10 us, then the same frame again, 0.5 ms
+    later: it queues behind the first on every link (0.5 ms on the first)."""
+    chain = {f"s{i}": ([f"s{i + 1}"] if i < k else []) for i in range(1, k + 1)}
+    chain["s1"] = chain["s1"] + ["a"]
+    chain[f"s{k}"] = chain[f"s{k}"] + ["b"]
+    sim = ns.Simulation()
+    net = ns.SwitchedEthernet(sim, "sw", rate_bps=1e6, switches=chain, switch_delay_s=1e-5)
+    n = nodes(sim, "a", "b")
+    at(sim, 0.0, net, n["a"], "b", 1000)
+    at(sim, 0.0005, net, n["a"], "b", 1000)
+    sim.run(1.0)
+    delays = [r.data["delay_s"] for r in kinds(sim, "delivered")]
+    first = (k + 1) * 1e-3 + k * 1e-5
+    assert delays == pytest.approx([first, first + 0.0005])
+
+
+def test_switched_ethernet_full_port_buffer_drops_a_burst():
+    """Five senders on one switch, one 1000-bit frame each to rx at t = 0: they
+    reach the switch together at 1 ms. The port to rx holds 2500 bits, the
+    frame on the wire included: two fit, three are dropped; the two leave at
+    2 and 3 ms. Then the port is free again and a later frame passes."""
+    sim = ns.Simulation()
+    net = ns.SwitchedEthernet(sim, "sw", rate_bps=1e6, port_memory_bits=2500)
+    n = nodes(sim, "a1", "a2", "a3", "a4", "a5", "rx")
+    for i in range(1, 6):
+        at(sim, 0.0, net, n[f"a{i}"], "rx", 1000)
+    at(sim, 0.01, net, n["a5"], "rx", 1000)
+    sim.run(1.0)
+    assert [r.time_s for r in kinds(sim, "delivered")] == pytest.approx([0.002, 0.003, 0.012])
+    drops = kinds(sim, "dropped")
+    assert [(r.data["src"], r.data["reason"], r.time_s) for r in drops] == [
+        (f"a{i}", "switch_overflow", pytest.approx(0.001)) for i in (3, 4, 5)]
+    assert net.ports[("switch", "rx")].overflows == 3
+    assert net.ports[("switch", "rx")].used_bits == 0
+
+
+def test_switched_ethernet_broadcast_floods_a_tree_and_topology_is_checked():
+    sim = ns.Simulation()
+    tree = {"s1": ["a", "b", "s2"], "s2": ["c", "s3"], "s3": ["d"]}
+    net = ns.SwitchedEthernet(sim, "sw", rate_bps=1e6, switches=tree)
+    n = nodes(sim, "a", "b", "c", "d")
+    at(sim, 0.0, net, n["a"], ns.BROADCAST, 1000)
+    sim.run(1.0)
+    got = {r.data["dst"]: r.data["delay_s"] for r in kinds(sim, "delivered")}
+    # hops: a->s1->b is 2, a->s1->s2->c is 3, a->s1->s2->s3->d is 4 frame times
+    assert got == {"b": pytest.approx(2e-3), "c": pytest.approx(3e-3), "d": pytest.approx(4e-3)}
+    with pytest.raises(ValueError, match="tree"):
+        ns.SwitchedEthernet(sim, "loop", rate_bps=1e6,
+                            switches={"s1": ["s2", "a"], "s2": ["s3"], "s3": ["s1"]})
+    with pytest.raises(ValueError, match="two switches"):
+        ns.SwitchedEthernet(sim, "twice", rate_bps=1e6, switches={"s1": ["a"], "s2": ["a"]})

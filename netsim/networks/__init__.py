@@ -3,7 +3,7 @@
 Owns: the :class:`~netsim.networks.base.Network` base and its registry, the
 delay and loss models, the PHY of wired media, and one module per family
 (point-to-point delay networks; shared media: CAN, TDMA, CSMA/CD, round
-robin, FDMA). May import: ``netsim.core`` and
+robin, FDMA; switched Ethernet). May import: ``netsim.core`` and
 ``netsim.errors``.
 """
 from .base import BROADCAST, Network, NetworkStats, make_network, network_registry
@@ -17,6 +17,7 @@ from .point_to_point import (ConstantDelayNetwork, DelayNetwork, EmpiricalDelayN
 from .phy import FramePhy
 from .round_robin import RoundRobinBus
 from .shared import SharedMedium, Transmission
+from .switched import SwitchedEthernet
 from .tdma import TDMABus
 
 __all__ = [name for name in dir() if not name.startswith("_")]
