@@ -3,8 +3,8 @@
 Owns: the :class:`~netsim.networks.base.Network` base and its registry, the
 delay and loss models, the PHY of wired media, and one module per family
 (point-to-point delay networks; shared media: CAN, TDMA, CSMA/CD, round
-robin, FDMA; switched Ethernet). May import: ``netsim.core`` and
-``netsim.errors``.
+robin, FDMA; switched Ethernet; wireless: the radio channel, 802.11). May
+import: ``netsim.core`` and ``netsim.errors``.
 """
 from .base import BROADCAST, Network, NetworkStats, make_network, network_registry
 from .can import CANBus, CanPhy
@@ -18,6 +18,10 @@ from .phy import FramePhy
 from .round_robin import RoundRobinBus
 from .shared import SharedMedium, Transmission
 from .switched import SwitchedEthernet
+from .radio import (FreeSpaceLoss, LogDistanceLoss, PathLoss, PowerLawLoss, Positions,
+                    path_loss_registry)
+from .wireless import RadioMedium
+from .wlan import WLAN, DcfTiming
 from .tdma import TDMABus
 
 __all__ = [name for name in dir() if not name.startswith("_")]

@@ -1,0 +1,160 @@
+"""The base of wireless networks (TrueTime's wireless block): transmissions on a
+radio channel, carrier sense per station, receptions judged by power,
+threshold, interference and the error model; the MACs are
+:mod:`~netsim.networks.wlan` and :mod:`~netsim.networks.zigbee`."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+from ..core.kernel import Phase, Simulation
+from ..core.messages import Packet
+from .base import Network, NodeDelays
+from .loss import LossModel
+from .phy import check_rate
+from .radio import PathLoss, Position, Positions, as_path_loss, dbm_to_mw, \
+    frame_success_probability
+
+
+@dataclass(eq=False)
+class RadioTx:
+    """A frame on the air: who sends it, its bits, and, per station, the
+    strongest interference seen while it lasted (mW) and whether that
+    station was itself sending (deaf)."""
+
+    src: str
+    packet: Packet | None       # None: a MAC frame of its own (an ACK)
+    bits: int
+    start_s: float
+    end_s: float
+    power_mw: dict[str, float]
+    interference_mw: dict[str, float] = field(default_factory=dict)
+    deaf: set[str] = field(default_factory=set)
+    ack_for: str | None = None  # an ACK: the station it acknowledges
+
+
+class RadioMedium(Network):
+    """A radio channel shared by the stations that have a position.
+
+    Contract:
+
+    1. :meth:`begin` puts a frame on the air for ``bits / rate_bps`` (plus
+       ``phy_header_s``) and :meth:`on_air_end` is called at its end; the
+       power at each station is the transmit power less the path loss at
+       the positions of that instant;
+    2. a station senses the medium busy (:meth:`senses_busy`) while a frame
+       from another station reaches it at or above ``threshold_dbm``, and
+       :meth:`on_idle` is called when that ends;
+    3. :meth:`received` judges a frame at a station once: below the
+       threshold or while the station was sending it fails, else it passes
+       with TrueTime's probability at the worst SNR during the frame (the
+       noise is the noise floor plus every other frame on the air), one draw
+       from the network's stream;
+    4. the MAC is the subclass (``transmit``, ``on_air_end``, ``on_busy``,
+       ``on_idle``, ``medium_changed``).
+    """
+
+    def __init__(self, sim: Simulation, name: str, rate_bps: float,
+                 positions: Mapping[str, Position], tx_power_dbm: float = 20.0,
+                 threshold_dbm: float = -90.0,
+                 path_loss: PathLoss | Mapping[str, Any] | None = None,
+                 noise_floor_dbm: float | None = None, coding_threshold: float = 0.03,
+                 min_frame_bits: int = 0, phy_header_s: float = 0.0,
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
+        check_rate(name, rate_bps)
+        super().__init__(sim, name, loss, pre_delay_s, post_delay_s)
+        self.rate_bps = float(rate_bps)
+        self.positions = Positions(name, positions)
+        self.stations = self.positions.nodes
+        self.tx_power_dbm = tx_power_dbm
+        self.threshold_mw = dbm_to_mw(threshold_dbm)
+        self.path_loss = as_path_loss(path_loss)
+        self.noise_mw = 0.0 if noise_floor_dbm is None else dbm_to_mw(noise_floor_dbm)
+        self.coding_threshold = coding_threshold
+        self.min_frame_bits = min_frame_bits
+        self.phy_header_s = phy_header_s
+        self.on_air: list[RadioTx] = []
+        self._rx_rng = sim.rng(f"net/{name}/rx")
+
+    def range_m(self) -> float:
+        """The distance at which the received power falls to the threshold."""
+        budget = self.tx_power_dbm - 10 * math.log10(self.threshold_mw)
+        return self.path_loss.range_m(budget)
+
+    def airtime_s(self, bits: int) -> float:
+        return self.phy_header_s + max(bits, self.min_frame_bits) / self.rate_bps
+
+    def power_mw(self, src: str, dst: str) -> float:
+        d = self.positions.distance_m(src, dst, self.sim.now)
+        return dbm_to_mw(self.tx_power_dbm - self.path_loss.loss_db(d))
+
+    def senses_busy(self, station: str) -> bool:
+        return any(tx.src == station or tx.power_mw.get(station, 0.0) >= self.threshold_mw
+                   for tx in self.on_air)
+
+    def begin(self, src: str, packet: Packet | None, bits: int) -> RadioTx:
+        now = self.sim.now
+        power = {s: self.power_mw(src, s) for s in self.stations if s != src}
+        tx = RadioTx(src, packet, bits, now, now + self.airtime_s(bits), power)
+        was_idle = {s: not self.senses_busy(s) for s in self.stations}
+        for other in self.on_air:
+            other.deaf.add(src)
+            tx.deaf.add(other.src)
+        self.on_air.append(tx)
+        self._update_interference()
+        if packet is not None:
+            self.sim.record("tx_start", self._source, seq=packet.seq, src=src,
+                            duration_s=tx.end_s - now)
+        self.sim.call_at(tx.end_s, Phase.DELIVER, self._end, tx)
+        for s in self.stations:
+            if s != src and was_idle[s] and self.senses_busy(s):
+                self.on_busy(s)
+        self.medium_changed()
+        return tx
+
+    def _update_interference(self) -> None:
+        for tx in self.on_air:
+            for s in self.stations:
+                if s == tx.src:
+                    continue
+                noise = sum(o.power_mw.get(s, 0.0) for o in self.on_air
+                            if o is not tx and o.src != s)
+                if noise > tx.interference_mw.get(s, 0.0):
+                    tx.interference_mw[s] = noise
+
+    def _end(self, tx: RadioTx) -> None:
+        busy_before = {s: self.senses_busy(s) for s in self.stations}
+        self.on_air.remove(tx)
+        if tx.packet is not None:
+            self.sim.record("tx_end", self._source, seq=tx.packet.seq, src=tx.src)
+        self.on_air_end(tx)
+        for s in self.stations:
+            if busy_before[s] and not self.senses_busy(s):
+                self.on_idle(s, tx)
+        self.medium_changed()
+
+    def received(self, tx: RadioTx, station: str) -> bool:
+        """Whether ``station`` decodes ``tx`` (one draw if it might)."""
+        signal = tx.power_mw.get(station, 0.0)
+        if station in tx.deaf or signal < self.threshold_mw:
+            return False
+        noise = self.noise_mw + tx.interference_mw.get(station, 0.0)
+        snr = math.inf if noise == 0.0 else signal / noise
+        p = frame_success_probability(snr, max(tx.bits, self.min_frame_bits),
+                                      self.coding_threshold)
+        return p >= 1.0 or bool(self._rx_rng.random() < p)
+
+    # -- the MAC's hooks ----------------------------------------------------------------------
+    def on_air_end(self, tx: RadioTx) -> None:
+        """A frame's last bit has left ``tx.src``."""
+
+    def on_busy(self, station: str) -> None:
+        """``station`` has begun to sense the medium busy."""
+
+    def on_idle(self, station: str, last: RadioTx) -> None:
+        """``station`` senses the medium idle again (``last`` just ended)."""
+
+    def medium_changed(self) -> None:
+        """After a frame began or ended and every station was told."""

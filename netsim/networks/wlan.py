@@ -1,0 +1,233 @@
+"""IEEE 802.11b/g (WLAN): the DCF's CSMA/CA on the radio channel of
+:mod:`netsim.networks.wireless` (TrueTime's WLAN network)."""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field, replace
+from typing import Any, Literal, Mapping
+
+from ..core.kernel import Phase, Simulation
+from ..core.messages import Packet
+from ..errors import ConfigurationError
+from .base import BROADCAST, NodeDelays, network_registry
+from .loss import LossModel
+from .radio import PathLoss, Position
+from .wireless import RadioMedium, RadioTx
+
+
+@dataclass(frozen=True)
+class DcfTiming:
+    """The DCF's constants of one PHY (IEEE 802.11-2016, DSSS and ERP-OFDM)."""
+
+    rate_bps: float
+    slot_s: float
+    sifs_s: float
+    difs_s: float
+    cw_min: int
+    cw_max: int
+    phy_header_s: float
+    mac_header_bits: int = 272       # 24-byte header, 4-byte FCS... and 6 of LLC/SNAP
+    ack_bits: int = 112
+
+
+#: The standards by the name files use (``standard``).
+DCF_STANDARDS: dict[str, DcfTiming] = {
+    # DSSS/HR-DSSS, long preamble: DIFS = SIFS + 2 slots = 50 us (TrueTime's 50 us)
+    "802.11b": DcfTiming(11e6, 20e-6, 10e-6, 50e-6, 31, 1023, 192e-6),
+    # ERP-OFDM with short slots
+    "802.11g": DcfTiming(54e6, 9e-6, 10e-6, 28e-6, 15, 1023, 20e-6),
+}
+
+
+@dataclass(eq=False)
+class _Station:
+    cw: int
+    queue: deque = field(default_factory=deque)
+    retries: int = 0
+    counter: int | None = None       # backoff slots left; None: no backoff drawn
+    resume_s: float = -math.inf      # when the counter (re)starts counting down
+    sending: bool = False            # a frame on the air or its ACK awaited
+    attempt: int = 0
+
+
+@network_registry.register("wlan")
+class WLAN(RadioMedium):
+    """802.11 DCF, basic access (no RTS/CTS).
+
+    A station with a frame that finds the medium idle for DIFS sends at
+    once; otherwise it draws a backoff of ``0 .. cw`` slots, counts it down
+    while the medium is idle, after DIFS (EIFS = SIFS + ACK + DIFS after a
+    frame it could not decode), and freezes it while the medium is busy. A
+    unicast frame received is acknowledged after SIFS; without an ACK within
+    ``ack_timeout_s`` the station doubles its window (``2 cw + 1``, at most
+    ``cw_max``) and retries, dropping the frame after ``retry_limit``
+    retries. A successful station draws a new backoff from ``cw_min``
+    (post-backoff). Broadcasts are sent once, without ACK. A frame takes
+    ``phy_header_s + (mac_header_bits + size) / rate_bps``.
+
+    Parameters
+    ----------
+    standard : {"802.11b", "802.11g"}
+        The constants (:data:`DCF_STANDARDS`); each can be overridden.
+    positions : mapping of node name to (x_m, y_m) or a function of time
+        The stations.
+    tx_power_dbm, threshold_dbm, path_loss, noise_floor_dbm, coding_threshold :
+        The radio channel (:class:`~netsim.networks.wireless.RadioMedium`).
+    """
+
+    def __init__(self, sim: Simulation, name: str, positions: Mapping[str, Position],
+                 standard: Literal["802.11b", "802.11g"] = "802.11b",
+                 rate_bps: float | None = None, slot_s: float | None = None,
+                 sifs_s: float | None = None, difs_s: float | None = None,
+                 cw_min: int | None = None, cw_max: int | None = None,
+                 phy_header_s: float | None = None, mac_header_bits: int | None = None,
+                 ack_bits: int | None = None, ack_timeout_s: float | None = None,
+                 retry_limit: int = 7, tx_power_dbm: float = 20.0,
+                 threshold_dbm: float = -90.0,
+                 path_loss: PathLoss | Mapping[str, Any] | None = None,
+                 noise_floor_dbm: float | None = None, coding_threshold: float = 0.03,
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
+        if standard not in DCF_STANDARDS:
+            raise ConfigurationError(f"network {name!r}: standard must be one of "
+                                     f"{', '.join(DCF_STANDARDS)}, got {standard!r}")
+        given = dict(rate_bps=rate_bps, slot_s=slot_s, sifs_s=sifs_s, difs_s=difs_s,
+                     cw_min=cw_min, cw_max=cw_max, phy_header_s=phy_header_s,
+                     mac_header_bits=mac_header_bits, ack_bits=ack_bits)
+        self.timing = t = replace(DCF_STANDARDS[standard],
+                                  **{k: v for k, v in given.items() if v is not None})
+        if not (0 <= t.cw_min <= t.cw_max and retry_limit >= 0):
+            raise ConfigurationError(f"network {name!r}: need 0 <= cw_min <= cw_max and "
+                                     "retry_limit >= 0")
+        super().__init__(sim, name, t.rate_bps, positions, tx_power_dbm, threshold_dbm,
+                         path_loss, noise_floor_dbm, coding_threshold, 0, t.phy_header_s,
+                         loss, pre_delay_s, post_delay_s)
+        self.ack_s = self.airtime_s(t.ack_bits)
+        self.eifs_s = t.sifs_s + self.ack_s + t.difs_s
+        self.ack_timeout_s = t.sifs_s + self.ack_s if ack_timeout_s is None else ack_timeout_s
+        self.retry_limit = retry_limit
+        self._st = {s: _Station(t.cw_min) for s in self.stations}
+        self._backoff_rng = sim.rng(f"net/{name}/backoff")
+        self._received: set[int] = set()
+        self._token = 0
+
+    def node_names(self) -> dict[str, Any]:
+        return {"positions": self.stations}
+
+    def _station(self, node: str) -> _Station:
+        try:
+            return self._st[node]
+        except KeyError:
+            raise ConfigurationError(f"network {self.name!r}: node {node!r} has no "
+                                     "position") from None
+
+    def _draw(self, st: _Station) -> None:
+        st.counter = int(self._backoff_rng.integers(0, st.cw + 1))
+
+    # -- access -----------------------------------------------------------------------------
+    def transmit(self, packet: Packet) -> None:
+        st = self._station(packet.src)
+        st.queue.append(packet)
+        if st.sending:
+            return
+        if st.counter is None:          # else: a post-backoff still counts down
+            if not self.senses_busy(packet.src) and self.sim.now >= st.resume_s:
+                st.counter, st.resume_s = 0, self.sim.now    # idle for DIFS: at once
+            else:
+                self._draw(st)
+        self._schedule()
+
+    def _due_s(self, node: str, st: _Station) -> float | None:
+        if st.sending or st.counter is None or not st.queue or self.senses_busy(node) \
+                or st.resume_s == math.inf:         # idle, but on_idle has not run yet
+            return None
+        return st.resume_s + st.counter * self.timing.slot_s
+
+    def _schedule(self) -> None:
+        due = [t for s, st in self._st.items() if (t := self._due_s(s, st)) is not None]
+        self._token += 1
+        if due:
+            self.sim.call_at(max(min(due), self.sim.now), Phase.MEDIUM, self._fire, self._token)
+
+    def _fire(self, token: int) -> None:
+        if token != self._token:
+            return
+        now = self.sim.now
+        starters = [s for s, st in self._st.items()
+                    if (t := self._due_s(s, st)) is not None and t <= now + 1e-10]
+        if not starters:                # rounding: look again
+            self._schedule()
+        for s in starters:
+            st = self._st[s]
+            st.sending, st.counter = True, None
+            st.attempt += 1
+        for s in starters:
+            packet = self._st[s].queue[0]
+            self.begin(s, packet, self.timing.mac_header_bits + packet.size_bits)
+
+    def on_busy(self, station: str) -> None:
+        st = self._st[station]
+        if st.counter is not None and not st.sending and self.sim.now > st.resume_s:
+            slots = math.floor((self.sim.now - st.resume_s) / self.timing.slot_s + 1e-9)
+            st.counter = max(0, st.counter - slots)
+        st.resume_s = math.inf
+
+    def on_idle(self, station: str, last: RadioTx) -> None:
+        st = self._st[station]
+        garbled = last.src != station and (station in last.deaf
+                                           or last.interference_mw.get(station, 0.0) > 0)
+        st.resume_s = self.sim.now + (self.eifs_s if garbled else self.timing.difs_s)
+
+    def medium_changed(self) -> None:
+        self._schedule()
+
+    # -- frames and ACKs ----------------------------------------------------------------------
+    def on_air_end(self, tx: RadioTx) -> None:
+        if tx.packet is None:                       # an ACK: its data frame's sender
+            sender = tx.ack_for
+            if sender is not None and self.received(tx, sender):
+                self._done(sender)
+            return
+        packet, src = tx.packet, tx.src
+        if packet.dst == BROADCAST:
+            for r in self.broadcast_receivers(packet):
+                if r in self._st and self.received(tx, r) and not self.is_lost(packet):
+                    self.deliver(replace(packet, dst=r))
+            self._done(src)
+            return
+        if packet.dst in self._st and self.received(tx, packet.dst) \
+                and not self.is_lost(packet):
+            if packet.seq not in self._received:    # a retry of a frame whose ACK was lost
+                self._received.add(packet.seq)
+                self.deliver(packet)
+            self.sim.call_in(self.timing.sifs_s, Phase.DELIVER, self._ack, packet.dst, src)
+        self.sim.call_in(self.ack_timeout_s, Phase.MEDIUM, self._timeout, src,
+                         self._st[src].attempt)
+
+    def _ack(self, receiver: str, sender: str) -> None:
+        self.begin(receiver, None, self.timing.ack_bits).ack_for = sender
+
+    def _done(self, node: str) -> None:
+        st = self._st[node]
+        st.queue.popleft()
+        st.sending, st.retries, st.cw = False, 0, self.timing.cw_min
+        st.attempt += 1                 # the pending timeout is stale
+        self._draw(st)
+        self._schedule()
+
+    def _timeout(self, node: str, attempt: int) -> None:
+        st = self._st[node]
+        if attempt != st.attempt:
+            return                      # acknowledged meanwhile
+        st.sending = False
+        st.retries += 1
+        if st.retries > self.retry_limit:
+            self.drop(st.queue.popleft(), "retry_limit")
+            st.retries, st.cw = 0, self.timing.cw_min
+        else:
+            st.cw = min(2 * st.cw + 1, self.timing.cw_max)
+        self._draw(st)
+        if not self.senses_busy(node):
+            st.resume_s = max(st.resume_s, self.sim.now + self.timing.difs_s)
+        self._schedule()

@@ -1,0 +1,134 @@
+"""Issue 14, wireless: range from path loss and the threshold, links that break
+as robots drive apart, 802.11 DCF saturation throughput against Bianchi's
+model, same seed same trace."""
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import netsim as ns
+from netsim.networks import WLAN, FreeSpaceLoss, LogDistanceLoss, PowerLawLoss
+from netsim.networks.radio import frame_success_probability
+
+
+def listening(sim, *names):
+    out = {n: ns.Node(sim, n) for n in names}
+    for node in out.values():
+        node.mailbox("in")
+    return out
+
+
+def test_path_loss_formulas_by_hand():
+    assert PowerLawLoss(3.5).loss_db(100.0) == pytest.approx(70.0)          # 10 * 3.5 * 2
+    # Friis at 2.4 GHz, 10 m: 20 log10(4 pi 10 2.4e9 / c)
+    assert FreeSpaceLoss(2.4e9).loss_db(10.0) == pytest.approx(
+        20 * math.log10(4 * math.pi * 10 * 2.4e9 / 299_792_458.0))
+    assert LogDistanceLoss(3.0, reference_loss_db=40.0).loss_db(10.0) == pytest.approx(70.0)
+    # TrueTime's example: 100 bits, p = 0.1, 5 % coding: 1 - Phi(5 / 3) ~ 0.0478
+    snr = brentq(lambda s: 0.5 * math.erfc(math.sqrt(s)) - 0.1, 1e-6, 10)
+    assert frame_success_probability(snr, 100, 0.05) == pytest.approx(0.0478, abs=2e-4)
+
+
+def test_nothing_is_delivered_beyond_the_range():
+    """20 dBm, threshold -70 dBm, TrueTime's 1/d^3.5: range 10^(90 / 35) m."""
+    rng_m = 10 ** (90 / 35)
+    pos = {"tx": (0.0, 0.0), "near": (0.99 * rng_m, 0.0), "far": (0.0, 1.01 * rng_m)}
+    sim = ns.Simulation()
+    net = WLAN(sim, "w", positions=pos, tx_power_dbm=20, threshold_dbm=-70,
+               path_loss={"model": "truetime", "exponent": 3.5}, retry_limit=2)
+    assert net.range_m() == pytest.approx(rng_m, rel=1e-9)
+    n = listening(sim, "tx", "near", "far")
+    for k in range(10):
+        sim.call_at(0.01 * k, ns.Phase.RELEASE, net.send, n["tx"], ns.BROADCAST, "in", k, 800)
+        sim.call_at(0.2 + 0.01 * k, ns.Phase.RELEASE, net.send, n["tx"], "far", "in", k, 800)
+    sim.run(2.0)
+    got = [r.data["dst"] for r in sim.trace.of_kind("delivered")]
+    assert got == ["near"] * 10
+    drops = sim.trace.of_kind("dropped")
+    assert len(drops) == 10 and {r.data["reason"] for r in drops} == {"retry_limit"}
+    # each unicast to "far" was tried 1 + retry_limit times
+    tries = [r for r in sim.trace.of_kind("tx_start") if r.time_s >= 0.2]
+    assert len(tries) == 30
+
+
+def test_two_robots_that_drive_apart_lose_their_link_at_the_predicted_distance():
+    """Each drives away at 1 m/s from the origin: 2 t metres apart. With
+    free-space loss at 2.4 GHz, 0 dBm and a -80 dBm threshold, the link ends
+    at d = c / (4 pi f) * 10^(80 / 20), so at t = d / 2."""
+    d_break = 299_792_458.0 / (4 * math.pi * 2.4e9) * 10 ** 4
+    t_break = d_break / 2
+    sim = ns.Simulation(seed=3)
+    pos = {"r1": lambda t: (-t, 0.0), "r2": lambda t: (t, 0.0)}
+    net = WLAN(sim, "w", positions=pos, tx_power_dbm=0, threshold_dbm=-80,
+               path_loss={"model": "free_space", "frequency_hz": 2.4e9}, retry_limit=0)
+    n = listening(sim, "r1", "r2")
+    period = 0.05
+    sim.every(period, ns.Phase.RELEASE, lambda k: net.send(n["r1"], "r2", "in", k, 400),
+              until_s=2 * t_break)
+    sim.run(2 * t_break + 1)
+    sent = {r.data["seq"]: r.time_s for r in sim.trace.of_kind("sent")}
+    ok = [sent[r.data["seq"]] for r in sim.trace.of_kind("delivered")]
+    lost = [sent[r.data["seq"]] for r in sim.trace.of_kind("dropped")]
+    assert ok and lost and max(ok) < min(lost)
+    assert max(ok) <= t_break < min(lost) and min(lost) - max(ok) <= period + 1e-9
+    assert t_break == pytest.approx(49.7, abs=0.05)
+
+
+def bianchi_throughput(n, W, m, t_slot, ts, tc, payload_s):
+    """Bianchi (2000), IEEE JSAC 18(3): saturation throughput of the DCF,
+    eqs. (7), (9) and (13): tau from the two-equation fixed point in p."""
+    def tau_of(p):
+        return 2 * (1 - 2 * p) / ((1 - 2 * p) * (W + 1) + p * W * (1 - (2 * p) ** m))
+    p = brentq(lambda p: p - (1 - (1 - tau_of(p)) ** (n - 1)), 1e-9, 0.999)
+    tau = tau_of(p)
+    ptr = 1 - (1 - tau) ** n
+    ps = n * tau * (1 - tau) ** (n - 1) / ptr
+    return ps * ptr * payload_s / ((1 - ptr) * t_slot + ptr * ps * ts + ptr * (1 - ps) * tc)
+
+
+@pytest.mark.parametrize("n", [5, 10, 20, 50])
+def test_dcf_saturation_throughput_matches_bianchi(n):
+    """Bianchi's FHSS parameters (Table II): 1 Mbit/s, 50 us slots, SIFS 28 us,
+    DIFS 128 us, PHY header 128 bits, MAC header 272 bits, payload 8184 bits,
+    ACK 112 bits + PHY header, W = 32, m = 3 (CWmax 255), no retry limit
+    (Bianchi's assumption). A collision costs EIFS after the frame, as the
+    standard defers, so Tc = Ts (Bianchi's eq. (14) with EIFS in place of
+    DIFS). Normalised throughput within 5 %."""
+    rate, hdr_s, mac, payload, ack = 1e6, 128e-6, 272, 8184, 112
+    slot, sifs, difs = 50e-6, 28e-6, 128e-6
+    data_s = hdr_s + (mac + payload) / rate
+    ack_s = hdr_s + ack / rate
+    ts = data_s + sifs + ack_s + difs
+    tc = data_s + sifs + ack_s + difs
+    expected = bianchi_throughput(n, 32, 3, slot, ts, tc, payload / rate)
+    sim = ns.Simulation(seed=n, trace=False)
+    angles = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    pos = {f"s{i}": (math.cos(a), math.sin(a)) for i, a in enumerate(angles)}
+    pos["ap"] = (0.0, 0.0)
+    net = WLAN(sim, "w", positions=pos, rate_bps=rate, slot_s=slot, sifs_s=sifs, difs_s=difs,
+               cw_min=31, cw_max=255, phy_header_s=hdr_s, mac_header_bits=mac, ack_bits=ack,
+               retry_limit=10_000)
+    nodes = listening(sim, *pos)
+    duration = 40.0
+    per_station = int(duration / ts) + 10          # more than any station can send
+    for i in range(n):
+        for _ in range(per_station):
+            net.send(nodes[f"s{i}"], "ap", "in", None, payload)
+    sim.run(duration)
+    measured = net.stats.delivered * payload / rate / duration
+    assert measured == pytest.approx(expected, rel=0.05), (measured, expected)
+
+
+def test_wlan_same_seed_same_trace():
+    def trace(seed):
+        sim = ns.Simulation(seed=seed)
+        pos = {"a": (0.0, 0.0), "b": (5.0, 0.0), "c": (0.0, 5.0)}
+        net = WLAN(sim, "w", positions=pos)
+        n = listening(sim, *pos)
+        for k in range(30):
+            for s in ("a", "c"):
+                sim.call_at(k * 0.001, ns.Phase.RELEASE, net.send, n[s], "b", "in", k, 8000)
+        sim.run(1.0)
+        return [(r.time_s, r.kind, tuple(sorted(r.data.items()))) for r in sim.trace.records]
+    assert trace(1) == trace(1) and trace(1) != trace(2)
