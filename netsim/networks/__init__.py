@@ -3,8 +3,9 @@
 Owns: the :class:`~netsim.networks.base.Network` base and its registry, the
 delay and loss models, the PHY of wired media, and one module per family
 (point-to-point delay networks; shared media: CAN, TDMA, CSMA/CD, round
-robin, FDMA; switched Ethernet; wireless: the radio channel, 802.11). May
-import: ``netsim.core`` and ``netsim.errors``.
+robin, FDMA; switched Ethernet; wireless: the radio channel, 802.11).
+
+May import: ``netsim.core`` and ``netsim.errors``.
 """
 from .base import BROADCAST, Network, NetworkStats, make_network, network_registry
 from .can import CANBus, CanPhy
