@@ -1,0 +1,54 @@
+"""Issue 14: every new network has an experiment-file registry entry, validated
+like the others (type hints read as file values, the model's own checks,
+errors at the file's line)."""
+import pytest
+
+from netsim.experiments import ExperimentError, validate
+
+HEAD = "name: t\nduration_s: 10\nnetworks:\n"
+CARTS = "setup:\n  kind: dpc_carts\n"
+
+GOOD = {
+    "csma_cd": "{model: csma_cd, rate_bps: 80000, min_frame_bits: 80, retry_limit: 15}",
+    "round_robin": "{model: round_robin, rate_bps: 1.0e6, nodes: [a, b], min_frame_bits: 64}",
+    "fdma": "{model: fdma, rate_bps: 1.0e6, nodes: [a, b], shares: [0.5, 0.5]}",
+    "switched_ethernet": "{model: switched_ethernet, rate_bps: 1.0e8, port_memory_bits: 64000,"
+                         " switches: {s1: [a, s2], s2: [b]}}",
+    "can": "{model: can, rate_bps: 125000, stuffing: worst, extended_id: true}",
+    "wlan": "{model: wlan, standard: 802.11g, positions: {a: [0, 0], b: [3, 4]},"
+            " path_loss: {model: log_distance, exponent: 3.0}, pre_delay_s: {a: 0.001}}",
+}
+
+BAD = {   # spec, field, words in the message
+    "csma_cd": ("{model: csma_cd, rate_bps: 80000, min_frame_bits: 0}",
+                "networks.n.min_frame_bits", "must be > 0"),
+    "fdma": ("{model: fdma, rate_bps: 1.0e6, nodes: [a, b], shares: [0.7, 0.6]}",
+             "networks.n.shares", "summing to at most 1"),
+    "switched_ethernet": ("{model: switched_ethernet, rate_bps: 1.0e6, switch_delay_s: -1}",
+                          "networks.n.switch_delay_s", ">= 0"),
+    "can": ("{model: can, stuffing: sometimes}", "networks.n.stuffing", "worst"),
+    "wlan": ("{model: wlan, positions: {a: [0, 0]}, standard: 802.11n}",
+             "networks.n.standard", "802.11b"),
+    "post_delay": ("{model: ideal, post_delay_s: {b: -0.5}}", "networks.n.post_delay_s",
+                   ">= 0"),
+}
+
+
+@pytest.mark.parametrize("model", sorted(GOOD))
+def test_each_new_network_validates_from_a_file(tmp_path, model):
+    path = tmp_path / "ok.yaml"
+    path.write_text(HEAD + f"  n: {GOOD[model]}\n" + CARTS)
+    exp, _, _ = validate(path)
+    assert exp.networks["n"]["model"] == model
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_network_parameters_are_located(tmp_path, case):
+    spec, field, *words = BAD[case]
+    path = tmp_path / "bad.yaml"
+    path.write_text(HEAD + f"  n: {spec}\n" + CARTS)
+    with pytest.raises(ExperimentError) as err:
+        validate(path)
+    found = [i for i in err.value.issues if i.line == 4 and i.field == field
+             and all(w in i.message for w in words)]
+    assert found, "\n".join(map(str, err.value.issues))
