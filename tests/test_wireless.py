@@ -132,3 +132,30 @@ def test_wlan_same_seed_same_trace():
         sim.run(1.0)
         return [(r.time_s, r.kind, tuple(sorted(r.data.items()))) for r in sim.trace.records]
     assert trace(1) == trace(1) and trace(1) != trace(2)
+
+
+def test_zigbee_unslotted_csma_ca_backoffs_and_channel_access_failure():
+    """A jammer holds the channel for 4 s (10^6 bits at 250 kbit/s); a frame
+    queued at 1 ms finds it busy at every CCA: NB = 0..4 with BE = 3, 4, 5,
+    5, 5, then channel access failure, 5 x (slots x 320 us + 128 us) later."""
+    from netsim.networks import ZigBee
+    sim = ns.Simulation(seed=2)
+    pos = {"j": (0.0, 0.0), "a": (1.0, 0.0), "b": (2.0, 0.0)}
+    net = ZigBee(sim, "z", positions=pos)
+    n = listening(sim, *pos)
+    sim.call_at(0.0, ns.Phase.RELEASE, net.send, n["j"], "b", "in", None, 10 ** 6)
+    sim.call_at(0.001, ns.Phase.RELEASE, net.send, n["a"], "b", "in", None, 100)
+    sim.run(10.0)
+    backoffs = [r for r in sim.trace.of_kind("backoff") if r.data["src"] == "a"]
+    assert [(r.data["nb"], r.data["be"]) for r in backoffs] == [(0, 3), (1, 4), (2, 5), (3, 5),
+                                                                (4, 5)]
+    assert all(0 <= r.data["slots"] <= 2 ** r.data["be"] - 1 for r in backoffs)
+    drop = [r for r in sim.trace.of_kind("dropped") if r.data["src"] == "a"]
+    assert [r.data["reason"] for r in drop] == ["channel_access_failure"]
+    expected = 0.001 + sum(r.data["slots"] * 320e-6 + 128e-6 for r in backoffs)
+    assert drop[0].time_s == pytest.approx(expected, abs=1e-9)
+    # the jammer's frame: its own backoff and CCA, then 48 header bits + 10^6 bits
+    # at 250 kbit/s
+    (jam,) = [r for r in sim.trace.of_kind("backoff") if r.data["src"] == "j"]
+    assert [r.time_s for r in sim.trace.of_kind("delivered")] == pytest.approx(
+        [jam.data["slots"] * 320e-6 + 128e-6 + (10 ** 6 + 48) / 250e3])

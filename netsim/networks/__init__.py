@@ -3,7 +3,8 @@
 Owns: the :class:`~netsim.networks.base.Network` base and its registry, the
 delay and loss models, the PHY of wired media, and one module per family
 (point-to-point delay networks; shared media: CAN, TDMA, CSMA/CD, round
-robin, FDMA; switched Ethernet; wireless: the radio channel, 802.11).
+robin, FDMA; switched Ethernet; wireless: the radio channel, 802.11,
+802.15.4).
 
 May import: ``netsim.core`` and ``netsim.errors``.
 """
@@ -23,6 +24,7 @@ from .radio import (FreeSpaceLoss, LogDistanceLoss, PathLoss, PowerLawLoss, Posi
                     path_loss_registry)
 from .wireless import RadioMedium
 from .wlan import WLAN, DcfTiming
+from .zigbee import ZigBee
 from .tdma import TDMABus
 
 __all__ = [name for name in dir() if not name.startswith("_")]

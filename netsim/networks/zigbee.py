@@ -1,0 +1,96 @@
+"""IEEE 802.15.4 (ZigBee): unslotted CSMA/CA on the radio channel of
+:mod:`netsim.networks.wireless` (TrueTime's ZigBee network)."""
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import replace
+from typing import Any, Mapping
+
+from ..core.kernel import Phase, Simulation
+from ..core.messages import Packet
+from ..errors import ConfigurationError
+from .base import BROADCAST, NodeDelays, network_registry
+from .loss import LossModel
+from .radio import PathLoss, Position
+from .wireless import RadioMedium, RadioTx
+
+
+@network_registry.register("zigbee")
+class ZigBee(RadioMedium):
+    """802.15.4 unslotted CSMA/CA, as TrueTime's manual gives it: NB = 0,
+    BE = ``min_be``; wait a random ``0 .. 2**BE - 1`` backoff periods of
+    ``backoff_period_s``; assess the channel for ``cca_s``; if idle, send;
+    else NB += 1, BE = min(BE + 1, ``max_be``), and drop the frame
+    (``channel_access_failure``) once NB exceeds ``max_csma_backoffs``.
+    Frames take ``(phy_header_bits + size) / rate_bps``; no ACKs. Defaults
+    are the 2.4 GHz PHY's: 250 kbit/s, 320 us periods (20 symbols), 128 us
+    CCA (8 symbols), 48 header bits (preamble, SFD, length).
+    """
+
+    def __init__(self, sim: Simulation, name: str, positions: Mapping[str, Position],
+                 rate_bps: float = 250e3, min_be: int = 3, max_be: int = 5,
+                 max_csma_backoffs: int = 4, backoff_period_s: float = 320e-6,
+                 cca_s: float = 128e-6, phy_header_bits: int = 48,
+                 tx_power_dbm: float = 0.0, threshold_dbm: float = -85.0,
+                 path_loss: PathLoss | Mapping[str, Any] | None = None,
+                 noise_floor_dbm: float | None = None, coding_threshold: float = 0.03,
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
+        if not 0 <= min_be <= max_be or max_csma_backoffs < 0:
+            raise ConfigurationError(f"network {name!r}: need 0 <= min_be <= max_be and "
+                                     "max_csma_backoffs >= 0")
+        super().__init__(sim, name, rate_bps, positions, tx_power_dbm, threshold_dbm,
+                         path_loss, noise_floor_dbm, coding_threshold, 0,
+                         phy_header_bits / rate_bps, loss, pre_delay_s, post_delay_s)
+        self.min_be, self.max_be, self.max_csma_backoffs = min_be, max_be, max_csma_backoffs
+        self.backoff_period_s, self.cca_s = backoff_period_s, cca_s
+        self._queues: dict[str, deque[Packet]] = {s: deque() for s in self.stations}
+        self._busy: set[str] = set()            # in CSMA/CA or sending
+        self._rng = sim.rng(f"net/{name}/backoff")
+
+    def node_names(self) -> dict[str, Any]:
+        return {"positions": self.stations}
+
+    def transmit(self, packet: Packet) -> None:
+        if packet.src not in self._queues:
+            raise ConfigurationError(f"network {self.name!r}: node {packet.src!r} has no "
+                                     "position")
+        self._queues[packet.src].append(packet)
+        self._access(packet.src)
+
+    def _access(self, node: str) -> None:
+        if node not in self._busy and self._queues[node]:
+            self._busy.add(node)
+            self._backoff(node, 0, self.min_be)
+
+    def _backoff(self, node: str, nb: int, be: int) -> None:
+        slots = int(self._rng.integers(0, 2 ** be))
+        self.sim.record("backoff", self._source, src=node, nb=nb, be=be, slots=slots)
+        self.sim.call_in(slots * self.backoff_period_s + self.cca_s, Phase.MEDIUM,
+                         self._cca, node, nb, be)
+
+    def _cca(self, node: str, nb: int, be: int) -> None:
+        if not self.senses_busy(node):
+            self.begin(node, self._queues[node][0], self._queues[node][0].size_bits)
+            return
+        nb, be = nb + 1, min(be + 1, self.max_be)
+        if nb > self.max_csma_backoffs:
+            self.drop(self._queues[node].popleft(), "channel_access_failure")
+            self._busy.discard(node)
+            self._access(node)
+        else:
+            self._backoff(node, nb, be)
+
+    def on_air_end(self, tx: RadioTx) -> None:
+        packet = tx.packet
+        if packet is None:
+            return
+        targets = self.broadcast_receivers(packet) if packet.dst == BROADCAST else [packet.dst]
+        for r in targets:
+            if r in self._queues and self.received(tx, r) and not self.is_lost(packet):
+                self.deliver(packet if r == packet.dst else replace(packet, dst=r))
+            elif packet.dst != BROADCAST:
+                self.drop(packet, "not_received")
+        self._queues[tx.src].popleft()
+        self._busy.discard(tx.src)
+        self._access(tx.src)
