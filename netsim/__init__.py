@@ -23,10 +23,11 @@ from .core import (FINISHED, RETURNED, Clock, ConstantTime, DeadlineMonotonic,
 from .errors import (ConfigurationError, LogError, NetsimError, OutputError, RegistryError,
                      ReportError, SchedulingError, SetupError, SimulationError, SweepError,
                      UsageError, ValidationError)
-from .networks import (BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwork, DelayModel,
-                       DelayNetwork, EmpiricalDelay, EmpiricalDelayNetwork, GaussianDelay,
-                       GaussianDelayNetwork, GilbertElliottLoss, IdealNetwork, LossModel,
-                       Network, SharedMedium, TDMABus, loss_registry, make_network,
+from .networks import (BROADCAST, BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwork,
+                       CSMACDBus, DelayModel, DelayNetwork, EmpiricalDelay,
+                       EmpiricalDelayNetwork, FDMABus, GaussianDelay, GaussianDelayNetwork,
+                       GilbertElliottLoss, IdealNetwork, LossModel, Network, RoundRobinBus,
+                       SharedMedium, SwitchedEthernet, TDMABus, loss_registry, make_network,
                        network_registry)
 from .plants import (BoxCornerNoise, DiscreteLTIPlant, GaussianNoise, LTIPlant, NoiseModel,
                      ODEPlant, PeriodicDisturbance, Plant, noise_registry, record_states)
