@@ -25,8 +25,9 @@ from .errors import (ConfigurationError, LogError, NetsimError, OutputError, Reg
                      UsageError, ValidationError)
 from .networks import (BROADCAST, BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwork,
                        CSMACDBus, DelayModel, DelayNetwork, EmpiricalDelay,
-                       EmpiricalDelayNetwork, FDMABus, GaussianDelay, GaussianDelayNetwork,
-                       GilbertElliottLoss, IdealNetwork, LossModel, Network, RoundRobinBus,
+                       EmpiricalDelayNetwork, FDMABus, FlexRayBus, GaussianDelay,
+                       GaussianDelayNetwork, GilbertElliottLoss, IdealNetwork, LossModel,
+                       Network, RoundRobinBus,
                        SharedMedium, SwitchedEthernet, TDMABus, loss_registry, make_network,
                        network_registry)
 from .plants import (BoxCornerNoise, DiscreteLTIPlant, GaussianNoise, LTIPlant, NoiseModel,

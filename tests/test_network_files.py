@@ -15,6 +15,9 @@ GOOD = {
     "switched_ethernet": "{model: switched_ethernet, rate_bps: 1.0e8, port_memory_bits: 64000,"
                          " switches: {s1: [a, s2], s2: [b]}}",
     "can": "{model: can, rate_bps: 125000, stuffing: worst, extended_id: true}",
+    "flexray": "{model: flexray, rate_bps: 1.0e7, slot_bits: 500, schedule: [a, b],"
+               " dynamic_schedule: [a, b, a], minislot_bits: 50, idle_bits: 100,"
+               " dynamic_ports: [alarm]}",
     "wlan": "{model: wlan, standard: 802.11g, positions: {a: [0, 0], b: [3, 4]},"
             " path_loss: {model: log_distance, exponent: 3.0}, pre_delay_s: {a: 0.001}}",
 }
@@ -27,6 +30,8 @@ BAD = {   # spec, field, words in the message
     "switched_ethernet": ("{model: switched_ethernet, rate_bps: 1.0e6, switch_delay_s: -1}",
                           "networks.n.switch_delay_s", ">= 0"),
     "can": ("{model: can, stuffing: sometimes}", "networks.n.stuffing", "worst"),
+    "flexray": ("{model: flexray, rate_bps: 1.0e7, slot_bits: 500, schedule: [a],"
+                " minislot_bits: 0}", "networks.n.minislot_bits", ">= 1"),
     "wlan": ("{model: wlan, positions: {a: [0, 0]}, standard: 802.11n}",
              "networks.n.standard", "802.11b"),
     "post_delay": ("{model: ideal, post_delay_s: {b: -0.5}}", "networks.n.post_delay_s",

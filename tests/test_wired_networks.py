@@ -276,3 +276,76 @@ def test_switched_ethernet_broadcast_floods_a_tree_and_topology_is_checked():
                             switches={"s1": ["s2", "a"], "s2": ["s3"], "s3": ["s1"]})
     with pytest.raises(ValueError, match="two switches"):
         ns.SwitchedEthernet(sim, "twice", rate_bps=1e6, switches={"s1": ["a"], "s2": ["a"]})
+
+
+# -- FlexRay ----------------------------------------------------------------------------------
+# 1 Mbit/s: a bit is 1 us. Static slots of 100 bits owned by a, b (200 us), four minislots of
+# 10 bits owned by c, a, b, c (frame IDs 3..6; 40 us), 60 idle bits: a 300 us cycle.
+
+def flexray(sim):
+    return ns.FlexRayBus(sim, "fr", rate_bps=1e6, slot_bits=100, schedule=["a", "b"],
+                         dynamic_schedule=["c", "a", "b", "c"], minislot_bits=10,
+                         idle_bits=60, dynamic_ports=["ev"])
+
+
+def starts_by_src(sim):
+    return [(r.data["src"], round(r.time_s * 1e6, 6), round(r.data["duration_s"] * 1e6, 6))
+            for r in kinds(sim, "tx_start")]
+
+
+def test_flexray_static_frames_leave_only_in_their_slots():
+    sim = ns.Simulation()
+    bus = flexray(sim)
+    n = nodes(sim, "a", "b", "c")
+    at(sim, 0.0, bus, n["a"], "b", 50)        # a's slot [0, 100): at once
+    at(sim, 0.0, bus, n["a"], "b", 80)        # 50 + 80 > 100: a's slot of cycle 2, at 300
+    at(sim, 10e-6, bus, n["b"], "a", 100)     # b's slot [100, 200), exactly full
+    at(sim, 120e-6, bus, n["a"], "b", 20)     # behind the 80-bit frame: 300 + 80
+    at(sim, 450e-6, bus, n["b"], "a", 40)     # b's slot of cycle 2 is [400, 500): 450
+    at(sim, 460e-6, bus, n["b"], "a", 60)     # 490 + 60 > 500: cycle 3's, at 700
+    sim.run(0.01)
+    assert sorted(starts_by_src(sim), key=lambda s: s[1]) == [
+        ("a", 0.0, 50.0), ("b", 100.0, 100.0), ("a", 300.0, 80.0), ("a", 380.0, 20.0),
+        ("b", 450.0, 40.0), ("b", 700.0, 60.0)]
+    for src, t_us, d_us in starts_by_src(sim):     # inside the owner's slot of its cycle
+        slot = ["a", "b"].index(src) * 100
+        assert slot <= t_us % 300 and t_us % 300 + d_us <= slot + 100 + 1e-6
+    assert bus.stats.delivered == 6
+
+
+def test_flexray_dynamic_frames_go_in_frame_id_order_within_the_minislots():
+    sim = ns.Simulation()
+    bus = flexray(sim)
+    n = nodes(sim, "a", "b", "c")
+    for node in n.values():
+        node.mailbox("ev")
+
+    def dyn(t, src, bits, prio=0):
+        sim.call_at(t, ns.Phase.RELEASE, bus.send, n[src], "a" if src != "a" else "b", "ev",
+                    None, bits, prio)
+
+    dyn(0.0, "b", 20)
+    dyn(0.0, "c", 25, prio=5)
+    dyn(0.0, "a", 10)
+    dyn(0.0, "c", 10, prio=1)     # c's most urgent: first in c's minislot
+    dyn(205e-6, "a", 10)          # a's minislot (210 us) goes to its first frame
+    sim.run(0.01)
+    # the dynamic segment starts at 200 us: minislot 0 (c) sends its priority-1 frame (1
+    # minislot); minislot 1 (a) at 210 us; minislot 2 (b) at 220 us, 20 bits = 2 minislots,
+    # which end the segment. Cycle 2 (500 us): c's 25-bit frame takes minislots 0-2, so a's
+    # minislot passes; c's 25 bits did not fit the one minislot left at 230 us. Cycle 3
+    # (800 us): c idle (810 us is a's minislot).
+    assert starts_by_src(sim) == [("c", 200.0, 10.0), ("a", 210.0, 10.0),
+                                  ("b", 220.0, 20.0), ("c", 500.0, 25.0), ("a", 810.0, 10.0)]
+    assert bus.minislots_of(ns.core.messages.Packet(0, "fr", "c", "a", "ev", None, 25)) == 3
+    assert bus.cycle_s == pytest.approx(300e-6)
+
+
+def test_flexray_refuses_frames_without_a_slot():
+    sim = ns.Simulation()
+    bus = flexray(sim)
+    n = nodes(sim, "a", "b", "c", "d")
+    with pytest.raises(ns.ConfigurationError, match="owns no minislot"):
+        bus.send(n["d"], "a", "in", None, 10)
+    with pytest.raises(ns.ConfigurationError, match="never fits"):
+        bus.send(n["c"], "a", "in", None, 41)

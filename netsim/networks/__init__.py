@@ -3,7 +3,7 @@
 Owns: the :class:`~netsim.networks.base.Network` base and its registry, the
 delay and loss models, the PHY of wired media, and one module per family
 (point-to-point delay networks; shared media: CAN, TDMA, CSMA/CD, round
-robin, FDMA; switched Ethernet; wireless: the radio channel, 802.11,
+robin, FDMA, FlexRay; switched Ethernet; wireless: the radio channel, 802.11,
 802.15.4).
 
 May import: ``netsim.core`` and ``netsim.errors``.
@@ -12,6 +12,7 @@ from .base import BROADCAST, Network, NetworkStats, make_network, network_regist
 from .can import CANBus, CanPhy
 from .csma_cd import CSMACDBus
 from .fdma import FDMABus
+from .flexray import FlexRayBus
 from .delay import ConstantDelay, DelayModel, EmpiricalDelay, GaussianDelay, read_csv_column
 from .loss import BernoulliLoss, GilbertElliottLoss, LossModel, as_loss_model, loss_registry
 from .point_to_point import (ConstantDelayNetwork, DelayNetwork, EmpiricalDelayNetwork,

@@ -2,7 +2,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
@@ -10,6 +10,32 @@ from ..errors import ConfigurationError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
 from .shared import SharedMedium
+
+
+def first_fit(slots: Sequence[int], slot_s: float, cycle_s: float, earliest_s: float,
+              duration_s: float) -> float:
+    """The earliest time >= ``earliest_s`` at which ``duration_s`` fits entirely
+    inside one of the ``slots`` (indices of ``slot_s`` slots from the start of
+    each ``cycle_s`` cycle, the first at 0)."""
+    cycle = math.floor(earliest_s / cycle_s)
+    while True:
+        for i in slots:
+            start = cycle * cycle_s + i * slot_s
+            t = max(start, earliest_s)
+            if t + duration_s <= start + slot_s + 1e-12:
+                return t
+        cycle += 1
+
+
+def send_in_slots(bus: SharedMedium, free_at: dict[str, float], packet: Packet,
+                  next_start: Callable[[str, float, float], float]) -> None:
+    """Start ``packet`` at ``next_start(src, earliest, duration)``, behind its
+    sender's earlier frames (``free_at``: when each sender's last frame ends)."""
+    duration = bus.frame_time_s(packet)
+    earliest = max(bus.sim.now, free_at.get(packet.src, 0.0))
+    start = next_start(packet.src, earliest, duration)
+    free_at[packet.src] = start + duration
+    bus.sim.call_at(start, Phase.MEDIUM, bus.start_frame, packet, duration)
 
 
 @network_registry.register("tdma")
@@ -60,19 +86,7 @@ class TDMABus(SharedMedium):
         if duration_s > self.slot_s * (1 + 1e-12):
             raise ConfigurationError(f"network {self.name!r}: a {duration_s * 1e3:.3f} ms frame "
                              f"does not fit a {self.slot_s * 1e3:.3f} ms slot")
-        cycle = math.floor(earliest_s / self.cycle_s)
-        while True:
-            for i in slots:
-                start = cycle * self.cycle_s + i * self.slot_s
-                end = start + self.slot_s
-                t = max(start, earliest_s)
-                if t + duration_s <= end + 1e-12:
-                    return t
-            cycle += 1
+        return first_fit(slots, self.slot_s, self.cycle_s, earliest_s, duration_s)
 
     def transmit(self, packet: Packet) -> None:
-        duration = self.frame_time_s(packet)
-        earliest = max(self.sim.now, self._free_at.get(packet.src, 0.0))
-        start = self.next_start(packet.src, earliest, duration)
-        self._free_at[packet.src] = start + duration
-        self.sim.call_at(start, Phase.MEDIUM, self.start_frame, packet, duration)
+        send_in_slots(self, self._free_at, packet, self.next_start)
