@@ -27,7 +27,7 @@ from .networks import (BROADCAST, BernoulliLoss, CANBus, ConstantDelay, Constant
                        CSMACDBus, DelayModel, DelayNetwork, EmpiricalDelay,
                        EmpiricalDelayNetwork, FDMABus, FlexRayBus, GaussianDelay,
                        GaussianDelayNetwork, GilbertElliottLoss, IdealNetwork, LossModel,
-                       Network, RoundRobinBus,
+                       Network, ProfinetIO, RoundRobinBus,
                        SharedMedium, SwitchedEthernet, TDMABus, loss_registry, make_network,
                        network_registry)
 from .plants import (BoxCornerNoise, DiscreteLTIPlant, GaussianNoise, LTIPlant, NoiseModel,

@@ -12,6 +12,9 @@ GOOD = {
     "csma_cd": "{model: csma_cd, rate_bps: 80000, min_frame_bits: 80, retry_limit: 15}",
     "round_robin": "{model: round_robin, rate_bps: 1.0e6, nodes: [a, b], min_frame_bits: 64}",
     "fdma": "{model: fdma, rate_bps: 1.0e6, nodes: [a, b], shares: [0.5, 0.5]}",
+    "profinet": "{model: profinet, rate_bps: 1.0e8, sync_bits: 1000, nrt_bits: 90000,"
+                " links: [[a, b]], irt_schedule: [{port: y, src: a, dst: b, start_s: 1.0e-5,"
+                " transmission_s: 2.0e-5}], switch_memory_bits: 64000}",
     "switched_ethernet": "{model: switched_ethernet, rate_bps: 1.0e8, port_memory_bits: 64000,"
                          " switches: {s1: [a, s2], s2: [b]}}",
     "can": "{model: can, rate_bps: 125000, stuffing: worst, extended_id: true}",
@@ -27,6 +30,8 @@ BAD = {   # spec, field, words in the message
                 "networks.n.min_frame_bits", "must be > 0"),
     "fdma": ("{model: fdma, rate_bps: 1.0e6, nodes: [a, b], shares: [0.7, 0.6]}",
              "networks.n.shares", "summing to at most 1"),
+    "profinet": ("{model: profinet, rate_bps: 1.0e8, nrt_bits: 1000, sync_bits: -5}",
+                 "networks.n.sync_bits", ">= 0"),
     "switched_ethernet": ("{model: switched_ethernet, rate_bps: 1.0e6, switch_delay_s: -1}",
                           "networks.n.switch_delay_s", ">= 0"),
     "can": ("{model: can, stuffing: sometimes}", "networks.n.stuffing", "worst"),

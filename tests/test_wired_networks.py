@@ -349,3 +349,74 @@ def test_flexray_refuses_frames_without_a_slot():
         bus.send(n["d"], "a", "in", None, 10)
     with pytest.raises(ns.ConfigurationError, match="never fits"):
         bus.send(n["c"], "a", "in", None, 41)
+
+
+# -- PROFINET IO ------------------------------------------------------------------------------
+# 10 Mbit/s (0.1 us a bit): synchronisation 1000 bits = 100 us, one IRT row starting 50 us into
+# the IRT interval and taking 20 us (IRT: 70 us), NRT 8300 bits = 830 us: a 1 ms cycle whose NRT
+# interval is [170 us, 1000 us). Line a - b - c.
+
+def profinet(sim, **kw):
+    return ns.ProfinetIO(sim, "pn", rate_bps=1e7, sync_bits=1000, nrt_bits=8300,
+                         links=[["a", "b"], ["b", "c"]],
+                         irt_schedule=[{"port": "y", "src": "a", "dst": "c", "start_s": 50e-6,
+                                        "transmission_s": 20e-6}], **kw)
+
+
+def delivered_us(sim):
+    return [round(r.time_s * 1e6, 6) for r in kinds(sim, "delivered")]
+
+
+def test_profinet_irt_frames_leave_at_their_row_and_repeat_every_cycle():
+    sim = ns.Simulation()
+    net = profinet(sim)
+    n = nodes(sim, "a", "b", "c")
+    box = n["c"].mailbox("y", ns.core.mailbox.Fifo)
+    sim.call_at(0.3e-3, ns.Phase.RELEASE, net.send, n["a"], "c", "y", 1, 200)
+    sim.call_at(2.5e-3, ns.Phase.RELEASE, net.send, n["a"], "c", "y", 2, 200)
+    sim.run(3.5e-3)
+    got = [p.payload for p in box.take()]
+    # the row's time in cycle k: k ms + 100 us + 50 us; delivered 20 us later
+    assert delivered_us(sim) == pytest.approx([1170.0, 2170.0, 3170.0])
+    assert got == [1, 1, 2]
+
+
+def test_profinet_nrt_cuts_through_a_free_node_and_stores_at_a_busy_one():
+    sim = ns.Simulation()
+    net = profinet(sim)
+    n = nodes(sim, "a", "b", "c")
+    at(sim, 0.2e-3, net, n["a"], "c", 1000)       # 100 us a hop
+    sim.run(0.6e-3)
+    # a->b [200, 300) us; b has read the address after 114 bits (11.4 us) and its port to c is
+    # free: b->c [211.4, 311.4) us (store and forward would give 400 us)
+    assert delivered_us(sim) == pytest.approx([311.4])
+
+    sim = ns.Simulation()
+    net = profinet(sim)
+    n = nodes(sim, "a", "b", "c")
+    at(sim, 0.19e-3, net, n["b"], "c", 2000)      # b->c busy [190, 390) us
+    at(sim, 0.2e-3, net, n["a"], "c", 1000)       # stored at b at 300 us, b->c [390, 490) us
+    sim.run(0.6e-3)
+    assert delivered_us(sim) == pytest.approx([390.0, 490.0])
+
+
+def test_profinet_nrt_frames_wait_for_an_nrt_interval_they_fit():
+    sim = ns.Simulation()
+    net = profinet(sim)
+    n = nodes(sim, "a", "b", "c")
+    at(sim, 0.05e-3, net, n["a"], "b", 1000)      # in the sync interval: starts at 170 us
+    at(sim, 0.95e-3, net, n["a"], "b", 1000)      # 100 us > the 50 us left: 1170 us
+    sim.run(2e-3)
+    assert delivered_us(sim) == pytest.approx([270.0, 1270.0])
+
+
+def test_profinet_full_switch_memory_drops():
+    sim = ns.Simulation()
+    net = profinet(sim, switch_memory_bits=1500)
+    n = nodes(sim, "a", "b", "c")
+    at(sim, 0.19e-3, net, n["b"], "c", 2000)      # b's own frame: not stored
+    at(sim, 0.2e-3, net, n["a"], "c", 1000)       # stored at b (1000 of 1500 bits)
+    at(sim, 0.3e-3, net, n["a"], "c", 1000)       # arrives at 400 us: 500 bits left, dropped
+    sim.run(1e-3)
+    assert delivered_us(sim) == pytest.approx([390.0, 490.0])
+    assert [r.data["reason"] for r in kinds(sim, "dropped")] == ["switch_overflow"]

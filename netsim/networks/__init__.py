@@ -3,7 +3,7 @@
 Owns: the :class:`~netsim.networks.base.Network` base and its registry, the
 delay and loss models, the PHY of wired media, and one module per family
 (point-to-point delay networks; shared media: CAN, TDMA, CSMA/CD, round
-robin, FDMA, FlexRay; switched Ethernet; wireless: the radio channel, 802.11,
+robin, FDMA, FlexRay; switched Ethernet; PROFINET IO; wireless: the radio channel, 802.11,
 802.15.4).
 
 May import: ``netsim.core`` and ``netsim.errors``.
@@ -18,6 +18,7 @@ from .loss import BernoulliLoss, GilbertElliottLoss, LossModel, as_loss_model, l
 from .point_to_point import (ConstantDelayNetwork, DelayNetwork, EmpiricalDelayNetwork,
                              GaussianDelayNetwork, IdealNetwork)
 from .phy import FramePhy
+from .profinet import ProfinetIO
 from .round_robin import RoundRobinBus
 from .shared import SharedMedium, Transmission
 from .switched import SwitchedEthernet

@@ -1,0 +1,275 @@
+"""PROFINET IO, as TrueTime models it: a send cycle of a synchronisation
+interval, an RT Class 3 (IRT) interval on a fixed schedule, and an RT Class 1
+/ NRT interval in which frames travel hop by hop through the nodes, each a
+switch with up to four ports, cutting through a node whose queue is empty."""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field, replace
+from typing import Any, Mapping, Sequence
+
+from ..core.kernel import Phase, Simulation
+from ..core.messages import Packet
+from ..errors import ConfigurationError
+from .base import BROADCAST, Network, NodeDelays, network_registry
+from .loss import LossModel
+from .phy import FramePhy
+
+#: TrueTime's address: a node has read a frame's destination after these bits.
+ADDRESS_BITS = 114
+#: Ports of a node (TrueTime's): it links to at most this many others.
+MAX_PORTS = 4
+_EPS_S = 1e-12
+
+
+@dataclass(frozen=True)
+class IrtSlot:
+    """One row of the IRT schedule: frames from ``src`` to mailbox ``port`` of
+    ``dst`` leave ``start_s`` after the IRT interval begins and arrive
+    ``transmission_s`` later."""
+
+    port: str
+    src: str
+    dst: str
+    start_s: float
+    transmission_s: float
+
+
+@dataclass(eq=False)
+class _Link:
+    """A node's output port towards a neighbour: a queue and when it is free."""
+
+    queue: list[tuple[int, int, Packet]] = field(default_factory=list)
+    free_s: float = 0.0
+    pending: bool = False       # a try is scheduled
+
+
+@dataclass(eq=False)
+class _IrtState:
+    fresh: deque = field(default_factory=deque)
+    last: Packet | None = None
+
+
+@network_registry.register("profinet")
+class ProfinetIO(Network):
+    """PROFINET IO. A cycle of ``sync_bits / rate_bps`` (nothing moves), the
+    IRT interval (as long as its schedule's latest ``start_s +
+    transmission_s``) and ``nrt_bits / rate_bps`` of NRT; the first cycle
+    starts at 0.
+
+    - **IRT** (TrueTime's message ID > 0): a frame matching a row of
+      ``irt_schedule`` (its sender, receiver and port) leaves at the row's
+      time in the next IRT interval and is delivered ``transmission_s``
+      later. The latest frame of each row is sent again in every later
+      IRT interval until a new one is sent (cyclic I/O data); fresh frames
+      go one per cycle, first in first out.
+    - **NRT** (every other frame): frames go hop by hop along the shortest
+      path of ``links`` (ties broken by the order of the links), each hop a
+      full-duplex link at ``rate_bps`` with a queue at its sending node
+      ordered by ``priority`` (smallest first), then by arrival. A frame
+      starts on a link only in the NRT interval and only if it ends before
+      the cycle does. When the first ``ADDRESS_BITS`` of a frame have
+      reached a node that is not its destination and whose output towards
+      the next hop is idle with an empty queue, that node starts forwarding
+      it at once (cut-through); otherwise the frame is stored there once
+      it has fully arrived, using ``switch_memory_bits`` of that node's
+      memory until it has left (a full memory drops it).
+
+    Parameters
+    ----------
+    rate_bps : float
+    sync_bits, nrt_bits : int
+        TrueTime's ``Synchronization length`` and ``NRT length``.
+    irt_schedule : sequence of mappings
+        Rows ``{port, src, dst, start_s, transmission_s}``.
+    links : sequence of [node, node]
+        The node connection graph (undirected), at most four links a node.
+    switch_memory_bits : float
+        Each node's memory for stored frames (TrueTime's total switch
+        memory over the number of nodes).
+    min_frame_bits : int
+    """
+
+    def __init__(self, sim: Simulation, name: str, rate_bps: float, nrt_bits: int,
+                 links: Sequence[Sequence[str]] = (), sync_bits: int = 0,
+                 irt_schedule: Sequence[Mapping[str, Any]] = (),
+                 switch_memory_bits: float = math.inf, min_frame_bits: int = 0,
+                 loss: LossModel | Mapping[str, Any] | None = None,
+                 pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
+        self.phy = FramePhy(name, float(rate_bps), 0, min_frame_bits)
+        for field_, value in (("sync_bits", sync_bits), ("nrt_bits", nrt_bits),
+                              ("switch_memory_bits", switch_memory_bits)):
+            if not value >= 0:
+                raise ConfigurationError(f"network {name!r}: {field_} must be >= 0, got {value}")
+        super().__init__(sim, name, loss, pre_delay_s, post_delay_s)
+        self.rate_bps = self.phy.rate_bps
+        self.irt = [IrtSlot(**dict(row)) for row in irt_schedule]
+        for row in self.irt:
+            if row.start_s < 0 or row.transmission_s < 0 or row.dst == BROADCAST:
+                raise ConfigurationError(f"network {name!r}: an IRT row needs start_s >= 0, "
+                                         f"transmission_s >= 0 and one receiver, got {row}")
+        self.sync_s = sync_bits / self.rate_bps
+        self.irt_s = max((r.start_s + r.transmission_s for r in self.irt), default=0.0)
+        self.nrt_start_s = self.sync_s + self.irt_s
+        self.cycle_s = self.nrt_start_s + nrt_bits / self.rate_bps
+        if self.cycle_s <= 0:
+            raise ConfigurationError(f"network {name!r}: the cycle must be longer than 0")
+        self.address_s = ADDRESS_BITS / self.rate_bps
+        self.links = [tuple(pair) for pair in links]
+        self._next_hop = self._routes()
+        self._out: dict[tuple[str, str], _Link] = {}
+        self._memory_free = {n: float(switch_memory_bits) for n in self._next_hop}
+        self._irt_rows = {(r.src, r.dst, r.port): _IrtState() for r in self.irt}
+        self._order = 0
+        self._cut: set[tuple[str, int]] = set()     # (node, frame) cutting through node
+        self._held: set[tuple[str, int]] = set()    # (node, frame) stored in node's memory
+
+    # -- topology -----------------------------------------------------------------------------
+    def _routes(self) -> dict[str, dict[str, str]]:
+        neighbours: dict[str, list[str]] = {}
+        for pair in self.links:
+            if len(pair) != 2 or pair[0] == pair[1]:
+                raise ConfigurationError(f"network {self.name!r}: a link joins two nodes, "
+                                         f"got {list(pair)}")
+            for a, b in (pair, pair[::-1]):
+                neighbours.setdefault(a, []).append(b)
+        for node, near in neighbours.items():
+            if len(near) > MAX_PORTS:
+                raise ConfigurationError(f"network {self.name!r}: node {node!r} has "
+                                         f"{len(near)} links, at most {MAX_PORTS} ports")
+        hops: dict[str, dict[str, str]] = {}
+        for src in neighbours:          # breadth first: the first hop of a shortest path
+            first = {b: b for b in neighbours[src]}
+            frontier = list(neighbours[src])
+            while frontier:
+                nxt = []
+                for node in frontier:
+                    for b in neighbours[node]:
+                        if b != src and b not in first:
+                            first[b] = first[node]
+                            nxt.append(b)
+                frontier = nxt
+            hops[src] = first
+        return hops
+
+    def node_names(self) -> dict[str, Sequence[str]]:
+        return {"links": sorted(self._next_hop),
+                "irt_schedule": sorted({n for r in self.irt for n in (r.src, r.dst)})}
+
+    # -- sending ------------------------------------------------------------------------------
+    def transmit(self, packet: Packet) -> None:
+        row = self._irt_rows.get((packet.src, packet.dst, packet.port))
+        if row is not None:
+            row.fresh.append(packet)
+            if row.last is None:
+                self._schedule_irt(packet)
+            return
+        receivers = self.broadcast_receivers(packet) if packet.dst == BROADCAST \
+            else [packet.dst]
+        for r in receivers:
+            self._enqueue(packet.src, packet if r == packet.dst else replace(packet, dst=r))
+
+    # -- IRT ----------------------------------------------------------------------------------
+    def _schedule_irt(self, packet: Packet) -> None:
+        row = next(r for r in self.irt if (r.src, r.dst, r.port)
+                   == (packet.src, packet.dst, packet.port))
+        offset = self.sync_s + row.start_s
+        cycle = math.ceil((self.sim.now - offset) / self.cycle_s - 1e-9)
+        self.sim.call_at(cycle * self.cycle_s + offset, Phase.MEDIUM, self._irt_send, row)
+
+    def _irt_send(self, row: IrtSlot) -> None:
+        state = self._irt_rows[(row.src, row.dst, row.port)]
+        if state.fresh:
+            state.last = state.fresh.popleft()
+        packet = state.last
+        self.sim.record("tx_start", self._source, seq=packet.seq, src=row.src,
+                        duration_s=row.transmission_s)
+        # a copy each cycle: a mailbox may keep the frames it was handed
+        self.sim.call_in(row.transmission_s, Phase.DELIVER, self._arrive, replace(packet))
+        self.sim.call_in(self.cycle_s, Phase.MEDIUM, self._irt_send, row)
+
+    # -- NRT ----------------------------------------------------------------------------------
+    def _link(self, node: str, dst: str) -> tuple[str, _Link]:
+        try:
+            hop = self._next_hop[node][dst]
+        except KeyError:
+            raise ConfigurationError(f"network {self.name!r}: no path from {node!r} to "
+                                     f"{dst!r} over its links") from None
+        return hop, self._out.setdefault((node, hop), _Link())
+
+    def _enqueue(self, node: str, packet: Packet) -> None:
+        _, link = self._link(node, packet.dst)
+        self._order += 1
+        link.queue.append((packet.priority, self._order, packet))
+        link.queue.sort(key=lambda e: (e[0], e[1]))
+        self._try(node, link)
+
+    def nrt_start(self, earliest_s: float, duration_s: float) -> float:
+        """The earliest time >= ``earliest_s`` in an NRT interval at which a
+        frame of ``duration_s`` ends before its cycle does."""
+        if duration_s > self.cycle_s - self.nrt_start_s + _EPS_S:
+            raise ConfigurationError(f"network {self.name!r}: a {duration_s * 1e6:.3f} us "
+                                     "frame never fits the NRT interval")
+        cycle = math.floor(earliest_s / self.cycle_s + 1e-12)
+        while True:
+            start = max(earliest_s, cycle * self.cycle_s + self.nrt_start_s)
+            if start + duration_s <= (cycle + 1) * self.cycle_s + _EPS_S:
+                return start
+            cycle += 1
+
+    def _try(self, node: str, link: _Link) -> None:
+        now = self.sim.now
+        if link.pending or not link.queue or link.free_s > now + _EPS_S:
+            return
+        packet = link.queue[0][2]
+        duration = self.phy.airtime_s(packet)
+        start = self.nrt_start(now, duration)
+        if start > now + _EPS_S:
+            link.pending = True
+            self.sim.call_at(start, Phase.MEDIUM, self._retry, node, link)
+            return
+        link.queue.pop(0)
+        link.free_s = now + duration
+        hop = self._link(node, packet.dst)[0]
+        self.sim.record("tx_start", self._source, seq=packet.seq, src=node, duration_s=duration)
+        self.sim.call_in(duration, Phase.MEDIUM, self._hop_done, node, hop, packet, link)
+        if hop != packet.dst:
+            self.sim.call_in(min(self.address_s, duration), Phase.MEDIUM, self._address, hop,
+                             packet)
+
+    def _retry(self, node: str, link: _Link) -> None:
+        link.pending = False
+        self._try(node, link)
+
+    def _address(self, node: str, packet: Packet) -> None:
+        """The destination bits have reached ``node``: cut through if it is free."""
+        _, link = self._link(node, packet.dst)
+        if not link.queue and link.free_s <= self.sim.now + _EPS_S and not link.pending:
+            self._cut.add((node, id(packet)))
+            self._enqueue(node, packet)
+
+    def _hop_done(self, node: str, hop: str, packet: Packet, link: _Link) -> None:
+        self._release(node, packet)
+        self._try(node, link)
+        if hop == packet.dst:
+            self._arrive(packet)
+        elif (hop, id(packet)) in self._cut:
+            self._cut.discard((hop, id(packet)))   # it is already on its way from ``hop``
+        elif self._memory_free[hop] >= self.phy.frame_bits(packet):
+            self._memory_free[hop] -= self.phy.frame_bits(packet)
+            self._held.add((hop, id(packet)))
+            self._enqueue(hop, packet)
+        else:
+            self.drop(packet, "switch_overflow")
+
+    def _release(self, node: str, packet: Packet) -> None:
+        if (node, id(packet)) in self._held:
+            self._held.discard((node, id(packet)))
+            self._memory_free[node] += self.phy.frame_bits(packet)
+
+    def _arrive(self, packet: Packet) -> None:
+        if self.is_lost(packet):
+            self.drop(packet, "loss")
+        else:
+            self.deliver(packet)
