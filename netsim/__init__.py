@@ -12,7 +12,7 @@ uses. No module inside netsim imports it; each imports the layer it needs.
 """
 from .blocks import (PID, Actuator, Controller, ControlTask, Inputs, NetworkedLoop, Port, Sensor,
                      StaticGain, controller_registry, networked_loop)
-from .core import (FINISHED, RETURNED, Clock, ConstantTime, DeadlineMonotonic,
+from .core import (FINISHED, RETURNED, Battery, Clock, ConstantTime, DeadlineMonotonic,
                    EarliestDeadlineFirst, Event, EventTask, ExecutionTime, Fifo, FixedPriority,
                    GaussianTime, Handler, Job, Mailbox, MeasuredTime, Measurement, Monitor, Node,
                    Packet, PeriodicTask, Phase, Register, Registry, Scheduler, Segment, Semaphore,

@@ -2,7 +2,7 @@
 
 Owns: the simulation and its same-instant phases (:mod:`.kernel`), the only
 adapter to SimPy's internals (:mod:`.simpy_adapter`), seeds, the trace,
-registries, nodes with their CPU and scheduling policies, tasks, segments and
+registries, nodes with their CPU, battery and scheduling policies, tasks, segments and
 jobs, execution-time models, the truncated draws they and the delay models
 share (:mod:`.draws`), clocks, mailboxes and the messages they hold,
 and the disk cache of deterministic set-up results. Synchronisation and
@@ -11,6 +11,7 @@ servers belong here too.
 May import: ``netsim.errors`` only (and SimPy, numpy).
 """
 from .analysis import edf_schedulable, pip_blocking, processor_demand
+from .battery import Battery
 from .clock import Clock
 from .exectime import (RETURNED, ConstantTime, ExecutionTime, GaussianTime, MeasuredTime,
                        ReturnedTime, UniformTime, as_exec_time, exec_time_from_spec,

@@ -44,6 +44,7 @@ from .mailbox import Fifo, Mailbox, Register
 from .scheduling import Scheduler, as_scheduler
 
 if TYPE_CHECKING:
+    from .battery import Battery
     from .jobs import Job
     from .tasks import Task
     from .timers import Timer
@@ -101,6 +102,9 @@ class Node:
         self._seq = 0
         self._dispatching = False
         self._again = False
+        #: False once the node has stopped (its battery ran out): see :meth:`stop`.
+        self.alive = True
+        self.battery: "Battery | None" = None
         sim.add(name, self)
 
     # -- set-up -----------------------------------------------------------
@@ -279,6 +283,19 @@ class Node:
             self._ready.append(nxt)
         self._dispatch()
 
+    def stop(self) -> None:
+        """The node stops for good (its battery is empty): the CPU work so far
+        is accounted, every ready job is killed, and no job runs again."""
+        if not self.alive:
+            return
+        self._dispatch()
+        self.alive = False
+        self.sim.record("node_stopped", self.name)
+        while self._ready:              # killing one readies its task's next: kill it too
+            self.kill(self._ready[0])
+        self._running = None
+        self._token += 1
+
     def finishes_within(self, job: "Job", slack_s: float) -> bool:
         """Whether ``job`` is running its last piece of work and ends within
         ``slack_s`` (of simulated time)."""
@@ -311,6 +328,8 @@ class Node:
             # Segment code released, woke or killed a job: decide again after it.
             self._again = True
             return
+        if not self.alive:
+            return
         self._dispatching = True
         sim = self.sim
         now = sim.now
@@ -324,12 +343,14 @@ class Node:
                 run.remaining_s -= work
                 run.budget_s -= work
                 run.exec_s += elapsed
+                if self.battery is not None:
+                    self.battery.cpu_ran(elapsed)
             self._speed = self.speed
             ready = self._ready
             pick = self._key if self._plain else self.rank
             while True:
                 self._again = False
-                if not ready:
+                if not ready or not self.alive:
                     run = None
                     break
                 best = ready[0] if len(ready) == 1 else min(ready, key=pick)
@@ -411,6 +432,8 @@ class Node:
                 if run.budget_s != math.inf and not run.overran:
                     sim.call_in(max(run.budget_s, 0.0) / speed, Phase.DEADLINE,
                                 self._on_budget_end, self._token)
+            if self.battery is not None:
+                self.battery.cpu_busy(run is not None)
         finally:
             self._dispatching = False
 

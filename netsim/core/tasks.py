@@ -148,6 +148,8 @@ class Task:
         node = self.node
         if node is None:
             raise SimulationError(f"task {self.name!r} is not on a node")
+        if not node.alive:
+            return None                 # a stopped node releases nothing
         sim = node.sim
         stats = self.stats
         index = stats.released
@@ -336,8 +338,8 @@ class PeriodicTask(Task):
                               self._generation)
 
     def _tick(self, k: int, generation: int) -> None:
-        if generation != self._generation:
-            return  # the period changed since this release was scheduled
+        if generation != self._generation or not self.node.alive:
+            return  # the period changed since this release was scheduled, or it stopped
         self._last_k = k
         self.release()
         t_next = self.release_time(k + 1)

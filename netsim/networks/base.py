@@ -62,7 +62,11 @@ class Network(ABC):
        receiver (:meth:`broadcast_receivers`); each copy is posted after its
        receiver's post-processing delay;
     4. every random draw comes from the network's own streams
-       (``net/<name>/...``), so a seed gives one trace.
+       (``net/<name>/...``), so a seed gives one trace;
+    5. a stopped node (:meth:`~netsim.core.node.Node.stop`) sends nothing
+       (its packets are dropped at ``send``) and receives nothing (dropped
+       at delivery); a node's battery pays for the ``size_bits`` of every
+       packet it sends and of every packet delivered to it.
 
     Parameters
     ----------
@@ -121,6 +125,11 @@ class Network(ABC):
         if sim.trace.enabled:
             sim.record("sent", self._source, seq=packet.seq, src=packet.src, dst=dst_name,
                        port=port, size_bits=size_bits, priority=priority)
+        if not src.alive:
+            self.drop(packet, "node_stopped")       # its radio, its interface: off
+            return packet
+        if src.battery is not None:
+            src.battery.sent(size_bits)
         pre_s = self.pre_delay_s(src.name)
         if pre_s > 0:
             sim.call_in(pre_s, Phase.RELEASE, self.transmit, packet)
@@ -175,6 +184,12 @@ class Network(ABC):
     def post(self, packet: Packet) -> None:
         """Post ``packet`` into its destination mailbox (now), traced ``delivered``."""
         sim = self.sim
+        node = sim.components[packet.dst]
+        if not node.alive:
+            self.drop(packet, "node_stopped")
+            return
+        if node.battery is not None:
+            node.battery.received(packet.size_bits)
         now = sim.now
         packet.arrival_s = now
         delay = now - packet.send_time_s
@@ -183,7 +198,7 @@ class Network(ABC):
         if sim.trace.enabled:
             sim.record("delivered", self._source, seq=packet.seq, src=packet.src,
                        dst=packet.dst, sent_s=packet.send_time_s, delay_s=delay)
-        sim.components[packet.dst].mailbox(packet.port).post(packet)
+        node.mailbox(packet.port).post(packet)
 
     def drop(self, packet: Packet, reason: str) -> None:
         """``packet`` is lost for ``reason`` (traced ``dropped``)."""

@@ -10,6 +10,7 @@ from typing import Any, Mapping
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
+from ..core.node import Node
 from .base import Network, NodeDelays
 from .loss import LossModel
 from .phy import check_rate
@@ -51,7 +52,9 @@ class RadioMedium(Network):
        with TrueTime's probability at the worst SNR during the frame (the
        noise is the noise floor plus every other frame on the air), one draw
        from the network's stream;
-    4. the MAC is the subclass (``transmit``, ``on_air_end``, ``on_busy``,
+    4. a station whose node has stopped (:meth:`stopped`) decodes nothing;
+       its MAC drops its frames (:meth:`silence`) instead of starting them;
+    5. the MAC is the subclass (``transmit``, ``on_air_end``, ``on_busy``,
        ``on_idle``, ``medium_changed``).
     """
 
@@ -138,13 +141,24 @@ class RadioMedium(Network):
     def received(self, tx: RadioTx, station: str) -> bool:
         """Whether ``station`` decodes ``tx`` (one draw if it might)."""
         signal = tx.power_mw.get(station, 0.0)
-        if station in tx.deaf or signal < self.threshold_mw:
+        if station in tx.deaf or signal < self.threshold_mw or self.stopped(station):
             return False
         noise = self.noise_mw + tx.interference_mw.get(station, 0.0)
         snr = math.inf if noise == 0.0 else signal / noise
         p = frame_success_probability(snr, max(tx.bits, self.min_frame_bits),
                                       self.coding_threshold)
         return p >= 1.0 or bool(self._rx_rng.random() < p)
+
+    def stopped(self, station: str) -> bool:
+        """Whether ``station``'s node has stopped (its battery ran out): its
+        radio neither sends nor receives."""
+        node = self.sim.components.get(station)
+        return isinstance(node, Node) and not node.alive
+
+    def silence(self, station: str, queue: Any) -> None:
+        """Drop every frame of a stopped ``station``'s MAC ``queue``."""
+        while queue:
+            self.drop(queue.popleft(), "node_stopped")
 
     # -- the MAC's hooks ----------------------------------------------------------------------
     def on_air_end(self, tx: RadioTx) -> None:

@@ -158,6 +158,12 @@ class WLAN(RadioMedium):
                     if (t := self._due_s(s, st)) is not None and t <= now + 1e-10]
         if not starters:                # rounding: look again
             self._schedule()
+        for s in [s for s in starters if self.stopped(s)]:
+            starters.remove(s)
+            self.silence(s, self._st[s].queue)
+            self._st[s].counter = None
+        if not starters:
+            self._schedule()
         for s in starters:
             st = self._st[s]
             st.sending, st.counter = True, None

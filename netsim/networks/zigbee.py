@@ -70,6 +70,10 @@ class ZigBee(RadioMedium):
                          self._cca, node, nb, be)
 
     def _cca(self, node: str, nb: int, be: int) -> None:
+        if self.stopped(node):
+            self.silence(node, self._queues[node])
+            self._busy.discard(node)
+            return
         if not self.senses_busy(node):
             self.begin(node, self._queues[node][0], self._queues[node][0].size_bits)
             return
