@@ -159,3 +159,59 @@ def test_zigbee_unslotted_csma_ca_backoffs_and_channel_access_failure():
     (jam,) = [r for r in sim.trace.of_kind("backoff") if r.data["src"] == "j"]
     assert [r.time_s for r in sim.trace.of_kind("delivered")] == pytest.approx(
         [jam.data["slots"] * 320e-6 + 128e-6 + (10 ** 6 + 48) / 250e3])
+
+
+def test_zigbee_acks_and_retries_take_the_standards_times():
+    """A frame of 100 bits takes (48 + 100) / 250 kbit/s = 592 us; the ACK follows
+    192 us (aTurnaroundTime) after it and takes (48 + 40) / 250 kbit/s = 352 us; the
+    sender's next frame starts CSMA/CA when that ACK ends. Out of range, a frame is
+    sent 1 + 3 times (macMaxFrameRetries), each after a fresh CSMA/CA (NB = 0,
+    BE = 3), and dropped 864 us (macAckWaitDuration) after the last ends."""
+    from netsim.networks import ZigBee
+    sim = ns.Simulation(seed=4)
+    pos = {"a": (0.0, 0.0), "b": (2.0, 0.0), "far": (1e6, 0.0)}
+    net = ZigBee(sim, "z", positions=pos)
+    n = listening(sim, *pos)
+    for k in range(2):
+        sim.call_at(0.0, ns.Phase.RELEASE, net.send, n["a"], "b", "in", k, 100)
+    sim.call_at(0.1, ns.Phase.RELEASE, net.send, n["a"], "far", "in", "lost", 100)
+    sim.run(1.0)
+    backoffs = [r for r in sim.trace.of_kind("backoff") if r.data["src"] == "a"]
+    starts = [r.time_s for r in sim.trace.of_kind("tx_start")]
+    first = backoffs[0].data["slots"] * 320e-6 + 128e-6
+    assert starts[0] == pytest.approx(first)
+    assert backoffs[1].time_s == pytest.approx(first + 592e-6 + 192e-6 + 352e-6)
+    assert net.stats.delivered == 2
+    lost = backoffs[2:]
+    assert [(r.data["nb"], r.data["be"]) for r in lost] == [(0, 3)] * 4
+    ends = [s + 592e-6 for s in starts[2:]]
+    assert [r.time_s for r in lost[1:]] == pytest.approx([e + 864e-6 for e in ends[:-1]])
+    (drop,) = sim.trace.of_kind("dropped")
+    assert drop.data["reason"] == "retry_limit"
+    assert drop.time_s == pytest.approx(ends[-1] + 864e-6)
+
+
+def test_wlan_frame_after_the_post_backoff_draws_a_backoff_if_the_medium_is_busy():
+    """802.11b: a's post-backoff has run out when c's frame (8000 bits) is on the air;
+    a frame of a's arriving then must back off (IEEE 802.11, 10.3.4.3): it starts
+    k slots of 20 us after the medium is idle for DIFS again (after b's ACK), k drawn in
+    0..31; the shortcut of sending at once would always give k = 0."""
+    t = ns.networks.wlan.DCF_STANDARDS["802.11b"]
+    data_s = t.phy_header_s + (272 + 8000) / 11e6
+    ack_s = t.phy_header_s + 112 / 11e6
+    ks = []
+    for seed in range(6):
+        sim = ns.Simulation(seed=seed)
+        pos = {"a": (0.0, 0.0), "b": (3.0, 0.0), "c": (0.0, 3.0)}
+        net = WLAN(sim, "w", positions=pos)
+        n = listening(sim, *pos)
+        sim.call_at(0.0, ns.Phase.RELEASE, net.send, n["a"], "b", "in", 0, 800)
+        sim.call_at(0.05, ns.Phase.RELEASE, net.send, n["c"], "b", "in", 1, 8000)
+        sim.call_at(0.0501, ns.Phase.RELEASE, net.send, n["a"], "b", "in", 2, 800)
+        sim.run(0.1)
+        starts = {r.data["seq"]: r.time_s for r in sim.trace.of_kind("tx_start")}
+        idle = starts[3] - (0.05 + data_s + t.sifs_s + ack_s + t.difs_s)
+        k = idle / t.slot_s
+        assert abs(k - round(k)) < 1e-3 and 0 <= round(k) <= t.cw_min   # times in ns
+        ks.append(round(k))
+    assert max(ks) > 0

@@ -131,11 +131,24 @@ class WLAN(RadioMedium):
         st.queue.append(packet)
         if st.sending:
             return
-        if st.counter is None:          # else: a post-backoff still counts down
-            if not self.senses_busy(packet.src) and self.sim.now >= st.resume_s:
-                st.counter, st.resume_s = 0, self.sim.now    # idle for DIFS: at once
+        now = self.sim.now
+        busy = self.senses_busy(packet.src)
+        if st.counter is not None and len(st.queue) == 1:
+            # a post-backoff counted down while the queue was empty: take off the idle
+            # slots since the medium was last idle for DIFS (on_busy counts busy spells);
+            # once it has run out, the frame starts a fresh access
+            if not busy and now > st.resume_s:
+                slots = min(st.counter,
+                            math.floor((now - st.resume_s) / self.timing.slot_s + 1e-9))
+                st.counter -= slots
+                st.resume_s += slots * self.timing.slot_s
+            if st.counter == 0:
+                st.counter = None
+        if st.counter is None:
+            if not busy and now >= st.resume_s:
+                st.counter, st.resume_s = 0, now    # idle for DIFS: at once
             else:
-                self._draw(st)
+                self._draw(st)                      # busy: the backoff procedure
         self._schedule()
 
     def _due_s(self, node: str, st: _Station) -> float | None:

@@ -22,23 +22,32 @@ class ZigBee(RadioMedium):
     ``backoff_period_s``; assess the channel for ``cca_s``; if idle, send;
     else NB += 1, BE = min(BE + 1, ``max_be``), and drop the frame
     (``channel_access_failure``) once NB exceeds ``max_csma_backoffs``.
-    Frames take ``(phy_header_bits + size) / rate_bps``; no ACKs. Defaults
-    are the 2.4 GHz PHY's: 250 kbit/s, 320 us periods (20 symbols), 128 us
-    CCA (8 symbols), 48 header bits (preamble, SFD, length).
+    Frames take ``(phy_header_bits + size) / rate_bps``. A unicast frame
+    received is acknowledged ``turnaround_s`` after it ends, without CSMA,
+    by an ``ack_bits`` frame; a sender without that ACK ``ack_timeout_s``
+    after its frame ended starts CSMA/CA again (NB = 0, BE = ``min_be``),
+    dropping the frame (``retry_limit``) after ``retry_limit`` retries
+    (macMaxFrameRetries); ``ack=False`` sends every frame once. Defaults are
+    the 2.4 GHz PHY's: 250 kbit/s, 320 us periods (20 symbols), 128 us CCA
+    (8 symbols), 48 header bits (preamble, SFD, length), 192 us turnaround
+    (aTurnaroundTime, 12 symbols), a 40-bit ACK (5 bytes of MAC), an ACK
+    wait of 864 us (macAckWaitDuration, 54 symbols), 3 retries.
     """
 
     def __init__(self, sim: Simulation, name: str, positions: Mapping[str, Position],
                  rate_bps: float = 250e3, min_be: int = 3, max_be: int = 5,
                  max_csma_backoffs: int = 4, backoff_period_s: float = 320e-6,
-                 cca_s: float = 128e-6, phy_header_bits: int = 48,
+                 cca_s: float = 128e-6, phy_header_bits: int = 48, ack: bool = True,
+                 ack_bits: int = 40, turnaround_s: float = 192e-6,
+                 ack_timeout_s: float = 864e-6, retry_limit: int = 3,
                  tx_power_dbm: float = 0.0, threshold_dbm: float = -85.0,
                  path_loss: PathLoss | Mapping[str, Any] | None = None,
                  noise_floor_dbm: float | None = None, coding_threshold: float = 0.03,
                  loss: LossModel | Mapping[str, Any] | None = None,
                  pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
-        if not 0 <= min_be <= max_be or max_csma_backoffs < 0:
-            raise ConfigurationError(f"network {name!r}: need 0 <= min_be <= max_be and "
-                                     "max_csma_backoffs >= 0")
+        if not 0 <= min_be <= max_be or max_csma_backoffs < 0 or retry_limit < 0:
+            raise ConfigurationError(f"network {name!r}: need 0 <= min_be <= max_be, "
+                                     "max_csma_backoffs >= 0 and retry_limit >= 0")
         super().__init__(sim, name, rate_bps, positions, tx_power_dbm, threshold_dbm,
                          path_loss, noise_floor_dbm, coding_threshold, 0,
                          phy_header_bits / rate_bps, loss, pre_delay_s, post_delay_s)
@@ -47,6 +56,11 @@ class ZigBee(RadioMedium):
         self._queues: dict[str, deque[Packet]] = {s: deque() for s in self.stations}
         self._busy: set[str] = set()            # in CSMA/CA or sending
         self._rng = sim.rng(f"net/{name}/backoff")
+        self.ack, self.ack_bits, self.turnaround_s = ack, ack_bits, turnaround_s
+        self.ack_timeout_s, self.retry_limit = ack_timeout_s, retry_limit
+        self._retries: dict[str, int] = {s: 0 for s in self.stations}
+        self._attempt: dict[str, int] = {s: 0 for s in self.stations}
+        self._received: set[int] = set()
 
     def node_names(self) -> dict[str, Any]:
         return {"positions": self.stations}
@@ -87,14 +101,49 @@ class ZigBee(RadioMedium):
 
     def on_air_end(self, tx: RadioTx) -> None:
         packet = tx.packet
-        if packet is None:
+        if packet is None:                  # an ACK: its data frame's sender is done
+            if tx.ack_for is not None and self.received(tx, tx.ack_for):
+                self._done(tx.ack_for)
             return
-        targets = self.broadcast_receivers(packet) if packet.dst == BROADCAST else [packet.dst]
-        for r in targets:
-            if r in self._queues and self.received(tx, r) and not self.is_lost(packet):
-                self.deliver(packet if r == packet.dst else replace(packet, dst=r))
-            elif packet.dst != BROADCAST:
-                self.drop(packet, "not_received")
-        self._queues[tx.src].popleft()
-        self._busy.discard(tx.src)
-        self._access(tx.src)
+        if packet.dst == BROADCAST:
+            for r in self.broadcast_receivers(packet):
+                if r in self._queues and self.received(tx, r) and not self.is_lost(packet):
+                    self.deliver(replace(packet, dst=r))
+            self._done(tx.src)
+            return
+        got = packet.dst in self._queues and self.received(tx, packet.dst) \
+            and not self.is_lost(packet)
+        if not self.ack:
+            self.deliver(packet) if got else self.drop(packet, "not_received")
+            self._done(tx.src)
+            return
+        if got:
+            if packet.seq not in self._received:    # a retry of a frame whose ACK was lost
+                self._received.add(packet.seq)
+                self.deliver(packet)
+            self.sim.call_in(self.turnaround_s, Phase.DELIVER, self._send_ack, packet.dst,
+                             tx.src)
+        self._attempt[tx.src] += 1
+        self.sim.call_in(self.ack_timeout_s, Phase.MEDIUM, self._timeout, tx.src,
+                         self._attempt[tx.src])
+
+    def _send_ack(self, receiver: str, sender: str) -> None:
+        if not self.stopped(receiver):
+            self.begin(receiver, None, self.ack_bits).ack_for = sender
+
+    def _done(self, node: str) -> None:
+        self._queues[node].popleft()
+        self._retries[node] = 0
+        self._attempt[node] += 1            # a pending timeout is stale
+        self._busy.discard(node)
+        self._access(node)
+
+    def _timeout(self, node: str, attempt: int) -> None:
+        if attempt != self._attempt[node]:
+            return                          # acknowledged meanwhile
+        self._retries[node] += 1
+        if self._retries[node] > self.retry_limit:
+            self.drop(self._queues[node][0], "retry_limit")
+            self._done(node)
+        else:
+            self._backoff(node, 0, self.min_be)
