@@ -2,6 +2,8 @@
 its PHY: the frame format's overhead and bit stuffing."""
 from __future__ import annotations
 
+import heapq
+
 from dataclasses import dataclass
 from typing import Any, Callable, Literal, Mapping
 
@@ -156,12 +158,13 @@ class CANBus(SharedMedium):
                      propagation_s, stuffing, extended_id)
         super().__init__(sim, name, rate_bps, loss=loss, pre_delay_s=pre_delay_s,
                          post_delay_s=post_delay_s, phy=phy)
-        self._queue: list[Packet] = []
+        self._queue: list[tuple[int, int, Packet]] = []
         self._busy = False
         self._arbitration_pending = False
 
     def transmit(self, packet: Packet) -> None:
-        self._queue.append(packet)
+        # a heap: arbitration takes the smallest (priority, seq) in log time under load
+        heapq.heappush(self._queue, (packet.priority, packet.seq, packet))
         self._request_arbitration()
 
     def _request_arbitration(self) -> None:
@@ -173,8 +176,7 @@ class CANBus(SharedMedium):
         self._arbitration_pending = False
         if self._busy or not self._queue:
             return
-        winner = min(self._queue, key=lambda p: (p.priority, p.seq))
-        self._queue.remove(winner)
+        winner = heapq.heappop(self._queue)[2]
         self._busy = True
         self.start_frame(winner, self.frame_time_s(winner))
 
