@@ -12,7 +12,7 @@ uses. No module inside netsim imports it; each imports the layer it needs.
 """
 from .blocks import (PID, Actuator, Controller, ControlTask, Inputs, NetworkedLoop, Port, Sensor,
                      StaticGain, controller_registry, networked_loop)
-from .core import (FINISHED, RETURNED, Clock, ConstantTime, DeadlineMonotonic,
+from .core import (FINISHED, RETURNED, Battery, Clock, ConstantTime, DeadlineMonotonic,
                    EarliestDeadlineFirst, Event, EventTask, ExecutionTime, Fifo, FixedPriority,
                    GaussianTime, Handler, Job, Mailbox, MeasuredTime, Measurement, Monitor, Node,
                    Packet, PeriodicTask, Phase, Register, Registry, Scheduler, Segment, Semaphore,
@@ -25,8 +25,9 @@ from .errors import (ConfigurationError, LogError, NetsimError, OutputError, Reg
                      UsageError, ValidationError)
 from .networks import (BROADCAST, BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwork,
                        CSMACDBus, DelayModel, DelayNetwork, EmpiricalDelay,
-                       EmpiricalDelayNetwork, FDMABus, GaussianDelay, GaussianDelayNetwork,
-                       GilbertElliottLoss, IdealNetwork, LossModel, Network, RoundRobinBus,
+                       EmpiricalDelayNetwork, FDMABus, FlexRayBus, GaussianDelay,
+                       GaussianDelayNetwork, GilbertElliottLoss, IdealNetwork, LossModel,
+                       Network, ProfinetIO, RoundRobinBus,
                        SharedMedium, SwitchedEthernet, TDMABus, loss_registry, make_network,
                        network_registry)
 from .plants import (BoxCornerNoise, DiscreteLTIPlant, GaussianNoise, LTIPlant, NoiseModel,

@@ -276,3 +276,147 @@ def test_switched_ethernet_broadcast_floods_a_tree_and_topology_is_checked():
                             switches={"s1": ["s2", "a"], "s2": ["s3"], "s3": ["s1"]})
     with pytest.raises(ValueError, match="two switches"):
         ns.SwitchedEthernet(sim, "twice", rate_bps=1e6, switches={"s1": ["a"], "s2": ["a"]})
+
+
+# -- FlexRay ----------------------------------------------------------------------------------
+# 1 Mbit/s: a bit is 1 us. Static slots of 100 bits owned by a, b (200 us), four minislots of
+# 10 bits owned by c, a, b, c (frame IDs 3..6; 40 us), 60 idle bits: a 300 us cycle.
+
+def flexray(sim):
+    return ns.FlexRayBus(sim, "fr", rate_bps=1e6, slot_bits=100, schedule=["a", "b"],
+                         dynamic_schedule=["c", "a", "b", "c"], minislot_bits=10,
+                         idle_bits=60, dynamic_ports=["ev"])
+
+
+def starts_by_src(sim):
+    return [(r.data["src"], round(r.time_s * 1e6, 6), round(r.data["duration_s"] * 1e6, 6))
+            for r in kinds(sim, "tx_start")]
+
+
+def test_flexray_static_frames_leave_only_in_their_slots():
+    sim = ns.Simulation()
+    bus = flexray(sim)
+    n = nodes(sim, "a", "b", "c")
+    at(sim, 0.0, bus, n["a"], "b", 50)        # a's slot [0, 100): at once
+    at(sim, 0.0, bus, n["a"], "b", 80)        # 50 + 80 > 100: a's slot of cycle 2, at 300
+    at(sim, 10e-6, bus, n["b"], "a", 100)     # b's slot [100, 200), exactly full
+    at(sim, 120e-6, bus, n["a"], "b", 20)     # behind the 80-bit frame: 300 + 80
+    at(sim, 450e-6, bus, n["b"], "a", 40)     # b's slot of cycle 2 is [400, 500): 450
+    at(sim, 460e-6, bus, n["b"], "a", 60)     # 490 + 60 > 500: cycle 3's, at 700
+    sim.run(0.01)
+    assert sorted(starts_by_src(sim), key=lambda s: s[1]) == [
+        ("a", 0.0, 50.0), ("b", 100.0, 100.0), ("a", 300.0, 80.0), ("a", 380.0, 20.0),
+        ("b", 450.0, 40.0), ("b", 700.0, 60.0)]
+    for src, t_us, d_us in starts_by_src(sim):     # inside the owner's slot of its cycle
+        slot = ["a", "b"].index(src) * 100
+        assert slot <= t_us % 300 and t_us % 300 + d_us <= slot + 100 + 1e-6
+    assert bus.stats.delivered == 6
+
+
+def test_flexray_dynamic_frames_go_in_frame_id_order_within_the_minislots():
+    sim = ns.Simulation()
+    bus = flexray(sim)
+    n = nodes(sim, "a", "b", "c")
+    for node in n.values():
+        node.mailbox("ev")
+
+    def dyn(t, src, bits, prio=0):
+        sim.call_at(t, ns.Phase.RELEASE, bus.send, n[src], "a" if src != "a" else "b", "ev",
+                    None, bits, prio)
+
+    dyn(0.0, "b", 20)
+    dyn(0.0, "c", 25, prio=5)
+    dyn(0.0, "a", 10)
+    dyn(0.0, "c", 10, prio=1)     # c's most urgent: first in c's minislot
+    dyn(205e-6, "a", 10)          # a's minislot (210 us) goes to its first frame
+    sim.run(0.01)
+    # the dynamic segment starts at 200 us: minislot 0 (c) sends its priority-1 frame (1
+    # minislot); minislot 1 (a) at 210 us; minislot 2 (b) at 220 us, 20 bits = 2 minislots,
+    # which end the segment. Cycle 2 (500 us): c's 25-bit frame takes minislots 0-2, so a's
+    # minislot passes; c's 25 bits did not fit the one minislot left at 230 us. Cycle 3
+    # (800 us): c idle (810 us is a's minislot).
+    assert starts_by_src(sim) == [("c", 200.0, 10.0), ("a", 210.0, 10.0),
+                                  ("b", 220.0, 20.0), ("c", 500.0, 25.0), ("a", 810.0, 10.0)]
+    assert bus.minislots_of(ns.core.messages.Packet(0, "fr", "c", "a", "ev", None, 25)) == 3
+    assert bus.cycle_s == pytest.approx(300e-6)
+
+
+def test_flexray_refuses_frames_without_a_slot():
+    sim = ns.Simulation()
+    bus = flexray(sim)
+    n = nodes(sim, "a", "b", "c", "d")
+    with pytest.raises(ns.ConfigurationError, match="owns no minislot"):
+        bus.send(n["d"], "a", "in", None, 10)
+    with pytest.raises(ns.ConfigurationError, match="never fits"):
+        bus.send(n["c"], "a", "in", None, 41)
+
+
+# -- PROFINET IO ------------------------------------------------------------------------------
+# 10 Mbit/s (0.1 us a bit): synchronisation 1000 bits = 100 us, one IRT row starting 50 us into
+# the IRT interval and taking 20 us (IRT: 70 us), NRT 8300 bits = 830 us: a 1 ms cycle whose NRT
+# interval is [170 us, 1000 us). Line a - b - c.
+
+def profinet(sim, **kw):
+    return ns.ProfinetIO(sim, "pn", rate_bps=1e7, sync_bits=1000, nrt_bits=8300,
+                         links=[["a", "b"], ["b", "c"]],
+                         irt_schedule=[{"port": "y", "src": "a", "dst": "c", "start_s": 50e-6,
+                                        "transmission_s": 20e-6}], **kw)
+
+
+def delivered_us(sim):
+    return [round(r.time_s * 1e6, 6) for r in kinds(sim, "delivered")]
+
+
+def test_profinet_irt_frames_leave_at_their_row_and_repeat_every_cycle():
+    sim = ns.Simulation()
+    net = profinet(sim)
+    n = nodes(sim, "a", "b", "c")
+    box = n["c"].mailbox("y", ns.core.mailbox.Fifo)
+    sim.call_at(0.3e-3, ns.Phase.RELEASE, net.send, n["a"], "c", "y", 1, 200)
+    sim.call_at(2.5e-3, ns.Phase.RELEASE, net.send, n["a"], "c", "y", 2, 200)
+    sim.run(3.5e-3)
+    got = [p.payload for p in box.take()]
+    # the row's time in cycle k: k ms + 100 us + 50 us; delivered 20 us later
+    assert delivered_us(sim) == pytest.approx([1170.0, 2170.0, 3170.0])
+    assert got == [1, 1, 2]
+
+
+def test_profinet_nrt_cuts_through_a_free_node_and_stores_at_a_busy_one():
+    sim = ns.Simulation()
+    net = profinet(sim)
+    n = nodes(sim, "a", "b", "c")
+    at(sim, 0.2e-3, net, n["a"], "c", 1000)       # 100 us a hop
+    sim.run(0.6e-3)
+    # a->b [200, 300) us; b has read the address after 114 bits (11.4 us) and its port to c is
+    # free: b->c [211.4, 311.4) us (store and forward would give 400 us)
+    assert delivered_us(sim) == pytest.approx([311.4])
+
+    sim = ns.Simulation()
+    net = profinet(sim)
+    n = nodes(sim, "a", "b", "c")
+    at(sim, 0.19e-3, net, n["b"], "c", 2000)      # b->c busy [190, 390) us
+    at(sim, 0.2e-3, net, n["a"], "c", 1000)       # stored at b at 300 us, b->c [390, 490) us
+    sim.run(0.6e-3)
+    assert delivered_us(sim) == pytest.approx([390.0, 490.0])
+
+
+def test_profinet_nrt_frames_wait_for_an_nrt_interval_they_fit():
+    sim = ns.Simulation()
+    net = profinet(sim)
+    n = nodes(sim, "a", "b", "c")
+    at(sim, 0.05e-3, net, n["a"], "b", 1000)      # in the sync interval: starts at 170 us
+    at(sim, 0.95e-3, net, n["a"], "b", 1000)      # 100 us > the 50 us left: 1170 us
+    sim.run(2e-3)
+    assert delivered_us(sim) == pytest.approx([270.0, 1270.0])
+
+
+def test_profinet_full_switch_memory_drops():
+    sim = ns.Simulation()
+    net = profinet(sim, switch_memory_bits=1500)
+    n = nodes(sim, "a", "b", "c")
+    at(sim, 0.19e-3, net, n["b"], "c", 2000)      # b's own frame: not stored
+    at(sim, 0.2e-3, net, n["a"], "c", 1000)       # stored at b (1000 of 1500 bits)
+    at(sim, 0.3e-3, net, n["a"], "c", 1000)       # arrives at 400 us: 500 bits left, dropped
+    sim.run(1e-3)
+    assert delivered_us(sim) == pytest.approx([390.0, 490.0])
+    assert [r.data["reason"] for r in kinds(sim, "dropped")] == ["switch_overflow"]
