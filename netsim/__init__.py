@@ -20,6 +20,7 @@ from .core import (FINISHED, RETURNED, Clock, ConstantTime, DeadlineMonotonic,
                    create_periodic_timer, create_timer, edf_schedulable, exec_time_registry,
                    pip_blocking, processor_demand, remove_timer, response_time_analysis,
                    scheduler_registry, segments_of, unwrap)
+from .core import ConstantBandwidthServer, Server, TotalBandwidthServer, server_registry
 from .errors import (ConfigurationError, LogError, NetsimError, OutputError, RegistryError,
                      ReportError, SchedulingError, SetupError, SimulationError, SweepError,
                      UsageError, ValidationError)

@@ -28,6 +28,7 @@ from .scheduling import (DeadlineMonotonic, EarliestDeadlineFirst, FixedPriority
                          as_scheduler, response_time_analysis, scheduler_registry)
 from .seeding import SeedBank, spawn_key
 from .semaphores import Semaphore
+from .servers import ConstantBandwidthServer, Server, TotalBandwidthServer, server_registry
 from .tasks import EventTask, Job, PeriodicTask, Segment, Task, TaskStats, make_task, segments_of
 from .timers import Timer, create_periodic_timer, create_timer, remove_timer
 from .trace import Trace, TraceRecord, to_ns

@@ -45,6 +45,7 @@ from .scheduling import Scheduler, as_scheduler
 
 if TYPE_CHECKING:
     from .jobs import Job
+    from .servers import Server
     from .tasks import Task
     from .timers import Timer
 
@@ -89,6 +90,7 @@ class Node:
         self.mailboxes: dict[str, Mailbox] = {}
         self.timers: dict[str, "Timer"] = {}
         self.trigger_handlers: dict[str, list[Any]] = {}
+        self.servers: dict[str, "Server"] = {}
         self._key = self.scheduler.key
         # plain scheduler keys until a handler or a monitor needs ranks
         self._plain = True
@@ -244,6 +246,20 @@ class Node:
             raise SimulationError(f"{job.task.source}: an interrupt handler cannot block")
         job.blocked = on
 
+    def suspend(self, job: "Job", on: Any) -> None:
+        """Take ``job`` out of the ready jobs until :meth:`wake` (a server
+        throttling it); ``on`` must have a ``cancel(job)`` for kills."""
+        if job in self._ready:
+            self._ready.remove(job)
+        job.blocked = on
+        job.waiting = True
+        self.sim.record("block", job.task.source, job=job.index,
+                        on=getattr(on, "source", on))
+
+    def ready_jobs(self) -> list["Job"]:
+        """The ready jobs (the running one included), in no particular order."""
+        return list(self._ready)
+
     def wake(self, job: "Job") -> None:
         """``job`` stops waiting and is ready again."""
         if job.finished:
@@ -295,6 +311,31 @@ class Node:
         self._running.remaining_s = 0.0  # type: ignore[union-attr]
         self._dispatch()
 
+    def _on_server_budget(self, token: int) -> None:
+        if token != self._token:
+            return  # the job left the CPU since; the server was charged then
+        self._account()
+        server = self._running.task.server  # type: ignore[union-attr]
+        if server.budget_left_s <= _EPS_S:
+            server.exhausted()
+        self._dispatch()
+
+    def _account(self) -> None:
+        """Charge the running job (and its server) with the CPU time since it
+        was last charged."""
+        run = self._running
+        if run is not None:
+            now = self.sim.now
+            elapsed = now - self._run_start
+            work = elapsed * self._speed
+            run.remaining_s -= work
+            run.budget_s -= work
+            run.exec_s += elapsed
+            server = run.task.server
+            if server is not None:
+                server.charge(elapsed)
+            self._run_start = now
+
     def _on_budget_end(self, token: int) -> None:
         if token != self._token:
             return  # the job left the CPU since; its budget was counted then
@@ -317,13 +358,8 @@ class Node:
         record = sim.record
         switch_s = self.context_switch_s
         try:
+            self._account()
             run = self._running
-            if run is not None:
-                elapsed = now - self._run_start
-                work = elapsed * self._speed
-                run.remaining_s -= work
-                run.budget_s -= work
-                run.exec_s += elapsed
             self._speed = self.speed
             ready = self._ready
             pick = self._key if self._plain else self.rank
@@ -333,6 +369,11 @@ class Node:
                     run = None
                     break
                 best = ready[0] if len(ready) == 1 else min(ready, key=pick)
+                server = best.task.server
+                if server is not None and best is not run:
+                    admitted = server.admit(best)
+                    if admitted is not True:
+                        continue  # suspended by its server, or its deadline moved
                 if best is not run:
                     if run is not None and not run.finished and not run.waiting:
                         record("preempt", run.task.source, job=run.index,
@@ -411,6 +452,10 @@ class Node:
                 if run.budget_s != math.inf and not run.overran:
                     sim.call_in(max(run.budget_s, 0.0) / speed, Phase.DEADLINE,
                                 self._on_budget_end, self._token)
+                server = run.task.server
+                if server is not None and server.budget_left_s != math.inf:
+                    sim.call_in(max(server.budget_left_s, 0.0), Phase.DEADLINE,
+                                self._on_server_budget, self._token)
         finally:
             self._dispatching = False
 

@@ -59,10 +59,13 @@ class DeadlineMonotonic(Scheduler):
 
 @scheduler_registry.register("edf")
 class EarliestDeadlineFirst(Scheduler):
-    """Earliest absolute deadline first."""
+    """Earliest absolute deadline first; a job of a task attached to a
+    bandwidth server (:mod:`.servers`) goes by the deadline its server gives it."""
 
     def key(self, job: "Job") -> tuple[Any, ...]:
-        return (job.deadline_abs_s, job.task.priority, job.release_s, job.seq)
+        server = job.task.server
+        deadline = job.deadline_abs_s if server is None else server.key_deadline(job)
+        return (deadline, job.task.priority, job.release_s, job.seq)
 
 
 def as_scheduler(value: "Scheduler | str") -> Scheduler:

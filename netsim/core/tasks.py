@@ -93,6 +93,8 @@ class Task:
         self.source = name
         self.deadline_handler: Any = None
         self.wcet_handler: Any = None
+        #: The bandwidth server it is attached to (:mod:`.servers`), if any.
+        self.server: Any = None
         self._pending: deque[Job] = deque()
         self._needs_wall = any(s.exec_time.needs_wall_time for s in self.segments)
 
@@ -160,6 +162,8 @@ class Task:
                 return None
         job = Job(self, index, node.next_job_seq(), sim.now, message)
         sim.record("release", self.source, job=index)
+        if self.server is not None:
+            self.server.arrival(job)   # a TBS sets the job's deadline here
         if job.deadline_abs_s != math.inf:
             sim.call_at(job.deadline_abs_s, Phase.DEADLINE, self._check_deadline, job)
         self._pending.append(job)
@@ -247,6 +251,8 @@ class Task:
         return self._next_job(job)
 
     def _next_job(self, job: Job) -> Job | None:
+        if self.server is not None:
+            self.server.departure(job)
         pending = self._pending
         pending.remove(job)
         if not pending:
