@@ -19,7 +19,7 @@ from typing import Any, Callable, Sequence
 
 from .errors import (EXIT_CANNOT_RUN, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_OK,
                      EXIT_USAGE, LogError, NetsimError, OutputError, ReportError, SweepError,
-                     UsageError, ValidationError, exit_status)
+                     RegistryError, UsageError, ValidationError, exit_status)
 
 DESCRIPTION = ("Discrete-event co-simulation of networked control systems: check, design, "
                "run and replay experiment files, run Monte-Carlo sweeps and report on them "
@@ -115,11 +115,18 @@ def build_parser() -> argparse.ArgumentParser:
                               parents=[common])
 
     ex = command("example")
-    ex.add_argument("name", choices=["servo-can"], help="which example")
-    ex.add_argument("--duration", type=_number(0.0), default=2.0, help="simulated seconds")
+    ex.add_argument("name", help="which example: servo-can, threeservos, servo, monitor or "
+                                 "networked (after TrueTime's; docs/cli.md)")
+    ex.add_argument("--mode", help="the example's variant (its first one by default): "
+                                   "threeservos dm, edf, edf-kill, edf-skip, cbs, tbs; servo "
+                                   "periodic, sleep, timer; monitor inheritance, "
+                                   "no-inheritance; networked quiet, loaded; servo-can "
+                                   "interference, quiet")
+    ex.add_argument("--duration", type=_number(0.0), default=None,
+                    help="simulated seconds (default: the example's own)")
     ex.add_argument("--seed", type=int, default=0, help="the simulation's seed")
     ex.add_argument("--no-interference", action="store_true",
-                    help="servo-can: leave the interfering node out")
+                    help="servo-can: leave the interfering node out (--mode quiet)")
     va = command("validate")
     va.add_argument("files", nargs="+", metavar="FILE", help="experiment files")
     ru = command("run")
@@ -312,10 +319,15 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _example(args: argparse.Namespace) -> int:
-    from .examples import servo_can
-    result = servo_can.run(duration_s=args.duration, seed=args.seed,
-                           interference=not args.no_interference)
-    print(result.summary())
+    from .examples import example_registry
+    try:
+        example = example_registry.get(args.name)()
+    except RegistryError as exc:
+        raise UsageError(str(exc).strip("'\"")) from None
+    mode = "quiet" if args.no_interference and args.mode is None else args.mode
+    mode = example.check_mode(mode)
+    duration_s = example.duration_s if args.duration is None else args.duration
+    print(example.run(mode, duration_s, args.seed).summary())
     return EXIT_OK
 
 

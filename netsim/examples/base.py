@@ -1,0 +1,52 @@
+"""What a built-in example is (``netsim example NAME``) and the registry
+the CLI looks names up in."""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Protocol
+
+import netsim as ns
+
+__all__ = ["Example", "ExampleResult", "example_registry"]
+
+
+class ExampleResult(Protocol):
+    """What an example's run gives back."""
+
+    def summary(self) -> str:
+        """One or a few lines for the terminal."""
+
+
+class Example(ABC):
+    """A built-in example, after one of TrueTime's.
+
+    Contract:
+
+    1. a subclass is registered in :data:`example_registry` under the name
+       ``netsim example`` takes;
+    2. :attr:`modes` names its variants (TrueTime's init arguments), the
+       first being the default, and :attr:`duration_s` its default length;
+    3. :meth:`run` builds a fresh simulation for ``mode``, runs it for
+       ``duration_s`` with ``seed`` and returns a result whose
+       ``summary()`` states what it measured; the same seed gives the same
+       result.
+    """
+
+    modes: tuple[str, ...] = ("default",)
+    duration_s: float = 1.0
+
+    @abstractmethod
+    def run(self, mode: str, duration_s: float, seed: int = 0) -> ExampleResult:
+        """Run the example in ``mode`` (one of :attr:`modes`)."""
+
+    def check_mode(self, mode: str | None) -> str:
+        """``mode``, or the default one; an unknown mode is a usage error."""
+        if mode is None:
+            return self.modes[0]
+        if mode not in self.modes:
+            raise ns.UsageError(f"example {type(self).registry_name!r} has modes "  # type: ignore
+                                f"{', '.join(self.modes)}; not {mode!r}")
+        return mode
+
+
+example_registry: ns.Registry[Example] = ns.Registry("example", Example)
