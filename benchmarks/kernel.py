@@ -6,9 +6,15 @@
     with two SimPy processes and two Stores.
 (b) a sampled control loop (LTI plant, periodic sensor, Gaussian network,
     event-triggered controller and actuator).
+(c) 1,000 periodic tasks over 10 nodes under preemptive fixed priority
+    (rate monotonic, 90 % utilisation per node), against the same schedule
+    written plainly in SimPy: one process per task, a PreemptiveResource per
+    CPU, a preempted job requesting the CPU again for what is left. Both
+    must give the same jobs and response times.
 
-Prints messages (or periods) per wall second and the ratio bare/netsim.
-Target: netsim's overhead over bare SimPy at most 3x on (a).
+Prints messages (or periods, or jobs) per wall second and the ratio
+bare/netsim. Targets: netsim's overhead over bare SimPy at most 3x on (a),
+at most 2x on (c).
 """
 from __future__ import annotations
 
@@ -79,6 +85,71 @@ def netsim_loop(periods: int, trace: bool) -> float:
     return periods / wall
 
 
+def task_set(n_tasks: int) -> list[tuple[int, float, float]]:
+    """(priority, period, execution time) of one node's tasks: periods 10 to
+    55 ms, C = 0.9 T / n, priorities rate monotonic (ties by index)."""
+    periods = [0.010 + 0.005 * (i % 10) for i in range(n_tasks)]
+    order = sorted(range(n_tasks), key=lambda i: (periods[i], i))
+    prio = {i: rank for rank, i in enumerate(order)}
+    return [(prio[i], periods[i], 0.9 * periods[i] / n_tasks) for i in range(n_tasks)]
+
+
+def bare_simpy_fp(n_nodes: int, tasks: list, horizon_s: float) -> tuple[float, int, float]:
+    env = simpy.Environment()
+    done = [0, 0.0]
+
+    def task(cpu: simpy.PreemptiveResource, prio: int, period_s: float, c_s: float):
+        k = 0
+        while True:
+            release = k * period_s
+            if release > env.now:
+                yield env.timeout(release - env.now)
+            left = c_s
+            while left > 1e-12:
+                start = None
+                with cpu.request(priority=prio) as req:
+                    try:
+                        yield req
+                        start = env.now
+                        yield env.timeout(left)
+                        left = 0.0
+                    except simpy.Interrupt:
+                        # preempted: running since start, or granted and taken back at once
+                        if start is not None:
+                            left -= env.now - start
+            done[0] += 1
+            done[1] += env.now - release
+            k += 1
+
+    for _ in range(n_nodes):
+        cpu = simpy.PreemptiveResource(env, capacity=1)
+        for prio, period_s, c_s in tasks:
+            env.process(task(cpu, prio, period_s, c_s))
+    t0 = time.perf_counter()
+    env.run(until=horizon_s)
+    return time.perf_counter() - t0, done[0], done[1]
+
+
+def netsim_fp(n_nodes: int, tasks: list, horizon_s: float) -> tuple[float, int, float]:
+    sim = ns.Simulation(seed=0, trace=False)
+    all_tasks = []
+    for k in range(n_nodes):
+        node = ns.Node(sim, f"cpu{k}")
+        for i, (prio, period_s, c_s) in enumerate(tasks):
+            all_tasks.append(node.add_task(ns.PeriodicTask(
+                f"t{i}", ns.Segment(None, c_s), period_s, priority=prio)))
+    t0 = time.perf_counter()
+    sim.run(horizon_s)
+    wall = time.perf_counter() - t0
+    return (wall, sum(t.stats.finished for t in all_tasks),
+            sum(sum(t.stats.response_times_s) for t in all_tasks))
+
+
+def median_of(fn, repeat: int, *args) -> tuple[float, int, float]:
+    runs = sorted((fn(*args) for _ in range(repeat)), key=lambda r: r[0])
+    return runs[len(runs) // 2]
+
+
 def best_of(fn, repeat: int, *args) -> float:
     return max(fn(*args) for _ in range(repeat))
 
@@ -88,6 +159,8 @@ def main() -> None:
     parser.add_argument("--messages", type=int, default=100_000)
     parser.add_argument("--periods", type=int, default=20_000)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--tasks", type=int, default=1000, help="(c): tasks over 10 nodes")
+    parser.add_argument("--horizon", type=float, default=1.0, help="(c): simulated seconds")
     args = parser.parse_args()
 
     bare = best_of(bare_simpy_pingpong, args.repeat, args.messages)
@@ -110,6 +183,15 @@ def main() -> None:
         label = "trace on " if trace else "trace off"
         print(f"(b) sampled loop, netsim ({label}): {loop:12,.0f} periods/s "
               f"(~{5 * loop:,.0f} task jobs and packets/s)")
+    tasks = task_set(max(1, args.tasks // 10))
+    bare_wall, bare_jobs, bare_resp = median_of(bare_simpy_fp, args.repeat, 10, tasks,
+                                                args.horizon)
+    ours_wall, ours_jobs, ours_resp = median_of(netsim_fp, args.repeat, 10, tasks, args.horizon)
+    same = bare_jobs == ours_jobs and abs(bare_resp - ours_resp) <= 1e-6 * max(bare_resp, 1)
+    print(f"(c) {10 * len(tasks)} FP tasks on 10 nodes, {args.horizon:g} s: bare SimPy "
+          f"{bare_wall:.3f} s, netsim {ours_wall:.3f} s ({ours_jobs:,} jobs, same schedule: "
+          f"{'yes' if same else 'NO'}), ratio netsim/bare = {ours_wall / bare_wall:.2f}x "
+          f"(target <= 2x)")
 
 
 if __name__ == "__main__":

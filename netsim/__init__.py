@@ -24,9 +24,10 @@ from .core import ConstantBandwidthServer, Server, TotalBandwidthServer, server_
 from .errors import (ConfigurationError, LogError, NetsimError, OutputError, RegistryError,
                      ReportError, SchedulingError, SetupError, SimulationError, SweepError,
                      UsageError, ValidationError)
-from .networks import (BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwork, DelayModel,
-                       DelayNetwork, EmpiricalDelay, EmpiricalDelayNetwork, GaussianDelay,
-                       GaussianDelayNetwork, GilbertElliottLoss, IdealNetwork, LossModel,
+from .networks import (BROADCAST, BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwork,
+                       DelayModel, DelayNetwork, EmpiricalDelay, EmpiricalDelayNetwork,
+                       GaussianDelay, GaussianDelayNetwork, GilbertElliottLoss, IdealNetwork,
+                       LossModel,
                        Network, SharedMedium, TDMABus, loss_registry, make_network,
                        network_registry)
 from .plants import (BoxCornerNoise, DiscreteLTIPlant, GaussianNoise, LTIPlant, NoiseModel,

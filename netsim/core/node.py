@@ -70,6 +70,12 @@ class Node:
     speed : float
         Work done per simulated second (``ttSetKernelParameter('cpuscaling')``);
         :meth:`set_speed` changes it while running.
+
+    Attributes
+    ----------
+    number : int
+        1 for the simulation's first node, 2 for the next, ... (TrueTime's
+        node numbers): the default network priority of what it sends.
     """
 
     def __init__(self, sim: Simulation, name: str,
@@ -82,6 +88,7 @@ class Node:
         _check_speed(name, speed)
         self.sim = sim
         self.name = name
+        self.number = 1 + sum(isinstance(c, Node) for c in sim.components.values())
         self.scheduler = as_scheduler(scheduler)
         self.clock = clock or Clock()
         self.context_switch_s = float(context_switch_s)
@@ -369,6 +376,9 @@ class Node:
                     run = None
                     break
                 best = ready[0] if len(ready) == 1 else min(ready, key=pick)
+                if (best is not run and run is not None and not run.task.preemptible
+                        and not run.finished and not run.waiting):
+                    best = run   # ttNonPreemptible: it keeps the CPU until it ends or blocks
                 server = best.task.server
                 if server is not None and best is not run:
                     admitted = server.admit(best)

@@ -46,7 +46,9 @@ class FixedPriority(Scheduler):
     """Preemptive fixed priority: smaller ``task.priority`` is more urgent."""
 
     def key(self, job: "Job") -> tuple[Any, ...]:
-        return (job.task.priority, job.release_s, job.seq)
+        # the attribute behind Task.priority: this runs for every ready job at
+        # every dispatch, and a property call would double its cost
+        return (job.task._priority, job.release_s, job.seq)
 
 
 @scheduler_registry.register("deadline_monotonic")

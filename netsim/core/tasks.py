@@ -68,6 +68,8 @@ class Task:
 
     #: Interrupt handlers (:class:`~netsim.core.handlers.Handler`) run above every task.
     is_handler: bool = False
+    #: False: a started job keeps the CPU until it ends or blocks (``ttNonPreemptible``).
+    preemptible: bool = True
 
     def __init__(self, name: str, segments: Sequence[Segment] | Segment | SegmentCode,
                  priority: int = 0, deadline_s: float = math.inf,

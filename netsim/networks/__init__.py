@@ -5,7 +5,7 @@ delay and loss models, and one module per family (point-to-point delay
 networks, shared media: CAN, TDMA). May import: ``netsim.core`` and
 ``netsim.errors``.
 """
-from .base import Network, NetworkStats, make_network, network_registry
+from .base import BROADCAST, Network, NetworkStats, make_network, network_registry
 from .can import CANBus
 from .delay import ConstantDelay, DelayModel, EmpiricalDelay, GaussianDelay, read_csv_column
 from .loss import BernoulliLoss, GilbertElliottLoss, LossModel, as_loss_model, loss_registry

@@ -1,5 +1,12 @@
 """The base of every network: sending, loss, delivery into mailboxes, tracing.
 
+Two of TrueTime's conventions hold on every network: a packet sent to
+:data:`BROADCAST` (or to 0, TrueTime's broadcast address) is carried once
+and delivered to the port of every other node that has a mailbox of that
+name; and a packet sent without a priority goes by its sender's node number
+(:attr:`Node.number`, TrueTime's default for CAN and the other prioritised
+media, so lower-numbered nodes win arbitration).
+
 Families subclass :class:`Network` (point-to-point delay networks, shared
 media such as CAN and TDMA) and register under a name in
 :data:`network_registry`, which experiment files resolve through.
@@ -18,6 +25,9 @@ from ..errors import RegistryError
 from .loss import LossModel, as_loss_model
 
 network_registry: Registry["Network"] = Registry("network")
+
+#: Destination of a broadcast (TrueTime's node 0).
+BROADCAST = "*"
 
 
 @dataclass
@@ -70,12 +80,19 @@ class Network(ABC):
                 raise RegistryError(f"network {self.name!r}: no node named {node!r}") from None
         return node
 
-    def send(self, src: "Node", dst: "Node | str", port: str, payload: Any,
-             size_bits: int = 0, priority: int = 0) -> Packet:
-        """Send ``payload`` from ``src`` to mailbox ``port`` of ``dst``."""
-        dst_name = dst if isinstance(dst, str) else dst.name
-        if dst_name not in self.sim.components:
-            self._node(dst_name)  # raises the clear error
+    def send(self, src: "Node", dst: "Node | str | int", port: str, payload: Any,
+             size_bits: int = 0, priority: int | None = None) -> Packet:
+        """Send ``payload`` from ``src`` to mailbox ``port`` of ``dst``
+        (:data:`BROADCAST` or 0: of every other node that has one); the
+        priority defaults to the sender's node number."""
+        if dst == 0 or dst == BROADCAST:
+            dst_name = BROADCAST
+        else:
+            dst_name = dst if isinstance(dst, str) else dst.name  # type: ignore[union-attr]
+            if dst_name not in self.sim.components:
+                self._node(dst_name)  # raises the clear error
+        if priority is None:
+            priority = src.number
         self._seq += 1
         sim = self.sim
         packet = Packet(self._seq, self.name, src.name, dst_name, port, payload,
@@ -112,7 +129,13 @@ class Network(ABC):
         if sim.trace.enabled:
             sim.record("delivered", self._source, seq=packet.seq, src=packet.src,
                        dst=packet.dst, sent_s=packet.send_time_s, delay_s=delay)
-        sim.components[packet.dst].mailbox(packet.port).post(packet)
+        if packet.dst != BROADCAST:
+            sim.components[packet.dst].mailbox(packet.port).post(packet)
+            return
+        for node in list(sim.components.values()):
+            if (isinstance(node, Node) and node.name != packet.src
+                    and packet.port in node.mailboxes):
+                node.mailbox(packet.port).post(packet)
 
     def drop(self, packet: Packet, reason: str) -> None:
         """``packet`` is lost for ``reason`` (traced ``dropped``)."""
