@@ -6,6 +6,10 @@ docs/cli.md). Whatever a command raises is reported in one place,
 mistake; an internal error (an exception that is not a
 :class:`~netsim.errors.NetsimError`) gets one line naming the file its
 traceback was saved to, or the traceback itself with ``--debug``.
+
+Why this module is long: every command's arguments and help texts live in
+one parser (:func:`build_parser`), so that ``--help`` and docs/cli.md list
+them in one place; the commands themselves are thin calls into the layers.
 """
 from __future__ import annotations
 

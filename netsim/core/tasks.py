@@ -15,6 +15,11 @@ deadline and budget: :meth:`~netsim.core.jobs.Job.set_abs_deadline`,
 :meth:`~netsim.core.jobs.Job.set_budget` change those); ``period_s`` from the
 next release on, which comes one new period after the last release (or now,
 if that is already past: a release is never back-dated).
+
+Why this module is long: the base task holds what every kind of task shares
+(release and queueing of jobs, deadline and budget checks, overrun and
+server hooks, the task logs); periodic and event tasks are small subclasses
+of it, and splitting them off would leave the base without its users.
 """
 from __future__ import annotations
 

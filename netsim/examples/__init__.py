@@ -5,7 +5,7 @@ Owns: small complete models that show the kernel at work, each a module with
 May import: the public façade ``netsim`` (core, networks, plants, blocks)
 and any layer below the CLI.
 """
-from . import monitor, networked, servo, servo_can, threeservos  # noqa: F401  (they register)
+from . import monitor, networked, servo, servo_can_entry, threeservos  # noqa: F401  (they register)
 from .base import Example, ExampleResult, example_registry
 
 __all__ = ["Example", "ExampleResult", "example_registry"]

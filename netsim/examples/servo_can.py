@@ -14,8 +14,6 @@ import numpy as np
 
 import netsim as ns
 
-from .base import Example, example_registry
-
 #: DC servo G(s) = 1000 / (s (s + 1)); state (angle rad, speed rad/s).
 SERVO_A = np.array([[0.0, 1.0], [0.0, -1.0]])
 SERVO_B = np.array([[0.0], [1000.0]])
@@ -97,18 +95,6 @@ def run(duration_s: float = 2.0, seed: int = 0, interference: bool = True) -> Se
     busy = sum(rec.data["duration_s"] for rec in sim.trace.of_kind("tx_start"))
     misses = parts["control"].task.stats.deadline_misses
     return ServoResult(sim, t, y, r, iae, delays, busy / duration_s, misses)
-
-
-@example_registry.register("servo-can")
-class ServoCan(Example):
-    """The servo over CAN (module docstring); ``quiet`` leaves the hog and
-    the interfering node out."""
-
-    modes = ("interference", "quiet")
-    duration_s = 2.0
-
-    def run(self, mode: str, duration_s: float, seed: int = 0) -> ServoResult:
-        return run(duration_s=duration_s, seed=seed, interference=mode == "interference")
 
 
 if __name__ == "__main__":
