@@ -46,7 +46,9 @@ class FixedPriority(Scheduler):
     """Preemptive fixed priority: smaller ``task.priority`` is more urgent."""
 
     def key(self, job: "Job") -> tuple[Any, ...]:
-        return (job.task.priority, job.release_s, job.seq)
+        # the attribute behind Task.priority: this runs for every ready job at
+        # every dispatch, and a property call would double its cost
+        return (job.task._priority, job.release_s, job.seq)
 
 
 @scheduler_registry.register("deadline_monotonic")
@@ -59,10 +61,13 @@ class DeadlineMonotonic(Scheduler):
 
 @scheduler_registry.register("edf")
 class EarliestDeadlineFirst(Scheduler):
-    """Earliest absolute deadline first."""
+    """Earliest absolute deadline first; a job of a task attached to a
+    bandwidth server (:mod:`.servers`) goes by the deadline its server gives it."""
 
     def key(self, job: "Job") -> tuple[Any, ...]:
-        return (job.deadline_abs_s, job.task.priority, job.release_s, job.seq)
+        server = job.task.server
+        deadline = job.deadline_abs_s if server is None else server.key_deadline(job)
+        return (deadline, job.task.priority, job.release_s, job.seq)
 
 
 def as_scheduler(value: "Scheduler | str") -> Scheduler:

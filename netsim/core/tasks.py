@@ -15,6 +15,11 @@ deadline and budget: :meth:`~netsim.core.jobs.Job.set_abs_deadline`,
 :meth:`~netsim.core.jobs.Job.set_budget` change those); ``period_s`` from the
 next release on, which comes one new period after the last release (or now,
 if that is already past: a release is never back-dated).
+
+Why this module is long: the base task holds what every kind of task shares
+(release and queueing of jobs, deadline and budget checks, overrun and
+server hooks, the task logs); periodic and event tasks are small subclasses
+of it, and splitting them off would leave the base without its users.
 """
 from __future__ import annotations
 
@@ -68,6 +73,8 @@ class Task:
 
     #: Interrupt handlers (:class:`~netsim.core.handlers.Handler`) run above every task.
     is_handler: bool = False
+    #: False: a started job keeps the CPU until it ends or blocks (``ttNonPreemptible``).
+    preemptible: bool = True
 
     def __init__(self, name: str, segments: Sequence[Segment] | Segment | SegmentCode,
                  priority: int = 0, deadline_s: float = math.inf,
@@ -93,6 +100,8 @@ class Task:
         self.source = name
         self.deadline_handler: Any = None
         self.wcet_handler: Any = None
+        #: The bandwidth server it is attached to (:mod:`.servers`), if any.
+        self.server: Any = None
         self._pending: deque[Job] = deque()
         self._needs_wall = any(s.exec_time.needs_wall_time for s in self.segments)
 
@@ -162,6 +171,8 @@ class Task:
                 return None
         job = Job(self, index, node.next_job_seq(), sim.now, message)
         sim.record("release", self.source, job=index)
+        if self.server is not None:
+            self.server.arrival(job)   # a TBS sets the job's deadline here
         if job.deadline_abs_s != math.inf:
             sim.call_at(job.deadline_abs_s, Phase.DEADLINE, self._check_deadline, job)
         self._pending.append(job)
@@ -249,6 +260,8 @@ class Task:
         return self._next_job(job)
 
     def _next_job(self, job: Job) -> Job | None:
+        if self.server is not None:
+            self.server.departure(job)
         pending = self._pending
         pending.remove(job)
         if not pending:
