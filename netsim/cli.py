@@ -6,6 +6,10 @@ docs/cli.md). Whatever a command raises is reported in one place,
 mistake; an internal error (an exception that is not a
 :class:`~netsim.errors.NetsimError`) gets one line naming the file its
 traceback was saved to, or the traceback itself with ``--debug``.
+
+Why this module is long: it declares every command's arguments and the
+checks that come before any work (no viewer installed, no display), which
+belong together so that one file says what each command accepts.
 """
 from __future__ import annotations
 
@@ -188,6 +192,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _no_viewer(what: str) -> bool:
+    """rerun-sdk is missing: said in one line (True)."""
+    from .views.available import missing_viewer
+
+    message = missing_viewer(what)
+    if message:
+        print(message, file=sys.stderr)
+    return message is not None
+
+
 def _no_display() -> bool:
     """A Linux machine without a display, where a spawned viewer cannot open."""
     return sys.platform.startswith("linux") and not (
@@ -217,6 +231,8 @@ def _overrides(file: str, texts: list[str]) -> dict[tuple, Any]:
 def _run(args: argparse.Namespace) -> int:
     from .experiments.runner import run_experiment
 
+    if (args.live or args.connect or args.live_rrd) and _no_viewer("netsim run --live"):
+        return EXIT_USAGE
     if args.live and not (args.connect or args.live_rrd) and _no_display():
         print(NO_DISPLAY.format(hint="stream with --connect URL to a viewer elsewhere, or "
                                      "save the stream with --live-rrd FILE"), file=sys.stderr)
@@ -276,6 +292,8 @@ def _replay(args: argparse.Namespace) -> int:
     # The file first: a wrong file is the user's first mistake to hear about,
     # whatever the display.
     info = check_log(args.log)
+    if _no_viewer("netsim replay"):
+        return EXIT_USAGE
     if args.rrd is None and _no_display():
         print(NO_DISPLAY.format(hint="write a file with --rrd OUT.rrd and open it where "
                                      "there is one"), file=sys.stderr)

@@ -148,3 +148,18 @@ def test_no_display_is_a_clear_error_not_a_hung_viewer(tmp_path, monkeypatch, ca
     assert main(["run", str(ROOT / "experiments/thesis/6_1_nominal_dpc.yaml"), "--out",
                  str(tmp_path / "out"), "--live"]) == 2
     assert "--connect" in capsys.readouterr().err and not (tmp_path / "out").exists()
+
+
+def test_without_rerun_sdk_replay_and_live_say_how_to_install_it(tmp_path, monkeypatch,
+                                                                  capsys, run_dir):
+    """No rerun-sdk: one line naming the [viewer] extra, no traceback."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "rerun", None)      # import rerun -> ImportError
+    assert main(["replay", str(run_dir / "run.mcap"), "--rrd", str(tmp_path / "x.rrd")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "pip install -e '.[viewer]'" in err
+    assert main(["run", str(ROOT / "experiments/thesis/6_1_nominal_dpc.yaml"), "--out",
+                 str(tmp_path / "out"), "--live-rrd", str(tmp_path / "live.rrd")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "[viewer]" in err and not (tmp_path / "out").exists()

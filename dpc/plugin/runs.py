@@ -12,6 +12,8 @@ import numpy as np
 from netsim import Phase, Plant, Simulation, record_states
 from netsim.experiments import Run
 from netsim.plants.monitor import StateHistory
+from netsim.views.converter import ARENA_ATTACHMENT
+from netsim.views.panels import PANELS_ATTACHMENT, Layout
 
 from ..casestudy.epuck import STATE_PER_ROBOT, TH
 from ..casestudy.params import CaseStudy
@@ -25,6 +27,7 @@ from .arena import arena
 from .carts_loop import CartsLoop
 from .figures import thesis_figures
 from .metrics import Series, run_metrics, waypoint_metrics
+from .panels import layout
 from .replica_loop import ReplicaLoop
 
 
@@ -94,9 +97,18 @@ class AgentsRun(Run):
         return [np.array(per[s], float).reshape(-1, m) for s in sources]
 
     def attachments(self) -> dict[str, bytes]:
-        """The design report, and the arena view for ``netsim replay`` and ``--live``."""
+        """The design report, and the arena and the panels of the view for
+        ``netsim replay`` and ``--live``."""
         return {"design_report.txt": report(self.design).encode(),
-                "rerun_arena.json": json.dumps(self.arena()).encode()}
+                ARENA_ATTACHMENT: json.dumps(self.arena()).encode(),
+                PANELS_ATTACHMENT: self.panels().to_json().encode()}
+
+    def panels(self) -> Layout:
+        """See :func:`dpc.plugin.panels.layout`; the settling band is the
+        metrics' (2 % of the largest initial deviation unless the file sets it)."""
+        ref = float(np.max(np.abs(np.concatenate(self._true_states())))) or 1.0
+        band_mm = 0.02 * ref if self.settling_band_mm is None else self.settling_band_mm
+        return layout(self.design, self.robots, self.goals, band_mm)
 
     def arena(self) -> dict[str, Any]:
         """See :func:`dpc.plugin.arena.arena`."""

@@ -104,10 +104,12 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
     if live or live_url or live_rrd:
         from ..views.converter import ARENA_ATTACHMENT
         from ..views.live import LiveView
+        from ..views.panels import PANELS_ATTACHMENT, Layout
 
         arena = attached.get(ARENA_ATTACHMENT)
+        panels = attached.get(PANELS_ATTACHMENT)
         view = LiveView(sim, topic_for, json.loads(arena) if arena else None, url=live_url,
-                        rrd=live_rrd)
+                        rrd=live_rrd, layout=Layout.from_json(panels) if panels else None)
     setup_wall = time.perf_counter() - t_setup
     wall0 = time.perf_counter()
     if progress:

@@ -7,8 +7,10 @@ simulated-time timeline (a duration, not wall clock), sent column-wise with
 ``send_columns``; events (deadline misses, overruns, dropped and stale
 packets, failed QPs) become a text log; a setup's arena description (an
 attachment of the log) adds the 2-D view: bodies, links (springs),
-trajectories, the tube around each nominal state, planned paths, goals and
-limits.
+trajectories, the tube around each nominal state, planned paths, goals (and
+the path through them) and limits. A :class:`~netsim.views.panels.Layout`
+adds the curves that the default blueprint plots (:mod:`.derived`,
+:mod:`.blueprint`); the raw series stay as data to inspect.
 """
 from __future__ import annotations
 
@@ -18,6 +20,9 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 from ..core.trace import to_ns
+from .blueprint import blueprint
+from .derived import PlotDeriver
+from .panels import Layout, network_tab
 
 #: Attachment describing the 2-D arena view (see :class:`RerunConverter`).
 ARENA_ATTACHMENT = "rerun_arena.json"
@@ -41,7 +46,9 @@ def _numeric_fields(payload: dict[str, Any]) -> dict[str, list[float]]:
         if key in NOT_SIGNALS:
             continue
         kind = type(value)
-        if kind is float or kind is int:
+        if kind is bool:          # a flag (a QP's fallback) plots as 0 / 1
+            out[key] = [float(value)]
+        elif kind is float or kind is int:
             out[key] = [value]
         elif kind is list:
             if value and all(type(v) is float or type(v) is int for v in value):
@@ -78,10 +85,16 @@ class RerunConverter:
         planned positions; ``goals`` [{name, times_s, positions}]: absolute
         goal positions from each time on; ``limits`` {name: value}: constant
         ±limit series under ``/limits``.
+    layout : Layout, optional
+        The setup's panels (see :mod:`netsim.views.panels`); netsim's own
+        network tab is added after them.
     """
 
-    def __init__(self, arena: dict[str, Any] | None = None) -> None:
+    def __init__(self, arena: dict[str, Any] | None = None,
+                 layout: Layout | None = None) -> None:
         self.arena = arena
+        self.layout = (layout or Layout()).with_tabs(network_tab())
+        self.plots = PlotDeriver(self.layout)
         self.rows: Counter[str] = Counter()
         self._series: dict[str, tuple[list[int], list[list[float]]]] = defaultdict(
             lambda: ([], []))
@@ -135,6 +148,7 @@ class RerunConverter:
             times, rows = self._series[entity]
             times.append(t_ns)
             rows.append(values)
+            self.plots.row(entity, t_ns, values)
         for role, spec in self._by_topic.get(topic, ()):
             value = payload.get(spec["field"])
             if value is None:
@@ -184,6 +198,9 @@ class RerunConverter:
             self._events.clear()
         if self.arena:
             self._send_arena(rec, index, final)
+        self.plots.send(rec, index)
+        self.rows.update(self.plots.rows)
+        self.plots.rows.clear()
 
     def _send_arena(self, rec: Any, index: Callable, final: bool) -> None:
         import rerun as rr
@@ -242,6 +259,9 @@ class RerunConverter:
                                      positions=np.asarray(goal["positions"], float),
                                      radii=np.full(len(t), 12.0)))
                 self.rows[f"/arena/{goal['name']}"] += len(t)
+                if len(t) > 1:      # the path the goal moves along (thesis 6.5)
+                    rec.log(f"/arena/{goal['name']}_path", rr.LineStrips2D(
+                        [np.asarray(goal["positions"], float)]), static=True)
             self._static_sent = True
         for name, value in spec.get("limits", {}).items():
             t = [self._first_ns or 0, self._last_ns]
@@ -274,15 +294,6 @@ class RerunConverter:
         return out_t, out
 
     def blueprint(self) -> Any:
-        """The default layout: the arena (if any), a time-series view per
-        top-level entity (robots, controllers, networks), the event log."""
-        import rerun.blueprint as rrb
-
-        roots = sorted({"/" + e.split("/")[1] for e in self.rows if not e.startswith(
-            ("/arena", "/events"))})
-        plots = [rrb.TimeSeriesView(origin=r, name=r) for r in roots if r != "/tasks"]
-        right = rrb.Vertical(*plots[:6], rrb.TextLogView(origin="/events", name="events"))
-        if self.arena:
-            return rrb.Blueprint(rrb.Horizontal(
-                rrb.Spatial2DView(origin="/arena", name="arena"), right))
-        return rrb.Blueprint(right)
+        """The default layout (:func:`netsim.views.blueprint.blueprint`): the
+        same for a replay and a live stream, whatever the data seen."""
+        return blueprint(self.layout, bool(self.arena))

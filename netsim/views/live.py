@@ -8,6 +8,7 @@ from typing import Any, Callable
 from ..core.kernel import Phase, Simulation
 from ..core.trace import TraceRecord
 from .converter import ROUTINE_TASK_KINDS, RerunConverter
+from .panels import Layout
 
 
 class LiveView:
@@ -24,6 +25,8 @@ class LiveView:
         The log's topic naming, so live and replayed views have the same entities.
     arena : dict, optional
         The arena description (see :class:`RerunConverter`).
+    layout : Layout, optional
+        The setup's panels (see :mod:`netsim.views.panels`).
     url : str, optional
         A running viewer or proxy (``rerun+http://127.0.0.1:9876/proxy``);
         None spawns a viewer.
@@ -34,7 +37,8 @@ class LiveView:
     def __init__(self, sim: Simulation, topic_for: Callable[[TraceRecord], str],
                  arena: dict[str, Any] | None = None, url: str | None = None,
                  rrd: str | Path | None = None, period_wall_s: float = 0.5,
-                 check_period_s: float = 0.1, application_id: str = "netsim") -> None:
+                 check_period_s: float = 0.1, application_id: str = "netsim",
+                 layout: Layout | None = None) -> None:
         import rerun as rr
 
         self.rec = rr.RecordingStream(application_id)
@@ -47,7 +51,7 @@ class LiveView:
             self.rec.set_sinks(*sinks)
         else:
             self.rec.spawn()
-        self.converter = RerunConverter(arena)
+        self.converter = RerunConverter(arena, layout)
         self.period_wall_s = period_wall_s
         self.wall_s = 0.0        # wall time spent converting and sending
         self._pending: list[TraceRecord] = []
@@ -73,7 +77,7 @@ class LiveView:
                 continue
             conv.add(topic_for(r), r.time_ns, {"kind": r.kind, **r.data})
         conv.send(self.rec, final=final)
-        if not self._blueprint_sent and conv.rows:
+        if not self._blueprint_sent:
             self.rec.send_blueprint(conv.blueprint())
             self._blueprint_sent = True
         self._last = time.perf_counter()

@@ -8,6 +8,7 @@ from typing import Any
 from ..logs.reader import check_log, read_attachments, read_log
 from ..logs.writer import wall_clock_file
 from .converter import ARENA_ATTACHMENT, RerunConverter
+from .panels import PANELS_ATTACHMENT, Layout
 
 
 def wall_clock_rows(path: str | Path) -> list[tuple[str, int, dict[str, Any]]]:
@@ -35,6 +36,15 @@ def series_of(path: str | Path) -> tuple[dict[str, tuple[list[int], list[list[fl
     return {k: (list(t), list(v)) for k, (t, v) in conv.series.items()}, list(conv.events)
 
 
+def converter_of(path: str | Path) -> RerunConverter:
+    """A converter with the arena and panels that the log's setup attached."""
+    attached = read_attachments(path)
+    arena = attached.get(ARENA_ATTACHMENT)
+    panels = attached.get(PANELS_ATTACHMENT)
+    return RerunConverter(json.loads(arena) if arena else None,
+                          Layout.from_json(panels) if panels else None)
+
+
 def mcap_to_rrd(path: str | Path, rrd: str | Path | None = None, spawn: bool = False,
                 application_id: str = "netsim") -> dict[str, int]:
     """Convert an MCAP log; write ``rrd`` and/or spawn a viewer. Returns the
@@ -50,20 +60,17 @@ def mcap_to_rrd(path: str | Path, rrd: str | Path | None = None, spawn: bool = F
     check_log(path)
     import rerun as rr
 
-    arena = read_attachments(path).get(ARENA_ATTACHMENT)
-    conv = RerunConverter(json.loads(arena) if arena else None)
+    conv = converter_of(path)
     conv.add_records(read_log(path))
+    # wall-clock fields (QP solve times) live beside the log; they have their
+    # own entities, and their panels (the same converter) plot them
+    conv.add_records(wall_clock_rows(path))
     rec = rr.RecordingStream(application_id)
     if rrd is not None:
         rec.save(str(rrd))
     if spawn:
         rec.spawn()
     conv.send(rec, final=True)
-    # wall-clock fields (QP solve times) live beside the log; they have their own entities
-    wall = RerunConverter()
-    wall.add_records(wall_clock_rows(path))
-    wall.send(rec)
-    conv.rows.update(wall.rows)
     rec.send_blueprint(conv.blueprint())
     rec.flush()
     if rrd is not None:
