@@ -1,13 +1,16 @@
 """Views of a run (the layer above logs): Rerun.
 
-Owns: the conversion of log messages to Rerun columns and the default
-blueprint (:mod:`.converter`), the replay of an MCAP log (:mod:`.replay`) and
-the live stream of a running simulation (:mod:`.live`). ``rerun-sdk`` (the
-``[viewer]`` extra) is imported only when something is sent.
+Owns: the conversion of log messages to Rerun columns (:mod:`.converter`),
+the panels a setup contributes (:mod:`.panels`), their curves
+(:mod:`.derived`), the default blueprint by quantity (:mod:`.blueprint`),
+the replay of an MCAP log (:mod:`.replay`) and the live stream of a running
+simulation (:mod:`.live`). ``rerun-sdk`` (the ``[viewer]`` extra) is
+imported only when something is sent.
 May import: ``netsim.core``, ``netsim.logs`` and ``netsim.errors``.
 """
 from .converter import ARENA_ATTACHMENT, RerunConverter
 from .live import LiveView
+from .panels import PANELS_ATTACHMENT, Layout, Level, Panel, Series, Tab
 from .replay import mcap_to_rrd, series_of, wall_clock_rows
 
 __all__ = [name for name in dir() if not name.startswith("_")]
