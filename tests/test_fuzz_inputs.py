@@ -37,9 +37,12 @@ from time_limit import time_limit
 ROOT = Path(__file__).resolve().parents[1]
 TOY = Path(__file__).resolve().parent / "sweep_toy.py"
 
-#: Wall-clock bounds: validation, and a 1 s run (a hang is a failure).
+#: Wall-clock bounds: validation, and a 1 s run (a hang is a failure). A
+#: mutation that changes a design's cache key makes the run build a fresh tube
+#: design first, which took over 30 s on this 2-core machine under load; a
+#: hang never ends, so a bound of minutes still catches one.
 VALIDATE_S = 10
-RUN_S = 30
+RUN_S = 150
 
 EXPERIMENTS = ["experiments/thesis/6_1_nominal_dpc.yaml", "experiments/thesis/6_4_tube_dpc.yaml",
                "experiments/thesis/7_1_replica_opposite.yaml"]

@@ -46,6 +46,16 @@ def _design_cell(design: Design, real_v: tuple[np.ndarray, np.ndarray]) -> tuple
     return box, ("yes, 100 %" if covers else f"no: {100 * share:.2g} % of the box")
 
 
+def _start(params: Any, design: Any) -> np.ndarray:
+    """The team's x(0): the carts' ``x0_deviation``, or the replica's
+    ``p0_deviation`` positions at rest."""
+    if hasattr(params, "x0_deviation"):
+        return np.asarray(params.x0_deviation, float)
+    layout = design.model.layout
+    dev = np.asarray(params.p0_deviation, float).reshape(-1, len(layout.positions))
+    return np.concatenate([layout.assemble(d, np.zeros_like(d)) for d in dev])
+
+
 def variant_designs(sweep_file: Path) -> dict[str, dict[str, Any]]:
     """Per variant: its design's coverage of the real v box, its state
     (feasible or the first problem) and the horizon from the start."""
@@ -64,7 +74,7 @@ def variant_designs(sweep_file: Path) -> dict[str, dict[str, Any]]:
         if design.feasible:
             cls = controller_registry.resolve(params.controller)
             try:
-                init = cls.references(design, np.asarray(params.x0_deviation, float))
+                init = cls.references(design, _start(params, design))
                 cell["horizon"] = str(init.horizon)
             except SetupError as exc:
                 cell["horizon"] = f"none: {str(exc).splitlines()[0][:60]}"
