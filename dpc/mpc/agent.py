@@ -114,7 +114,7 @@ class DPCAgent(Controller):
         self.periodic_offset_s = periodic_offset_s if self.state_source.clocked else None
         self.goals = goals
         self._positions = list(design.model.layout.positions)
-        self.qp = AgentQP(self.agent, self.N)
+        self.qp = AgentQP(self.agent, self.N, backend=design.settings.qp_backend)
         self.task: ControlTask | None = None
         #: The task's ``node/name`` once attached (its trace records' source).
         self.source = ""

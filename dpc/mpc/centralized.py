@@ -69,7 +69,7 @@ class CentralizedMPC(Controller):
         self.design = design
         self.N = horizon
         self.agent = centralized_agent(design)
-        self.qp = AgentQP(self.agent, horizon)
+        self.qp = AgentQP(self.agent, horizon, backend=design.settings.qp_backend)
         self.stats = AgentStats()
         self.task: ControlTask | None = None
         #: The task's ``node/name`` once attached (its trace records' source).

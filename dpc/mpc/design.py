@@ -81,6 +81,11 @@ class DesignSettings:
         Accept the first template within this relative size of Rakovic's set.
     horizon_max : int
         Algorithm 4.1 gives up beyond this horizon.
+    qp_backend : str
+        The solver of the agents' QPs and of Algorithm 4.1's, by
+        :data:`~dpc.mpc.qp_backends.qp_backend_registry` name: ``daqp``
+        (default: the condensed problem on DAQP) or ``clarabel`` (the sparse
+        problem on Clarabel, the reference). LMIs and LPs always use Clarabel.
     """
 
     x_max: tuple[float, ...]
@@ -102,6 +107,7 @@ class DesignSettings:
     template_depth_max: int = 63
     template_tolerance: float = 0.1
     horizon_max: int = 100
+    qp_backend: str = "daqp"
 
 
 @dataclass

@@ -1,27 +1,29 @@
 """The i-DPC quadratic program (thesis (4.5)-(4.11), (5.11)-(5.12)), built
-once per agent and re-solved each step with Clarabel's data update.
+once per agent and re-solved each step by a QP backend
+(:mod:`dpc.mpc.qp_backends`: DAQP on the condensed problem by default,
+Clarabel on the sparse one).
 
-The problem is kept sparse (not condensed): the variables are the nominal
+The problem is posed sparse (the ``daqp`` backend condenses it): the variables are the nominal
 states and inputs z = [xhat(k..k+N), uhat(k..k+N-1)], the nominal model (4.2)
 enters as equalities xhat(h+1) - A_ii xhat(h) - B_ii uhat(h) = c(h) with the
 neighbours' known references c(h) = sum_j A_ij xtilde_j(k+h), and every set
 constraint touches one stage. The cost (4.14)/(4.18) has no linear term, so
 from step to step only the right-hand side b changes (the state, the own
-references and the coupling): the KKT matrix keeps its sparsity pattern
-and Clarabel is updated in place, never rebuilt.
+references and the coupling), and a goal's linear term: the backend is
+built once and updated, never rebuilt.
 """
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
 
-import clarabel
 import numpy as np
 from scipy import sparse
 
 from netsim import ConfigurationError, NetsimError
 
 from .design import AgentDesign
+from .qp_backends import DEFAULT_QP_BACKEND, QPBackend, qp_backend_registry
 
 
 class QPError(NetsimError, RuntimeError):
@@ -56,15 +58,22 @@ class AgentQP:
         Impose (4.11)/(5.12) (Algorithm 4.1 drops it and bounds h = N instead).
     free_first_input : bool
         Drop (4.8) at h = 0 (Algorithm 4.1's first step picks u~(0) itself).
+    tol : float
+        The solver's tolerance (Clarabel's gap and feasibility, DAQP's primal).
+    backend : str or QPBackend class
+        The solver, by :data:`~dpc.mpc.qp_backends.qp_backend_registry` name
+        (the design's ``qp_backend`` setting): ``daqp`` (default) or ``clarabel``.
     """
 
     def __init__(self, agent: AgentDesign, horizon: int, terminal: bool = True,
-                 tol: float = 1e-8, free_first_input: bool = False) -> None:
+                 tol: float = 1e-8, free_first_input: bool = False,
+                 backend: str | type[QPBackend] = DEFAULT_QP_BACKEND) -> None:
         if agent.Z is None or agent.E is None or agent.U is None or agent.X_f is None:
             raise ConfigurationError(
                 f"agent {agent.index + 1}: its design has empty sets; see the design report")
         self.agent = agent
         self.N = N = horizon
+        self.terminal, self.free_first_input = terminal, free_first_input
         n, m = agent.n, agent.m
         self.n, self.m = n, m
         nx, nu = n * (N + 1), m * N
@@ -121,9 +130,10 @@ class AgentQP:
         self._fast = terminal and not free_first_input
         self._Tz, self._cz = Tz, cz
         self._U_A, self._U_b = Upoly.A, Upoly.b
-        self._Uh = np.tile(Ubox.b, (N, 1))
+        self._U_AT = np.ascontiguousarray(Upoly.A.T)
+        self._Uh_b = Ubox.b
+        self._stage_rows = 2 * n + len(Upoly.b) + len(Ubox.b)
         self._cf = agent.X_f.b
-        self._goal: np.ndarray | None = None
         G = sparse.vstack(rows, format="csc")
         self.n_eq = n * N
         self.n_ineq = G.shape[0]
@@ -131,31 +141,38 @@ class AgentQP:
         self.A_all = sparse.vstack([Aeq.tocsc(), G], format="csc")
         self._G = G
         self._Aeq = Aeq.tocsc()
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        settings.presolve_enable = False  # required for data updates
-        settings.tol_gap_abs = settings.tol_gap_rel = tol
-        settings.tol_feas = tol
-        # the data are well scaled (mm, mm/s, mN): equilibration and iterative
-        # refinement only cost time (every QP is cross-checked with DAQP in the tests)
-        settings.equilibrate_enable = False
-        settings.iterative_refinement_enable = False
-        cones = [clarabel.ZeroConeT(self.n_eq), clarabel.NonnegativeConeT(self.n_ineq)]
-        self._solver = clarabel.DefaultSolver(sparse.triu(2 * H, format="csc"), np.zeros(nz),
-                                              self.A_all, np.zeros(self.n_constraints), cones,
-                                              settings)
+        cls = qp_backend_registry.resolve(backend)
+        #: The backend's registry name (its class name if it has none).
+        self.backend_name: str = getattr(cls, "registry_name", cls.__qualname__)
+        self._backend = cls(qp=self, tol=tol)
 
     # -- data of one step ------------------------------------------------------
     def rhs(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
             coupling: np.ndarray) -> np.ndarray:
         """The right-hand side b = [c(0..N-1); inequality bounds] of the step."""
         if self._fast:
-            # every stage has the same rows [box, U, Uhat]: one array operation each
-            hi = np.minimum(self._E_hi + x_ref, self._X_hi)
-            lo = np.maximum(self._E_lo + x_ref, self._X_lo)
-            stage = np.hstack([hi, -lo, self._U_b + u_ref @ self._U_A.T, self._Uh])
-            return np.concatenate([np.asarray(coupling, float).reshape(-1), self._cz - self._Tz @ x,
-                                   stage.reshape(-1), self._cf])
+            # every stage has the same rows [box, U, Uhat]: one array operation
+            # each, written in place (this runs at every step of every agent)
+            n, ne = self.n, self.n_eq
+            b = np.empty(self.n_constraints)
+            b[:ne] = np.asarray(coupling, float).reshape(-1)
+            nzr = len(self._cz)
+            b[ne:ne + nzr] = self._cz - self._Tz @ x
+            s0 = ne + nzr
+            s1 = s0 + self.N * self._stage_rows
+            stage = b[s0:s1].reshape(self.N, self._stage_rows)
+            hi, lo = stage[:, :n], stage[:, n:2 * n]
+            np.add(self._E_hi, x_ref, out=hi)
+            np.minimum(hi, self._X_hi, out=hi)
+            np.add(self._E_lo, x_ref, out=lo)
+            np.maximum(lo, self._X_lo, out=lo)
+            np.negative(lo, out=lo)
+            nu = len(self._U_b)
+            stage[:, 2 * n:2 * n + nu] = u_ref @ self._U_AT
+            stage[:, 2 * n:2 * n + nu] += self._U_b
+            stage[:, 2 * n + nu:] = self._Uh_b
+            b[s1:] = self._cf
+            return b
         parts = [np.asarray(coupling, float).reshape(-1)]
         for kind, h, const, gain in self._rhs_parts:
             if kind == "xbox":
@@ -194,23 +211,16 @@ class AgentQP:
         """
         b = self.rhs(x, x_ref, u_ref, coupling)
         t0 = time.perf_counter()
-        if goal is None and self._goal is None:
-            self._solver.update(b=b)
-        else:
-            zg = self._goal_vector(goal, u_goal)
-            if zg is not None:
-                b[-len(self._cf):] += self.agent.X_f.A @ zg[self.n * self.N:self.n * (self.N + 1)]
-            q = np.zeros(self.nz) if zg is None else -2.0 * (self.H @ zg)
-            self._solver.update(q=q, b=b)
-            self._goal = zg
-        sol = self._solver.solve()
+        zg = self._goal_vector(goal, u_goal)
+        q = None
+        if zg is not None:
+            b[-len(self._cf):] += self.agent.X_f.A @ zg[self.n * self.N:self.n * (self.N + 1)]
+            q = -2.0 * (self.H @ zg)
+        res = self._backend.solve(b, q)
         dt = time.perf_counter() - t0
-        status = str(sol.status).split(".")[-1]
-        ok = status in ("Solved", "AlmostSolved")
-        out = self.unpack(np.asarray(sol.x), ok, status, int(sol.iterations), dt)
-        if self._goal is not None:
+        out = self.unpack(res.z, res.ok, res.status, res.iterations, dt)
+        if zg is not None:
             # report the shifted cost: |z - z_goal|_H^2, not |z|_H^2
-            zg = self._goal
             out.cost += float(zg @ (self.H @ zg)) - 2 * float(zg @ (self.H @ out.z))
         return out
 

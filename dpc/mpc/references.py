@@ -79,7 +79,8 @@ def algorithm_4_1(
     # ask for more than Uhat or push the velocity out of Xhat), so the first
     # solve leaves u(0) free and u~(0) takes its value.
     def plan(a: AgentDesign, N: int, free_first_input: bool = False) -> QPSolution:
-        qp = AgentQP(a, N, terminal=False, free_first_input=free_first_input)
+        qp = AgentQP(a, N, terminal=False, free_first_input=free_first_input,
+                     backend=design.settings.qp_backend)
         c = coupling_inputs(design, a.index, {j: x_ref[j] for j in a.A_ij})
         sol = qp.solve(xs[a.index], x_ref[a.index], u_ref[a.index], c)
         if not sol.ok:

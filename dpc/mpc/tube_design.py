@@ -92,6 +92,9 @@ class TubeSettings:
         The initial references give up beyond this horizon.
     terms : int
         Terms of the tube's series summed before its tail is bounded.
+    qp_backend : str
+        The QP backend of the agents and the initial references
+        (:class:`~dpc.mpc.design.DesignSettings`'s).
     """
 
     x_max: tuple[float, ...]
@@ -112,6 +115,7 @@ class TubeSettings:
     kappa: float = 0.0
     horizon_max: int = 150
     terms: int = 3000
+    qp_backend: str = "daqp"
 
 
 @dataclass
@@ -262,7 +266,8 @@ def design(model: DistributedModel, settings: TubeSettings) -> TubeDesign:
                           w_bound=tuple(np.maximum(np.abs(st.w_low), np.abs(st.w_high))),
                           v_bound=tuple(np.maximum(np.abs(st.v_low), np.abs(st.v_high))),
                           robust=True, kaux_decay=decay, q0=st.q0, r0=st.r0,
-                          kappa=st.kappa, horizon_max=st.horizon_max)
+                          kappa=st.kappa, horizon_max=st.horizon_max,
+                          qp_backend=st.qp_backend)
     return TubeDesign(settings=base, model=model, kaux=kres, terminal=term,
                       l=np.ones(M), M_P=np.zeros((M, M)), agents=agents,
                       terminal_scale=0.0, problems=problems, tube=st, L=L,
@@ -360,7 +365,7 @@ def initial_references(d: TubeDesign, x0: np.ndarray,
     c = centralized_agent(d)
 
     def solve(N: int):
-        qp = AgentQP(c, N)
+        qp = AgentQP(c, N, backend=d.settings.qp_backend)
         n = c.n
         goal, u_goal = (None, None) if path is None else path.team(0, N)
         return qp.solve(x0, np.zeros((N, n)), np.zeros((N, c.m)), np.zeros((N, n)), goal,

@@ -18,6 +18,7 @@ from ..casestudy.plants import carts_plant_registry
 from ..casestudy.params import (ROBUST_START, THESIS_THETA0_RAD, THESIS_X0_DEVIATION, CaseStudy,
                                 NoiseParams, SpringParams)
 from ..mpc.design import DesignSettings
+from ..mpc.qp_backends import qp_backend_registry
 from ..mpc.tube_design import KAUX_DECAY_GRID
 from .carts_loop import carts_controller
 from .replica_loop import replica_controller
@@ -65,6 +66,14 @@ class DesignModel(Strict):
     template_depth_max: Integer = Field(_DESIGN.template_depth_max, ge=1)
     template_tolerance: Real = Field(_DESIGN.template_tolerance, ge=0)
     horizon_max: Integer = Field(_DESIGN.horizon_max, ge=1)
+    qp_backend: str = _DESIGN.qp_backend
+    """The QP solver, by :data:`dpc.mpc.qp_backends.qp_backend_registry`
+    name: ``daqp`` (default) or ``clarabel`` (docs/dpc.md, The QP)."""
+
+    @field_validator("qp_backend")
+    @classmethod
+    def _qp_backend(cls, name: str) -> str:
+        return _registered(qp_backend_registry.resolve, name)
 
     @classmethod
     def of(cls, settings: DesignSettings) -> "DesignModel":
@@ -104,7 +113,7 @@ class TubeModel(Strict):
                                    horizon_max=self.horizon_max,
                                    kaux_decay=self._decay(),
                                    q0=design.q0, r0=design.r0,
-                                   kappa=design.kappa)
+                                   kappa=design.kappa, qp_backend=design.qp_backend)
 
     @field_validator("kaux_decay")
     @classmethod

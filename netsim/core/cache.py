@@ -5,7 +5,7 @@ session that runs the same code: the workers of a sweep, repeated runs.
 Entries are pickles named by the sha256 of what they were computed from: the
 kind, the arguments' reprs (frozen dataclasses, bytes), and a fingerprint of
 the code that computes them (the bytes of the source files the caller names
-and the versions of numpy, scipy and clarabel), so editing that code or
+and the versions of numpy, scipy, clarabel and daqp), so editing that code or
 upgrading a solver never serves a stale result. The folder is ``$NETSIM_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/netsim`` (``~/.cache/netsim``); ``NETSIM_CACHE_DIR=off``
 turns the cache off. A missing, unreadable or foreign entry is recomputed.
@@ -42,7 +42,7 @@ def fingerprint(code: tuple[str, ...]) -> str:
         for file in sorted(path.glob("*.py")) if path.is_dir() else [path]:
             h.update(file.name.encode())
             h.update(file.read_bytes())
-    for name in ("numpy", "scipy", "clarabel"):
+    for name in ("numpy", "scipy", "clarabel", "daqp"):
         try:
             h.update(f"{name}={metadata.version(name)}".encode())
         except metadata.PackageNotFoundError:

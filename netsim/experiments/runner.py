@@ -21,7 +21,7 @@ from .out_dir import check_out_dir, make_out_dir
 from .validation import check_network_nodes, set_path, validate
 from .yaml_loader import load_yaml
 
-PACKAGES = ("netsim", "numpy", "scipy", "simpy", "clarabel", "mcap", "pydantic")
+PACKAGES = ("netsim", "numpy", "scipy", "simpy", "clarabel", "daqp", "mcap", "pydantic")
 
 
 def versions() -> dict[str, str]:
