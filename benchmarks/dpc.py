@@ -1,16 +1,31 @@
-"""Speed of one agent's DPC step against cvxpy (parametrised, same solver)
-and DAQP, on the same problems, in the same run.
+"""Speed of one agent's DPC step on the same problems, in the same run:
+netsim/dpc (each QP backend), cvxpy posing the same problem, and raw DAQP.
 
-The problems are the 2 x 300 i-DPC QPs of a nominal DPC closed loop from the
-thesis's initial state (N from Algorithm 4.1). One step = build the step's
-data (right-hand side), update the solver, solve, extract the plan.
-Prints median and 95th percentile per step and the ratios.
-Target: at least 3x faster than cvxpy.
+The problems are every i-DPC QP of a run of an experiment file (default:
+thesis 6.4 on the E-PUCK replica, N = 35), recorded once, then re-solved by
+each contender in turn, problem by problem (interleaved, so a load change
+on the machine hits them alike); each keeps its own solver state across the
+sequence, as an agent does. Times are CPU time (``time.process_time``) of:
+
+- netsim/dpc: :meth:`AgentQP.solve` and the input (4.12): the step's data,
+  the backend's update, the solve, the plan;
+- cvxpy: the same sparse problem (``quad_form`` with ``psd_wrap`` of the
+  same H, the same equalities and inequalities) with the step's data as
+  parameters, compiled once, on Clarabel with our Clarabel backend's settings;
+- raw DAQP: only DAQP's own update and solve of the condensed problem, its
+  data computed beforehand (untimed), with the tolerance our DAQP backend
+  uses and hot-started likewise: the floor of the ``daqp`` backend.
+
+Prints medians and 95th percentiles, the ratios, and the largest plan
+differences. Targets: one step at least 5x faster than cvxpy, and within
+2x of raw DAQP.
 """
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
+from pathlib import Path
 
 import _path  # noqa: F401  (must come before "import dpc")
 
@@ -18,125 +33,156 @@ import cvxpy as cp  # noqa: E402
 import daqp  # noqa: E402
 import numpy as np  # noqa: E402
 
-import netsim as ns  # noqa: E402
-from dpc.casestudy.designs import THESIS_SETTINGS  # noqa: E402
-from dpc.casestudy.model import carts_model  # noqa: E402
-from dpc.casestudy.params import THESIS_X0_DEVIATION  # noqa: E402
-from dpc.mpc import design, qp  # noqa: E402
-from dpc.plugin import carts_loop  # noqa: E402
+from dpc.mpc import qp  # noqa: E402
+from netsim.experiments.runner import run_experiment  # noqa: E402
 
-
-#: cvxpy gets the solver settings ours uses, so only the modelling layer differs.
+ROOT = Path(__file__).resolve().parents[1]
+#: cvxpy gets the settings of our Clarabel backend, so only the modelling layer differs.
 CLARABEL_SETTINGS = {"equilibrate_enable": False, "iterative_refinement_enable": False,
-                     "tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8,
-                     "tol_feas": 1e-8}
+                     "tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8, "tol_feas": 1e-8}
+#: Our DAQP backend's tolerance (AgentQP's default tol), given to raw DAQP too.
+DAQP_TOL = 1e-8
 
 
-def record_problems(steps: int) -> list[tuple]:
-    """Run the closed loop and keep each agent QP's inputs."""
+def record_problems(path: Path, duration_s: float | None) -> list[tuple]:
+    """Run the file; keep each online agent QP's (agent, N) and inputs."""
     calls = []
     original = qp.AgentQP.solve
 
     def recording(self, x, x_ref, u_ref, coupling, goal=None, u_goal=None):
-        calls.append((self, np.array(x), np.array(x_ref), np.array(u_ref), np.array(coupling)))
+        if self.terminal and not self.free_first_input and goal is None:
+            calls.append(((self.agent, self.N), tuple(np.array(a) for a in
+                                                      (x, x_ref, u_ref, coupling))))
         return original(self, x, x_ref, u_ref, coupling, goal, u_goal)
 
-    d = design.design(carts_model(), THESIS_SETTINGS)
     qp.AgentQP.solve = recording
+    overrides = {("outputs", "figures"): False, ("outputs", "mcap"): False}
+    if duration_s is not None:
+        overrides[("duration_s",)] = duration_s
     try:
-        sim = ns.Simulation(seed=0)
-        loop = carts_loop.carts_dpc(sim, d, THESIS_X0_DEVIATION)
-        sim.run(steps * d.model.tau_s + 1e-6)
+        with tempfile.TemporaryDirectory() as tmp:
+            run_experiment(path, tmp, 0, overrides, progress=False)
     finally:
         qp.AgentQP.solve = original
-    online = {id(a.qp) for a in loop.agents}
-    return [c for c in calls if id(c[0]) in online]
+    return calls
 
 
-def time_ours(problems) -> tuple[np.ndarray, list[float]]:
-    times, costs = [], []
-    for Q, x, xr, ur, c in problems:
-        t0 = time.perf_counter()
+class Ours:
+    """netsim/dpc's agent step with one backend."""
+
+    def __init__(self, backend: str) -> None:
+        self.backend = backend
+        self.models: dict[int, qp.AgentQP] = {}
+
+    def prepare(self, key, args):
+        if id(key[0]) not in self.models:
+            self.models[id(key[0])] = qp.AgentQP(key[0], key[1], backend=self.backend)
+        return self.models[id(key[0])], args
+
+    def step(self, prepared) -> np.ndarray:
+        Q, (x, xr, ur, c) = prepared
         sol = Q.solve(x, xr, ur, c)
         _ = sol.u_plan[0] + Q.agent.K @ (x - sol.x_hat0)
-        times.append(time.perf_counter() - t0)
-        costs.append(sol.cost)
-    return np.array(times), costs
+        return sol.z
 
 
-def time_cvxpy(problems) -> tuple[np.ndarray, list[float]]:
-    models = {}
-    times, costs = [], []
-    for Q, x, xr, ur, c in problems:
-        if id(Q) not in models:
+class Cvxpy:
+    """The sparse problem in cvxpy: z'Hz as quad_form(z, psd_wrap(H))."""
+
+    def __init__(self) -> None:
+        self.models: dict[int, tuple] = {}
+
+    def prepare(self, key, args):
+        if id(key[0]) not in self.models:
+            Q = qp.AgentQP(key[0], key[1], backend="clarabel")   # its data only
             z = cp.Variable(Q.nz)
-            b_eq = cp.Parameter(Q.n_eq)
-            b_in = cp.Parameter(Q.n_ineq)
-            H = Q.H.toarray()
-            L = np.linalg.cholesky(H + 1e-12 * np.eye(Q.nz))
-            prob = cp.Problem(cp.Minimize(cp.sum_squares(L.T @ z)),
+            b_eq, b_in = cp.Parameter(Q.n_eq), cp.Parameter(Q.n_ineq)
+            prob = cp.Problem(cp.Minimize(cp.quad_form(z, cp.psd_wrap(Q.H))),
                               [Q._Aeq @ z == b_eq, Q._G @ z <= b_in])
-            models[id(Q)] = (prob, z, b_eq, b_in)
-            b = Q.rhs(x, xr, ur, c)
-            b_eq.value, b_in.value = b[:Q.n_eq], b[Q.n_eq:]
-            prob.solve(solver=cp.CLARABEL, **CLARABEL_SETTINGS)  # compile once, untimed
-        prob, z, b_eq, b_in = models[id(Q)]
-        t0 = time.perf_counter()
+            self.models[id(key[0])] = (Q, prob, z, b_eq, b_in)
+            self.step((self.models[id(key[0])], args))   # compile once, untimed
+        return self.models[id(key[0])], args
+
+    def step(self, prepared) -> np.ndarray:
+        (Q, prob, z, b_eq, b_in), (x, xr, ur, c) = prepared
         b = Q.rhs(x, xr, ur, c)
         b_eq.value, b_in.value = b[:Q.n_eq], b[Q.n_eq:]
         prob.solve(solver=cp.CLARABEL, **CLARABEL_SETTINGS)
         zz = z.value
         _ = zz[Q.n * (Q.N + 1):Q.n * (Q.N + 1) + Q.m]
-        times.append(time.perf_counter() - t0)
-        costs.append(Q.cost_of(zz))
-    return np.array(times), costs
+        return zz
 
 
-def time_daqp(problems) -> tuple[np.ndarray, list[float]]:
-    models = {}
-    times, costs = [], []
-    for Q, x, xr, ur, c in problems:
-        H, f, A, upper, lower = Q.dense_problem(x, xr, ur, c)
-        sense = np.zeros(len(upper), dtype=np.int32)
-        sense[:Q.n_eq] = 5
-        if id(Q) not in models:
+class RawDaqp:
+    """DAQP's update and solve alone, on the condensed problem of the daqp
+    backend (its data computed in ``prepare``, untimed)."""
+
+    def __init__(self) -> None:
+        self.models: dict[int, tuple] = {}
+
+    def prepare(self, key, args):
+        if id(key[0]) not in self.models:
+            Q = qp.AgentQP(key[0], key[1], backend="daqp")
+            B = Q._backend
             m = daqp.Model()
-            m.setup(H, f, A, upper, lower, sense)
-            models[id(Q)] = m
-        m = models[id(Q)]
-        t0 = time.perf_counter()
-        b = Q.rhs(x, xr, ur, c)
-        lo = lower.copy()
-        lo[:Q.n_eq] = b[:Q.n_eq]
-        m.update(bupper=b, blower=lo)
-        zz, fval, flag, info = m.solve()
-        times.append(time.perf_counter() - t0)
-        costs.append(Q.cost_of(np.asarray(zz)))
-    return np.array(times), costs
+            m.settings = {"primal_tol": DAQP_TOL}
+            m.setup(2.0 * B._St @ Q.H.toarray() @ B._S, np.zeros(B._S.shape[1]),
+                    np.asarray(B._G @ B._S), np.zeros(Q.n_ineq), np.full(Q.n_ineq, -1e30),
+                    np.zeros(Q.n_ineq, dtype=np.int32))
+            self.models[id(key[0])] = (Q, B, m)
+        Q, B, m = self.models[id(key[0])]
+        b = Q.rhs(*args)
+        d = B._T @ b[:Q.n_eq]
+        return m, B._SH2 @ d, b[Q.n_eq:] - B._G @ d, B, d
+
+    def step(self, prepared) -> np.ndarray:
+        m, f, bupper, B, d = prepared
+        m.update(f=f, bupper=bupper)
+        v, _, _, _ = m.solve()
+        return B._S @ v + d   # untimed in spirit: 0.01 ms; kept so all return z
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=300)
+    parser.add_argument("file", nargs="?",
+                        default=str(ROOT / "experiments/thesis/6_4_robust_dpc_replica.yaml"))
+    parser.add_argument("--duration", type=float, default=None,
+                        help="simulated s of the recorded run (default: the file's)")
+    parser.add_argument("--steps", type=int, default=None,
+                        help="use only the first this many problems")
     args = parser.parse_args()
-    problems = record_problems(args.steps)
-    Q = problems[0][0]
-    print(f"{len(problems)} i-DPC QPs, N = {Q.N}: {Q.nz} variables, {Q.n_eq} equalities, "
-          f"{Q.n_ineq} inequalities")
-    ours, c0 = time_ours(problems)
-    cvx, c1 = time_cvxpy(problems)
-    dq, c2 = time_daqp(problems)
-    gap_cvx = max(abs(a - b) / max(1, abs(a)) for a, b in zip(c0, c1))
-    gap_dq = max(abs(a - b) / max(1, abs(a)) for a, b in zip(c0, c2))
-    rows = (("netsim/dpc (Clarabel, updated)", ours), ("cvxpy (parametrised, Clarabel)", cvx),
-            ("DAQP (model reused)", dq))
-    for label, t in rows:
-        print(f"{label:32s}: median {1e3 * np.median(t):7.3f} ms, "
+    problems = record_problems(Path(args.file), args.duration)[:args.steps]
+    Q = qp.AgentQP(problems[0][0][0], problems[0][0][1])
+    print(f"{len(problems)} i-DPC QPs of {Path(args.file).name}, N = {Q.N}: {Q.nz} variables, "
+          f"{Q.n_eq} equalities, {Q.n_ineq} inequalities (condensed for DAQP: "
+          f"{Q.n + Q.m * Q.N} variables); CPU time, interleaved problem by problem")
+    contenders = {"netsim/dpc, daqp backend (default)": Ours("daqp"),
+                  "netsim/dpc, clarabel backend": Ours("clarabel"),
+                  "cvxpy, same problem, Clarabel": Cvxpy(),
+                  "raw DAQP, update + solve only": RawDaqp()}
+    times: dict[str, list[float]] = {k: [] for k in contenders}
+    plans: dict[str, list[np.ndarray]] = {k: [] for k in contenders}
+    for key, data in problems:
+        for label, c in contenders.items():
+            prepared = c.prepare(key, data)
+            t0 = time.process_time()
+            z = c.step(prepared)
+            times[label].append(time.process_time() - t0)
+            plans[label].append(z)
+    med = {k: float(np.median(v)) for k, v in times.items()}
+    for label, t in times.items():
+        print(f"{label:38s}: median {1e3 * med[label]:7.3f} ms, "
               f"p95 {1e3 * np.percentile(t, 95):7.3f} ms")
-    print(f"speed-up over cvxpy: median {np.median(cvx) / np.median(ours):.2f}x, "
-          f"p95 {np.percentile(cvx, 95) / np.percentile(ours, 95):.2f}x (target >= 3x)")
-    print(f"DAQP vs ours: DAQP is {np.median(ours) / np.median(dq):.2f}x faster at the median")
-    print(f"largest relative cost difference: cvxpy {gap_cvx:.1e}, DAQP {gap_dq:.1e}")
+    ours, clar = med["netsim/dpc, daqp backend (default)"], med["netsim/dpc, clarabel backend"]
+    cvx, raw = med["cvxpy, same problem, Clarabel"], med["raw DAQP, update + solve only"]
+    print(f"speed-up over cvxpy (same problem): {cvx / ours:.2f}x at the median (target >= 5x)")
+    print(f"daqp backend / raw DAQP: {ours / raw:.2f}x at the median (target <= 2x); "
+          f"daqp backend vs clarabel backend: {clar / ours:.2f}x faster")
+    ref = plans["netsim/dpc, daqp backend (default)"]
+    for label in list(contenders)[1:]:
+        gap = max(float(np.max(np.abs(a - b))) / max(1.0, float(np.max(np.abs(a))))
+                  for a, b in zip(ref, plans[label]))
+        print(f"largest plan difference, daqp backend vs {label}: {gap:.1e} (relative to |z|)")
 
 
 if __name__ == "__main__":
