@@ -34,6 +34,7 @@ import daqp  # noqa: E402
 import numpy as np  # noqa: E402
 
 from dpc.mpc import qp  # noqa: E402
+from netsim.core.threads import blas_threads  # noqa: E402
 from netsim.experiments.runner import run_experiment  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -186,4 +187,5 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    with blas_threads(1):   # as runs are (netsim.core.threads)
+        main()
