@@ -117,8 +117,9 @@ def run_metrics(sim: Simulation, series: Series,
         "force_mN": max(v["force"]["excess_mN"] for v in viol)}
     out["settling_time_s"] = m.settled_all(a["axes"][k]["settling_time_s"]
                                            for a in out["agents"].values() for k in a["axes"])
-    nets = sorted({r.source[4:] for r in sim.trace.of_kind("sent")})
-    out["packets"] = {name: m.packet_stats(sim.trace, name) for name in nets}
+    nets = [s[4:] for s in sim.trace.sources("sent")]
+    out["packets"] = {name: m.network_packet_stats(sim.trace, sim.components[f"net/{name}"])
+                      for name in nets}
     return out
 
 
@@ -155,7 +156,7 @@ def _step_counts(stats: AgentStats, sim: Simulation, source: str) -> dict[str, A
     tell. Then the steps with an infeasible QP, with the fallback plan, the
     longest run of consecutive fallback steps, and the QP times.
     """
-    jobs = sum(1 for r in sim.trace.of_kind("start") if r.source == source)
+    jobs = sim.trace.count("start", source)
     return {"jobs": jobs, "steps": stats.steps, "no_state": jobs - stats.steps,
             "qp_infeasible": stats.qp_failures, "fallbacks": stats.fallbacks,
             "fallback_streak_max": _longest_run(

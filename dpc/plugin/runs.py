@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 from abc import abstractmethod
+from array import array
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from netsim import Phase, Plant, Simulation, record_states
+from netsim.core.trace import TraceRecord
 from netsim.experiments import Run
 from netsim.plants.monitor import StateHistory
 
@@ -59,8 +61,21 @@ class AgentsRun(Run):
         self.settling_band_mm = settling_band_mm
         self.goals = goals
         self.robots = [f"robot{i + 1}" for i in range(len(design.agents))]
+        # the state records' (t, x, u) in flat float arrays, per robot: what
+        # series() reads, at 8 bytes a number instead of a kept record's ~70
+        self._states: dict[str, tuple[array, array, array]] = {
+            name: (array("d"), array("d"), array("d")) for name in self.robots}
+        sim.trace.subscribe(self._on_record)
         self._record_states()
         self.truth = StateHistory(self._plant(), self._true_states)
+
+    def _on_record(self, r: TraceRecord) -> None:
+        if r.kind == "state":
+            cols = self._states.get(r.source)
+            if cols is not None:
+                cols[0].append(r.time_s)
+                cols[1].extend(r.data["x"])
+                cols[2].extend(r.data["u"])
 
     @abstractmethod
     def _record_states(self) -> None:
@@ -93,6 +108,13 @@ class AgentsRun(Run):
         m = self.design.model.layout.n_inputs
         return [np.array(per[s], float).reshape(-1, m) for s in sources]
 
+    def trace_needs(self) -> dict[str, tuple[str, ...] | None]:
+        """What :meth:`metrics` and :meth:`figures` read of the trace's
+        records: the actuators' inputs, each plan's state and instant, each
+        QP's fallback flag (the robots' states are collected as they come,
+        jobs and packets counted, delays taken from the networks)."""
+        return {"actuate": ("u",), "plan": ("state_time_s", "x_hat"), "qp": ("fallback",)}
+
     def attachments(self) -> dict[str, bytes]:
         """The design report, and the arena view for ``netsim replay`` and ``--live``."""
         return {"design_report.txt": report(self.design).encode(),
@@ -104,17 +126,16 @@ class AgentsRun(Run):
 
     def series(self) -> Series:
         """(t, x, u) of the whole plant, stacked from the robots' records."""
-        per: dict[str, list[Any]] = {name: [] for name in self.robots}
-        for r in self.sim.trace.of_kind("state"):
-            if r.source in per:
-                per[r.source].append(r)
+        cols = [self._states[name] for name in self.robots]
         # a run interrupted between two robots' records of one instant has
         # one record more for the first: keep the instants every robot has
-        n = min(len(v) for v in per.values())
-        rows = {name: v[:n] for name, v in per.items()}
-        t = np.array([r.time_s for r in rows[self.robots[0]]])
-        x = np.hstack([np.array([r.data["x"] for r in rows[name]]) for name in self.robots])
-        u = np.hstack([np.array([r.data["u"] for r in rows[name]]) for name in self.robots])
+        n = min(len(c[0]) for c in cols)
+        t = np.array(cols[0][0][:n])
+        model = self.design.model
+        x = np.hstack([np.array(c[1], float).reshape(-1, w)[:n]
+                       for c, w in zip(cols, model.state_sizes)])
+        u = np.hstack([np.array(c[2], float).reshape(-1, w)[:n]
+                       for c, w in zip(cols, model.input_sizes)])
         return t, x, u
 
     def metrics(self) -> dict[str, Any]:

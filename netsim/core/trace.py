@@ -5,7 +5,7 @@ layer can write them to MCAP without knowing the kernel's classes.
 """
 from __future__ import annotations
 
-from typing import Any, Iterable, Iterator, NamedTuple
+from typing import Any, Iterable, Iterator, Mapping, NamedTuple
 
 
 class TraceRecord(NamedTuple):
@@ -47,7 +47,12 @@ def to_ns(time_s: float) -> int:
 
 
 class Trace:
-    """An append-only list of :class:`TraceRecord`.
+    """An append-only list of :class:`TraceRecord`, and the listeners that
+    get every record as it happens (a logger, a live view).
+
+    By default every record stays in :attr:`records`. A run whose records
+    stream to a logger keeps in memory only what is read after it
+    (:meth:`retain`): memory then stays flat however long the run.
 
     Parameters
     ----------
@@ -62,23 +67,62 @@ class Trace:
         self.kinds = None if kinds is None else frozenset(kinds)
         self.records: list[TraceRecord] = []
         self._listeners: list[Any] = []
+        self._keep: dict[str, tuple[str, ...] | None] | None = None
+        self._counts: dict[tuple[str, str], int] = {}
 
     def record(self, time_s: float, kind: str, source: str, data: dict[str, Any]) -> None:
         """Append a record (if enabled and of a wanted kind)."""
         if not self.enabled or (self.kinds is not None and kind not in self.kinds):
             return
         rec = _new_record(TraceRecord, (time_s, kind, source, data))
-        self.records.append(rec)
+        keep = self._keep
+        if keep is None:
+            self.records.append(rec)
+        else:
+            key = (kind, source)
+            self._counts[key] = self._counts.get(key, 0) + 1
+            if kind in keep:
+                fields = keep[kind]
+                self.records.append(rec if fields is None else _new_record(
+                    TraceRecord, (time_s, kind, source, {f: data[f] for f in fields if f in data})))
         if self._listeners:
             for listener in self._listeners:
                 listener(rec)
+
+    def retain(self, keep: Mapping[str, Iterable[str] | None] | None) -> None:
+        """From now on keep in :attr:`records` only the records of the kinds
+        in ``keep``, each with only the data fields named (None: all of
+        them); every record is still counted (:meth:`count`) and handed whole
+        to the listeners. ``keep=None`` keeps everything again."""
+        self._keep = None if keep is None else {
+            k: None if f is None else tuple(f) for k, f in keep.items()}
+        if self._keep is not None:
+            for r in self.records:
+                key = (r.kind, r.source)
+                self._counts[key] = self._counts.get(key, 0) + 1
+            self.records = [r for r in self.records if r.kind in self._keep]
+
+    def count(self, kind: str, source: str | None = None) -> int:
+        """Records of ``kind`` (from ``source``, or any) so far, kept or not."""
+        if self._keep is None:
+            return sum(1 for r in self.records
+                       if r.kind == kind and (source is None or r.source == source))
+        if source is not None:
+            return self._counts.get((kind, source), 0)
+        return sum(n for (k, _), n in self._counts.items() if k == kind)
+
+    def sources(self, kind: str) -> list[str]:
+        """The sources that recorded ``kind`` so far, sorted."""
+        if self._keep is None:
+            return sorted({r.source for r in self.records if r.kind == kind})
+        return sorted({s for (k, s) in self._counts if k == kind})
 
     def subscribe(self, listener: Any) -> None:
         """Call ``listener(record)`` for every new record (e.g. a live logger)."""
         self._listeners.append(listener)
 
     def of_kind(self, *kinds: str) -> list[TraceRecord]:
-        """Records of the given kinds, in order."""
+        """Records of the given kinds, in order (those kept: :meth:`retain`)."""
         wanted = set(kinds)
         return [r for r in self.records if r.kind in wanted]
 

@@ -9,7 +9,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from ..core.trace import TraceRecord
+from ..core.trace import Trace, TraceRecord
+from ..networks.base import Network
 
 
 def settling_time(t_s: np.ndarray, y: np.ndarray, target: float = 0.0, band: float = 0.02,
@@ -139,7 +140,21 @@ def packet_stats(records: Iterable[TraceRecord], network: str | None = None) -> 
             delays.append(r.data["delay_s"])
         elif r.kind == "dropped":
             dropped += 1
-    d = np.array(delays) * 1e3
+    return _packet_stats(sent, delivered, dropped, stale, delays)
+
+
+def network_packet_stats(trace: Trace, network: Network) -> dict[str, float]:
+    """:func:`packet_stats` of ``network`` from the trace's counts and the
+    network's own delays, so a trace that keeps no packet records
+    (:meth:`~netsim.core.trace.Trace.retain`) gives the same numbers."""
+    src = f"net/{network.name}"
+    return _packet_stats(trace.count("sent", src), trace.count("delivered", src),
+                         trace.count("dropped", src), trace.count("stale"), network.delays_s)
+
+
+def _packet_stats(sent: int, delivered: int, dropped: int, stale: int,
+                  delays_s: Sequence[float]) -> dict[str, float]:
+    d = np.array(delays_s, float) * 1e3
     return {"sent": sent, "delivered": delivered, "dropped": dropped, "stale": stale,
             "delay_mean_ms": float(d.mean()) if d.size else float("nan"),
             "delay_std_ms": float(d.std()) if d.size else float("nan"),

@@ -12,7 +12,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 from pydantic import BaseModel
 
@@ -38,7 +38,13 @@ class Run(ABC):
        (``{"agent1/controller": "ctrl1"}``) without renaming components,
        whose names key the random streams; default none;
     5. :meth:`attachments` are files attached to the MCAP log (a design
-       report, the Rerun arena description); default none.
+       report, the Rerun arena description); default none;
+    6. :meth:`trace_needs` names the trace records (kinds, and the data
+       fields of each) that :meth:`metrics` and :meth:`figures` read from
+       ``sim.trace.records``; the runner keeps only those in memory
+       (:meth:`~netsim.core.trace.Trace.retain`: every record still reaches
+       the log, and :meth:`~netsim.core.trace.Trace.count` counts them all).
+       Default None: every record is kept, and memory grows with the run.
     """
 
     @abstractmethod
@@ -55,6 +61,11 @@ class Run(ABC):
     def attachments(self) -> dict[str, bytes]:
         """Attachment name -> content (default: none)."""
         return {}
+
+    def trace_needs(self) -> Mapping[str, tuple[str, ...] | None] | None:
+        """Record kind -> the data fields read after the run (None: all of
+        the kind's); None (default): every record of every kind."""
+        return None
 
 
 @dataclass(frozen=True)

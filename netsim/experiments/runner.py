@@ -100,6 +100,7 @@ def _run(path: str | Path, out_dir: str | Path, seed: int | None,
     sim = Simulation(seed=exp.seed)
     networks = {name: make_network(sim, name, **spec) for name, spec in exp.networks.items()}
     built = plugin.build(sim, params, networks)     # SetupError: nothing written yet
+    sim.trace.retain(built.trace_needs())   # the rest streams to the log, not to memory
     check_network_nodes(path, marks, sim, networks)
     out = make_out_dir(out_dir, clear=force)
     aliases = built.topic_aliases()
