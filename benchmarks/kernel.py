@@ -7,8 +7,10 @@
 (b) a sampled control loop (LTI plant, periodic sensor, Gaussian network,
     event-triggered controller and actuator).
 
-Prints messages (or periods) per wall second and the ratio bare/netsim.
-Target: netsim's overhead over bare SimPy at most 3x on (a).
+Both sides run the same number of times, interleaved (bare, netsim, bare,
+...), and the medians are compared; bare SimPy runs with netsim's GC
+setting too. Prints messages (or periods) per wall second and the ratio
+bare/netsim. Target: netsim with the trace on at most 2x bare SimPy on (a).
 """
 from __future__ import annotations
 
@@ -16,6 +18,7 @@ import argparse
 import gc
 import time
 
+import numpy as np
 import simpy
 
 import netsim as ns
@@ -79,8 +82,26 @@ def netsim_loop(periods: int, trace: bool) -> float:
     return periods / wall
 
 
-def best_of(fn, repeat: int, *args) -> float:
-    return max(fn(*args) for _ in range(repeat))
+def interleaved(contenders: dict, repeat: int) -> dict[str, float]:
+    """Each contender run ``repeat`` times, in turns (a load change on the
+    machine hits them alike); the median rate of each."""
+    rates: dict[str, list[float]] = {k: [] for k in contenders}
+    for _ in range(repeat):
+        for label, (fn, args) in contenders.items():
+            rates[label].append(fn(*args))
+    return {k: float(np.median(v)) for k, v in rates.items()}
+
+
+def pingpong_rate(messages: int = 100_000, repeat: int = 3) -> float:
+    """Bare SimPy's ping-pong rate on this machine now (messages/s, median of
+    ``repeat``, under netsim's GC setting): the yardstick other benchmarks
+    print beside their speed."""
+    old = gc.get_threshold()
+    gc.set_threshold(50_000, *old[1:])
+    try:
+        return float(np.median([bare_simpy_pingpong(messages) for _ in range(repeat)]))
+    finally:
+        gc.set_threshold(*old)
 
 
 def main() -> None:
@@ -89,27 +110,35 @@ def main() -> None:
     parser.add_argument("--periods", type=int, default=20_000)
     parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
-
-    bare = best_of(bare_simpy_pingpong, args.repeat, args.messages)
-    print(f"(a) ping-pong, bare SimPy          : {bare:12,.0f} messages/s")
-    # Fairness check: netsim raises the youngest GC threshold while running;
-    # bare SimPy under the same setting.
+    n = args.messages
+    print(f"(a) compares the same {n:,} messages of a two-player ping-pong: bare SimPy "
+          "(two processes, two Stores) against netsim (two nodes, an ideal network, event "
+          f"tasks); {args.repeat} interleaved repetitions each, medians")
     old = gc.get_threshold()
-    gc.set_threshold(50_000, *old[1:])
-    bare_gc = best_of(bare_simpy_pingpong, args.repeat, args.messages)
-    gc.set_threshold(*old)
-    print(f"(a) ping-pong, bare SimPy, same GC : {bare_gc:12,.0f} messages/s")
-    bare = max(bare, bare_gc)
-    for trace in (False, True):
-        ours = best_of(netsim_pingpong, args.repeat, args.messages, trace)
-        label = "trace on " if trace else "trace off"
-        print(f"(a) ping-pong, netsim ({label})  : {ours:12,.0f} messages/s   "
-              f"overhead bare/netsim = {bare / ours:.2f}x (target <= 3x)")
-    for trace in (False, True):
-        loop = best_of(netsim_loop, args.repeat, args.periods, trace)
-        label = "trace on " if trace else "trace off"
-        print(f"(b) sampled loop, netsim ({label}): {loop:12,.0f} periods/s "
-              f"(~{5 * loop:,.0f} task jobs and packets/s)")
+
+    def bare_same_gc(m: int) -> float:
+        # netsim raises the youngest GC threshold while running: bare SimPy gets it too
+        gc.set_threshold(50_000, *old[1:])
+        try:
+            return bare_simpy_pingpong(m)
+        finally:
+            gc.set_threshold(*old)
+
+    r = interleaved({"bare": (bare_simpy_pingpong, (n,)), "bare_gc": (bare_same_gc, (n,)),
+                     "off": (netsim_pingpong, (n, False)), "on": (netsim_pingpong, (n, True))},
+                    args.repeat)
+    print(f"(a) ping-pong, bare SimPy          : {r['bare']:12,.0f} messages/s")
+    print(f"(a) ping-pong, bare SimPy, same GC : {r['bare_gc']:12,.0f} messages/s "
+          "(the baseline below)")
+    bare = r["bare_gc"]
+    for key, label in (("off", "trace off"), ("on", "trace on ")):
+        print(f"(a) ping-pong, netsim ({label})  : {r[key]:12,.0f} messages/s   "
+              f"overhead bare/netsim = {bare / r[key]:.2f}x (target <= 2x with the trace on)")
+    loops = interleaved({"off": (netsim_loop, (args.periods, False)),
+                         "on": (netsim_loop, (args.periods, True))}, args.repeat)
+    for key, label in (("off", "trace off"), ("on", "trace on ")):
+        print(f"(b) sampled loop, netsim ({label}): {loops[key]:12,.0f} periods/s "
+              f"(~{5 * loops[key]:,.0f} task jobs and packets/s)")
 
 
 if __name__ == "__main__":

@@ -11,7 +11,8 @@ dispatch over the pipes, journalling (fsync per run) and the tail of the
 sweep where one worker waits for the other (target: under 5 %), printed after
 the pool's one-time start (the fork server and its imports, until the first
 run begins) and with it. Designs, Algorithm 4.1 and the moment-matched noise
-come from the disk cache (``netsim.core.cache``) once any process has computed them.
+come from the disk cache (``netsim.core.cache``) once any process has computed them:
+one untimed run before both passes warms it, so neither pass has the advantage.
 """
 from __future__ import annotations
 
@@ -47,6 +48,12 @@ def main() -> None:
             "replicates": args.runs, "set": {"duration_s": args.duration}}))
         sweep = load_sweep(sweep_file)
         tasks = sweep.tasks(sweep.execution_order())
+        # one untimed run first: the design, Algorithm 4.1 and the noise go
+        # to the disk cache, and the files to the OS's page cache, so that
+        # both passes below find them warm (the sequential pass used to warm
+        # them for the parallel one)
+        warm = execute(tasks[0])
+        assert warm["status"] == "ok", warm["error"]
         t0 = time.perf_counter()
         seq = [execute(t) for t in tasks]
         seq_wall = time.perf_counter() - t0

@@ -14,7 +14,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
      "overhead bare/netsim"),
     ("plants.py", ["--duration", "5", "--repeat", "1"], "sim-s/s (target >= 200)"),
     ("dpc.py", ["--duration", "5"], "speed-up over cvxpy"),
-    ("experiment.py", [], "x real time (target >= 50x)"),
+    ("experiment.py", ["--repeat", "1"], "x its floor"),
     ("sweep.py", ["--runs", "4", "--duration", "2"], "speed-up"),
     ("tube_step.py", ["--repeats", "1"], "tube DPC / robust DPC per step"),
 ])

@@ -149,10 +149,15 @@ def _run(path: str | Path, out_dir: str | Path, seed: int | None,
                       "live_rows": sum(view.converter.rows.values()) if view is not None else 0,
                       "interrupted": interrupted,
                       "log_messages": log.messages if log is not None else 0}
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))
+    figures_wall = 0.0
     if exp.outputs.figures:
+        t_fig = time.perf_counter()
         (out / "figures").mkdir(exist_ok=True)
         built.figures(out / "figures")
+        figures_wall = time.perf_counter() - t_fig
+    # figures take a third of a default run: their time is the run's, apart
+    metrics["run"]["figures_wall_s"] = figures_wall
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))
     return metrics
 
 
