@@ -132,9 +132,6 @@ def build_parser() -> argparse.ArgumentParser:
     ru.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
                     type=_set_text, help=SET_HELP)
     ru.add_argument("--quiet", action="store_true", help="no progress bar")
-    ru.add_argument("--blas-threads", type=_count(0), default=1, metavar="N",
-                    help="BLAS threads during the run (default 1: its matrices are small; "
-                         "0: the libraries' own setting)")
     ru.add_argument("--live", action="store_true",
                     help="stream to a Rerun viewer while running (spawned unless --connect)")
     ru.add_argument("--connect", default=None, metavar="URL",
@@ -226,8 +223,7 @@ def _run(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     metrics = run_experiment(args.file, args.out, args.seed, _overrides(args.file, args.set),
                              progress=not args.quiet, live=args.live, live_url=args.connect,
-                             live_rrd=args.live_rrd, force=args.force,
-                             blas_threads=args.blas_threads)
+                             live_rrd=args.live_rrd, force=args.force)
     run = metrics["run"]
     print(f"{args.file}: {run['simulated_s']:g} simulated s in {run['wall_s']:.1f} s, "
           f"{run['log_messages']} log messages -> {args.out}")

@@ -100,7 +100,10 @@ def test_the_centralised_baseline_runs_from_a_file(tmp_path):
                  str(tmp_path / "c"), "--quiet", "--set", "outputs.figures=false"]) == 0
     m = json.loads((tmp_path / "c" / "metrics.json").read_text())
     assert m["qp"]["solves"] == 150 and m["qp"]["infeasible"] == 0
-    assert m["max_violation"] == {"position_mm": 0.0, "velocity_mm_s": 0.0, "force_mN": 0.0}
+    # DAQP (the default QP backend) ends on a vertex: a bound it plans to is
+    # met with equality, and the plant then exceeds it by rounding (7e-12 mm/s
+    # of 80 mm/s measured); Clarabel's interior point stayed 1e-8 inside
+    assert all(v <= 1e-9 for v in m["max_violation"].values()), m["max_violation"]
     assert m["agents"]["agent2"]["axes"]["x"]["overshoot_mm"] == 0.0
     assert m["settling_time_s"] <= 7.4      # 6.1's DPC settles in 7.4 s
 

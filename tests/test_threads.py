@@ -26,3 +26,22 @@ def test_a_run_uses_one_blas_thread_unless_asked(monkeypatch):
     runner.run_experiment("x.yaml", "out")
     runner.run_experiment("x.yaml", "out", blas_threads=0)
     assert set(seen[0]) == {1} and seen[1] == before and _blas() == before
+
+
+def test_the_environment_sets_a_runs_blas_threads(monkeypatch):
+    import pytest
+
+    from netsim import ConfigurationError
+    from netsim.core.threads import run_blas_threads
+
+    monkeypatch.delenv("NETSIM_BLAS_THREADS", raising=False)
+    assert run_blas_threads() == 1
+    monkeypatch.setenv("NETSIM_BLAS_THREADS", "0")
+    assert run_blas_threads() == 0
+    seen = []
+    monkeypatch.setattr(runner, "_run", lambda *a: seen.append(_blas()) or {})
+    runner.run_experiment("x.yaml", "out")
+    assert seen[0] == _blas()          # 0: left as it was
+    monkeypatch.setenv("NETSIM_BLAS_THREADS", "two")
+    with pytest.raises(ConfigurationError, match="NETSIM_BLAS_THREADS"):
+        run_blas_threads()

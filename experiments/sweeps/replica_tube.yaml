@@ -13,7 +13,9 @@ base: ../thesis/7_1_replica_opposite.yaml
 seed: 2029
 replicates: 200
 # the robots settle within about 30 s (tests/test_replica_experiments.py)
-set: {duration_s: 45.0}
+# Clarabel, the QP backend these tables were measured with (docs/robust-design.md):
+# DAQP's plans differ from its by up to 1e-4 relative (docs/dpc.md, The QP)
+set: {duration_s: 45.0, setup.design.qp_backend: clarabel}
 retries: 1
 timeout_s: 600
 variants:

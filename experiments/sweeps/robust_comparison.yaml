@@ -13,7 +13,9 @@ seed: 2027
 replicates: 500
 # the linearised carts (3.9), where the tube's guarantee is proven (the base
 # file runs the nonlinear carts; robust_nonlinear.yaml measures those)
-set: {setup.plant: continuous}
+# Clarabel, the QP backend these tables were measured with (docs/robust-design.md):
+# DAQP's plans differ from its by up to 1e-4 relative (docs/dpc.md, The QP)
+set: {setup.plant: continuous, setup.design.qp_backend: clarabel}
 retries: 1
 timeout_s: 600
 variants:

@@ -12,7 +12,9 @@ seed: 2027
 replicates: 500
 retries: 1
 timeout_s: 600
-set: {setup.plant: nonlinear}
+# Clarabel, the QP backend these tables were measured with (docs/robust-design.md):
+# DAQP's plans differ from its by up to 1e-4 relative (docs/dpc.md, The QP)
+set: {setup.plant: nonlinear, setup.design.qp_backend: clarabel}
 variants:
   nominal_dpc_nonlinear: {set: {setup.controller: dpc}}
   tube_nonlinear: {}

@@ -8,7 +8,7 @@ share (:mod:`.draws`), clocks, mailboxes and the messages they hold,
 and the disk cache of deterministic set-up results. Synchronisation and
 servers belong here too.
 
-May import: ``netsim.errors`` only (and SimPy, numpy).
+May import: ``netsim.errors`` only (and SimPy, numpy, threadpoolctl).
 """
 from .analysis import edf_schedulable, pip_blocking, processor_demand
 from .clock import Clock

@@ -5,19 +5,39 @@ in a QP), far below where a second BLAS thread helps, and on a shared
 machine OpenBLAS's threads spin for cores that other processes hold:
 measured on a loaded 2-core machine, a 3x3 ``scipy.linalg.expm`` took
 600 us of CPU with OpenBLAS's default 2 threads and 34 us pinned to one
-(docs/performance.md). ``threadpoolctl`` changes the loaded libraries' pools
+(docs/cli.md, netsim run). ``threadpoolctl`` changes the loaded libraries' pools
 for the duration of a ``with`` block, after numpy is imported (environment
 variables such as ``OPENBLAS_NUM_THREADS`` act only before).
 """
 from __future__ import annotations
 
+import os
 from contextlib import contextmanager
 from typing import Iterator
 
 from threadpoolctl import threadpool_limits
 
-#: A run's BLAS threads unless the caller asks otherwise.
+from ..errors import ConfigurationError
+
+#: A run's BLAS threads unless the caller (or ``$NETSIM_BLAS_THREADS``) asks otherwise.
 DEFAULT_BLAS_THREADS = 1
+#: The environment variable that sets a run's BLAS threads (0: the libraries' own).
+BLAS_THREADS_ENV = "NETSIM_BLAS_THREADS"
+
+
+def run_blas_threads() -> int:
+    """A run's BLAS threads: ``$NETSIM_BLAS_THREADS`` if set, else 1."""
+    text = os.environ.get(BLAS_THREADS_ENV, "").strip()
+    if not text:
+        return DEFAULT_BLAS_THREADS
+    try:
+        n = int(text)
+    except ValueError:
+        n = -1
+    if n < 0:
+        raise ConfigurationError(f"{BLAS_THREADS_ENV} must be a count of threads (0: the "
+                                 f"libraries' own setting), got {text!r}")
+    return n
 
 
 @contextmanager

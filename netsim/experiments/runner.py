@@ -15,7 +15,6 @@ import yaml
 
 from ..core import threads
 from ..core.kernel import Phase, Simulation
-from ..core.threads import DEFAULT_BLAS_THREADS
 from ..logs.topics import aliased_topics, default_topic
 from ..logs.writer import McapLogger
 from ..networks.base import make_network
@@ -54,13 +53,13 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
                    overrides: dict[tuple, Any] | None = None,
                    progress: bool = True, live: bool = False, live_url: str | None = None,
                    live_rrd: str | Path | None = None, force: bool = False,
-                   blas_threads: int | None = DEFAULT_BLAS_THREADS) -> dict[str, Any]:
+                   blas_threads: int | None = None) -> dict[str, Any]:
     """Run an experiment file; writes ``run.mcap``, ``metrics.json`` and
     ``figures/*.png`` into ``out_dir`` and returns the metrics.
 
     The run (set-up, simulation, metrics, figures) uses ``blas_threads``
-    BLAS threads (default 1, :mod:`netsim.core.threads`; None or 0: the
-    libraries' own setting).
+    BLAS threads (None: ``$NETSIM_BLAS_THREADS``, else 1,
+    :mod:`netsim.core.threads`; 0: the libraries' own setting).
 
     With ``live`` the run is also streamed to a Rerun viewer: spawned, or the
     one at ``live_url``; ``live_rrd`` also saves the stream (or alone is a
@@ -80,7 +79,8 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
     SetupError
         The setup cannot be built (an infeasible design); nothing is written.
     """
-    with threads.blas_threads(blas_threads):
+    with threads.blas_threads(threads.run_blas_threads() if blas_threads is None
+                              else blas_threads):
         return _run(path, out_dir, seed, overrides, progress, live, live_url, live_rrd, force)
 
 
