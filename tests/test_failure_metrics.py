@@ -309,7 +309,7 @@ def test_a_run_interrupted_between_two_robots_records_still_has_its_series():
     sim, run = build("6_2_dpc_with_delay.yaml", {("duration_s",): 1.0, **QUIET})
     t, x, _ = run.series()
     # the interrupt came before robot 2's last record: the run never saw it
-    t2, x2, u2 = run._states["robot2"]
+    t2, x2, u2 = run.records.states["robot2"]
     del t2[-1], x2[-x.shape[1] // 2:], u2[-len(u2) // len(t):]
     t_cut, x_cut, u_cut = run.series()
     assert len(t_cut) == len(t) - 1 and x_cut.shape == (len(t) - 1, x.shape[1])

@@ -105,3 +105,41 @@ def test_state_history_keeps_the_truth_where_sensors_sampled_and_never_integrate
         assert history.at(t_s) == pytest.approx([t_s], abs=1e-12)
     assert history.at(0.33) is None and history.at(0.1) is None
     assert len(history) == 10 + 5
+
+
+def test_a_run_keeps_no_trace_record_and_its_metrics_do_not_change(tmp_path):
+    """The runner keeps no record of a DPC run in memory (they stream to the
+    log): its metrics equal those of the same run with every record kept."""
+    import json
+    from pathlib import Path
+
+    from netsim.core.trace import Trace
+    from netsim.experiments.runner import run_experiment
+
+    file = Path(__file__).resolve().parents[1] / "experiments/thesis/6_4_robust_dpc_replica.yaml"
+    traces = []
+    original = Trace.retain
+
+    def spy(self, keep):
+        traces.append(self)
+        original(self, keep)
+
+    over = {("duration_s",): 6.0, ("outputs", "figures"): False}
+    Trace.retain = spy
+    try:
+        kept_none = run_experiment(file, tmp_path / "a", 0, over, progress=False)
+        Trace.retain = lambda self, keep: original(self, None)   # keep everything
+        kept_all = run_experiment(file, tmp_path / "b", 0, over, progress=False)
+    finally:
+        Trace.retain = original
+    assert len(traces[0].records) == 0 and traces[0].count("start") > 0
+    def deterministic(m):   # without the wall-clock fields (run times, QP times)
+        if isinstance(m, dict):
+            return {k: deterministic(v) for k, v in m.items()
+                    if k not in ("run", "qp_time", "time")}
+        return m
+
+    kept_none, kept_all = deterministic(kept_none), deterministic(kept_all)
+    assert json.dumps(kept_none, sort_keys=True, default=str) == \
+        json.dumps(kept_all, sort_keys=True, default=str)
+    assert (tmp_path / "a" / "run.mcap").read_bytes() == (tmp_path / "b" / "run.mcap").read_bytes()

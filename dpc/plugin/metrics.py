@@ -7,12 +7,11 @@ infeasible QPs and fallbacks, per agent and in total; packets; the
 waypoints of path tracking. docs/cli.md defines every field."""
 from __future__ import annotations
 
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from netsim import Simulation
-from netsim.core.trace import TraceRecord
 from netsim.experiments import metrics as m
 
 from ..mpc import sets
@@ -22,6 +21,7 @@ from ..mpc.claims import ClaimsTube
 from ..mpc.design import Design
 from ..mpc.model import AgentLayout
 from ..mpc.paths import Waypoints
+from .collect import Plan, trace_fallbacks, trace_plans
 
 #: (t, x, u) of the whole plant: times (T,), states (T, 4M), inputs (T, 2M).
 Series = tuple[np.ndarray, np.ndarray, np.ndarray]
@@ -36,7 +36,9 @@ def run_metrics(sim: Simulation, series: Series,
                 agents: Sequence[DPCAgent] | Sequence[CentralizedMPC], design: Design,
                 settling_band_mm: float | None = None, *, claims: ClaimsTube | None = None,
                 truth: TruthAt | None = None,
-                applied: Sequence[np.ndarray] | None = None) -> dict[str, Any]:
+                applied: Sequence[np.ndarray] | None = None,
+                plans: Mapping[str, Sequence[Plan]] | None = None,
+                fallbacks: Mapping[str, Sequence[bool]] | None = None) -> dict[str, Any]:
     """Every metric of a run (docs/cli.md, "metrics.json").
 
     Parameters
@@ -61,7 +63,13 @@ def run_metrics(sim: Simulation, series: Series,
     applied : list of arrays, optional
         Every input applied to each agent, (K_i, m); default the series'
         held inputs.
+    plans, fallbacks : mappings, optional
+        Per controller source, its plans (state_time_s, x_hat) and its QPs'
+        fallback flags, in order (:class:`~dpc.plugin.collect.RunRecords`);
+        default: from the ``plan`` and ``qp`` records the trace kept.
     """
+    plans = plans if plans is not None else trace_plans(sim.trace.of_kind("plan"))
+    fallbacks = fallbacks if fallbacks is not None else trace_fallbacks(sim.trace.of_kind("qp"))
     t, x, u = series
     st = design.settings
     model = design.model
@@ -73,7 +81,7 @@ def run_metrics(sim: Simulation, series: Series,
     truth = truth if truth is not None else series_truth(series, model)
     if applied is None:
         applied = [u[:, model.input_slice(i)] for i in range(n_agents)]
-    tubes = tube_checks(sim, truth, design if claims is None else claims, agents, n_agents,
+    tubes = tube_checks(plans, truth, design if claims is None else claims, agents, n_agents,
                         layout)
     out: dict[str, Any] = {"settling_band_mm": band_mm, "agents": {}}
     for i in range(n_agents):
@@ -92,7 +100,7 @@ def run_metrics(sim: Simulation, series: Series,
         entry: dict[str, Any] = {"axes": axes}
         agent = agents[i] if i < len(agents) else None
         if isinstance(agent, DPCAgent):   # an agent of the team: its own controller's counts
-            entry.update(_step_counts(agent.stats, sim, agent.source))
+            entry.update(_step_counts(agent.stats, sim, agent.source, fallbacks))
             entry["missing_references"] = agent.neighbours.missing
             entry["stale_steps"] = agent.state_source.stale_steps
         entry["tube"] = tubes[i]
@@ -101,7 +109,7 @@ def run_metrics(sim: Simulation, series: Series,
         entry["steady"] = steady_error(t, x[:, [s + k for k in layout.positions]])
         out["agents"][f"agent{i + 1}"] = entry
     # every controller's steps together (the centralised baseline is one controller)
-    per = [_step_counts(a.stats, sim, a.source) for a in agents]
+    per = [_step_counts(a.stats, sim, a.source, fallbacks) for a in agents]
     out["qp"] = {"solves": sum(len(a.stats.solve_times_s) for a in agents),
                  "jobs": sum(p["jobs"] for p in per),
                  "steps": sum(p["steps"] for p in per),
@@ -145,7 +153,8 @@ def _labels(layout: AgentLayout, idx: Sequence[int]) -> list[str]:
     return [layout.state_labels[k].split(" [")[0] for k in idx]
 
 
-def _step_counts(stats: AgentStats, sim: Simulation, source: str) -> dict[str, Any]:
+def _step_counts(stats: AgentStats, sim: Simulation, source: str,
+                 fallbacks: Mapping[str, Sequence[bool]]) -> dict[str, Any]:
     """A controller's jobs and steps.
 
     ``jobs``: its task's jobs that ran (``start`` records); ``steps``: those
@@ -159,9 +168,7 @@ def _step_counts(stats: AgentStats, sim: Simulation, source: str) -> dict[str, A
     jobs = sim.trace.count("start", source)
     return {"jobs": jobs, "steps": stats.steps, "no_state": jobs - stats.steps,
             "qp_infeasible": stats.qp_failures, "fallbacks": stats.fallbacks,
-            "fallback_streak_max": _longest_run(
-                [bool(r.data.get("fallback")) for r in sim.trace.of_kind("qp")
-                 if r.source == source]),
+            "fallback_streak_max": _longest_run(fallbacks.get(source, [])),
             "qp_time": m.timing_stats(stats.solve_times_s)}
 
 
@@ -207,13 +214,13 @@ def series_truth(series: Series, model: Any) -> TruthAt:
     return truth
 
 
-def tube_checks(sim: Simulation, truth: TruthAt, claims: ClaimsTube,
+def tube_checks(plans: Mapping[str, Sequence[Plan]], truth: TruthAt, claims: ClaimsTube,
                 agents: Sequence[Any], n_agents: int, layout: AgentLayout
                 ) -> list[dict[str, Any]]:
     """The true state against the tube its controller's design claims, at
     every plan of every agent.
 
-    For each ``plan`` record of agent i's controller (nominal state x̂ =
+    For each plan of agent i's controller (``plans[source]``: nominal state x̂ =
     ``x_hat`` for the state at t = ``state_time_s``), e = x_true(t) - x̂ is
     tested against ``claims.claimed_tube(i)`` = {e : A e <= b}, the set
     the design claims for the *true* state (Z for chapter 4's DPC, Z ⊕ D for
@@ -230,9 +237,6 @@ def tube_checks(sim: Simulation, truth: TruthAt, claims: ClaimsTube,
     above 1 outside) and ``used_by_axis`` (per state axis k, the largest
     |e_k| over the tube's half-extent on e_k's side, h(±e_k)).
     """
-    records: dict[str, list[TraceRecord]] = {}
-    for r in sim.trace.of_kind("plan"):
-        records.setdefault(r.source, []).append(r)
     names = _labels(layout, range(layout.n_states))
     out = []
     for i in range(n_agents):
@@ -248,8 +252,7 @@ def tube_checks(sim: Simulation, truth: TruthAt, claims: ClaimsTube,
         box = sets.box_directions(layout.n_states)   # +e_k then -e_k
         extent = np.asarray(sets.HPolytope(A, b).support(box), float)
         source = getattr(agents[i], "source", None) if i < len(agents) else None
-        for r in records.get(source, []) if source else []:
-            t_s, x_hat = r.data.get("state_time_s"), r.data.get("x_hat")
+        for t_s, x_hat in plans.get(source, []) if source else []:
             states = truth(t_s) if t_s is not None else None
             if states is None or x_hat is None:
                 entry["unchecked"] += 1

@@ -4,14 +4,12 @@ from __future__ import annotations
 
 import json
 from abc import abstractmethod
-from array import array
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from netsim import Phase, Plant, Simulation, record_states
-from netsim.core.trace import TraceRecord
 from netsim.experiments import Run
 from netsim.plants.monitor import StateHistory
 
@@ -25,6 +23,7 @@ from ..mpc.paths import Waypoints
 from ..mpc.report import report
 from .arena import arena
 from .carts_loop import CartsLoop
+from .collect import RunRecords
 from .figures import thesis_figures
 from .metrics import Series, run_metrics, waypoint_metrics
 from .replica_loop import ReplicaLoop
@@ -61,21 +60,12 @@ class AgentsRun(Run):
         self.settling_band_mm = settling_band_mm
         self.goals = goals
         self.robots = [f"robot{i + 1}" for i in range(len(design.agents))]
-        # the state records' (t, x, u) in flat float arrays, per robot: what
-        # series() reads, at 8 bytes a number instead of a kept record's ~70
-        self._states: dict[str, tuple[array, array, array]] = {
-            name: (array("d"), array("d"), array("d")) for name in self.robots}
-        sim.trace.subscribe(self._on_record)
+        # what the metrics and figures read, collected as it happens: the
+        # trace keeps no record (trace_needs)
+        self.records = RunRecords(self.robots)
+        sim.trace.subscribe(self.records.on_record)
         self._record_states()
         self.truth = StateHistory(self._plant(), self._true_states)
-
-    def _on_record(self, r: TraceRecord) -> None:
-        if r.kind == "state":
-            cols = self._states.get(r.source)
-            if cols is not None:
-                cols[0].append(r.time_s)
-                cols[1].extend(r.data["x"])
-                cols[2].extend(r.data["u"])
 
     @abstractmethod
     def _record_states(self) -> None:
@@ -101,19 +91,14 @@ class AgentsRun(Run):
 
     def _actuated(self, sources: list[str]) -> list[np.ndarray]:
         """The ``u`` of every ``actuate`` record of each source, (K, m) per source."""
-        per: dict[str, list[Any]] = {s: [] for s in sources}
-        for r in self.sim.trace.of_kind("actuate"):
-            if r.source in per:
-                per[r.source].append(r.data["u"])
         m = self.design.model.layout.n_inputs
-        return [np.array(per[s], float).reshape(-1, m) for s in sources]
+        return [self.records.actuated_inputs(s, m) for s in sources]
 
     def trace_needs(self) -> dict[str, tuple[str, ...] | None]:
-        """What :meth:`metrics` and :meth:`figures` read of the trace's
-        records: the actuators' inputs, each plan's state and instant, each
-        QP's fallback flag (the robots' states are collected as they come,
-        jobs and packets counted, delays taken from the networks)."""
-        return {"actuate": ("u",), "plan": ("state_time_s", "x_hat"), "qp": ("fallback",)}
+        """No record: what :meth:`metrics` and :meth:`figures` read is
+        collected as it happens (:class:`~dpc.plugin.collect.RunRecords`),
+        jobs and packets are counted, delays taken from the networks."""
+        return {}
 
     def attachments(self) -> dict[str, bytes]:
         """The design report, and the arena view for ``netsim replay`` and ``--live``."""
@@ -126,7 +111,7 @@ class AgentsRun(Run):
 
     def series(self) -> Series:
         """(t, x, u) of the whole plant, stacked from the robots' records."""
-        cols = [self._states[name] for name in self.robots]
+        cols = [self.records.states[name] for name in self.robots]
         # a run interrupted between two robots' records of one instant has
         # one record more for the first: keep the instants every robot has
         n = min(len(c[0]) for c in cols)
@@ -141,7 +126,8 @@ class AgentsRun(Run):
     def metrics(self) -> dict[str, Any]:
         out = run_metrics(self.sim, self.series(), self.agents, self.design,
                           self.settling_band_mm, claims=self.claims(), truth=self.truth.at,
-                          applied=self.applied_inputs())
+                          applied=self.applied_inputs(), plans=self.records.plans(),
+                          fallbacks=self.records.fallback_flags())
         if self.goals is not None:
             out["waypoints"] = waypoint_metrics(self.series(), self.goals, len(self.design.agents))
         return out
@@ -187,9 +173,7 @@ class CartsRun(AgentsRun):
         """Per cart, from its own actuator, or from the centralised one's (all carts)."""
         model = self.design.model
         if isinstance(self.agents[0], CentralizedMPC):
-            u = np.array([r.data["u"] for r in self.sim.trace.of_kind("actuate")
-                          if r.source == "central/actuator"], float)
-            u = u.reshape(-1, sum(model.input_sizes))
+            u = self.records.actuated_inputs("central/actuator", sum(model.input_sizes))
             return [u[:, model.input_slice(i)] for i in range(len(self.robots))]
         return self._actuated([f"agent{i + 1}/actuator" for i in range(len(self.robots))])
 
