@@ -25,6 +25,7 @@ from ..mpc.paths import Waypoints
 from ..mpc.report import report
 from .arena import arena
 from .carts_loop import CartsLoop
+from .collect import RunRecords
 from .figures import thesis_figures
 from .metrics import Series, run_metrics, waypoint_metrics
 from .panels import layout
@@ -62,6 +63,10 @@ class AgentsRun(Run):
         self.settling_band_mm = settling_band_mm
         self.goals = goals
         self.robots = [f"robot{i + 1}" for i in range(len(design.agents))]
+        # what the metrics and figures read, collected as it happens: the
+        # trace keeps no record (trace_needs)
+        self.records = RunRecords(self.robots)
+        sim.trace.subscribe(self.records.on_record)
         self._record_states()
         self.truth = StateHistory(self._plant(), self._true_states)
 
@@ -89,12 +94,14 @@ class AgentsRun(Run):
 
     def _actuated(self, sources: list[str]) -> list[np.ndarray]:
         """The ``u`` of every ``actuate`` record of each source, (K, m) per source."""
-        per: dict[str, list[Any]] = {s: [] for s in sources}
-        for r in self.sim.trace.of_kind("actuate"):
-            if r.source in per:
-                per[r.source].append(r.data["u"])
         m = self.design.model.layout.n_inputs
-        return [np.array(per[s], float).reshape(-1, m) for s in sources]
+        return [self.records.actuated_inputs(s, m) for s in sources]
+
+    def trace_needs(self) -> dict[str, tuple[str, ...] | None]:
+        """No record: what :meth:`metrics` and :meth:`figures` read is
+        collected as it happens (:class:`~dpc.plugin.collect.RunRecords`),
+        jobs and packets are counted, delays taken from the networks."""
+        return {}
 
     def attachments(self) -> dict[str, bytes]:
         """The design report, and the arena and the panels of the view for
@@ -116,23 +123,23 @@ class AgentsRun(Run):
 
     def series(self) -> Series:
         """(t, x, u) of the whole plant, stacked from the robots' records."""
-        per: dict[str, list[Any]] = {name: [] for name in self.robots}
-        for r in self.sim.trace.of_kind("state"):
-            if r.source in per:
-                per[r.source].append(r)
+        cols = [self.records.states[name] for name in self.robots]
         # a run interrupted between two robots' records of one instant has
         # one record more for the first: keep the instants every robot has
-        n = min(len(v) for v in per.values())
-        rows = {name: v[:n] for name, v in per.items()}
-        t = np.array([r.time_s for r in rows[self.robots[0]]])
-        x = np.hstack([np.array([r.data["x"] for r in rows[name]]) for name in self.robots])
-        u = np.hstack([np.array([r.data["u"] for r in rows[name]]) for name in self.robots])
+        n = min(len(c[0]) for c in cols)
+        t = np.array(cols[0][0][:n])
+        model = self.design.model
+        x = np.hstack([np.array(c[1], float).reshape(-1, w)[:n]
+                       for c, w in zip(cols, model.state_sizes)])
+        u = np.hstack([np.array(c[2], float).reshape(-1, w)[:n]
+                       for c, w in zip(cols, model.input_sizes)])
         return t, x, u
 
     def metrics(self) -> dict[str, Any]:
         out = run_metrics(self.sim, self.series(), self.agents, self.design,
                           self.settling_band_mm, claims=self.claims(), truth=self.truth.at,
-                          applied=self.applied_inputs())
+                          applied=self.applied_inputs(), plans=self.records.plans(),
+                          fallbacks=self.records.fallback_flags())
         if self.goals is not None:
             out["waypoints"] = waypoint_metrics(self.series(), self.goals, len(self.design.agents))
         return out
@@ -178,9 +185,7 @@ class CartsRun(AgentsRun):
         """Per cart, from its own actuator, or from the centralised one's (all carts)."""
         model = self.design.model
         if isinstance(self.agents[0], CentralizedMPC):
-            u = np.array([r.data["u"] for r in self.sim.trace.of_kind("actuate")
-                          if r.source == "central/actuator"], float)
-            u = u.reshape(-1, sum(model.input_sizes))
+            u = self.records.actuated_inputs("central/actuator", sum(model.input_sizes))
             return [u[:, model.input_slice(i)] for i in range(len(self.robots))]
         return self._actuated([f"agent{i + 1}/actuator" for i in range(len(self.robots))])
 

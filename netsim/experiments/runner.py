@@ -13,6 +13,7 @@ from typing import Any
 
 import yaml
 
+from ..core import threads
 from ..core.kernel import Phase, Simulation
 from ..logs.topics import aliased_topics, default_topic
 from ..logs.writer import McapLogger
@@ -21,7 +22,7 @@ from .out_dir import check_out_dir, make_out_dir
 from .validation import check_network_nodes, set_path, validate
 from .yaml_loader import load_yaml
 
-PACKAGES = ("netsim", "numpy", "scipy", "simpy", "clarabel", "mcap", "pydantic")
+PACKAGES = ("netsim", "numpy", "scipy", "simpy", "clarabel", "daqp", "mcap", "pydantic")
 
 
 def versions() -> dict[str, str]:
@@ -51,9 +52,14 @@ def git_revision() -> str:
 def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = None,
                    overrides: dict[tuple, Any] | None = None,
                    progress: bool = True, live: bool = False, live_url: str | None = None,
-                   live_rrd: str | Path | None = None, force: bool = False) -> dict[str, Any]:
+                   live_rrd: str | Path | None = None, force: bool = False,
+                   blas_threads: int | None = None) -> dict[str, Any]:
     """Run an experiment file; writes ``run.mcap``, ``metrics.json`` and
     ``figures/*.png`` into ``out_dir`` and returns the metrics.
+
+    The run (set-up, simulation, metrics, figures) uses ``blas_threads``
+    BLAS threads (None: ``$NETSIM_BLAS_THREADS``, else 1,
+    :mod:`netsim.core.threads`; 0: the libraries' own setting).
 
     With ``live`` the run is also streamed to a Rerun viewer: spawned, or the
     one at ``live_url``; ``live_rrd`` also saves the stream (or alone is a
@@ -73,6 +79,15 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
     SetupError
         The setup cannot be built (an infeasible design); nothing is written.
     """
+    with threads.blas_threads(threads.run_blas_threads() if blas_threads is None
+                              else blas_threads):
+        return _run(path, out_dir, seed, overrides, progress, live, live_url, live_rrd, force)
+
+
+def _run(path: str | Path, out_dir: str | Path, seed: int | None,
+         overrides: dict[tuple, Any] | None, progress: bool, live: bool, live_url: str | None,
+         live_rrd: str | Path | None, force: bool) -> dict[str, Any]:
+    """:func:`run_experiment`'s body, inside its BLAS limit."""
     overrides = dict(overrides or {})
     if seed is not None:
         overrides[("seed",)] = seed
@@ -85,6 +100,7 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
     sim = Simulation(seed=exp.seed)
     networks = {name: make_network(sim, name, **spec) for name, spec in exp.networks.items()}
     built = plugin.build(sim, params, networks)     # SetupError: nothing written yet
+    sim.trace.retain(built.trace_needs())   # the rest streams to the log, not to memory
     check_network_nodes(path, marks, sim, networks)
     out = make_out_dir(out_dir, clear=force)
     aliases = built.topic_aliases()
@@ -135,10 +151,15 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
                       "live_rows": sum(view.converter.rows.values()) if view is not None else 0,
                       "interrupted": interrupted,
                       "log_messages": log.messages if log is not None else 0}
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))
+    figures_wall = 0.0
     if exp.outputs.figures:
+        t_fig = time.perf_counter()
         (out / "figures").mkdir(exist_ok=True)
         built.figures(out / "figures")
+        figures_wall = time.perf_counter() - t_fig
+    # figures take a third of a default run: their time is the run's, apart
+    metrics["run"]["figures_wall_s"] = figures_wall
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float))
     return metrics
 
 
