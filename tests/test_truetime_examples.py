@@ -49,9 +49,13 @@ def test_threeservos_edf_everyone_misses_but_stays_stable(three):
 def test_threeservos_edf_kill_ends_late_jobs_at_their_deadline(three):
     res = three["edf-kill"]
     for st, period_s in zip(res.stats, PERIODS_S):
-        assert st.killed == st.deadline_misses > 0
+        assert st.killed == st.deadline_misses
         # what finishes, finishes in time: every kept job met its deadline
         assert max(st.response_times_s) <= period_s + 1e-12
+    # the overload (U = 1.23) makes tasks 2 and 3 lose jobs; task 1 wins every
+    # tie of equal deadlines (it was released first), so it may lose none
+    assert res.stats[1].killed > 0 and res.stats[2].killed > 0
+    assert sum(st.killed for st in res.stats) > 100
     assert all(e < 2.2 for e in res.max_error)
 
 
@@ -61,6 +65,20 @@ def test_threeservos_edf_skip_skips_after_a_late_job(three):
     for st, skips in zip(res.stats, res.skips):
         # each late job skips the next one (one late job at the end may not yet have)
         assert abs(st.deadline_misses - skips) <= 1
+    assert all(e < 2.2 for e in res.max_error)
+
+
+def test_threeservos_on_three_cpus_each_task_alone_on_its_own(three):
+    res = three["multicore"]
+    # one task per CPU: every job runs at once for its 2 ms, nothing waits
+    for st, period_s in zip(res.stats, PERIODS_S):
+        assert min(st.response_times_s) == pytest.approx(0.002, abs=1e-12)
+        assert max(st.response_times_s) == pytest.approx(0.002, abs=1e-12)
+        assert st.deadline_misses == 0
+    # releases at 0, T, ... < 1 s: 167, 200 and 250 jobs, each 2 ms of one CPU
+    assert [st.released for st in res.stats] == [167, 200, 250]
+    assert res.cpu_share == pytest.approx([167 * 0.002, 200 * 0.002, 250 * 0.002], abs=1e-9)
+    # no CPU contention: the loops do at least as well as the best single-CPU mode
     assert all(e < 2.2 for e in res.max_error)
 
 

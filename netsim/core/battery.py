@@ -78,12 +78,12 @@ class Battery:
         """The node's CPU ran a job for ``busy_s``."""
         self.drain(busy_s * self.cpu_j_per_s, "cpu")
 
-    def cpu_busy(self, busy: bool) -> None:
-        """The node's CPU is now running a job (or idle): time the instant the
-        level reaches 0 if nothing else drains it."""
+    def cpu_busy(self, busy: int) -> None:
+        """``busy`` of the node's CPUs are now running a job (0: idle): time
+        the instant the level reaches 0 if nothing else drains it."""
         self._token += 1
         if busy and self.cpu_j_per_s > 0 and not self.empty:
-            self.node.sim.call_in(self.level_j / self.cpu_j_per_s, Phase.COMPLETE,
+            self.node.sim.call_in(self.level_j / (self.cpu_j_per_s * busy), Phase.COMPLETE,
                                   self._cpu_out, self._token)
 
     def _cpu_out(self, token: int) -> None:

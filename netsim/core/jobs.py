@@ -84,7 +84,7 @@ class Job:
                  "data", "segment", "next_segment", "remaining_s", "segment_started",
                  "started", "finished", "killed", "start_s", "finish_s", "missed",
                  "budget_s", "exec_s", "blocked", "waiting", "inherited", "switched_out",
-                 "overran", "held", "fetched")
+                 "overran", "held", "fetched", "key")
 
     def __init__(self, task: "Task", index: int, seq: int, release_s: float,
                  message: Any) -> None:
@@ -93,8 +93,13 @@ class Job:
         self.seq = seq
         self.release_s = release_s
         self.ready_s = release_s
-        self.deadline_abs_s = release_s + task.deadline_s
+        # on the nanosecond grid of event times, so that EDF sees deadlines
+        # computed in different ways (0.1 + 0.02, 0.105 + 0.015) as equal
+        deadline = release_s + task.deadline_s
+        self.deadline_abs_s = round(deadline * 1e9) / 1e9 if deadline != math.inf else deadline
         self.message = message
+        #: the scheduler's key, kept by nodes whose keys only change on reschedule
+        self.key: Any = None
         self.data: dict[str, Any] = {}
         self.segment = 0
         self.next_segment = 1

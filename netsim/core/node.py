@@ -1,4 +1,4 @@
-"""Nodes: computers with one CPU, a scheduler, a clock and mailboxes.
+"""Nodes: computers with one or more CPUs, a scheduler, a clock and mailboxes.
 
 The CPU contract between a node and its tasks (TrueTime's kernel block):
 
@@ -25,7 +25,15 @@ The CPU contract between a node and its tasks (TrueTime's kernel block):
    so each job's demand is its execution time plus two switches, as in the
    textbook analysis (:mod:`.analysis`);
 6. a task asks :meth:`Node.finishes_within` whether a job is about to end
-   (deadline checks forgive float round-off).
+   (deadline checks forgive float round-off);
+7. a node with ``cpus`` > 1 (``ttSetNumberOfCPUs``) runs the ``cpus`` most
+   urgent ready jobs at once, each job on one CPU at a time: a task pinned
+   to a CPU (:attr:`~netsim.core.tasks.Task.cpu`, ``ttSetCPUAffinity``)
+   runs only there, an unpinned one on any CPU (global scheduling), so
+   pinning every task is partitioned scheduling. The choice is greedy in
+   the order of item 2: a job gets a CPU if one it may use is left, a
+   running job stays on its CPU when it keeps one, and a job that must move
+   to another CPU (a pinned job took its own) is traced as ``migrate``.
 
 Why this module is long: the dispatch loop and the primitives that change
 what it may run (block, wake, kill, reschedule, speed, budgets) share the
@@ -35,6 +43,8 @@ token that voids stale segment ends); split, that state would be public.
 from __future__ import annotations
 
 import math
+from bisect import insort
+from operator import attrgetter
 from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigurationError, SimulationError
@@ -53,9 +63,11 @@ if TYPE_CHECKING:
 #: Remaining execution below this is treated as done (float round-off).
 _EPS_S = 1e-12
 
+_KEY = attrgetter("key")
+
 
 class Node:
-    """A computer with one preemptive CPU (TrueTime's kernel block).
+    """A computer with preemptive CPUs (TrueTime's kernel block).
 
     Parameters
     ----------
@@ -71,6 +83,9 @@ class Node:
     speed : float
         Work done per simulated second (``ttSetKernelParameter('cpuscaling')``);
         :meth:`set_speed` changes it while running.
+    cpus : int
+        Number of CPUs (``ttSetNumberOfCPUs``), which share the ready jobs
+        (item 7 of the module's contract).
 
     Attributes
     ----------
@@ -82,7 +97,10 @@ class Node:
     def __init__(self, sim: Simulation, name: str,
                  scheduler: Scheduler | str = "fixed_priority",
                  clock: Clock | None = None, context_switch_s: float = 0.0,
-                 speed: float = 1.0) -> None:
+                 speed: float = 1.0, cpus: int = 1) -> None:
+        if isinstance(cpus, bool) or not isinstance(cpus, int) or not 1 <= cpus <= 64:
+            raise ConfigurationError(f"node {name!r}: cpus must be an integer from 1 to 64 "
+                                     f"(TrueTime's limit), got {cpus!r}")
         if not 0 <= context_switch_s < math.inf:
             raise ConfigurationError(f"node {name!r}: context_switch_s must be >= 0 and "
                                      f"finite, got {context_switch_s}")
@@ -94,6 +112,7 @@ class Node:
         self.clock = clock or Clock()
         self.context_switch_s = float(context_switch_s)
         self.speed = float(speed)
+        self.cpus = cpus
         self.tasks: dict[str, Task] = {}
         self.mailboxes: dict[str, Mailbox] = {}
         self.timers: dict[str, "Timer"] = {}
@@ -103,7 +122,8 @@ class Node:
         # plain scheduler keys until a handler or a monitor needs ranks
         self._plain = True
         self._ready: list["Job"] = []
-        self._running: "Job | None" = None
+        # the job on each CPU (None: idle) as the last dispatch left it
+        self._runs: list["Job | None"] = [None] * cpus
         self._in_code: "Job | None" = None
         self._speed = self.speed
         self._run_start = 0.0
@@ -121,6 +141,10 @@ class Node:
         """Put ``task`` on this node (periodic tasks start releasing)."""
         if task.name in self.tasks:
             raise ConfigurationError(f"node {self.name!r} already has a task {task.name!r}")
+        if task.cpu is not None and task.cpu >= self.cpus:
+            raise ConfigurationError(f"node {self.name!r} has {self.cpus} CPU(s): task "
+                                     f"{task.name!r} cannot be pinned to cpu {task.cpu} "
+                                     f"(0 to {self.cpus - 1})")
         self.tasks[task.name] = task
         if task.is_handler:
             self._plain = False
@@ -197,8 +221,13 @@ class Node:
 
     @property
     def running(self) -> "Job | None":
-        """The job on the CPU now, if any."""
-        return self._running
+        """The job on the (first) CPU now, if any."""
+        return self._runs[0]
+
+    @property
+    def running_jobs(self) -> tuple["Job | None", ...]:
+        """The job on each CPU now (None: idle), by CPU number from 0."""
+        return tuple(self._runs)
 
     @property
     def current_job(self) -> "Job | None":
@@ -233,12 +262,30 @@ class Node:
 
     def submit(self, job: "Job") -> None:
         """A job becomes ready (its task has no earlier unfinished job)."""
-        self._ready.append(job)
+        self._make_ready(job)
         self._dispatch()
 
     def reschedule(self) -> None:
         """Decide again which job runs (a priority or deadline changed)."""
+        if self._sorted():
+            key = self._key
+            for job in self._ready:
+                job.key = key(job)
+            self._ready.sort(key=_KEY)
         self._dispatch()
+
+    def _sorted(self) -> bool:
+        """Whether the ready jobs are kept sorted by a key cached on each job:
+        when only :meth:`reschedule` can change keys (no handler, monitor or
+        bandwidth server on the node, whose keys move by themselves)."""
+        return self._plain and not self.servers
+
+    def _make_ready(self, job: "Job") -> None:
+        if self._sorted():
+            job.key = self._key(job)
+            insort(self._ready, job, key=_KEY)
+        else:
+            self._ready.append(job)
 
     def set_speed(self, speed: float) -> None:
         """Change the CPU speed now (``ttSetKernelParameter('cpuscaling', ...)``):
@@ -279,7 +326,7 @@ class Node:
         if job.waiting:
             job.waiting = False
             self.sim.record("wake", job.task.source, job=job.index)
-            self._ready.append(job)
+            self._make_ready(job)
             self._dispatch()
 
     def kill(self, job: "Job") -> None:
@@ -303,7 +350,7 @@ class Node:
         self.sim.record("kill", job.task.source, job=job.index)
         nxt = job.task.job_killed(job)
         if nxt is not None:
-            self._ready.append(nxt)
+            self._make_ready(nxt)
         self._dispatch()
 
     def stop(self) -> None:
@@ -316,56 +363,58 @@ class Node:
         self.sim.record("node_stopped", self.name)
         while self._ready:              # killing one readies its task's next: kill it too
             self.kill(self._ready[0])
-        self._running = None
+        self._runs = [None] * self.cpus
         self._token += 1
 
     def finishes_within(self, job: "Job", slack_s: float) -> bool:
         """Whether ``job`` is running its last piece of work and ends within
         ``slack_s`` (of simulated time)."""
-        if job is not self._running or job.next_segment < len(job.task.segments):
+        if job not in self._runs or job.next_segment < len(job.task.segments):
             return False
         if self.context_switch_s > 0 and not job.task.is_handler and not job.switched_out:
             return False
         left = job.remaining_s / self._speed - (self.sim.now - self._run_start)
         return left <= slack_s
 
-    def _on_segment_end(self, token: int) -> None:
+    def _on_segment_end(self, token: int, cpu: int) -> None:
         if token != self._token:
             return  # the job was preempted since this end was scheduled
-        self._running.remaining_s = 0.0  # type: ignore[union-attr]
+        self._runs[cpu].remaining_s = 0.0  # type: ignore[union-attr]
         self._dispatch()
 
-    def _on_server_budget(self, token: int) -> None:
+    def _on_server_budget(self, token: int, cpu: int) -> None:
         if token != self._token:
             return  # the job left the CPU since; the server was charged then
         self._account()
-        server = self._running.task.server  # type: ignore[union-attr]
+        server = self._runs[cpu].task.server  # type: ignore[union-attr]
         if server.budget_left_s <= _EPS_S:
             server.exhausted()
         self._dispatch()
 
     def _account(self) -> None:
-        """Charge the running job (and its server) with the CPU time since it
-        was last charged."""
-        run = self._running
-        if run is not None:
-            now = self.sim.now
-            elapsed = now - self._run_start
-            work = elapsed * self._speed
-            run.remaining_s -= work
-            run.budget_s -= work
-            run.exec_s += elapsed
-            server = run.task.server
-            if server is not None:
-                server.charge(elapsed)
-            if self.battery is not None:
-                self.battery.cpu_ran(elapsed)
-            self._run_start = now
+        """Charge the running jobs (and their servers) with the CPU time since
+        they were last charged."""
+        now = self.sim.now
+        elapsed = now - self._run_start
+        self._run_start = now
+        if elapsed <= 0.0:
+            return
+        work = elapsed * self._speed
+        for run in self._runs:
+            if run is not None:
+                run.remaining_s -= work
+                run.budget_s -= work
+                run.exec_s += elapsed
+                server = run.task.server
+                if server is not None:
+                    server.charge(elapsed)
+                if self.battery is not None:
+                    self.battery.cpu_ran(elapsed)
 
-    def _on_budget_end(self, token: int) -> None:
+    def _on_budget_end(self, token: int, cpu: int) -> None:
         if token != self._token:
             return  # the job left the CPU since; its budget was counted then
-        job = self._running
+        job = self._runs[cpu]
         left = job.budget_s - (self.sim.now - self._run_start) * self._speed  # type: ignore
         if left <= _EPS_S and not job.finished and not job.overran:  # type: ignore
             job.overran = True  # type: ignore[union-attr]
@@ -387,110 +436,206 @@ class Node:
         switch_s = self.context_switch_s
         try:
             self._account()
-            run = self._running
             self._speed = self.speed
+            runs = self._runs
             ready = self._ready
-            pick = self._key if self._plain else self.rank
+            single = self.cpus == 1
             while True:
                 self._again = False
+                # segment code may have added a handler or a server since
+                in_order = self._plain and not self.servers
+                pick = self._key if self._plain else self.rank
                 if not ready or not self.alive:
-                    run = None
+                    runs[:] = [None] * len(runs)
                     break
-                best = ready[0] if len(ready) == 1 else min(ready, key=pick)
-                if (best is not run and run is not None and not run.task.preemptible
-                        and not run.finished and not run.waiting):
-                    best = run   # ttNonPreemptible: it keeps the CPU until it ends or blocks
-                server = best.task.server
-                if server is not None and best is not run:
-                    admitted = server.admit(best)
-                    if admitted is not True:
-                        continue  # suspended by its server, or its deadline moved
-                if best is not run:
-                    if run is not None and not run.finished and not run.waiting:
-                        record("preempt", run.task.source, job=run.index,
-                               by=best.task.source)
-                    if best.started:
-                        record("resume", best.task.source, job=best.index)
-                    run = best
-                task = best.task
-                n_segments = len(task.segments)
-                if not best.segment_started:
-                    best.segment_started = True
-                    if not best.started:
-                        best.started = True
-                        best.start_s = now
-                        record("start", task.source, job=best.index)
-                        if switch_s > 0 and not task.is_handler:
-                            # switching in: the first segment starts after it
-                            best.segment = -1
-                            best.next_segment = 0
+                if single:
+                    run = runs[0]
+                    best = ready[0] if in_order or len(ready) == 1 else min(ready, key=pick)
+                    if (best is not run and run is not None and not run.task.preemptible
+                            and not run.finished and not run.waiting):
+                        best = run   # ttNonPreemptible: it keeps the CPU until it ends or blocks
+                    server = best.task.server
+                    if server is not None and best is not run:
+                        if server.admit(best) is not True:
+                            continue  # suspended by its server, or its deadline moved
+                    if best is not run:
+                        if run is not None and not run.finished and not run.waiting:
+                            record("preempt", run.task.source, job=run.index,
+                                   by=best.task.source)
+                        if best.started:
+                            record("resume", best.task.source, job=best.index)
+                        runs[0] = best
+                    chosen: list["Job | None"] | tuple["Job", ...] = (best,)
+                else:
+                    chosen = self._choose(pick, in_order)
+                    if not self._admit(chosen):
+                        continue  # a job was suspended by its server, or its deadline moved
+                    self._switch(chosen)
+                restart = False
+                for cpu, best in enumerate(chosen):
+                    if best is None:
+                        continue
+                    task = best.task
+                    n_segments = len(task.segments)
+                    if not best.segment_started:
+                        best.segment_started = True
+                        if not best.started:
+                            best.started = True
+                            best.start_s = now
+                            if single:
+                                record("start", task.source, job=best.index)
+                            else:
+                                record("start", task.source, job=best.index, cpu=cpu)
+                            if switch_s > 0 and not task.is_handler:
+                                # switching in: the first segment starts after it
+                                best.segment = -1
+                                best.next_segment = 0
+                                best.remaining_s = switch_s
+                                restart = True
+                                break
+                        self._in_code = best
+                        try:
+                            exec_s = task.run_segment(best)
+                        finally:
+                            self._in_code = None
+                        if best.finished:
+                            runs[cpu] = None
+                            restart = True  # its code killed it
+                            break
+                        if exec_s < 0:
+                            best.next_segment = n_segments   # FINISHED: no more segments
+                            exec_s = 0.0
+                        best.remaining_s = exec_s
+                        if best.blocked is not None:
+                            ready.remove(best)
+                            best.waiting = True
+                            record("block", task.source, job=best.index,
+                                   on=getattr(best.blocked, "source", best.blocked))
+                            runs[cpu] = None
+                            restart = True
+                            break
+                        if self._again:
+                            restart = True
+                            break
+                    if best.remaining_s <= _EPS_S:
+                        restart = True
+                        nxt = best.next_segment
+                        if nxt < n_segments:
+                            best.segment = nxt
+                            best.segment_started = False
+                            break
+                        if switch_s > 0 and not task.is_handler and not best.switched_out:
+                            best.switched_out = True     # switching out, then done
+                            best.segment = n_segments
                             best.remaining_s = switch_s
-                            continue
-                    self._in_code = best
-                    try:
-                        exec_s = task.run_segment(best)
-                    finally:
-                        self._in_code = None
-                    if best.finished:
-                        continue  # its code killed it
-                    if exec_s < 0:
-                        best.next_segment = n_segments   # FINISHED: no more segments
-                        exec_s = 0.0
-                    best.remaining_s = exec_s
-                    if best.blocked is not None:
+                            break
+                        best.finished = True
+                        best.finish_s = now
                         ready.remove(best)
-                        best.waiting = True
-                        record("block", task.source, job=best.index,
-                               on=getattr(best.blocked, "source", best.blocked))
-                        run = None
-                        continue
-                    if self._again:
-                        continue
-                if best.remaining_s <= _EPS_S:
-                    nxt = best.next_segment
-                    if nxt < n_segments:
-                        best.segment = nxt
-                        best.segment_started = False
-                        continue
-                    if switch_s > 0 and not task.is_handler and not best.switched_out:
-                        best.switched_out = True     # switching out, then done
-                        best.segment = n_segments
-                        best.remaining_s = switch_s
-                        continue
-                    best.finished = True
-                    best.finish_s = now
-                    ready.remove(best)
-                    run = None
-                    record("finish", task.source, job=best.index,
-                           response_s=now - best.release_s,
-                           release_latency_s=best.ready_s - best.release_s,
-                           start_latency_s=best.start_s - best.release_s,
-                           exec_s=best.exec_s)
-                    for monitor in reversed(list(best.held)):
-                        monitor.exit(best)    # a job may not end inside a monitor
-                    nxt_job = task.job_finished(best)
-                    if nxt_job is not None:
-                        ready.append(nxt_job)
-                    continue
-                break
-            self._running = run
+                        runs[cpu] = None
+                        record("finish", task.source, job=best.index,
+                               response_s=now - best.release_s,
+                               release_latency_s=best.ready_s - best.release_s,
+                               start_latency_s=best.start_s - best.release_s,
+                               exec_s=best.exec_s)
+                        for monitor in reversed(list(best.held)):
+                            monitor.exit(best)    # a job may not end inside a monitor
+                        nxt_job = task.job_finished(best)
+                        if nxt_job is not None:
+                            self._make_ready(nxt_job)
+                        break
+                if not restart:
+                    break
             self._token += 1
-            if run is not None:
-                self._run_start = now
-                speed = self._speed
+            token = self._token
+            speed = self._speed
+            busy = 0
+            for cpu, run in enumerate(runs):
+                if run is None:
+                    continue
+                busy += 1
                 sim.call_in(run.remaining_s / speed, Phase.COMPLETE, self._on_segment_end,
-                            self._token)
+                            token, cpu)
                 if run.budget_s != math.inf and not run.overran:
                     sim.call_in(max(run.budget_s, 0.0) / speed, Phase.DEADLINE,
-                                self._on_budget_end, self._token)
+                                self._on_budget_end, token, cpu)
                 server = run.task.server
                 if server is not None and server.budget_left_s != math.inf:
                     sim.call_in(max(server.budget_left_s, 0.0), Phase.DEADLINE,
-                                self._on_server_budget, self._token)
+                                self._on_server_budget, token, cpu)
             if self.battery is not None:
-                self.battery.cpu_busy(run is not None)
+                self.battery.cpu_busy(busy)
         finally:
             self._dispatching = False
+
+    # -- several CPUs (item 7 of the contract) --------------------------------
+    def _choose(self, pick: Any, in_order: bool) -> list["Job | None"]:
+        """The job each CPU runs: greedy in ``pick`` order, pinned jobs on
+        their own CPU, running jobs kept where they are when they may stay."""
+        m = self.cpus
+        runs = self._runs
+        chosen: list["Job | None"] = [None] * m
+        taken = 0
+        for cpu, run in enumerate(runs):
+            if (run is not None and not run.task.preemptible and not run.finished
+                    and not run.waiting):
+                chosen[cpu] = run   # ttNonPreemptible: it keeps its CPU
+                taken += 1
+        floating: list["Job"] = []
+        for job in (self._ready if in_order else sorted(self._ready, key=pick)):
+            if taken == m:
+                break
+            if not job.task.preemptible and job in chosen:
+                continue
+            cpu = job.task.cpu
+            if cpu is None:
+                floating.append(job)
+                taken += 1
+            elif chosen[cpu] is None:
+                chosen[cpu] = job
+                taken += 1
+        moving = []
+        for job in floating:
+            cpu = runs.index(job) if job in runs else -1
+            if cpu >= 0 and chosen[cpu] is None:
+                chosen[cpu] = job          # it stays where it runs
+            else:
+                moving.append(job)
+        if moving:
+            free = [cpu for cpu in range(m) if chosen[cpu] is None]
+            for job, cpu in zip(moving, free):
+                chosen[cpu] = job
+        return chosen
+
+    def _admit(self, chosen: list["Job | None"]) -> bool:
+        """Ask the servers of jobs about to get a CPU; False if one said no."""
+        runs = self._runs
+        for job in chosen:
+            if job is not None and job.task.server is not None and job not in runs:
+                if job.task.server.admit(job) is not True:
+                    return False
+        return True
+
+    def _switch(self, chosen: list["Job | None"]) -> None:
+        """Trace what changes between the CPUs' jobs and ``chosen``, and make
+        ``chosen`` the running jobs."""
+        record = self.sim.record
+        runs = self._runs
+        for cpu, run in enumerate(runs):
+            if (run is not None and run not in chosen and not run.finished
+                    and not run.waiting):
+                by = chosen[cpu]
+                record("preempt", run.task.source, job=run.index, cpu=cpu,
+                       by=None if by is None else by.task.source)
+        for cpu, job in enumerate(chosen):
+            if job is None or runs[cpu] is job:
+                continue
+            if job in runs:
+                record("migrate", job.task.source, job=job.index, cpu=cpu,
+                       from_cpu=runs.index(job))
+            elif job.started:
+                record("resume", job.task.source, job=job.index, cpu=cpu)
+        runs[:] = chosen
 
     def __repr__(self) -> str:
         return f"Node({self.name!r}, {type(self.scheduler).__name__})"

@@ -69,6 +69,10 @@ class Task:
         (``ttAttachDLHandler``).
     wcet_handler : Handler or None
         Invoked with the job when it uses up its budget (``ttAttachWCETHandler``).
+    cpu : int or None
+        The CPU its jobs run on, from 0, on a node with several CPUs
+        (``ttSetCPUAffinity``, which counts from 1); None (the default): any
+        CPU (global scheduling).
     """
 
     #: Interrupt handlers (:class:`~netsim.core.handlers.Handler`) run above every task.
@@ -103,6 +107,7 @@ class Task:
         #: The bandwidth server it is attached to (:mod:`.servers`), if any.
         self.server: Any = None
         self._pending: deque[Job] = deque()
+        self._cpu: int | None = None
         self._needs_wall = any(s.exec_time.needs_wall_time for s in self.segments)
 
     # -- attributes that may change while running (ttSetX) ---------------------
@@ -115,6 +120,23 @@ class Task:
     @priority.setter
     def priority(self, value: int) -> None:
         self._priority = value
+        if self.node is not None:
+            self.node.reschedule()
+
+    @property
+    def cpu(self) -> int | None:
+        """The CPU its jobs run on (None: any); setting it takes effect at
+        once, moving a running job if it must (``ttSetCPUAffinity``)."""
+        return self._cpu
+
+    @cpu.setter
+    def cpu(self, value: int | None) -> None:
+        if value is not None:
+            cpus = self.node.cpus if self.node is not None else 64
+            if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < cpus:
+                raise ConfigurationError(f"task {self.name!r}: cpu must be None or an integer "
+                                         f"from 0 to {cpus - 1}, got {value!r}")
+        self._cpu = value
         if self.node is not None:
             self.node.reschedule()
 

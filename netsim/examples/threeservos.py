@@ -17,7 +17,11 @@ of execution per job, share one CPU: a utilisation of 2/6 + 2/5 + 2/4 =
 ``cbs``
     EDF with task 3 inside a constant bandwidth server of 1 ms per 4 ms;
 ``tbs``
-    EDF with task 3 inside a 25 % total bandwidth server (WCET 2 ms).
+    EDF with task 3 inside a 25 % total bandwidth server (WCET 2 ms);
+``multicore``
+    three CPUs, each task pinned to its own (``ttSetNumberOfCPUs(3)`` and
+    ``ttSetCPUAffinity``, as a variant of TrueTime's init file does): no
+    task waits, every job takes its 2 ms and every deadline is met.
 
 With a server, tasks 1 and 2 (73.3 %) and the server (25 %) fit, so tasks 1
 and 2 meet every deadline and task 3 gets its share (a little more: what
@@ -100,22 +104,28 @@ def _nothing(node: ns.Node, tasks: list[ns.Task]) -> None:
     """No handler and no server."""
 
 
-#: mode -> (scheduler, skip-if-late code, what else the mode sets up)
-MODES: dict[str, tuple[str, bool, Callable[[ns.Node, list[ns.Task]], None]]] = {
-    "dm": ("deadline_monotonic", False, _nothing),
-    "edf": ("edf", False, _nothing),
-    "edf-kill": ("edf", False, _kill_late_jobs),
-    "edf-skip": ("edf", True, _nothing),
-    "cbs": ("edf", False, _cbs),
-    "tbs": ("edf", False, _tbs),
+def _one_cpu_each(node: ns.Node, tasks: list[ns.Task]) -> None:
+    for cpu, task in enumerate(tasks):
+        task.cpu = cpu
+
+
+#: mode -> (scheduler, skip-if-late code, what else the mode sets up, CPUs)
+MODES: dict[str, tuple[str, bool, Callable[[ns.Node, list[ns.Task]], None], int]] = {
+    "dm": ("deadline_monotonic", False, _nothing, 1),
+    "edf": ("edf", False, _nothing, 1),
+    "edf-kill": ("edf", False, _kill_late_jobs, 1),
+    "edf-skip": ("edf", True, _nothing, 1),
+    "cbs": ("edf", False, _cbs, 1),
+    "tbs": ("edf", False, _tbs, 1),
+    "multicore": ("deadline_monotonic", False, _one_cpu_each, 3),
 }
 
 
 def build(mode: str, seed: int = 0) -> tuple[ns.Simulation, list[ns.Task], list, list]:
     """The simulation of ``mode``, its three tasks and the angle recorders."""
-    scheduler, skips, extra = MODES[mode]
+    scheduler, skips, extra, cpus = MODES[mode]
     sim = ns.Simulation(seed=seed)
-    node = ns.Node(sim, "cpu", scheduler=scheduler)
+    node = ns.Node(sim, "cpu", scheduler=scheduler, cpus=cpus)
     plants = [servo(sim, f"servo{i + 1}") for i in range(3)]
     tasks = []
     for i, (plant, period_s) in enumerate(zip(plants, PERIODS_S)):

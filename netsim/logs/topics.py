@@ -7,8 +7,9 @@ from typing import Callable
 from ..core.trace import TraceRecord
 
 TASK_KINDS = {"release", "start", "finish", "preempt", "resume", "deadline_miss", "overrun",
-              "block", "wake", "kill", "wcet_overrun"}
-JOB_KINDS = {"release", "start", "finish", "preempt", "resume"}   # folded into ``job`` messages
+              "block", "wake", "kill", "wcet_overrun", "migrate"}
+# folded into ``job`` messages
+JOB_KINDS = {"release", "start", "finish", "preempt", "resume", "migrate"}
 PACKET_KINDS = {"sent", "tx_start", "tx_end", "delivered", "dropped"}
 
 

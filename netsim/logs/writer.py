@@ -159,8 +159,13 @@ class McapLogger:
             return
         if kind == "start":
             job["start_s"] = record.time_s
+            if "cpu" in record.data:            # a node with several CPUs
+                job["cpu"] = record.data["cpu"]
+                job["migrations"] = 0
         elif kind == "preempt":
             job["preemptions"] += 1
+        elif kind == "migrate":
+            job["migrations"] += 1
         elif kind == "finish":
             del self._jobs[key]
             self.write(job.pop("topic"), record.time_s, {
