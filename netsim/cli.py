@@ -87,16 +87,22 @@ def _count(minimum: int) -> Callable[[str], int]:
     return parse
 
 
-def _number(low: float, high: float | None = None) -> Callable[[str], float]:
-    """An argparse type: a number above ``low`` (and below ``high``)."""
+def _number(low: float, high: float | None = None, inclusive: bool = False
+            ) -> Callable[[str], float]:
+    """An argparse type: a number above ``low`` (and below ``high``), or from
+    ``low`` to ``high`` if ``inclusive``."""
+    above, below = ((lambda v: v >= low), (lambda v: high is None or v <= high)) if inclusive \
+        else ((lambda v: v > low), (lambda v: high is None or v < high))
+    gt, lt = (">=", "<=") if inclusive else (">", "<")
+
     def parse(text: str) -> float:
         try:
             value = float(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if not (value > low and (high is None or value < high)):
+        if not (above(value) and below(value)):
             raise argparse.ArgumentTypeError(
-                f"must be > {low:g}" + (f" and < {high:g}" if high is not None else "")
+                f"must be {gt} {low:g}" + (f" and {lt} {high:g}" if high is not None else "")
                 + f", got {value:g}")
         return value
 
@@ -126,13 +132,19 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--mode", help="the example's variant (its first one by default): "
                                    "threeservos dm, edf, edf-kill, edf-skip, cbs, tbs; servo "
                                    "periodic, sleep, timer; monitor inheritance, "
-                                   "no-inheritance; networked quiet, loaded; servo-can "
+                                   "no-inheritance; networked csma-cd, can; servo-can "
                                    "interference, quiet")
     ex.add_argument("--duration", type=_number(0.0), default=None,
                     help="simulated seconds (default: the example's own)")
     ex.add_argument("--seed", type=int, default=0, help="the simulation's seed")
     ex.add_argument("--no-interference", action="store_true",
                     help="servo-can: leave the interfering node out (--mode quiet)")
+    ex.add_argument("--share", type=_number(0.0, 1.0, inclusive=True), default=None,
+                    help="networked: the interfering node's share of the bandwidth, 0 to 1 "
+                         "(default 0)")
+    ex.add_argument("--cpu-load", type=_number(0.0, 1.0, inclusive=True), default=None,
+                    help="networked: the dummy task's share of the controller's CPU, 0 to 1 "
+                         "(default 0)")
     va = command("validate")
     va.add_argument("files", nargs="+", metavar="FILE", help="experiment files")
     ru = command("run")
@@ -346,8 +358,11 @@ def _example(args: argparse.Namespace) -> int:
         raise UsageError(str(exc).strip("'\"")) from None
     mode = "quiet" if args.no_interference and args.mode is None else args.mode
     mode = example.check_mode(mode)
+    given = {k: v for k, v in (("share", args.share), ("cpu_load", args.cpu_load))
+             if v is not None}
+    options = example.check_options(given)
     duration_s = example.duration_s if args.duration is None else args.duration
-    print(example.run(mode, duration_s, args.seed).summary())
+    print(example.run(mode, duration_s, args.seed, **options).summary())
     return EXIT_OK
 
 

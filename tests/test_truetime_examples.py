@@ -114,20 +114,20 @@ def test_monitor_inheritance_bounds_blocking_as_the_analysis_says():
 
 
 def test_networked_delay_is_frames_plus_computation():
-    quiet = networked.run("quiet")
-    loaded = networked.run("loaded")
-    frame_s = (64 + 47) / 125_000
-    # sensor frame, 0.5 ms of control, actuator frame: 2.276 ms, every sample
-    assert len(quiet.sample_to_actuation_s) == 100
-    assert quiet.sample_to_actuation_s == pytest.approx(np.full(100, 2 * frame_s + 0.0005))
-    # loaded: each frame may wait for one frame on the bus (no preemption), and
-    # the controller for the dummy task: RTA 0.5 + 3.5 = 4 ms
+    """80-bit frames at 80 kbit/s take 1 ms. Quiet, on either medium: sampling
+    0.5 ms, a frame, the PD's 0.5 ms, a frame, the actuator's 0.5 ms: 3.5 ms.
+    With the dummy task (3.5 ms every 7 ms, higher priority) the controller
+    responds within its RTA, 4 ms, so a sample is applied within 7 ms."""
     (_, r_ctrl) = ns.response_time_analysis([0.0035, 0.0005], [0.007, 0.010])
-    bound = 2 * (frame_s + frame_s) + r_ctrl
-    assert loaded.sample_to_actuation_s.max() <= bound + 1e-9
-    assert loaded.sample_to_actuation_s.max() > quiet.sample_to_actuation_s.max() + 0.001
-    assert loaded.bus_utilisation > quiet.bus_utilisation + 0.3
-    assert quiet.iae < loaded.iae < 2 * quiet.iae
+    assert r_ctrl == pytest.approx(0.004)
+    for mode in ("csma-cd", "can"):
+        quiet = networked.run(mode)
+        assert quiet.sample_age_s == pytest.approx(np.full(100, 0.0035))
+        loaded = networked.run(mode, cpu_load=0.5)
+        assert len(loaded.sample_to_actuation_s) == 100
+        assert loaded.sample_to_actuation_s.max() <= 0.0035 - 0.0005 + r_ctrl + 1e-9
+        assert loaded.sample_to_actuation_s.max() > 0.0035 + 0.001
+        assert quiet.cost < loaded.cost < 2 * quiet.cost
 
 
 def test_examples_are_registered_and_deterministic():

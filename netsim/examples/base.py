@@ -3,7 +3,7 @@ the CLI looks names up in."""
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from typing import Protocol
+from typing import Any, Mapping, Protocol
 
 import netsim as ns
 
@@ -26,7 +26,10 @@ class Example(ABC):
        ``netsim example`` takes;
     2. :attr:`modes` names its variants (TrueTime's init arguments), the
        first being the default, and :attr:`duration_s` its default length;
-    3. :meth:`run` builds a fresh simulation for ``mode``, runs it for
+    3. :attr:`options` names the numeric parameters it also takes
+       (``netsim example networked --share 0.5``), with their defaults;
+       :meth:`run` receives them as keywords;
+    4. :meth:`run` builds a fresh simulation for ``mode``, runs it for
        ``duration_s`` with ``seed`` and returns a result whose
        ``summary()`` states what it measured; the same seed gives the same
        result.
@@ -34,10 +37,23 @@ class Example(ABC):
 
     modes: tuple[str, ...] = ("default",)
     duration_s: float = 1.0
+    options: Mapping[str, float] = {}
 
     @abstractmethod
-    def run(self, mode: str, duration_s: float, seed: int = 0) -> ExampleResult:
-        """Run the example in ``mode`` (one of :attr:`modes`)."""
+    def run(self, mode: str, duration_s: float, seed: int = 0, **options: Any
+            ) -> ExampleResult:
+        """Run the example in ``mode`` (one of :attr:`modes`) with ``options``
+        (names of :attr:`options`)."""
+
+    def check_options(self, given: Mapping[str, float]) -> dict[str, float]:
+        """``given`` over the defaults of :attr:`options`; an option this
+        example does not take is a usage error."""
+        unknown = sorted(set(given) - set(self.options))
+        if unknown:
+            takes = ", ".join(self.options) or "none"
+            raise ns.UsageError(f"example {type(self).registry_name!r} takes no option "  # type: ignore
+                                f"{', '.join(unknown)} (its options: {takes})")
+        return {**self.options, **given}
 
     def check_mode(self, mode: str | None) -> str:
         """``mode``, or the default one; an unknown mode is a usage error."""
