@@ -23,6 +23,8 @@ GOOD = {
                " dynamic_ports: [alarm]}",
     "wlan": "{model: wlan, standard: 802.11g, positions: {a: [0, 0], b: [3, 4]},"
             " path_loss: {model: log_distance, exponent: 3.0}, pre_delay_s: {a: 0.001}}",
+    "zigbee": "{model: zigbee, positions: {a: [0, 0], b: {plant: carts, state: [4, 6],"
+              " scale_m: 0.001, offset_m: [0.35, 0.35]}}}",
 }
 
 BAD = {   # spec, field, words in the message
@@ -41,6 +43,12 @@ BAD = {   # spec, field, words in the message
              "networks.n.standard", "802.11b"),
     "post_delay": ("{model: ideal, post_delay_s: {b: -0.5}}", "networks.n.post_delay_s",
                    ">= 0"),
+    "state_position_key": ("{model: zigbee, positions: {a: [0, 0], b: {plant: carts,"
+                           " state: [0, 2], colour: red}}}", "networks.n.positions.b.colour",
+                           "Unexpected keyword"),
+    "state_position_index": ("{model: zigbee, positions: {a: [0, 0], b: {plant: carts,"
+                             " state: [0, -2]}}}", "networks.n.positions.b",
+                             "two indices >= 0"),
 }
 
 

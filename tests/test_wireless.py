@@ -75,6 +75,37 @@ def test_two_robots_that_drive_apart_lose_their_link_at_the_predicted_distance()
     assert t_break == pytest.approx(49.7, abs=0.05)
 
 
+def test_a_position_read_from_a_plants_state_moves_with_it():
+    """A cart on a line at 2 m/s, its x in mm (state [x_mm, v_mm_s, y_mm]) read with
+    scale 0.001 from an offset of 1 m; the base at the origin. Free space at
+    2.4 GHz, 0 dBm, -80 dBm threshold: the link reaches
+    d = c / (4 pi f) 10^(80 / 20) = 99.4 m, so the cart leaves it at
+    t = (99.4 - 1) / 2 = 49.2 s."""
+    from netsim.networks import ZigBee
+    d_break = 299_792_458.0 / (4 * math.pi * 2.4e9) * 10 ** 4
+    t_break = (d_break - 1.0) / 2.0
+    sim = ns.Simulation(seed=5)
+    A = [[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    ns.LTIPlant(sim, "cart", A, [[0.0], [0.0], [0.0]], x0=[0.0, 2000.0, 0.0])
+    pos = {"base": (0.0, 0.0),
+           "tag": {"plant": "cart", "state": [0, 2], "scale_m": 0.001, "offset_m": [1.0, 0.0]}}
+    net = ZigBee(sim, "z", positions=pos, threshold_dbm=-80,
+                 path_loss={"model": "free_space", "frequency_hz": 2.4e9})
+    n = listening(sim, "base", "tag")
+    period = 0.5
+    sim.every(period, ns.Phase.RELEASE, lambda k: net.send(n["tag"], "base", "in", k, 100),
+              until_s=2 * t_break)
+    seen = []
+    sim.call_at(10.0, ns.Phase.MONITOR, lambda: seen.append(net.positions.at("tag", sim.now)))
+    sim.run(2 * t_break + 1)
+    assert seen == [pytest.approx((21.0, 0.0))]           # 1 m + 2 m/s x 10 s
+    sent = {r.data["seq"]: r.time_s for r in sim.trace.of_kind("sent")}
+    ok = [sent[r.data["seq"]] for r in sim.trace.of_kind("delivered")]
+    lost = [sent[r.data["seq"]] for r in sim.trace.of_kind("dropped")]
+    assert ok and lost and max(ok) < min(lost)
+    assert max(ok) <= t_break < min(lost) and min(lost) - max(ok) <= period + 1e-9
+
+
 def bianchi_throughput(n, W, m, t_slot, ts, tc, payload_s):
     """Bianchi (2000), IEEE JSAC 18(3): saturation throughput of the DCF,
     eqs. (7), (9) and (13): tau from the two-equation fixed point in p."""

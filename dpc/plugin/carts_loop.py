@@ -63,21 +63,28 @@ def carts_controller(controller: str | type[ns.Controller]) -> type[ns.Controlle
 def carts_loop(sim: ns.Simulation, design: Design, x0: Any, *,
                controller: str | type[ns.Controller] = "dpc", goals: Waypoints | None = None,
                control_offset_s: float = 0.03, horizon: int | None = None,
-               known_start: bool = False, **common: Any) -> CartsLoop:
+               known_start: bool = False, tag_nodes: bool = False,
+               **common: Any) -> CartsLoop:
     """The loop ``controller`` needs: :func:`carts_dpc` for a DPC agent class
-    (with ``goals``, ``control_offset_s`` and ``known_start``), :func:`carts_centralized` for
-    the centralised MPC (with ``horizon``); ``common`` goes to either.
+    (with ``goals``, ``control_offset_s``, ``known_start`` and ``tag_nodes``),
+    :func:`carts_centralized` for the centralised MPC (with ``horizon``);
+    ``common`` goes to either.
 
-    Raises :class:`~netsim.errors.SetupError` for goals with the centralised
-    baseline, which regulates to the equilibrium.
+    Raises :class:`~netsim.errors.SetupError` for goals or tag nodes with the
+    centralised baseline, which regulates to the equilibrium from one node.
     """
     cls = carts_controller(controller)
     if issubclass(cls, DPCAgent):   # a team: one node per agent, references exchanged
         return carts_dpc(sim, design, x0, controller=cls, goals=goals,
-                         control_offset_s=control_offset_s, known_start=known_start, **common)
+                         control_offset_s=control_offset_s, known_start=known_start,
+                         tag_nodes=tag_nodes, **common)
     if goals is not None:
         raise ns.SetupError("setup.goals: the centralised baseline regulates to the "
                             "equilibrium; path tracking needs dpc, robust_dpc or tube_dpc")
+    if tag_nodes:
+        raise ns.SetupError("setup.tag_nodes: the centralised baseline measures the whole "
+                            "state on its one node; tag nodes need dpc, robust_dpc or "
+                            "tube_dpc")
     return carts_centralized(sim, design, x0, controller=cls, horizon=horizon, **common)
 
 
@@ -121,6 +128,8 @@ def carts_dpc(
     exec_time: ns.ExecutionTime | float = 0.0,
     case: CaseStudy | None = None,
     known_start: bool = False,
+    tag_nodes: bool = False,
+    measurement_bits: int = 64,
 ) -> CartsLoop:
     """DPC on the linear carts, as in 6.1-6.5.
 
@@ -138,7 +147,11 @@ def carts_dpc(
     (delayed, noisy) position, sampled at the UWB rate, plus the integral of
     the known velocities, which a telemetry task reports without delay (5.1).
     With ``known_start``, tube DPC's observers begin from x(0) and the agents
-    act from their first control instant.
+    act from their first control instant. With ``tag_nodes``, cart i's
+    measurements are sent by a node of their own, ``tag<i>`` (the UWB tag
+    on the cart), to agent i's node, instead of by that node to itself: a
+    radio network needs a sender apart from its receiver. Measurements
+    travel in frames of ``measurement_bits``.
     """
     cls = ns.controller_registry.resolve(controller)
     if not issubclass(cls, DPCAgent):
@@ -169,9 +182,13 @@ def carts_dpc(
                        offset_s=agent.periodic_offset_s or 0.0, peer_network=peer_network,
                        exec_time=exec_time)
         v = noise.measurement_noise() if measurement_noise else None
+        tag = ns.Node(sim, f"tag{i + 1}") if tag_nodes else node
         for port, spec in source.inputs().items():
-            ns.Sensor(node, p, node, port=port,
-                      **_sensor(spec, model, i, tau, sensor_network, v))
+            sensor = _sensor(spec, model, i, tau, sensor_network, v)
+            # what travels over the sensor network leaves from the tag; telemetry,
+            # posted without a network, stays on the agent's node
+            ns.Sensor(tag if "network" in sensor else node, p, node, port=port,
+                      size_bits=measurement_bits, **sensor)
         agents.append(agent)
     return CartsLoop(sim, design, init, p, agents, nodes, sensor_network, peer_network)
 
@@ -199,10 +216,11 @@ def carts_centralized(sim: ns.Simulation, design: Design, x0: Any, *,
                       measurement_noise: bool = False, process_noise: bool = False,
                       noise: NoiseParams | None = None, horizon: int | None = None,
                       exec_time: ns.ExecutionTime | float = 0.0,
-                      case: CaseStudy | None = None) -> CartsLoop:
+                      case: CaseStudy | None = None, measurement_bits: int = 64) -> CartsLoop:
     """The centralised MPC baseline on the carts: one node measures the whole
     state every tau (over ``sensor_network``, with v on the positions if
-    ``measurement_noise``) and drives every cart. The horizon defaults to
+    ``measurement_noise``, in frames of ``measurement_bits``) and drives every
+    cart. The horizon defaults to
     Algorithm 4.1's for the same start, so the two controllers plan as far."""
     cls = ns.controller_registry.resolve(controller)
     if not issubclass(cls, CentralizedMPC):
@@ -220,7 +238,7 @@ def carts_centralized(sim: ns.Simulation, design: Design, x0: Any, *,
     v = noise.measurement_noise() if measurement_noise else None
     ns.Sensor(node, p, node, network=sensor_network, port=mpc.measurement_port,
               period_s=model.tau_s, noise=_position_noise(v, model.layout, model.n_agents),
-              name="sensor")
+              name="sensor", size_bits=measurement_bits)
     return CartsLoop(sim, design, init, p, [mpc], [node], sensor_network,
                      ns.IdealNetwork(sim, PEER_NETWORK))
 

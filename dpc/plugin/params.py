@@ -236,6 +236,13 @@ class CartsParams(Strict):
     x0_deviation: list[Real] = Field(default_factory=lambda: THESIS_X0_DEVIATION.tolist())
     sensor_network: NetworkRef | None = None
     """The network measurements travel over (a name in ``networks``); default none."""
+    tag_nodes: bool = False
+    """DPC agents only: cart i's measurements leave from a node of their own,
+    ``tag<i>`` (the UWB tag on the cart), for agent i's node ``agent<i>``,
+    instead of from that node to itself; a radio network (``zigbee``,
+    ``wlan``) needs it, as it carries nothing from a node to itself."""
+    measurement_bits: Integer = Field(64, ge=0)
+    """Bits of a measurement's frame on the sensor network."""
     measurement_noise: bool = False
     process_noise: bool = False
     control_offset_s: Real = Field(0.03, ge=0)

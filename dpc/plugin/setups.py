@@ -57,7 +57,8 @@ class CartsSetup(Setup):
             p.goals.times_s, p.goals.positions, p.goals.max_rate_mm_s, layout=CART_LAYOUT)
         loop = carts_loop(sim, d, p.x0_deviation, controller=p.controller, goals=goals,
                           control_offset_s=p.control_offset_s, horizon=p.horizon,
-                          plant=p.plant, sensor_network=net,
+                          plant=p.plant, sensor_network=net, tag_nodes=p.tag_nodes,
+                          measurement_bits=p.measurement_bits,
                           measurement_noise=p.measurement_noise, process_noise=p.process_noise,
                           noise=case.noise, case=case, known_start=p.known_start,
                           exec_time=exec_time_from_spec(p.controller_exec_time))

@@ -140,8 +140,11 @@ def _file(value: Any, base_dir: Path | None) -> tuple[str | None, Any]:
 def _as_hinted(hint: Any, value: Any) -> tuple[list[Problem], Any]:
     """``value`` read as ``hint`` read as a file value (``"1.0e6"`` for a float
     is 1e6, so the constructor gets what was checked), or where it does not
-    fit, with pydantic's message; union members' tags are not part of the
-    location."""
+    fit, with pydantic's message. The location is where in ``value`` the
+    error is (keys and indices; union members' tags are not part of it); of
+    a union's errors, those of the members that read deepest into the value
+    are kept (a mapping given for ``[x, y] | {plant, ...}`` is judged as the
+    mapping member)."""
     try:
         adapter = TypeAdapter(file_hint(hint), config=_HINT_CONFIG)
     except Exception:   # noqa: BLE001 - a hint pydantic cannot check: construction decides
@@ -149,11 +152,44 @@ def _as_hinted(hint: Any, value: Any) -> tuple[list[Problem], Any]:
     try:
         return [], adapter.validate_python(value)
     except PydanticValidationError as exc:
-        errors = exc.errors()
-        loc = tuple(p for p in errors[0]["loc"] if isinstance(p, int))
-        msgs = list(dict.fromkeys(e["msg"] for e in errors))
+        located = [(_value_path(value, e["loc"]), e) for e in exc.errors()]
+        deepest = max(len(e["loc"]) for _, e in located)
+        kept = [(loc, e) for loc, e in located if len(e["loc"]) == deepest]
+        # a member that took the value's shape and refused its content says more
+        # than the members of another shape
+        kept = [k for k in kept if not _shape_error(k[1])] or kept
+        msgs = list(dict.fromkeys(e["msg"] for _, e in kept))
+        loc = kept[0][0]
         return [(loc, msgs[0] if len(msgs) == 1 else
-                 f"got {value!r}: " + "; or ".join(msgs))], value
+                 f"got {_at(value, loc)!r}: " + "; or ".join(msgs))], value
+
+
+def _shape_error(error: Mapping[str, Any]) -> bool:
+    """Whether pydantic refused a value for its type (not for its content)."""
+    return error["type"].endswith("_type") or error["type"] == "is_instance_of"
+
+
+def _at(value: Any, path: tuple) -> Any:
+    for part in path:
+        value = value[part]
+    return value
+
+
+def _value_path(value: Any, loc: tuple) -> tuple:
+    """The keys and indices of pydantic's ``loc`` that are really in ``value``
+    (the others name union members or model fields, which are not; a
+    member's field that is in the value is a key of it)."""
+    path = []
+    for part in loc:
+        if isinstance(value, Mapping) and part in value:
+            value = value[part]
+        elif isinstance(part, int) and isinstance(value, (list, tuple)) \
+                and 0 <= part < len(value):
+            value = value[part]
+        else:
+            continue
+        path.append(part)
+    return tuple(path)
 
 
 def _built(build: Build, cls: type, spec: dict[str, Any], files: list[str]) -> list[Problem]:

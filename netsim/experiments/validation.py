@@ -106,7 +106,9 @@ def check_network_nodes(path: str | Path, marks: dict[tuple, Any], sim: Simulati
     """Once a setup is built (its nodes exist): every node a network's
     parameters name (a TDMA schedule's slot owners) must be a node of ``sim``,
     else :class:`ExperimentError` at that name's line, listing the nodes. A
-    slot owned by a misspelt node would otherwise be silently wasted."""
+    slot owned by a misspelt node would otherwise be silently wasted. So must
+    every component they read (:meth:`Network.built_problems`: a position
+    read from a plant's state)."""
     nodes = sorted(n for n, c in sim.components.items() if isinstance(c, Node))
     issues = []
     for name, net in networks.items():
@@ -117,6 +119,9 @@ def check_network_nodes(path: str | Path, marks: dict[tuple, Any], sim: Simulati
                     issues.append(Issue(str(path), *locate(marks, loc), field_name(loc),
                                         f"no node {node!r} in this setup; nodes: "
                                         + (", ".join(nodes) or "(none)")))
+        for where, message in net.built_problems():
+            loc = ("networks", name) + where
+            issues.append(Issue(str(path), *locate(marks, loc), field_name(loc), message))
     if issues:
         raise ExperimentError(issues)
 

@@ -22,8 +22,8 @@ from .profinet import ProfinetIO
 from .round_robin import RoundRobinBus
 from .shared import SharedMedium, Transmission
 from .switched import SwitchedEthernet
-from .radio import (FreeSpaceLoss, LogDistanceLoss, PathLoss, PowerLawLoss, Positions,
-                    path_loss_registry)
+from .positions import Positions, StatePosition
+from .radio import FreeSpaceLoss, LogDistanceLoss, PathLoss, PowerLawLoss, path_loss_registry
 from .wireless import RadioMedium
 from .wlan import WLAN, DcfTiming
 from .zigbee import ZigBee

@@ -177,6 +177,12 @@ class Network(ABC):
         loops are built. Default: none."""
         return {}
 
+    def built_problems(self) -> list[tuple[tuple, str]]:
+        """Once the setup is built: problems of parameters that name its
+        components (a position read from a plant that is not there), as
+        (location in the network's spec, message). Default: none."""
+        return []
+
     @abstractmethod
     def transmit(self, packet: Packet) -> None:
         """Carry ``packet``: schedule its delivery or drop it (item 3 above)."""

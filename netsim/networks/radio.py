@@ -2,23 +2,27 @@
 received power against the receiver threshold, interference, and TrueTime's
 SNR-based error model (BPSK, a coding threshold on the share of bit errors).
 
-Positions are data or callables of time (``lambda t_s: (x_m, y_m)``), so a
-caller can read them from a plant's state without this layer importing plants.
+Positions (:mod:`.positions`) are data, callables of time
+(``lambda t_s: (x_m, y_m)``) or a plant's state read by name, so moving
+robots change their links without this layer importing plants.
 """
 from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping, Sequence, Union
+from typing import Any, Mapping
 
 from ..core.registry import Registry
 from ..errors import ConfigurationError
+from .positions import Position, Positions, StatePosition
+
+__all__ = ["FreeSpaceLoss", "LogDistanceLoss", "PathLoss", "Position", "Positions",
+           "PowerLawLoss", "StatePosition", "as_path_loss", "bit_error_probability",
+           "dbm_to_mw", "frame_success_probability", "path_loss_registry"]
 
 path_loss_registry: Registry["PathLoss"] = Registry("path loss")
 
-#: Where a node is: fixed (x_m, y_m), or a function of the time in seconds.
-Position = Union[Sequence[float], Callable[[float], Sequence[float]]]
 _C_MPS = 299_792_458.0
 
 
@@ -134,35 +138,3 @@ def frame_success_probability(snr: float, bits: int, coding_threshold: float) ->
     n = bits
     sd = math.sqrt(n * p * (1 - p))
     return 0.5 * math.erfc(-(coding_threshold * n - n * p) / (sd * math.sqrt(2)))
-
-
-class Positions:
-    """Node positions in the plane, each fixed or a function of time."""
-
-    def __init__(self, network: str, positions: Mapping[str, Position]) -> None:
-        self.network = network
-        self._where: dict[str, Position] = dict(positions)
-        for node, where in self._where.items():
-            if not callable(where) and (len(where) != 2
-                                        or not all(math.isfinite(v) for v in where)):
-                raise ConfigurationError(f"network {network!r}: the position of {node!r} "
-                                         f"must be (x_m, y_m) or a function of time, "
-                                         f"got {where!r}")
-
-    @property
-    def nodes(self) -> list[str]:
-        return list(self._where)
-
-    def at(self, node: str, t_s: float) -> tuple[float, float]:
-        """Where ``node`` is at ``t_s``."""
-        try:
-            where = self._where[node]
-        except KeyError:
-            raise ConfigurationError(f"network {self.network!r}: node {node!r} has no "
-                                     "position") from None
-        x, y = where(t_s) if callable(where) else where
-        return float(x), float(y)
-
-    def distance_m(self, a: str, b: str, t_s: float) -> float:
-        (xa, ya), (xb, yb) = self.at(a, t_s), self.at(b, t_s)
-        return math.hypot(xa - xb, ya - yb)

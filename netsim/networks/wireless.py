@@ -69,7 +69,7 @@ class RadioMedium(Network):
         check_rate(name, rate_bps)
         super().__init__(sim, name, loss, pre_delay_s, post_delay_s)
         self.rate_bps = float(rate_bps)
-        self.positions = Positions(name, positions)
+        self.positions = Positions(name, positions, sim.components)
         self.stations = self.positions.nodes
         self.tx_power_dbm = tx_power_dbm
         self.threshold_mw = dbm_to_mw(threshold_dbm)
@@ -80,6 +80,12 @@ class RadioMedium(Network):
         self.phy_header_s = phy_header_s
         self.on_air: list[RadioTx] = []
         self._rx_rng = sim.rng(f"net/{name}/rx")
+
+    def built_problems(self) -> list[tuple[tuple, str]]:
+        """Positions read from a plant's state that the built setup cannot give."""
+        return [(("positions", node, "plant"), problem)
+                for node, where in self.positions.state_positions().items()
+                for problem in [where.problem(self.sim.components)] if problem]
 
     def range_m(self) -> float:
         """The distance at which the received power falls to the threshold."""
