@@ -10,7 +10,7 @@
     (rate monotonic, 90 % utilisation per node), against the same schedule
     written plainly in SimPy: one process per task, a PreemptiveResource per
     CPU, a preempted job requesting the CPU again for what is left. Both
-    must give the same jobs and response times.
+    must give the same jobs and response times; CPU time (process_time).
 
 Both sides run the same number of times, interleaved (bare, netsim, bare,
 ...), and the medians are compared; bare SimPy runs with netsim's GC
@@ -128,9 +128,9 @@ def bare_simpy_fp(n_nodes: int, tasks: list, horizon_s: float) -> tuple[float, i
         cpu = simpy.PreemptiveResource(env, capacity=1)
         for prio, period_s, c_s in tasks:
             env.process(task(cpu, prio, period_s, c_s))
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     env.run(until=horizon_s)
-    return time.perf_counter() - t0, done[0], done[1]
+    return time.process_time() - t0, done[0], done[1]
 
 
 def netsim_fp(n_nodes: int, tasks: list, horizon_s: float) -> tuple[float, int, float]:
@@ -141,16 +141,11 @@ def netsim_fp(n_nodes: int, tasks: list, horizon_s: float) -> tuple[float, int, 
         for i, (prio, period_s, c_s) in enumerate(tasks):
             all_tasks.append(node.add_task(ns.PeriodicTask(
                 f"t{i}", ns.Segment(None, c_s), period_s, priority=prio)))
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     sim.run(horizon_s)
-    wall = time.perf_counter() - t0
+    wall = time.process_time() - t0
     return (wall, sum(t.stats.finished for t in all_tasks),
             sum(sum(t.stats.response_times_s) for t in all_tasks))
-
-
-def median_of(fn, repeat: int, *args) -> tuple[float, int, float]:
-    runs = sorted((fn(*args) for _ in range(repeat)), key=lambda r: r[0])
-    return runs[len(runs) // 2]
 
 
 def interleaved(contenders: dict, repeat: int) -> dict[str, float]:
@@ -213,15 +208,18 @@ def main() -> None:
         print(f"(b) sampled loop, netsim ({label}): {loops[key]:12,.0f} periods/s "
               f"(~{5 * loops[key]:,.0f} task jobs and packets/s)")
     tasks = task_set(max(1, args.tasks // 10))
-    bare_wall, bare_jobs, bare_resp = median_of(bare_simpy_fp, args.repeat, 10, tasks,
-                                                args.horizon)
-    ours_wall, ours_jobs, ours_resp = median_of(netsim_fp, args.repeat, 10, tasks, args.horizon)
+    # interleaved (bare, netsim, bare, ...), CPU time, medians: a load change hits both
+    runs: dict[str, list[tuple[float, int, float]]] = {"bare": [], "ours": []}
+    for _ in range(args.repeat):
+        runs["bare"].append(bare_simpy_fp(10, tasks, args.horizon))
+        runs["ours"].append(netsim_fp(10, tasks, args.horizon))
+    bare_wall, bare_jobs, bare_resp = sorted(runs["bare"])[args.repeat // 2]
+    ours_wall, ours_jobs, ours_resp = sorted(runs["ours"])[args.repeat // 2]
     same = bare_jobs == ours_jobs and abs(bare_resp - ours_resp) <= 1e-6 * max(bare_resp, 1)
-    print(f"(c) {10 * len(tasks)} FP tasks on 10 nodes, {args.horizon:g} s: bare SimPy "
-          f"{bare_wall:.3f} s, netsim {ours_wall:.3f} s ({ours_jobs:,} jobs, same schedule: "
-          f"{'yes' if same else 'NO'}), ratio netsim/bare = {ours_wall / bare_wall:.2f}x "
-          f"(target <= 2x)")
-
+    print(f"(c) {10 * len(tasks)} FP tasks on 10 nodes, {args.horizon:g} s, {args.repeat} "
+          f"interleaved repetitions, median CPU time: bare SimPy {bare_wall:.3f} s, netsim "
+          f"{ours_wall:.3f} s ({ours_jobs:,} jobs, same schedule: {'yes' if same else 'NO'}), "
+          f"ratio netsim/bare = {ours_wall / bare_wall:.2f}x (target <= 2x)")
 
 if __name__ == "__main__":
     main()

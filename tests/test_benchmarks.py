@@ -10,7 +10,8 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 
 
 @pytest.mark.parametrize("script, args, expected", [
-    ("kernel.py", ["--messages", "2000", "--periods", "200", "--repeat", "1"],
+    ("kernel.py", ["--messages", "2000", "--periods", "200", "--repeat", "1", "--tasks", "100",
+                   "--horizon", "0.2"],
      "overhead bare/netsim"),
     ("plants.py", ["--duration", "5", "--repeat", "1"], "sim-s/s (target >= 200)"),
     ("dpc.py", ["--duration", "5"], "speed-up over cvxpy"),

@@ -281,7 +281,7 @@ class Node:
         return self._plain and not self.servers
 
     def _make_ready(self, job: "Job") -> None:
-        if self._sorted():
+        if self._plain and not self.servers:     # _sorted(), inline: once per job
             job.key = self._key(job)
             insort(self._ready, job, key=_KEY)
         else:
