@@ -39,7 +39,8 @@ COMMAND_HELP = {
     "recover": "make the log of a killed run a complete MCAP file that any MCAP reader opens",
     "design": "print the design report of an experiment file; exit 3 if it is infeasible",
     "sweep": "run a Monte-Carlo sweep file: DIR/journal.jsonl, summary.parquet (docs/sweep.md)",
-    "report": "tables (means, CIs, paired differences) and plots of a sweep's summary.parquet",
+    "report": "tables (means, CIs, paired differences) and plots of a sweep's summary.parquet; "
+              "with --rrd, its worst runs in Rerun",
 }
 SET_HELP = ("override a field of the experiment, the value read as YAML "
             "(setup.design.kaux_decay=0.98, setup.x0_deviation.4=100); repeatable")
@@ -198,6 +199,13 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument("--confidence", type=_number(0.0, 1.0), default=0.95,
                     help="level of the intervals (default 0.95)")
     rr.add_argument("--no-plots", action="store_true", help="tables only")
+    rr.add_argument("--rrd", nargs="?", const="", default=None, metavar="OUT.rrd",
+                    help="also write the sweep view: chosen runs overlaid in one Rerun "
+                         "recording (default DIR/report/sweep.rrd; the runs need "
+                         "sweep --keep-logs)")
+    rr.add_argument("--runs", action="append", default=[], metavar="RUN_ID[,RUN_ID...]",
+                    help="with --rrd: these runs (p000-dpc-r003) instead of the worst of "
+                         "each variant by the first --metric; repeatable")
     return parser
 
 
@@ -335,6 +343,9 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _report(args: argparse.Namespace) -> int:
     from .sweeps.report_command import main as report_main
+
+    if args.rrd is not None and _no_viewer("netsim report --rrd"):
+        return EXIT_USAGE
     return report_main(args)
 
 

@@ -11,7 +11,8 @@ May import: ``netsim.experiments`` and every layer below it.
 # jsonio, journal, summary, executor, manifest, lock                  the output folder
 # worker, inline, local_pool, dask_pool, progress                     the executors
 # runner, sweep_command                                               netsim sweep
-# stats, report_data, analysis, report_tables, report_plots, report_command   netsim report
+# stats, report_data, analysis, report_tables, report_plots, report_view,
+#   report_command                                                    netsim report
 from ..errors import ReportError, SweepError
 from .analysis import analyse
 from .dask_pool import DaskPool
@@ -28,6 +29,7 @@ from .progress import RunProgress
 from .report_command import report
 from .report_data import DEFAULT_METRICS, SweepData, headline_metrics, load, metric_values
 from .report_tables import format_analysis
+from .report_view import ViewPlan, ViewRun, plan_view, write_view
 from .runner import SweepOutcome, default_workers, run_sweep
 from .runs import WALL_CLOCK_METRICS, Run, Sweep
 from .seeds import run_seed

@@ -15,23 +15,27 @@ because leaving them out favours the variant that fails to settle.
 Plots go to ``DIR/report/``: box plots by point and variant, CDFs of the
 metric and of the paired differences for a single point, the mean with its
 confidence band against a single numeric parameter; with the tables as
-``report.txt``, ``table.csv`` and ``paired.csv``.
+``report.txt``, ``table.csv`` and ``paired.csv``. With ``--rrd``, chosen
+runs (by default the worst of each variant) overlaid in one Rerun recording,
+``DIR/report/sweep.rrd`` (:mod:`~netsim.sweeps.report_view`).
 
 This module puts the report together (:func:`report`) and is the command
 (:func:`main`); the parts are :mod:`~netsim.sweeps.report_data` (reading),
 :mod:`~netsim.sweeps.stats` and :mod:`~netsim.sweeps.analysis` (numbers),
-:mod:`~netsim.sweeps.report_tables` and :mod:`~netsim.sweeps.report_plots`.
+:mod:`~netsim.sweeps.report_tables`, :mod:`~netsim.sweeps.report_plots` and
+:mod:`~netsim.sweeps.report_view`.
 """
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any, Sequence
 
-from ..errors import EXIT_OK, ReportError
+from ..errors import EXIT_OK, ReportError, UsageError
 from .analysis import analyse
 from .report_data import headline_metrics, load, point_keys
 from .report_plots import plot
 from .report_tables import format_analysis, format_failures, write_csv
+from .report_view import plan_view, view_file, write_view
 
 
 def report(folder: str | Path, metrics: Sequence[str] | None = None, level: float = 0.95,
@@ -72,6 +76,17 @@ def report(folder: str | Path, metrics: Sequence[str] | None = None, level: floa
 
 def main(args: Any) -> int:
     """``netsim report`` (called by :mod:`netsim.cli`); a :class:`ReportError`
-    propagates to the command line, which reports it."""
+    propagates to the command line, which reports it. The sweep view's runs
+    are chosen before anything is written, so that a wrong ``--metric`` or
+    ``--runs`` costs nothing."""
+    run_ids = [r for text in args.runs for r in text.split(",") if r]
+    if run_ids and args.rrd is None:
+        raise UsageError("--runs names the runs of the sweep view: use it with --rrd")
+    plan, rrd = None, None
+    if args.rrd is not None:
+        plan = plan_view(load(args.dir), args.metric[0] if args.metric else None, run_ids)
+        rrd = view_file(args.dir, args.rrd or None)
     print(report(args.dir, args.metric or None, args.confidence, plots=not args.no_plots))
+    if plan is not None:
+        print(write_view(plan, rrd))
     return EXIT_OK

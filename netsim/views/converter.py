@@ -23,6 +23,7 @@ from ..core.trace import to_ns
 from .blueprint import blueprint
 from .derived import PlotDeriver
 from .panels import Layout, network_tab
+from .prefix import PrefixedRecording, RunTag
 
 #: Attachment describing the 2-D arena view (see :class:`RerunConverter`).
 ARENA_ATTACHMENT = "rerun_arena.json"
@@ -88,13 +89,19 @@ class RerunConverter:
     layout : Layout, optional
         The setup's panels (see :mod:`netsim.views.panels`); netsim's own
         network tab is added after them.
+    run : RunTag, optional
+        One run of several in a recording (the sweep view): every entity is
+        sent under the run's name (:meth:`RunTag.path`), its curves in its
+        colour. :attr:`rows` and :attr:`series` keep the paths of a single
+        run's view.
     """
 
     def __init__(self, arena: dict[str, Any] | None = None,
-                 layout: Layout | None = None) -> None:
+                 layout: Layout | None = None, run: RunTag | None = None) -> None:
         self.arena = arena
         self.layout = (layout or Layout()).with_tabs(network_tab())
-        self.plots = PlotDeriver(self.layout)
+        self.run = run
+        self.plots = PlotDeriver(self.layout, run)
         self.rows: Counter[str] = Counter()
         self._series: dict[str, tuple[list[int], list[list[float]]]] = defaultdict(
             lambda: ([], []))
@@ -180,6 +187,9 @@ class RerunConverter:
     def send(self, rec: Any, final: bool = False) -> None:
         """Send everything added since the last call to the recording ``rec``."""
         import rerun as rr
+
+        if self.run is not None:
+            rec = PrefixedRecording(rec, self.run)
 
         def index(times: list[int]) -> list[Any]:
             return [rr.TimeColumn(TIMELINE, duration=np.asarray(times, "timedelta64[ns]"))]

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..core.trace import to_ns
 from .panels import COLORS, Layout, Level, Panel, Reducer, Series, reducer_registry
+from .prefix import RunTag
 
 
 def _slug(text: str) -> str:
@@ -39,10 +40,13 @@ class PlotDeriver:
     """Raw rows in (:meth:`row`), plotted curves out (:meth:`send`).
 
     ``rows`` counts the rows sent on each curve since it was last cleared
-    (levels are redrawn at every send and not counted)."""
+    (levels are redrawn at every send and not counted). With ``run`` (one
+    run of a sweep view) a curve's name starts with the run's, it has the
+    run's colour, and its ``source`` names the run's raw entity."""
 
-    def __init__(self, layout: Layout) -> None:
+    def __init__(self, layout: Layout, run: RunTag | None = None) -> None:
         self.layout = layout
+        self.run = run
         self.rows: dict[str, int] = defaultdict(int)
         self._panels = layout.paths()
         self._bound: dict[str, list[_Curve]] = {}        # raw entity -> its curves
@@ -129,10 +133,13 @@ class PlotDeriver:
 
         for curve in self._curves:
             if not curve.static_sent:
-                rec.log(curve.path, rr.SeriesLines(names=[curve.label],
-                                                   colors=[COLORS[curve.series.color]],
-                                                   widths=[1.5]), static=True)
-                rec.log(curve.path, rr.AnyValues(unit=curve.panel.unit, source=curve.source,
+                run, role = self.run, curve.series.color
+                name = curve.label if run is None else f"{run.label}: {curve.label}"
+                color = COLORS[role] if run is None else run.curve_color(role)
+                source = curve.source if run is None else run.path(curve.source)
+                rec.log(curve.path, rr.SeriesLines(names=[name], colors=[color], widths=[1.5]),
+                        static=True)
+                rec.log(curve.path, rr.AnyValues(unit=curve.panel.unit, source=source,
                                                  field=curve.series.field), static=True)
                 curve.static_sent = True
             if curve.times:

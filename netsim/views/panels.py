@@ -21,7 +21,7 @@ from __future__ import annotations
 import fnmatch
 import json
 from abc import ABC, abstractmethod
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 from ..core.registry import Registry
 from ..errors import ConfigurationError
@@ -197,9 +197,51 @@ class Layout:
         """This layout with ``tabs`` after its own."""
         return Layout(self.tabs + tabs)
 
+    def union(self, other: "Layout") -> "Layout":
+        """This layout and the tabs and panels of ``other`` it lacks, matched
+        by key: the layout of several runs in one view (the sweep view),
+        whose setups may differ (only a tube controller has the tube tab).
+        A panel both have keeps its place; where the titles differ word for
+        word (two tubes, ``tube ±40 (mm)`` and ``tube ±122 (mm)``) the title
+        gives both words (``tube ±40|±122 (mm)``), else this layout's.
+
+        Raises
+        ------
+        ConfigurationError
+            A panel has another unit in ``other``: its curves would share an axis.
+        """
+        tabs = {t.key: t for t in self.tabs}
+        for tab in other.tabs:
+            mine = tabs.get(tab.key)
+            if mine is None:
+                tabs[tab.key] = tab
+                continue
+            panels = {p.key: p for p in mine.panels}
+            for panel in tab.panels:
+                have = panels.get(panel.key)
+                if have is None:
+                    panels[panel.key] = panel
+                elif have.unit != panel.unit:
+                    raise ConfigurationError(
+                        f"panel {tab.key}/{panel.key} is in {have.unit} in one run and in "
+                        f"{panel.unit} in another: they cannot share a panel")
+                elif have.title != panel.title:
+                    panels[panel.key] = replace(have, title=_both(have.title, panel.title))
+            tabs[tab.key] = replace(mine, panels=tuple(panels.values()))
+        return Layout(tuple(tabs.values()))
+
     def paths(self) -> dict[str, Panel]:
         """Each panel by the entity path its curves are drawn under."""
         return {panel_path(t, p): p for t in self.tabs for p in t.panels}
+
+
+def _both(title: str, other: str) -> str:
+    """``title`` with the words in which ``other`` differs added (``a|b``);
+    ``title`` itself if they do not have as many words."""
+    words, others = title.split(" "), other.split(" ")
+    if len(words) != len(others):
+        return title
+    return " ".join(w if o in w.split("|") else f"{w}|{o}" for w, o in zip(words, others))
 
 
 def panel_path(tab: Tab, panel: Panel) -> str:

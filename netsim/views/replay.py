@@ -9,6 +9,7 @@ from ..logs.reader import check_log, read_attachments, read_log
 from ..logs.writer import wall_clock_file
 from .converter import ARENA_ATTACHMENT, RerunConverter
 from .panels import PANELS_ATTACHMENT, Layout
+from .prefix import RunTag
 
 
 def wall_clock_rows(path: str | Path) -> list[tuple[str, int, dict[str, Any]]]:
@@ -36,13 +37,24 @@ def series_of(path: str | Path) -> tuple[dict[str, tuple[list[int], list[list[fl
     return {k: (list(t), list(v)) for k, (t, v) in conv.series.items()}, list(conv.events)
 
 
-def converter_of(path: str | Path) -> RerunConverter:
-    """A converter with the arena and panels that the log's setup attached."""
+def converter_of(path: str | Path, run: RunTag | None = None) -> RerunConverter:
+    """A converter with the arena and panels that the log's setup attached
+    (its entities under ``run``, for a view of several runs)."""
     attached = read_attachments(path)
     arena = attached.get(ARENA_ATTACHMENT)
     panels = attached.get(PANELS_ATTACHMENT)
     return RerunConverter(json.loads(arena) if arena else None,
-                          Layout.from_json(panels) if panels else None)
+                          Layout.from_json(panels) if panels else None, run)
+
+
+def loaded_converter(path: str | Path, run: RunTag | None = None) -> RerunConverter:
+    """:func:`converter_of` the log with every message of it added, and the
+    wall-clock fields (QP solve times) of its side file: they have their own
+    entities, and their panels (the same converter) plot them."""
+    conv = converter_of(path, run)
+    conv.add_records(read_log(path))
+    conv.add_records(wall_clock_rows(path))
+    return conv
 
 
 def mcap_to_rrd(path: str | Path, rrd: str | Path | None = None, spawn: bool = False,
@@ -60,11 +72,7 @@ def mcap_to_rrd(path: str | Path, rrd: str | Path | None = None, spawn: bool = F
     check_log(path)
     import rerun as rr
 
-    conv = converter_of(path)
-    conv.add_records(read_log(path))
-    # wall-clock fields (QP solve times) live beside the log; they have their
-    # own entities, and their panels (the same converter) plot them
-    conv.add_records(wall_clock_rows(path))
+    conv = loaded_converter(path)
     rec = rr.RecordingStream(application_id)
     if rrd is not None:
         rec.save(str(rrd))
