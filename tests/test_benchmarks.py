@@ -5,6 +5,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from procs import ENV
 
 BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 
@@ -22,6 +23,6 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
 ])
 def test_benchmark_script_runs(script, args, expected):
     out = subprocess.run([sys.executable, str(BENCH / script), *args], capture_output=True,
-                         text=True, timeout=300)
+                         text=True, timeout=300, env=ENV)   # this checkout, whatever is installed
     assert out.returncode == 0, out.stderr
     assert expected in out.stdout
