@@ -49,10 +49,14 @@ class SpringGraph:
     ----------
     masses_kg : tuple of float
     springs : tuple of Spring
+    rest_positions : tuple of (x, y), optional
+        Where the carts rest (mm), every spring at its rest length there;
+        None: the chain at 45 degrees (:meth:`chain_equilibrium`).
     """
 
     masses_kg: tuple[float, ...]
     springs: tuple[Spring, ...]
+    rest_positions: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         n = len(self.masses_kg)
@@ -87,6 +91,53 @@ class SpringGraph:
         case = case or CaseStudy()
         springs = tuple(Spring(i, i + 1, case.spring) for i in range(case.n_agents - 1))
         return cls(tuple(case.masses_kg), springs)
+
+    @classmethod
+    def of(cls, case: CaseStudy | None = None) -> "SpringGraph":
+        """The carts and springs of ``case.graph`` (:class:`~.params.GraphSpec`),
+        with the case's masses and spring. Raises
+        :class:`~netsim.errors.ConfigurationError` for a graph that does not fit
+        the masses (the experiment files' model says which field)."""
+        case = case or CaseStudy()
+        g, M, sp = case.graph, case.n_agents, case.spring
+        masses = tuple(case.masses_kg)
+        if g.kind == "chain":
+            return cls.chain(case)
+        if g.kind == "ring":
+            if M < 3:
+                raise ConfigurationError(f"a ring needs at least 3 carts, got {M}")
+            radius = sp.l0_mm / (2 * math.sin(math.pi / M))
+            ang = [math.pi / 2 + 2 * math.pi * i / M for i in range(M)]
+            pos = [(radius * math.cos(a), radius * math.sin(a) - radius) for a in ang]
+            springs = tuple(Spring(i, (i + 1) % M, sp) for i in range(M))
+            return cls(masses, springs, tuple(pos))
+        if g.kind == "grid":
+            rows = g.rows or 0
+            if rows < 1 or M % rows:
+                raise ConfigurationError(f"a grid of {rows} rows cannot hold {M} carts")
+            cols = M // rows
+            pos = tuple((c * sp.l0_mm, -r * sp.l0_mm) for r in range(rows) for c in range(cols))
+            springs = tuple(Spring(r * cols + c, r * cols + c + 1, sp)
+                            for r in range(rows) for c in range(cols - 1)) + tuple(
+                Spring(r * cols + c, (r + 1) * cols + c, sp)
+                for r in range(rows - 1) for c in range(cols))
+            return cls(masses, springs, pos)
+        if g.kind == "edges":
+            if g.positions is None or len(g.positions) != M:
+                raise ConfigurationError(f"springs on explicit edges need the {M} carts' rest "
+                                         "positions")
+            p = np.asarray(g.positions, float)
+            springs = tuple(
+                Spring(i, j, SpringParams(sp.k_el, sp.h, float(np.hypot(*(p[j] - p[i])))))
+                for i, j in g.edges)
+            return cls(masses, springs, tuple(map(tuple, p.tolist())))
+        raise ConfigurationError(f"unknown graph kind {g.kind!r}")
+
+    def equilibrium(self) -> np.ndarray:
+        """Rest positions (n, 2), mm: :attr:`rest_positions`, or the chain at 45 degrees."""
+        if self.rest_positions is not None:
+            return np.asarray(self.rest_positions, float)
+        return self.chain_equilibrium()
 
     def chain_equilibrium(self, angle_rad: float = math.pi / 4) -> np.ndarray:
         """Positions (n, 2) of a chain at rest: cart 0 at the origin, each next
@@ -232,7 +283,7 @@ class SpringCarts(ODEPlant):
     ) -> None:
         self.graph = graph
         eq_pos = (
-            graph.chain_equilibrium()
+            graph.equilibrium()
             if equilibrium_positions is None
             else np.asarray(equilibrium_positions, float)
         )

@@ -33,6 +33,18 @@ ROBUST_SETTINGS = dataclasses.replace(THESIS_SETTINGS, robust=True, kaux="lmi",
                                       v_bound=(0.5, 0.5))
 
 
+#: Chapter 4's design for M agents on a spring graph (docs/dpc.md, "M agents
+#: and graphs"): the thesis's, with a calE of (20 mm, 40 mm/s) and K_aux by the
+#: LMI with decay 0.8. With the thesis's (100 mm, 40 mm/s) an agent with two
+#: neighbours cannot hold their tubes: each neighbour's position error of
+#: 100 mm kicks its velocity by 0.32 of calE's 40 mm/s in the first step
+#: alone, whatever K_aux (the design report says so); a smaller position
+#: side lets the per-agent small-gain test (4.6) pass for chains and rings
+#: of any length (sum_j mu_ij about 0.56 < 0.95).
+AGENTS_SETTINGS = dataclasses.replace(THESIS_SETTINGS, cal_e_shape=(20.0, 40.0, 20.0, 40.0),
+                                      kaux_decay=0.8)
+
+
 def trapezoid_error_mm(case: CaseStudy, tau_s: float, sample_period_s: float, age_s: float,
                        x_max: tuple[float, ...] = THESIS_SETTINGS.x_max,
                        u_max: tuple[float, ...] = THESIS_SETTINGS.u_max

@@ -1,5 +1,5 @@
 """The case study's carts as the system of the generic DPC design: the
-linearisation (3.8)-(3.9) of the spring graph at its chain equilibrium,
+linearisation (3.8)-(3.9) of the spring graph (``case.graph``) at its rest positions,
 discretised by ME-ZOH (3.11) with the control period."""
 from __future__ import annotations
 
@@ -17,6 +17,6 @@ def carts_model(case: CaseStudy | None = None) -> DistributedModel:
     (one agent per cart, :data:`~dpc.casestudy.carts.CART_LAYOUT`), computed
     once per case study (it is never modified)."""
     case = case or CaseStudy()
-    graph = SpringGraph.chain(case)
-    A_cont, B_cont = linearize(graph, graph.chain_equilibrium())
+    graph = SpringGraph.of(case)
+    A_cont, B_cont = linearize(graph, graph.equilibrium())
     return me_zoh_model(A_cont, B_cont, CART_LAYOUT, graph.n_carts, case.tau_s)

@@ -134,6 +134,39 @@ class EpuckParams:
     quantize: bool = True
 
 
+#: The graph kinds of :class:`GraphSpec`.
+GRAPH_KINDS = ("chain", "ring", "grid", "edges")
+
+
+@dataclass(frozen=True)
+class GraphSpec:
+    """Which carts are joined by springs, and where they rest (thesis 3.3 has
+    two carts and one spring; its future work asks for more).
+
+    Attributes
+    ----------
+    kind : {"chain", "ring", "grid", "edges"}
+        ``chain``: carts 1-2-...-M along 45 degrees (3.3), each a rest
+        length l0 from the last; ``ring``: M >= 3 carts at the corners of a
+        regular polygon of side l0, each joined to the next and the last to
+        the first; ``grid``: ``rows`` rows of M / rows carts, l0 apart,
+        each joined to its right and lower neighbour, numbered row by row;
+        ``edges``: the springs ``edges`` between carts resting at
+        ``positions``, each spring's rest length its length there.
+    rows : int, optional
+        The grid's rows (``grid`` only).
+    edges : tuple of (int, int)
+        0-based cart pairs (``edges`` only).
+    positions : tuple of (x, y), optional
+        Rest positions in mm (``edges``: required; the others compute theirs).
+    """
+
+    kind: str = "chain"
+    rows: int | None = None
+    edges: tuple[tuple[int, int], ...] = ()
+    positions: tuple[tuple[float, float], ...] | None = None
+
+
 @dataclass(frozen=True)
 class CaseStudy:
     """All parameters of the case study, each with its documented default.
@@ -141,8 +174,12 @@ class CaseStudy:
     Attributes
     ----------
     masses_kg : tuple of float
-        Cart (robot) masses; project default 0.2 kg each (4.3 uses 200 g).
+        Cart (robot) masses, one per agent; project default 0.2 kg each (4.3
+        uses 200 g), two agents.
     spring : SpringParams
+        Every spring's constant and damping, and (but for ``edges``) rest length.
+    graph : GraphSpec
+        Which carts the springs join (default: the thesis's chain).
     noise : NoiseParams
     epuck : EpuckParams
     tau_s : float
@@ -153,6 +190,7 @@ class CaseStudy:
     noise: NoiseParams = field(default_factory=NoiseParams)
     epuck: EpuckParams = field(default_factory=EpuckParams)
     tau_s: float = TAU_S
+    graph: GraphSpec = field(default_factory=GraphSpec)
 
     @property
     def n_agents(self) -> int:

@@ -67,8 +67,8 @@ class NonlinearCarts(ODEPlant):
 
     def __init__(self, sim: Simulation, model: DistributedModel, case: CaseStudy, x0: Any,
                  name: str = "carts", rtol: float = 1e-8, atol: float = 1e-8) -> None:
-        self.graph = SpringGraph.chain(case)
-        eq = self.graph.chain_equilibrium()
+        self.graph = SpringGraph.of(case)
+        eq = self.graph.equilibrium()
         self.equilibrium = pack_state(eq, np.zeros_like(eq))
         if self.graph.n_states != len(model.A):
             raise ConfigurationError(f"{name}: the case study has {self.graph.n_carts} carts, "

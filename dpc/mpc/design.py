@@ -39,7 +39,7 @@ from netsim import ConfigurationError
 from netsim.core import cache
 from netsim.experiments import SetupError
 
-from . import lmi, sets, tubes
+from . import lmi, local, sets, tubes
 from .model import DistributedModel
 
 
@@ -86,6 +86,13 @@ class DesignSettings:
         :data:`~dpc.mpc.qp_backends.qp_backend_registry` name: ``daqp``
         (default: the condensed problem on DAQP) or ``clarabel`` (the sparse
         problem on Clarabel, the reference). LMIs and LPs always use Clarabel.
+    scope : {"agents", "global"}
+        How the three system-wide problems of chapter 4 (K_aux's LMI, (4.15),
+        the scaling factors l) are solved: ``agents`` (default) poses each on
+        every agent's neighbourhood and checks the result on the whole
+        system (:mod:`dpc.mpc.local`; for two agents each neighbourhood is
+        the whole system, so it is the thesis's design); ``global`` poses
+        each once on the whole system, as the thesis does.
     """
 
     x_max: tuple[float, ...]
@@ -108,6 +115,7 @@ class DesignSettings:
     template_tolerance: float = 0.1
     horizon_max: int = 100
     qp_backend: str = "daqp"
+    scope: Literal["agents", "global"] = "agents"
 
 
 @dataclass
@@ -285,15 +293,30 @@ def design(model: DistributedModel, settings: DesignSettings) -> Design:
         for j in range(M):
             if i != j and np.any(Bb[i][j] != 0):
                 raise ConfigurationError("DPC here assumes B_ij = 0 for i != j (4.4)")
-    if st.kaux == "lmi":
+    if st.scope not in ("agents", "global"):
+        raise ConfigurationError(f"scope must be 'agents' or 'global', got {st.scope!r}")
+    per_agent = st.scope == "agents"
+    hoods = local.neighbourhoods(Ab)
+    problems: list[str] = []
+    notes: list[str] = []
+    if st.kaux == "lmi" and per_agent:
+        kres = local.kaux_agents(A, B, xs, us, hoods, decay=st.kaux_decay,
+                                 objective=st.kaux_objective)
+    elif st.kaux == "lmi":
         kres = lmi.kaux_lmi(A, B, xs, us, decay=st.kaux_decay, objective=st.kaux_objective)
     elif st.kaux == "lqr":
         kres = lmi.kaux_lqr(A, B, xs, us, st.lqr_q or (1.0,) * n, st.lqr_r)
     else:
         raise ConfigurationError(f"kaux must be 'lmi' or 'lqr', got {st.kaux!r}")
-    Q0 = st.q0 * np.eye(n * M)
-    R0 = st.r0 * np.eye(m * M)
-    term = lmi.terminal_weight(kres.F, kres.K, Q0, R0, xs, st.kappa)
+    if per_agent:
+        term, check = local.terminal_agents(kres.F, kres.K_blocks, st.q0, st.r0, xs, us, hoods,
+                                            st.kappa)
+        if check.scale != 1.0:
+            notes.append(f"P0 (4.15): the agents' P_i (each from its neighbourhood) are scaled "
+                         f"by {check.scale:.4g} to meet (4.15) on the whole system")
+    else:
+        term = lmi.terminal_weight(kres.F, kres.K, st.q0 * np.eye(n * M),
+                                   st.r0 * np.eye(m * M), xs, st.kappa)
     Xi = np.asarray(st.cal_e_shape, float)
     agents: list[AgentDesign] = []
     for i in range(M):
@@ -338,16 +361,17 @@ def design(model: DistributedModel, settings: DesignSettings) -> Design:
     unit = sets.Box.symmetric(Xi)
     normals = sets.box_directions(n) / np.concatenate([Xi, Xi])[:, None]
     gain = 1.0 / (1.0 - st.alpha)
-    rows_C, rows_o, owner = [], [], []
+    rows_C, rows_o, rows_first, owner = [], [], [], []
+    memo: dict[bytes, Any] = {}
     for a in agents:
-        per_facet = {
-            j: gain * tubes.series_support(a.F_ii, normals,
-                                           sets.box_hull(unit.linear_map(Aij)))
-            for j, Aij in a.A_ij.items()
-        }
-        for j in per_facet:
-            M_P[a.index, j] = gain * tubes.mu(a.F_ii, Xi,
-                                              sets.box_hull(unit.linear_map(a.A_ij[j])))
+        per_facet, first = {}, np.zeros(len(normals))
+        for j, Aij in a.A_ij.items():
+            coupling = sets.box_hull(unit.linear_map(Aij))
+            per_facet[j], M_P[a.index, j] = _memo(
+                memo, ("series", a.F_ii, Aij),
+                lambda F=a.F_ii, c=coupling: (gain * tubes.series_support(F, normals, c),
+                                              gain * tubes.mu(F, Xi, c)))
+            first += gain * np.asarray(coupling.support(normals))
         noise = (
             gain * tubes.series_support(a.F_ii, normals, noise_parts[a.index])
             if noise_parts[a.index] is not None
@@ -356,27 +380,37 @@ def design(model: DistributedModel, settings: DesignSettings) -> Design:
         if a.noise_tube_shape is not None:
             noise = noise + np.asarray(a.noise_tube_shape.support(normals))
         for r in range(len(normals)):
-            c = np.zeros(M)
-            for j, vals in per_facet.items():
-                c[j] = vals[r]
-            rows_C.append(c)
+            rows_C.append({j: vals[r] for j, vals in per_facet.items()})
             rows_o.append(noise[r])
+            rows_first.append(first[r])
             owner.append(a.index)
-    problems: list[str] = []
-    notes: list[str] = []
+    C = np.zeros((len(rows_C), M))
+    for r, row in enumerate(rows_C):
+        for j, v in row.items():
+            C[r, j] = v
     if np.max(np.real(np.linalg.eigvals(M_P))) >= 0:
+        shown = np.round(M_P, 4).tolist() if M <= 4 else f"({M} x {M})"
         notes.append(
-            f"M^P = {np.round(M_P, 4).tolist()} is not Hurwitz: the thesis's sufficient "
+            f"M^P = {shown} is not Hurwitz: the thesis's sufficient "
             "test fails; the per-facet test decides"
         )
-    try:
-        l = lmi.scaling_factors(np.array(rows_C), owner, np.array(rows_o), st.l_margin)
-    except lmi.LMIError as exc:
-        problems.append(
-            f"{exc}: with K_aux and the calE shape {Xi.tolist()} the tubes grow "
-            "faster than calE (coupling) or the noise alone overflows it"
-        )
-        l = np.ones(M)
+    rows_o_arr = np.array(rows_o)
+    if per_agent:
+        sc = local.scaling_agents(C, owner, rows_o_arr, st.l_margin)
+        l = sc.l
+        if not sc.feasible:
+            problems += _scaling_problems(sc, C, owner, rows_o_arr, np.array(rows_first),
+                                          model.layout.state_labels, Xi, st.l_margin)
+            l = np.ones(M)
+    else:
+        try:
+            l = lmi.scaling_factors(C, owner, rows_o_arr, st.l_margin)
+        except lmi.LMIError as exc:
+            problems.append(
+                f"{exc}: with K_aux and the calE shape {Xi.tolist()} the tubes grow "
+                "faster than calE (coupling) or the noise alone overflows it"
+            )
+            l = np.ones(M)
     for a in agents:
         a.cal_e = sets.Box.symmetric(l[a.index] * Xi)
     xbox = sets.Box.symmetric(st.x_max)
@@ -393,13 +427,22 @@ def design(model: DistributedModel, settings: DesignSettings) -> Design:
             W = W + noise_parts[a.index]
             a.noise_tube = a.noise_tube_shape
         a.W = W
-        a.mrpi = tubes.minimal_rpi(a.F_ii, W, st.alpha)
-        try:
-            a.Z = tubes.template_rpi(a.mrpi.Z, a.F_ii, W, st.template_depth_max,
-                                     st.template_tolerance)
-        except sets.SetError as exc:
-            problems.append(f"agent {a.index + 1}: Z: {exc}")
-            continue
+        # a twin agent's tube (same F_ii and W to 12 digits) is reused once it
+        # is proven RPI for this agent's own F_ii and W
+        key = ("tube", a.F_ii, W.center, W.generators)
+        found = memo.get(local._key(*key))
+        if found is not None and tubes.rpi_violation_exact(found[1], a.F_ii, W) <= \
+                1e-9 * max(1.0, float(np.max(np.abs(found[1].b)))):
+            a.mrpi, a.Z = found
+        else:
+            a.mrpi = tubes.minimal_rpi(a.F_ii, W, st.alpha)
+            try:
+                a.Z = tubes.template_rpi(a.mrpi.Z, a.F_ii, W, st.template_depth_max,
+                                         st.template_tolerance)
+            except sets.SetError as exc:
+                problems.append(f"agent {a.index + 1}: Z: {exc}")
+                continue
+            memo[local._key(*key)] = (a.mrpi, a.Z)
         tube = a.Z if a.noise_tube is None else sets.SumSet((a.Z, a.noise_tube))
         a.E = a.cal_e.minus(tube)
         KZ = a.Z.linear_map(a.K)
@@ -443,6 +486,46 @@ def design(model: DistributedModel, settings: DesignSettings) -> Design:
     for a in agents:
         a.X_f = a.Z.scaled(lam) if lam > 0 and a.Z is not None else None
     return Design(st, model, kres, term, l, M_P, agents, lam, problems, notes)
+
+
+def _memo(memo: dict[bytes, Any], key: tuple, compute: Callable[[], Any]) -> Any:
+    """``compute()`` once per design for bit-equal inputs."""
+    k = b"|".join(np.ascontiguousarray(p, float).tobytes() if isinstance(p, np.ndarray)
+                  else repr(p).encode() for p in key)
+    if k not in memo:
+        memo[k] = compute()
+    return memo[k]
+
+
+def _scaling_problems(sc: local.Scaling, C: np.ndarray, owner: list[int], offset: np.ndarray,
+                      first: np.ndarray, labels: tuple[str, ...], Xi: np.ndarray,
+                      margin: float) -> list[str]:
+    """Why no scaling factors l exist (4.6), agent by agent: the tubes' gain
+    around the agents' loop, then each agent whose facet cannot hold its
+    neighbours' tubes even with equal l (the coupling share sum_j c_rj, of
+    which the first step's, F^0 = I, is the same for every K_aux), by how
+    much, worst first."""
+    n = len(labels)
+    allowed = 1.0 - margin
+    out = [f"scaling factors l (4.6): no l fits the tubes in calE (shape {Xi.tolist()}): "
+           f"each agent's LP in its own l_i, given its neighbours', grows {sc.growth:.4f}x "
+           f"per round after {sc.iterations} rounds (the tubes' gain around the agents' loop)"]
+    worst: dict[int, tuple[float, int]] = {}
+    for r, i in enumerate(owner):
+        g = float(C[r].sum())
+        if g >= allowed and g > worst.get(i, (0.0, 0))[0]:
+            worst[i] = (g, r)
+    for i, (g, r) in sorted(worst.items(), key=lambda kv: -kv[1][0])[:5]:
+        facet = f"{labels[(r % (2 * n)) % n]}{'+' if (r % (2 * n)) < n else '-'}"
+        out.append(f"agent {i + 1}: facet {facet}: its neighbours' tubes take {g:.3f} of calE "
+                   f"with equal l (at most {allowed:.3f}: over by {g - allowed:.3f}); "
+                   f"{first[r]:.3f} of it in the first step, whatever K_aux")
+    if not worst:
+        out.append("every agent fits its neighbours' tubes with equal l: the noise part "
+                   f"(largest {float(np.max(offset)):.3g}) overflows calE")
+    if len(worst) > 5:
+        out.append(f"... and {len(worst) - 5} more agents over the limit")
+    return out
 
 
 def _zonotope_hrep(Z: sets.Zonotope) -> tuple[np.ndarray, np.ndarray]:

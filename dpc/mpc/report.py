@@ -21,6 +21,18 @@ def _inputs(names: tuple[str, ...], values: np.ndarray) -> str:
     return "  ".join(f"{name} {v:9.3f}" for name, v in zip(names, values))
 
 
+def _mp(d: Design) -> str:
+    """M^P and l in full for up to four agents; for more, their ranges (the
+    largest neighbours' sum of mu_ij, by agent)."""
+    M = len(d.agents)
+    if M <= 4:
+        return f"M^P = {np.round(d.M_P, 4).tolist()}, l = {np.round(d.l, 4).tolist()}"
+    sums = d.M_P.sum(axis=1) + 1.0
+    k = int(np.argmax(sums))
+    return (f"M^P ({M} x {M}): largest sum_j mu_ij {sums[k]:.4f} (agent {k + 1}), "
+            f"l in [{float(np.min(d.l)):.4f}, {float(np.max(d.l)):.4f}]")
+
+
 @functools.singledispatch
 def report(d: Design) -> str:
     """The design report: sizes (support values along the axes) of every set,
@@ -43,8 +55,8 @@ def report(d: Design) -> str:
         + (f", LMI margin {d.kaux.lmi_min_eig:.2e}" if d.kaux.lmi_min_eig is not None else "")
     )
     lines.append(
-        f"P0 (4.15) margin {d.terminal.margin:.2e}; M^P = {np.round(d.M_P, 4).tolist()}, "
-        f"l = {np.round(d.l, 4).tolist()}; terminal scale lambda = {d.terminal_scale:.4f}"
+        f"P0 (4.15) margin {d.terminal.margin:.2e}; {_mp(d)}; terminal scale lambda = "
+        f"{d.terminal_scale:.4f}"
     )
     if st.robust:
         unit = lay.position_unit

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from ..casestudy.carts import SpringGraph
 from ..casestudy.params import CaseStudy
 from ..mpc.design import Design
@@ -14,13 +16,15 @@ from ..mpc.paths import Waypoints
 
 def arena(design: Design, case: CaseStudy, robots: list[str],
           goals: Waypoints | None = None) -> dict[str, Any]:
-    """The arena of ``robots`` (one per agent) around the chain equilibrium
-    of ``case``'s spring graph, with ``design``'s tubes and limits."""
-    graph = SpringGraph.chain(case)
-    eq = graph.chain_equilibrium()
+    """The arena of ``robots`` (one per agent) around the equilibrium of
+    ``case``'s spring graph, with ``design``'s tubes and limits."""
+    graph = SpringGraph.of(case)
+    eq = graph.equilibrium()
     st = design.settings
+    # the bounds' square, grown to hold a graph that rests beyond it (a ring of 20)
+    half = max(float(st.x_max[0]), float(np.max(np.abs(eq))) + 0.2 * float(st.x_max[0]))
     spec: dict[str, Any] = {
-        "half_size": float(st.x_max[0]),
+        "half_size": half,
         "bodies": [{"name": robot, "topic": f"/{robot}/state", "field": "x", "x": 0,
                     "y": 2, "offset": eq[i].tolist()} for i, robot in enumerate(robots)],
         "links": [[s.i, s.j] for s in graph.springs], "tubes": [], "plans": [],
