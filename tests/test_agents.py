@@ -5,17 +5,24 @@ three agents on."""
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
 
+from dpc.casestudy.carts import SpringGraph
 from dpc.casestudy.designs import AGENTS_SETTINGS, ROBUST_SETTINGS, THESIS_SETTINGS
 from dpc.casestudy.model import carts_model
 from dpc.casestudy.params import CaseStudy, GraphSpec
 from dpc.mpc import local
 from dpc.mpc.design import design
 from netsim import ConfigurationError
+from netsim.experiments import ExperimentError, validate
+from netsim.experiments.runner import run_experiment
 from netsim.core.threads import blas_threads
+
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def _model(kind: str, M: int, **graph):
@@ -114,3 +121,121 @@ def test_agents_design_is_feasible(kind, M):
 def test_a_ring_of_two_is_refused():
     with pytest.raises(ConfigurationError, match="a ring needs at least 3 carts, got 2"):
         _model("ring", 2)
+
+
+# -- the file format --------------------------------------------------------------------------
+HEAD = "name: t\nduration_s: 1\nsetup:\n  kind: dpc_carts\n"
+
+
+def _params(tmp_path, body: str):
+    path = tmp_path / "agents.yaml"
+    path.write_text(HEAD + body)
+    return validate(path)[2]
+
+
+def test_graphs_parse_into_their_springs(tmp_path):
+    """chain, ring, grid and explicit edges: the springs and rest positions
+    of each, and every spring at its rest length there."""
+    cases = {
+        "  graph: {kind: chain, agents: 4}\n": [(0, 1), (1, 2), (2, 3)],
+        "  graph: {kind: ring, agents: 4}\n": [(0, 1), (1, 2), (2, 3), (3, 0)],
+        "  graph: {kind: grid, agents: 6, rows: 2}\n":
+            [(0, 1), (1, 2), (3, 4), (4, 5), (0, 3), (1, 4), (2, 5)],
+        "  graph:\n    kind: edges\n    agents: 3\n    edges: [[1, 2], [1, 3]]\n"
+        "    positions: [[0, 0], [300, 0], [0, 400]]\n": [(0, 1), (0, 2)],
+    }
+    for body, springs in cases.items():
+        p = _params(tmp_path, body)
+        case = p.case_study()
+        graph = SpringGraph.of(case)
+        assert [(s.i, s.j) for s in graph.springs] == springs, body
+        assert case.n_agents == p.graph.agents == len(p.x0()) // 4
+        rest = graph.equilibrium()
+        for s in graph.springs:
+            assert np.hypot(*(rest[s.j] - rest[s.i])) == pytest.approx(s.params.l0_mm), body
+    grid = SpringGraph.of(_params(tmp_path, "  graph: {kind: grid, agents: 6, rows: 2}\n")
+                          .case_study())
+    np.testing.assert_allclose(grid.equilibrium()[4], [500.0, -500.0])
+    edges = SpringGraph.of(_params(tmp_path, list(cases)[3]).case_study())
+    assert [s.params.l0_mm for s in edges.springs] == [300.0, 400.0]
+
+
+def test_a_file_without_graph_is_the_thesis_system(tmp_path):
+    p = _params(tmp_path, "")
+    assert p.graph.agents == 2 and p.case_study() == CaseStudy()
+    assert p.x0() == [0, 0, 0, 0, 240, 0, -240, 0]
+
+
+def test_start_and_masses_per_agent(tmp_path):
+    p = _params(tmp_path, "  graph: {kind: chain, agents: 3}\n"
+                          "  start: [[10, -10], [0, 0], [5, 6]]\n"
+                          "  case: {masses_kg: [0.2, 0.3, 0.25]}\n")
+    assert p.x0() == [10, 0, -10, 0, 0, 0, 0, 0, 5, 0, 6, 0]
+    assert p.case_study().masses_kg == (0.2, 0.3, 0.25)
+
+
+BAD = {
+    "edge_agent": ("  graph:\n    kind: edges\n    agents: 3\n    edges: [[1, 2], [2, 7]]\n"
+                   "    positions: [[0, 0], [1, 0], [2, 0]]\n",
+                   8, "setup.graph.edges", "edge 2 [2, 7]: agent 7 is not one of the 3 agents"),
+    "not_connected": ("  graph:\n    kind: edges\n    agents: 4\n    edges: [[1, 2], [3, 4]]\n"
+                      "    positions: [[0, 0], [1, 0], [2, 0], [3, 0]]\n",
+                      5, "setup.graph", "agents 3, 4 are not joined to agent 1"),
+    "self_edge": ("  graph:\n    kind: edges\n    agents: 2\n    edges: [[1, 1]]\n"
+                  "    positions: [[0, 0], [1, 0]]\n",
+                  8, "setup.graph.edges", "joins agent 1 to itself"),
+    "edges_without_positions": ("  graph:\n    kind: edges\n    agents: 2\n    edges: [[1, 2]]\n",
+                                5, "setup.graph", "needs edges and the agents' rest positions"),
+    "ring_of_two": ("  graph: {kind: ring, agents: 2}\n", 5, "setup.graph",
+                    "a ring needs at least 3 agents, got 2"),
+    "grid_rows": ("  graph: {kind: grid, agents: 5, rows: 2}\n", 5, "setup.graph",
+                  "rows that divide the 5 agents"),
+    "start_length": ("  graph: {kind: chain, agents: 3}\n  start: [[1, 2], [3, 4]]\n", 6,
+                     "setup.start", "one (x, y) per agent (3), got 2"),
+    "x0_length": ("  graph: {kind: chain, agents: 3}\n"
+                  "  x0_deviation: [0, 0, 0, 0, 240, 0, -240, 0]\n",
+                  6, "setup.x0_deviation", "12 values"),
+    "masses_length": ("  graph: {kind: chain, agents: 3}\n  case:\n    masses_kg: [0.2, 0.2]\n",
+                      7, "setup.case.masses_kg", "one mass per agent (3), got 2"),
+    "goals_length": ("  graph: {kind: chain, agents: 3}\n  goals:\n    times_s: [0]\n"
+                     "    positions: [[[0, 0], [0, 0]]]\n",
+                     8, "setup.goals.positions", "entry 0: one (x, y) per agent (3), got 2"),
+    "positions_length": ("  graph:\n    kind: edges\n    agents: 3\n    edges: [[1, 2], [2, 3]]\n"
+                         "    positions: [[0, 0], [1, 0]]\n",
+                         9, "setup.graph.positions", "one (x, y) per agent (3), got 2"),
+    "unknown_kind": ("  graph: {kind: star, agents: 3}\n", 5, "setup.graph.kind", "chain"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BAD))
+def test_bad_graphs_are_refused_at_their_line(tmp_path, name):
+    body, line, field, words = BAD[name]
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(HEAD + body)
+    with pytest.raises(ExperimentError) as err:
+        validate(path)
+    found = [i for i in err.value.issues if i.field == field and words in i.message]
+    assert found, err.value.issues
+    assert found[0].line == line, found
+    assert str(found[0]).startswith(f"{path}:{line}:")
+
+
+# -- a short run of five agents ---------------------------------------------------------------
+def test_five_agents_keep_their_constraints(tmp_path):
+    """experiments/agents/chain_5.yaml for 6 s (30 steps of tau = 0.2 s per
+    agent): every agent's true state checked against its tube at each of its
+    30 plans, none outside; no bound violated; no infeasible QP."""
+    m = run_experiment(ROOT / "experiments/agents/chain_5.yaml", tmp_path / "out",
+                       overrides={("duration_s",): 6.0, ("outputs", "figures"): False},
+                       progress=False)
+    assert len(m["agents"]) == 5
+    assert m["qp"]["solves"] == m["qp"]["steps"] == 5 * 30
+    assert m["qp"]["infeasible"] == m["qp"]["fallbacks"] == 0
+    for name, a in m["agents"].items():
+        assert a["tube"]["checked"] == 30 and a["tube"]["unchecked"] == 0, name
+        assert a["tube"]["exits"] == 0, name
+        for kind in ("position", "velocity", "force"):
+            assert a["violations"][kind]["count"] == 0, (name, kind)
+            assert a["violations"][kind]["samples"] > 0, (name, kind)
+        assert a["missing_references"] == 0, name
+    assert m["max_violation"] == {"position_mm": 0.0, "velocity_mm_s": 0.0, "force_mN": 0.0}

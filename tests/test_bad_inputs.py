@@ -198,7 +198,7 @@ LENGTHS = {
     "theta0_one": (HEAD + "setup:\n  kind: dpc_replica\n  theta0: [0.0]\n", 5,
                    "setup.theta0.1", "required"),
     "three_masses": (HEAD + CARTS + "  case:\n    masses_kg: [0.2, 0.2, 0.2]\n", 6,
-                     "setup.case.masses_kg", "at most 2 items"),
+                     "setup.case.masses_kg", "one mass per agent (2), got 3"),
     "goal_positions_per_time": (HEAD + CARTS + "  goals:\n    times_s: [0, 20]\n"
                                 "    positions: [[[0, 0], [0, 0]]]\n", 7,
                                 "setup.goals.positions", "one entry per time", "got 1"),

@@ -50,7 +50,7 @@ def _start(params: Any, design: Any) -> np.ndarray:
     """The team's x(0): the carts' ``x0_deviation``, or the replica's
     ``p0_deviation`` positions at rest."""
     if hasattr(params, "x0_deviation"):
-        return np.asarray(params.x0_deviation, float)
+        return np.asarray(params.x0(), float)
     layout = design.model.layout
     dev = np.asarray(params.p0_deviation, float).reshape(-1, len(layout.positions))
     return np.concatenate([layout.assemble(d, np.zeros_like(d)) for d in dev])

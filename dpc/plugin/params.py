@@ -4,10 +4,12 @@ the case study's (:mod:`dpc.casestudy.params`, :mod:`dpc.casestudy.designs`);
 names are checked against their registries when the file is loaded."""
 from __future__ import annotations
 
+import contextvars
 import dataclasses
 from typing import Annotated, Any, Callable, Literal
 
-from pydantic import Field, ValidationInfo, field_validator, model_validator
+from pydantic import (Field, ModelWrapValidatorHandler, ValidationInfo, field_validator,
+                      model_validator)
 
 from netsim import RegistryError
 from netsim.experiments import ExecTimeSpec, Integer, NetworkRef, Real, Strict
@@ -15,8 +17,9 @@ from netsim.experiments import ExecTimeSpec, Integer, NetworkRef, Real, Strict
 from ..casestudy.carts import CART_LAYOUT
 from ..casestudy.designs import ROBUST_SETTINGS, THESIS_SETTINGS, tube_settings
 from ..casestudy.plants import carts_plant_registry
-from ..casestudy.params import (ROBUST_START, THESIS_THETA0_RAD, THESIS_X0_DEVIATION, CaseStudy,
-                                NoiseParams, SpringParams)
+from ..casestudy.params import (ROBUST_START, THESIS_THETA0_RAD,
+                                THESIS_X0_DEVIATION, CaseStudy, GraphSpec, NoiseParams,
+                                SpringParams)
 from ..mpc.design import DesignSettings
 from ..mpc.qp_backends import qp_backend_registry
 from ..mpc.tube_design import KAUX_DECAY_GRID
@@ -27,10 +30,24 @@ _DESIGN = THESIS_SETTINGS
 _CASE = CaseStudy()
 _SPRING = SpringParams()
 _NOISE = NoiseParams()
-#: The carts (robots) of the case study: ``case.masses_kg`` gives one mass each.
+#: The carts (robots) of the thesis's case study, and of a file without ``graph``.
 _N_AGENTS = len(_CASE.masses_kg)
 #: An agent's state: p_x, v_x, p_y, v_y.
 _N_STATE = len(CART_LAYOUT.state_labels)
+#: The number of agents of the setup section being validated (``graph.agents``),
+#: for the fields nested below it that need one entry per agent (masses,
+#: goals); None while ``graph.agents`` itself is invalid (reported there).
+_AGENTS: contextvars.ContextVar[int | None] = contextvars.ContextVar("agents",
+                                                                    default=_N_AGENTS)
+
+
+def _agents_in(data: Any) -> int | None:
+    """``graph.agents`` of a raw setup section (default two), None if invalid."""
+    graph = data.get("graph") if isinstance(data, dict) else None
+    if graph is None:
+        return _N_AGENTS
+    n = graph.get("agents", _N_AGENTS) if isinstance(graph, dict) else None
+    return n if isinstance(n, int) and not isinstance(n, bool) and n >= 1 else None
 
 
 def _registered(resolve: Callable[[str], object], name: str) -> str:
@@ -69,6 +86,10 @@ class DesignModel(Strict):
     qp_backend: str = _DESIGN.qp_backend
     """The QP solver, by :data:`dpc.mpc.qp_backends.qp_backend_registry`
     name: ``daqp`` (default) or ``clarabel`` (docs/dpc.md, The QP)."""
+    scope: Literal["agents", "global"] = _DESIGN.scope
+    """``agents`` (default): K_aux, P0 and l from each agent's neighbourhood,
+    checked on the whole system; ``global``: each once on the whole system,
+    as the thesis (the same design for two agents; docs/dpc.md, M agents)."""
 
     @field_validator("qp_backend")
     @classmethod
@@ -162,7 +183,7 @@ class NoiseModelParams(Strict):
         # semidefinite, boxes with low <= high), without the costly moment matching
         noise = dataclasses.replace(self.noise_params(), match_moments=False)
         noise.measurement_noise()
-        noise.process_noise(_N_AGENTS)
+        noise.process_noise(1)
         return self
 
     def noise_params(self) -> NoiseParams:
@@ -175,16 +196,28 @@ class PlantModel(Strict):
     masses, the spring, the control period and the noise. Defaults:
     docs/case-study.md."""
 
-    masses_kg: tuple[Annotated[Real, Field(gt=0)], Annotated[Real, Field(gt=0)]] = \
-        _CASE.masses_kg
+    masses_kg: tuple[Annotated[Real, Field(gt=0)], ...] | None = None
+    """One mass per agent, kg; default 0.2 kg each (docs/case-study.md)."""
     spring: SpringModel = Field(default_factory=SpringModel)
     tau_s: Real = Field(_CASE.tau_s, gt=0)
     noise: NoiseModelParams = Field(default_factory=NoiseModelParams)
 
-    def case_study(self) -> CaseStudy:
-        return CaseStudy(masses_kg=tuple(self.masses_kg),
-                         spring=SpringParams(**self.spring.model_dump()),
-                         noise=self.noise.noise_params(), tau_s=self.tau_s)
+    @field_validator("masses_kg")
+    @classmethod
+    def _one_per_agent(cls, masses: tuple[float, ...] | None) -> tuple[float, ...] | None:
+        M = _AGENTS.get()
+        if masses is not None and M is not None and len(masses) != M:
+            raise ValueError(f"one mass per agent ({M}), got {len(masses)}")
+        return masses
+
+    def case_study(self, graph: GraphSpec | None = None, n_agents: int = _N_AGENTS) -> CaseStudy:
+        """The case study of these values, on ``graph`` (default the thesis's
+        chain) with ``n_agents`` carts (if the masses are not given)."""
+        masses = tuple(self.masses_kg) if self.masses_kg is not None else \
+            (_CASE.masses_kg[0],) * n_agents
+        return CaseStudy(masses_kg=masses, spring=SpringParams(**self.spring.model_dump()),
+                         noise=self.noise.noise_params(), tau_s=self.tau_s,
+                         graph=graph or GraphSpec())
 
 
 class GoalsModel(Strict):
@@ -212,16 +245,116 @@ class GoalsModel(Strict):
         if times is not None and len(positions) != len(times):
             raise ValueError(f"one entry per time of times_s ({len(times)}), got "
                              f"{len(positions)}")
+        M = _AGENTS.get()
         for i, goal in enumerate(positions):
-            if len(goal) != _N_AGENTS:
-                raise ValueError(f"entry {i}: one (x, y) per agent ({_N_AGENTS}), got "
-                                 f"{len(goal)}")
+            if M is not None and len(goal) != M:
+                raise ValueError(f"entry {i}: one (x, y) per agent ({M}), got {len(goal)}")
         return positions
 
 
-class CartsParams(Strict):
-    """Chapter 6's simulations: DPC agents on the carts (linear or nonlinear)."""
+class GraphModel(Strict):
+    """Which carts the springs join (:class:`dpc.casestudy.params.GraphSpec`):
+    ``chain`` (the thesis's, along 45 degrees), ``ring`` (a regular polygon
+    of side l0), ``grid`` (``rows`` rows, l0 apart) or ``edges`` (explicit
+    springs between agents resting at ``positions``). Agents are numbered
+    from 1, as in the logs (``agent1``, ``/robot1/state``)."""
 
+    kind: Literal["chain", "ring", "grid", "edges"] = "chain"
+    agents: Integer = Field(_N_AGENTS, ge=1, le=500)
+    """M, the number of agents (carts)."""
+    rows: Integer | None = Field(None, ge=1)
+    """The grid's rows (``grid`` only); M / rows columns."""
+    edges: list[tuple[Integer, Integer]] | None = None
+    """The springs, as pairs of agent numbers 1..M (``edges`` only)."""
+    positions: list[tuple[Real, Real]] | None = None
+    """Rest positions, mm, one per agent (``edges`` only, required there):
+    each spring's rest length is its length there."""
+
+    @field_validator("edges")
+    @classmethod
+    def _edges(cls, edges: list[tuple[int, int]] | None,
+               info: ValidationInfo) -> list[tuple[int, int]] | None:
+        M = info.data.get("agents")
+        if edges is None or M is None:
+            return edges
+        seen: set[frozenset[int]] = set()
+        for k, (i, j) in enumerate(edges):
+            for a in (i, j):
+                if not 1 <= a <= M:
+                    raise ValueError(f"edge {k + 1} [{i}, {j}]: agent {a} is not one of the "
+                                     f"{M} agents (1..{M})")
+            if i == j:
+                raise ValueError(f"edge {k + 1} [{i}, {j}] joins agent {i} to itself")
+            if frozenset((i, j)) in seen:
+                raise ValueError(f"edge {k + 1} [{i}, {j}] is given twice")
+            seen.add(frozenset((i, j)))
+        return edges
+
+    @field_validator("positions")
+    @classmethod
+    def _positions(cls, positions: list[tuple[float, float]] | None,
+                   info: ValidationInfo) -> list[tuple[float, float]] | None:
+        M = info.data.get("agents")
+        if positions is not None and M is not None and len(positions) != M:
+            raise ValueError(f"one (x, y) per agent ({M}), got {len(positions)}")
+        return positions
+
+    @model_validator(mode="after")
+    def _fits(self) -> "GraphModel":
+        M, kind = self.agents, self.kind
+        if kind != "grid" and self.rows is not None:
+            raise ValueError(f"rows is for a grid, not a {kind}")
+        if kind != "edges" and (self.edges is not None or self.positions is not None):
+            raise ValueError(f"edges and positions are for kind: edges, not a {kind} "
+                             "(whose rest positions follow from l0)")
+        if kind == "ring" and M < 3:
+            raise ValueError(f"a ring needs at least 3 agents, got {M}")
+        if kind == "grid" and (self.rows is None or M % self.rows):
+            raise ValueError(f"a grid needs rows that divide the {M} agents, got {self.rows}")
+        if kind == "edges":
+            if self.edges is None or self.positions is None:
+                raise ValueError("kind: edges needs edges and the agents' rest positions")
+            apart = _unreached(M, self.edges)
+            if apart:
+                raise ValueError(f"the springs do not connect every agent: agents "
+                                 f"{', '.join(map(str, apart))} are not joined to agent 1 "
+                                 "(an agent without neighbours has no coupling to design its "
+                                 "tube for; a separate team is a separate experiment)")
+            p = [tuple(map(float, q)) for q in self.positions]
+            for i, j in self.edges:
+                if p[i - 1] == p[j - 1]:
+                    raise ValueError(f"agents {i} and {j} rest at the same point: their "
+                                     "spring has no direction")
+        return self
+
+    def spec(self) -> GraphSpec:
+        """The case study's graph (0-based edges)."""
+        return GraphSpec(kind=self.kind, rows=self.rows,
+                         edges=tuple((i - 1, j - 1) for i, j in self.edges or ()),
+                         positions=None if self.positions is None else
+                         tuple(tuple(map(float, q)) for q in self.positions))
+
+
+def _unreached(M: int, edges: list[tuple[int, int]]) -> list[int]:
+    """The agents (1-based) not connected to agent 1."""
+    adj: dict[int, set[int]] = {a: set() for a in range(1, M + 1)}
+    for i, j in edges:
+        adj[i].add(j)
+        adj[j].add(i)
+    seen, todo = {1}, [1]
+    while todo:
+        for b in adj[todo.pop()] - seen:
+            seen.add(b)
+            todo.append(b)
+    return sorted(set(adj) - seen)
+
+
+class CartsParams(Strict):
+    """Chapter 6's simulations: DPC agents on the carts (linear or nonlinear),
+    two as in the thesis or M on any spring graph (``graph``)."""
+
+    graph: GraphModel = Field(default_factory=GraphModel)
+    """The agents and the springs between them; default the thesis's two carts."""
     controller: str = "dpc"
     """A controller registry name: ``dpc``, ``robust_dpc``, ``tube_dpc``
     (output-feedback tube DPC, robust at the real noise), or
@@ -233,7 +366,12 @@ class CartsParams(Strict):
     """A carts plant registry name: ``discrete`` (the ME-ZOH model (3.12)),
     ``continuous`` (the linearised ODE (3.9)) or ``nonlinear`` (the springs
     of (3.7))."""
-    x0_deviation: list[Real] = Field(default_factory=lambda: THESIS_X0_DEVIATION.tolist())
+    x0_deviation: list[Real] | None = None
+    """x(0) as deviations from the rest positions: 4 values (x, vx, y, vy) per
+    agent; default ``start``, else the thesis's for two agents, else rest."""
+    start: list[tuple[Real, Real]] | None = None
+    """The agents' initial positions as deviations (x, y) from their rest
+    positions (mm), at rest; one per agent. Instead of ``x0_deviation``."""
     sensor_network: NetworkRef | None = None
     """The network measurements travel over (a name in ``networks``); default none."""
     measurement_noise: bool = False
@@ -262,13 +400,56 @@ class CartsParams(Strict):
     def _controller(cls, name: str) -> str:
         return _registered(carts_controller, name)
 
+    @model_validator(mode="wrap")
+    @classmethod
+    def _per_agent(cls, data: Any, handler: ModelWrapValidatorHandler["CartsParams"]
+                   ) -> "CartsParams":
+        """The fields below ``graph`` that hold one entry per agent (masses,
+        goals) check their length against ``graph.agents`` (:data:`_AGENTS`)."""
+        token = _AGENTS.set(_agents_in(data))
+        try:
+            return handler(data)
+        finally:
+            _AGENTS.reset(token)
+
     @field_validator("x0_deviation")
     @classmethod
-    def _one_state_per_agent(cls, x0: list[float]) -> list[float]:
-        if len(x0) != _N_AGENTS * _N_STATE:
-            raise ValueError(f"{_N_AGENTS * _N_STATE} values ({', '.join(CART_LAYOUT.state_labels)}"
-                             f" of each of the {_N_AGENTS} carts), got {len(x0)}")
+    def _one_state_per_agent(cls, x0: list[float] | None,
+                             info: ValidationInfo) -> list[float] | None:
+        M = _AGENTS.get()
+        if x0 is not None and M is not None and len(x0) != M * _N_STATE:
+            raise ValueError(f"{M * _N_STATE} values ({', '.join(CART_LAYOUT.state_labels)}"
+                             f" of each of the {M} carts), got {len(x0)}")
         return x0
+
+    @field_validator("start")
+    @classmethod
+    def _one_start_per_agent(cls, start: list[tuple[float, float]] | None,
+                             info: ValidationInfo) -> list[tuple[float, float]] | None:
+        M = _AGENTS.get()
+        if start is not None and info.data.get("x0_deviation") is not None:
+            raise ValueError("give start or x0_deviation, not both")
+        if start is not None and M is not None and len(start) != M:
+            raise ValueError(f"one (x, y) per agent ({M}), got {len(start)}")
+        return start
+
+    def x0(self) -> list[float]:
+        """x(0) as deviations: ``x0_deviation``, or ``start`` at rest, or the
+        thesis's for two agents, or rest."""
+        M = self.graph.agents
+        if self.x0_deviation is not None:
+            return list(self.x0_deviation)
+        if self.start is not None:
+            x = [0.0] * (M * _N_STATE)
+            for i, (px, py) in enumerate(self.start):
+                x[_N_STATE * i + CART_LAYOUT.positions[0]] = float(px)
+                x[_N_STATE * i + CART_LAYOUT.positions[1]] = float(py)
+            return x
+        return THESIS_X0_DEVIATION.tolist() if M == _N_AGENTS else [0.0] * (M * _N_STATE)
+
+    def case_study(self) -> CaseStudy:
+        """The case study on this graph."""
+        return self.case.case_study(self.graph.spec(), self.graph.agents)
 
     @field_validator("plant")
     @classmethod

@@ -15,6 +15,7 @@ from netsim.plants.monitor import StateHistory
 from netsim.views.converter import ARENA_ATTACHMENT
 from netsim.views.panels import PANELS_ATTACHMENT, Layout
 
+from ..casestudy.carts import SpringGraph
 from ..casestudy.epuck import STATE_PER_ROBOT, TH
 from ..casestudy.params import CaseStudy
 from ..mpc.agent import DPCAgent
@@ -180,6 +181,17 @@ class CartsRun(AgentsRun):
     def _true_states(self) -> list[np.ndarray]:
         x = self.loop.plant.state
         return [x[self.design.model.state_slice(i)] for i in range(len(self.robots))]
+
+    def equilibrium(self) -> np.ndarray | None:
+        """The carts' rest positions for more than two carts (the graph's
+        shape, around which the 2-D figure draws them); None for the
+        thesis's two, whose figures draw deviations from 0 as chapter 6 does."""
+        if len(self.robots) <= 2:
+            return None
+        rest = SpringGraph.of(self.case).equilibrium()
+        eq = np.zeros(4 * len(self.robots))
+        eq[0::4], eq[2::4] = rest[:, 0], rest[:, 1]
+        return eq
 
     def applied_inputs(self) -> list[np.ndarray]:
         """Per cart, from its own actuator, or from the centralised one's (all carts)."""

@@ -13,6 +13,7 @@ from netsim.experiments import DesignReport, Setup, setup_registry
 from ..casestudy.carts import CART_LAYOUT
 from ..casestudy.lab import BLUETOOTH_NETWORK
 from ..casestudy.model import carts_model
+from ..casestudy.params import CaseStudy
 from ..casestudy.uwb import UWB_NETWORK
 from ..mpc.design import Design
 from ..mpc.paths import Waypoints
@@ -32,7 +33,7 @@ class CartsSetup(Setup):
     def design(self, params: CartsParams | ReplicaParams) -> Design:
         """The (cached) design the file's controller runs, of its case study and
         design settings (``setup.tube`` for tube DPC)."""
-        case = params.case.case_study()
+        case = _case(params)
         settings = params.design.settings()
         cls = controller_registry.resolve(params.controller)
         return cls.make_design(carts_model(case), settings,
@@ -50,18 +51,23 @@ class CartsSetup(Setup):
     def build(self, sim: Simulation, params: CartsParams,  # type: ignore[override]
               networks: dict[str, Network]) -> CartsRun:
         p = params
-        case = p.case.case_study()
+        case = p.case_study()
         net = networks.get(p.sensor_network) if p.sensor_network else None
         d = self.design(p)
         goals = None if p.goals is None else Waypoints.of(
             p.goals.times_s, p.goals.positions, p.goals.max_rate_mm_s, layout=CART_LAYOUT)
-        loop = carts_loop(sim, d, p.x0_deviation, controller=p.controller, goals=goals,
+        loop = carts_loop(sim, d, p.x0(), controller=p.controller, goals=goals,
                           control_offset_s=p.control_offset_s, horizon=p.horizon,
                           plant=p.plant, sensor_network=net,
                           measurement_noise=p.measurement_noise, process_noise=p.process_noise,
                           noise=case.noise, case=case, known_start=p.known_start,
                           exec_time=exec_time_from_spec(p.controller_exec_time))
         return CartsRun(sim, loop, d, case, p.settling_band_mm, goals)
+
+
+def _case(params: CartsParams | ReplicaParams) -> CaseStudy:
+    """The case study of a carts file (on its graph) or a replica file (two robots)."""
+    return params.case_study() if isinstance(params, CartsParams) else params.case.case_study()
 
 
 @setup_registry.register("dpc_replica")
