@@ -239,3 +239,58 @@ def test_five_agents_keep_their_constraints(tmp_path):
             assert a["violations"][kind]["samples"] > 0, (name, kind)
         assert a["missing_references"] == 0, name
     assert m["max_violation"] == {"position_mm": 0.0, "velocity_mm_s": 0.0, "force_mN": 0.0}
+
+
+# -- delays and losses on the links between agents --------------------------------------------
+class _Agent:
+    def __init__(self):
+        self.F_ii = 0.5 * np.eye(1)
+        self.A_ij = {1: np.eye(1)}
+
+
+def test_neighbour_references_count_late_and_lost_updates():
+    """By hand: agent 0 with neighbour 1, horizon 2, initial references 1.0
+    for steps 0 and 1. Step 2's update comes in time, step 3's is lost, step
+    4's comes after step 3 needed it (late)."""
+    from dpc.mpc.references import InitialReferences, NeighbourReferences
+
+    class D:
+        agents = [_Agent(), _Agent()]
+
+    refs = NeighbourReferences(D(), 0, InitialReferences(2, [np.ones((2, 1))] * 2,
+                                                         [np.zeros((2, 1))] * 2))
+    refs.receive(1, 2, np.array([2.0]))
+    np.testing.assert_array_equal(refs.window(1, 2)[1][:, 0], [1.0, 2.0])   # steps 1, 2
+    # step 3's update is lost: step 2 (k = 2) needs 2, 3 -> 3 extrapolated from 2
+    np.testing.assert_array_equal(refs.window(2, 2)[1][:, 0], [2.0, 1.0])
+    # step 4 needed at k = 3 before its update: extrapolated from the guess of 3
+    np.testing.assert_array_equal(refs.window(3, 2)[1][:, 0], [1.0, 0.5])
+    refs.receive(1, 4, np.array([4.0]))                                       # late
+    np.testing.assert_array_equal(refs.window(4, 2)[1][:, 0], [4.0, 2.0])    # 5 guessed
+    c = refs.counts()
+    assert (c["received"], c["extrapolated"], c["late"], c["never_arrived"]) == (2, 3, 1, 2)
+    assert c["stale_steps"] == 3          # k = 2, 3 and 4 used a guess
+    assert c["by_neighbour"] == {"agent2": {"received": 2, "extrapolated": 3, "late": 1,
+                                            "never_arrived": 2}}
+
+
+def test_lossy_links_are_counted_in_the_metrics(tmp_path):
+    """chain_5_lossy_links.yaml for 4 s (20 steps per agent): every step an
+    agent sends its update to each neighbour (8 links of the chain's 4
+    springs, 160 updates); what arrived is at most what the network
+    delivered, and the losses and late arrivals show up as extrapolated
+    references."""
+    m = run_experiment(ROOT / "experiments/agents/chain_5_lossy_links.yaml", tmp_path / "out",
+                       overrides={("duration_s",): 4.0, ("outputs", "figures"): False},
+                       progress=False)
+    net = m["packets"]["links"]
+    assert net["sent"] == 160
+    assert net["dropped"] > 0 and net["delivered"] + net["dropped"] <= 160
+    refs = [a["references"] for a in m["agents"].values()]
+    assert sum(r["received"] for r in refs) <= net["delivered"]
+    assert sum(r["late"] for r in refs) > 0 and sum(r["never_arrived"] for r in refs) > 0
+    for r, a in zip(refs, m["agents"].values()):
+        assert r["extrapolated"] == r["late"] + r["never_arrived"] == a["missing_references"]
+        assert set(r["by_neighbour"]) <= {f"agent{j}" for j in range(1, 6)}
+        assert sum(n["received"] for n in r["by_neighbour"].values()) == r["received"]
+        assert a["tube"]["checked"] == 20

@@ -110,7 +110,17 @@ def algorithm_4_1(
 
 
 class NeighbourReferences:
-    """What agent i knows of its neighbours' reference states, by step."""
+    """What agent i knows of its neighbours' reference states, by step, and
+    how the exchange went (the thesis's future work: delays and losses on
+    the links between agents).
+
+    Counts per neighbour j: ``received`` (updates that arrived),
+    ``extrapolated`` (steps of j's reference agent i needed before j's update
+    for it arrived, predicted by F_jj: the update was late or lost), ``late``
+    (updates that arrived after their step had been extrapolated), and
+    ``stale_steps`` (agent i's steps that used at least one extrapolated
+    reference, any neighbour). ``missing`` is the total extrapolated.
+    """
 
     def __init__(self, design: Design, i: int, init: InitialReferences) -> None:
         self.design = design
@@ -118,27 +128,58 @@ class NeighbourReferences:
         self.known: dict[int, dict[int, np.ndarray]] = {
             j: {h: init.x_ref[j][h] for h in range(init.horizon)} for j in design.agents[i].A_ij
         }
-        self.missing = 0
+        self.received = {j: 0 for j in self.known}
+        self.extrapolated = {j: 0 for j in self.known}
+        self.late = {j: 0 for j in self.known}
+        self.stale_steps = 0
+        self._guessed: dict[int, set[int]] = {j: set() for j in self.known}
+
+    @property
+    def missing(self) -> int:
+        """Neighbours' reference steps extrapolated, in all."""
+        return sum(self.extrapolated.values())
 
     def receive(self, j: int, step: int, x: np.ndarray) -> None:
         if j in self.known:
+            self.received[j] += 1
+            if step in self._guessed[j]:
+                self.late[j] += 1
+                self._guessed[j].discard(step)
             self.known[j][step] = np.asarray(x, float)
+
+    def counts(self) -> dict[str, object]:
+        """The exchange's counts (class docstring), in all and by neighbour
+        (1-based, as the logs name agents); ``never_arrived`` = extrapolated
+        - late: updates lost, or still on their way when the run ended."""
+        late, ext = sum(self.late.values()), self.missing
+        return {"received": sum(self.received.values()), "extrapolated": ext, "late": late,
+                "never_arrived": ext - late, "stale_steps": self.stale_steps,
+                "by_neighbour": {f"agent{j + 1}": {
+                    "received": self.received[j], "extrapolated": self.extrapolated[j],
+                    "late": self.late[j], "never_arrived": self.extrapolated[j] - self.late[j]}
+                    for j in sorted(self.known)}}
 
     def window(self, k: int, N: int) -> dict[int, np.ndarray]:
         """x~_j(k .. k+N-1) for every neighbour; a missing step (message late
         or lost) is extrapolated with the neighbour's F_jj and counted."""
         out = {}
+        stale = False
         for j, table in self.known.items():
             rows = []
             for s in range(k, k + N):
                 x = table.get(s)
                 if x is None:
-                    self.missing += 1
+                    self.extrapolated[j] += 1
+                    self._guessed[j].add(s)
+                    stale = True
                     prev = rows[-1] if rows else table[max(t for t in table if t < s)]
                     x = self.design.agents[j].F_ii @ prev
                     table[s] = x
+                elif s in self._guessed[j]:
+                    stale = True       # still the extrapolation: the update has not come
                 rows.append(x)
             out[j] = np.array(rows)
             for s in [t for t in table if t < k - 1]:
                 del table[s]
+        self.stale_steps += stale
         return out

@@ -63,21 +63,27 @@ def carts_controller(controller: str | type[ns.Controller]) -> type[ns.Controlle
 def carts_loop(sim: ns.Simulation, design: Design, x0: Any, *,
                controller: str | type[ns.Controller] = "dpc", goals: Waypoints | None = None,
                control_offset_s: float = 0.03, horizon: int | None = None,
-               known_start: bool = False, **common: Any) -> CartsLoop:
+               known_start: bool = False, peer_network: ns.Network | None = None,
+               **common: Any) -> CartsLoop:
     """The loop ``controller`` needs: :func:`carts_dpc` for a DPC agent class
-    (with ``goals``, ``control_offset_s`` and ``known_start``), :func:`carts_centralized` for
-    the centralised MPC (with ``horizon``); ``common`` goes to either.
+    (with ``goals``, ``control_offset_s``, ``known_start`` and ``peer_network``),
+    :func:`carts_centralized` for the centralised MPC (with ``horizon``);
+    ``common`` goes to either.
 
-    Raises :class:`~netsim.errors.SetupError` for goals with the centralised
-    baseline, which regulates to the equilibrium.
+    Raises :class:`~netsim.errors.SetupError` for goals or a peer network with
+    the centralised baseline, which regulates to the equilibrium on one node.
     """
     cls = carts_controller(controller)
     if issubclass(cls, DPCAgent):   # a team: one node per agent, references exchanged
         return carts_dpc(sim, design, x0, controller=cls, goals=goals,
-                         control_offset_s=control_offset_s, known_start=known_start, **common)
+                         control_offset_s=control_offset_s, known_start=known_start,
+                         peer_network=peer_network, **common)
     if goals is not None:
         raise ns.SetupError("setup.goals: the centralised baseline regulates to the "
                             "equilibrium; path tracking needs dpc, robust_dpc or tube_dpc")
+    if peer_network is not None:
+        raise ns.SetupError("setup.peer_network: the centralised baseline is one node and "
+                            "exchanges no references")
     return carts_centralized(sim, design, x0, controller=cls, horizon=horizon, **common)
 
 

@@ -102,6 +102,7 @@ def run_metrics(sim: Simulation, series: Series,
         if isinstance(agent, DPCAgent):   # an agent of the team: its own controller's counts
             entry.update(_step_counts(agent.stats, sim, agent.source, fallbacks))
             entry["missing_references"] = agent.neighbours.missing
+            entry["references"] = agent.neighbours.counts()
             entry["stale_steps"] = agent.state_source.stale_steps
         entry["tube"] = tubes[i]
         entry["violations"] = _violations(x[:, model.state_slice(i)], applied[i], layout,

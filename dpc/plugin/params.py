@@ -374,6 +374,12 @@ class CartsParams(Strict):
     positions (mm), at rest; one per agent. Instead of ``x0_deviation``."""
     sensor_network: NetworkRef | None = None
     """The network measurements travel over (a name in ``networks``); default none."""
+    peer_network: NetworkRef | None = None
+    """The network the agents' reference updates travel over (a name in
+    ``networks``, with its delays and losses: the thesis's future work);
+    default an ideal one (no delay, no loss). A late or lost update is
+    extrapolated by the neighbour's F_jj and counted (metrics
+    ``agents.<agent>.references``)."""
     measurement_noise: bool = False
     process_noise: bool = False
     control_offset_s: Real = Field(0.03, ge=0)

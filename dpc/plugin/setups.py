@@ -46,13 +46,15 @@ class CartsSetup(Setup):
         return DesignReport(report(d), d.feasible)
 
     def own_networks(self, params: CartsParams) -> set[str]:  # type: ignore[override]
-        return {PEER_NETWORK}
+        """The ideal network between the agents, unless the file names one."""
+        return {PEER_NETWORK} if params.peer_network is None else set()
 
     def build(self, sim: Simulation, params: CartsParams,  # type: ignore[override]
               networks: dict[str, Network]) -> CartsRun:
         p = params
         case = p.case_study()
         net = networks.get(p.sensor_network) if p.sensor_network else None
+        peers = networks.get(p.peer_network) if p.peer_network else None
         d = self.design(p)
         goals = None if p.goals is None else Waypoints.of(
             p.goals.times_s, p.goals.positions, p.goals.max_rate_mm_s, layout=CART_LAYOUT)
@@ -61,7 +63,8 @@ class CartsSetup(Setup):
                           plant=p.plant, sensor_network=net,
                           measurement_noise=p.measurement_noise, process_noise=p.process_noise,
                           noise=case.noise, case=case, known_start=p.known_start,
-                          exec_time=exec_time_from_spec(p.controller_exec_time))
+                          exec_time=exec_time_from_spec(p.controller_exec_time),
+                          peer_network=peers)
         return CartsRun(sim, loop, d, case, p.settling_band_mm, goals)
 
 
