@@ -25,7 +25,9 @@ from __future__ import annotations
 import argparse
 import tempfile
 import time
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Iterator
 
 import _path  # noqa: F401  (must come before "import dpc")
 
@@ -45,9 +47,11 @@ CLARABEL_SETTINGS = {"equilibrate_enable": False, "iterative_refinement_enable":
 DAQP_TOL = 1e-8
 
 
-def record_problems(path: Path, duration_s: float | None) -> list[tuple]:
-    """Run the file; keep each online agent QP's (agent, N) and inputs."""
-    calls = []
+@contextmanager
+def recorded_qps() -> Iterator[list[tuple]]:
+    """Inside the block, each online agent QP's (agent, N) and inputs are
+    appended to the list it yields (Algorithm 4.1's are not)."""
+    calls: list[tuple] = []
     original = qp.AgentQP.solve
 
     def recording(self, x, x_ref, u_ref, coupling, goal=None, u_goal=None):
@@ -57,14 +61,19 @@ def record_problems(path: Path, duration_s: float | None) -> list[tuple]:
         return original(self, x, x_ref, u_ref, coupling, goal, u_goal)
 
     qp.AgentQP.solve = recording
+    try:
+        yield calls
+    finally:
+        qp.AgentQP.solve = original
+
+
+def record_problems(path: Path, duration_s: float | None) -> list[tuple]:
+    """Run the file; keep each online agent QP's (agent, N) and inputs."""
     overrides = {("outputs", "figures"): False, ("outputs", "mcap"): False}
     if duration_s is not None:
         overrides[("duration_s",)] = duration_s
-    try:
-        with tempfile.TemporaryDirectory() as tmp:
-            run_experiment(path, tmp, 0, overrides, progress=False)
-    finally:
-        qp.AgentQP.solve = original
+    with recorded_qps() as calls, tempfile.TemporaryDirectory() as tmp:
+        run_experiment(path, tmp, 0, overrides, progress=False)
     return calls
 
 
