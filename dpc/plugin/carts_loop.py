@@ -64,20 +64,21 @@ def carts_loop(sim: ns.Simulation, design: Design, x0: Any, *,
                controller: str | type[ns.Controller] = "dpc", goals: Waypoints | None = None,
                control_offset_s: float = 0.03, horizon: int | None = None,
                known_start: bool = False, tag_nodes: bool = False,
-               **common: Any) -> CartsLoop:
+               peer_network: ns.Network | None = None, **common: Any) -> CartsLoop:
     """The loop ``controller`` needs: :func:`carts_dpc` for a DPC agent class
-    (with ``goals``, ``control_offset_s``, ``known_start`` and ``tag_nodes``),
-    :func:`carts_centralized` for the centralised MPC (with ``horizon``);
-    ``common`` goes to either.
+    (with ``goals``, ``control_offset_s``, ``known_start``, ``tag_nodes`` and
+    ``peer_network``), :func:`carts_centralized` for the centralised MPC (with
+    ``horizon``); ``common`` goes to either.
 
-    Raises :class:`~netsim.errors.SetupError` for goals or tag nodes with the
-    centralised baseline, which regulates to the equilibrium from one node.
+    Raises :class:`~netsim.errors.SetupError` for goals, tag nodes or a peer
+    network with the centralised baseline, which regulates to the equilibrium
+    from one node.
     """
     cls = carts_controller(controller)
     if issubclass(cls, DPCAgent):   # a team: one node per agent, references exchanged
         return carts_dpc(sim, design, x0, controller=cls, goals=goals,
                          control_offset_s=control_offset_s, known_start=known_start,
-                         tag_nodes=tag_nodes, **common)
+                         tag_nodes=tag_nodes, peer_network=peer_network, **common)
     if goals is not None:
         raise ns.SetupError("setup.goals: the centralised baseline regulates to the "
                             "equilibrium; path tracking needs dpc, robust_dpc or tube_dpc")
@@ -85,6 +86,9 @@ def carts_loop(sim: ns.Simulation, design: Design, x0: Any, *,
         raise ns.SetupError("setup.tag_nodes: the centralised baseline measures the whole "
                             "state on its one node; tag nodes need dpc, robust_dpc or "
                             "tube_dpc")
+    if peer_network is not None:
+        raise ns.SetupError("setup.peer_network: the centralised baseline is one node and "
+                            "exchanges no references")
     return carts_centralized(sim, design, x0, controller=cls, horizon=horizon, **common)
 
 
