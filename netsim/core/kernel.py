@@ -42,7 +42,7 @@ from simpy.events import Event
 
 from ..errors import ConfigurationError, SchedulingError
 from .seeding import SeedBank
-from .simpy_adapter import CallEvent, EventQueue
+from .simpy_adapter import EventQueue
 from .trace import Trace, to_ns
 
 
@@ -105,10 +105,8 @@ class Simulation(EventQueue):
         except (OverflowError, ValueError):     # inf, NaN: no nanosecond is that time
             raise SchedulingError(f"cannot schedule at {time_s} s: not a time the "
                                   "simulation can represent") from None
-        # a CallEvent scheduled directly: every event of a run passes here
-        ev = CallEvent(self.env, fn, args)
-        self.env.schedule(ev, phase, delay if delay > 0.0 else 0.0)
-        return ev
+        # every event of a run passes here or in call_in
+        return self.push(delay if delay > 0.0 else 0.0, phase, fn, args)
 
     def call_in(self, delay_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> Event:
         """Call ``fn(*args)`` after ``delay_s`` seconds (the time snapped to
@@ -121,9 +119,7 @@ class Simulation(EventQueue):
         except (OverflowError, ValueError):     # inf, NaN: no nanosecond is that time
             raise SchedulingError(f"cannot schedule {delay_s} s after {now} s: not a time "
                                   "the simulation can represent") from None
-        ev = CallEvent(self.env, fn, args)
-        self.env.schedule(ev, phase, delay if delay > 0.0 else 0.0)
-        return ev
+        return self.push(delay if delay > 0.0 else 0.0, phase, fn, args)
 
     def every(self, period_s: float, phase: Phase, fn: Callable[[int], Any],
               offset_s: float = 0.0, until_s: float = float("inf")) -> None:

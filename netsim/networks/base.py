@@ -144,7 +144,8 @@ class Network(ABC):
             return packet
         if src.battery is not None:
             src.battery.sent(size_bits)
-        pre_s = self.pre_delay_s(src.name)
+        default_s, table = self._pre_s            # pre_delay_s, inlined: once per packet
+        pre_s = table.get(src.name, default_s) if table else default_s
         if pre_s > 0:
             sim.call_in(pre_s, Phase.RELEASE, self.transmit, packet)
         else:
@@ -195,7 +196,8 @@ class Network(ABC):
             for receiver in self.broadcast_receivers(packet):
                 self.deliver(replace(packet, dst=receiver))
             return
-        post_s = self.post_delay_s(packet.dst)
+        default_s, table = self._post_s           # post_delay_s, inlined: once per packet
+        post_s = table.get(packet.dst, default_s) if table else default_s
         if post_s > 0:
             self.sim.call_in(post_s, Phase.DELIVER, self.post, packet)
         else:
@@ -218,7 +220,8 @@ class Network(ABC):
         if sim.trace.enabled:
             sim.record("delivered", self._source, seq=packet.seq, src=packet.src,
                        dst=packet.dst, sent_s=packet.send_time_s, delay_s=delay)
-        node.mailbox(packet.port).post(packet)
+        box = node.mailboxes.get(packet.port)
+        (box if box is not None else node.mailbox(packet.port)).post(packet)
 
     def drop(self, packet: Packet, reason: str) -> None:
         """``packet`` is lost for ``reason`` (traced ``dropped``)."""

@@ -113,6 +113,10 @@ class CanPhy(FramePhy):
         stuff = STUFFING[self.stuffing](self, packet)
         return max(self.min_frame_bits, packet.size_bits + self.overhead_bits + stuff)
 
+    def size_only(self) -> bool:
+        # the real bit stream's stuff bits depend on the identifier and the data
+        return type(self).frame_bits is CanPhy.frame_bits and self.stuffing != "actual"
+
 
 @network_registry.register("can")
 class CANBus(SharedMedium):

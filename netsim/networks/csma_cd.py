@@ -117,8 +117,9 @@ class CSMACDBus(SharedMedium):
                 self._collided[node] = k
                 r = int(self._rng.integers(0, 2 ** min(k, self.max_backoff_exponent)))
                 wait_s = self.jam_s + max(r * unit_s, 2 * self.collision_window_s)
-                self.sim.record("backoff", self._source, src=node, seq=packet.seq,
-                                collisions=k, slots=r, wait_s=wait_s)
+                if self.sim.trace.enabled:
+                    self.sim.record("backoff", self._source, src=node, seq=packet.seq,
+                                    collisions=k, slots=r, wait_s=wait_s)
             self._backoff_until[node] = self.sim.now + wait_s
             self._request_contention(wait_s)
 

@@ -3,6 +3,7 @@ segment of minislots, and an idle segment (symbol window and network idle
 time), all sized in bits at the data rate."""
 from __future__ import annotations
 
+import heapq
 import math
 from typing import Any, Mapping, Sequence
 
@@ -117,9 +118,8 @@ class FlexRayBus(SharedMedium):
             raise ConfigurationError(f"network {self.name!r}: a {packet.size_bits}-bit frame "
                                      "never fits the dynamic segment")
         self._order += 1
-        queue = self._dynamic[packet.src]
-        queue.append((packet.priority, self._order, packet))
-        queue.sort(key=lambda e: (e[0], e[1]))
+        # a heap, smallest (priority, order) at [0]: a saturated sender costs log time
+        heapq.heappush(self._dynamic[packet.src], (packet.priority, self._order, packet))
         self._plan()
 
     def _plan(self) -> None:
@@ -145,7 +145,7 @@ class FlexRayBus(SharedMedium):
     def _minislot(self, token: int, k: int) -> None:
         if token != self._token:
             return
-        _, _, packet = self._dynamic[self.dynamic_schedule[k]].pop(0)
+        _, _, packet = heapq.heappop(self._dynamic[self.dynamic_schedule[k]])
         self._dynamic_free_s = self.sim.now + self.minislots_of(packet) * self.minislot_s
         self.start_frame(packet, self.frame_time_s(packet))
         self._plan()

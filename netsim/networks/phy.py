@@ -74,3 +74,9 @@ class FramePhy:
     def airtime_s(self, packet: Packet) -> float:
         """Seconds the frame occupies the medium."""
         return self.frame_bits(packet) / self.rate_bps
+
+    def size_only(self) -> bool:
+        """Whether a frame's bits depend on its ``size_bits`` alone (so a
+        medium may keep its airtime per size); a subclass that overrides
+        :meth:`frame_bits` must say so itself."""
+        return type(self).frame_bits is FramePhy.frame_bits

@@ -4,6 +4,7 @@ interval, an RT Class 3 (IRT) interval on a fixed schedule, and an RT Class 1
 switch with up to four ports, cutting through a node whose queue is empty."""
 from __future__ import annotations
 
+import heapq
 import math
 from collections import deque
 from dataclasses import dataclass, field, replace
@@ -40,7 +41,7 @@ class IrtSlot:
 class _Link:
     """A node's output port towards a neighbour: a queue and when it is free."""
 
-    queue: list[tuple[int, int, Packet]] = field(default_factory=list)
+    queue: list[tuple[int, int, Packet]] = field(default_factory=list)   # a heap
     free_s: float = 0.0
     pending: bool = False       # a try is scheduled
 
@@ -183,8 +184,9 @@ class ProfinetIO(Network):
         if state.fresh:
             state.last = state.fresh.popleft()
         packet = state.last
-        self.sim.record("tx_start", self._source, seq=packet.seq, src=row.src,
-                        duration_s=row.transmission_s)
+        if self.sim.trace.enabled:
+            self.sim.record("tx_start", self._source, seq=packet.seq, src=row.src,
+                            duration_s=row.transmission_s)
         # a copy each cycle: a mailbox may keep the frames it was handed
         self.sim.call_in(row.transmission_s, Phase.DELIVER, self._arrive, replace(packet))
         self.sim.call_in(self.cycle_s, Phase.MEDIUM, self._irt_send, row)
@@ -201,8 +203,8 @@ class ProfinetIO(Network):
     def _enqueue(self, node: str, packet: Packet) -> None:
         _, link = self._link(node, packet.dst)
         self._order += 1
-        link.queue.append((packet.priority, self._order, packet))
-        link.queue.sort(key=lambda e: (e[0], e[1]))
+        # a heap, smallest (priority, arrival) at [0]: a long queue costs log time
+        heapq.heappush(link.queue, (packet.priority, self._order, packet))
         self._try(node, link)
 
     def nrt_start(self, earliest_s: float, duration_s: float) -> float:
@@ -229,10 +231,12 @@ class ProfinetIO(Network):
             link.pending = True
             self.sim.call_at(start, Phase.MEDIUM, self._retry, node, link)
             return
-        link.queue.pop(0)
+        heapq.heappop(link.queue)
         link.free_s = now + duration
         hop = self._link(node, packet.dst)[0]
-        self.sim.record("tx_start", self._source, seq=packet.seq, src=node, duration_s=duration)
+        if self.sim.trace.enabled:
+            self.sim.record("tx_start", self._source, seq=packet.seq, src=node,
+                            duration_s=duration)
         self.sim.call_in(duration, Phase.MEDIUM, self._hop_done, node, hop, packet, link)
         if hop != packet.dst:
             self.sim.call_in(min(self.address_s, duration), Phase.MEDIUM, self._address, hop,

@@ -18,7 +18,7 @@ from .loss import LossModel
 from .phy import FramePhy
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class Transmission:
     """A frame on the medium: its packet, when it started and how long it lasts."""
 
@@ -67,6 +67,9 @@ class SharedMedium(Network):
                                    propagation_s)
         super().__init__(sim, name, loss, pre_delay_s, post_delay_s)
         self.active: list[Transmission] = []
+        # airtime per frame size, when the PHY's timing depends on the size alone
+        # (under saturation every frame would otherwise recompute the same division)
+        self._airtimes: dict[int, float] | None = {} if self.phy.size_only() else None
         # the PHY's parameters, as attributes of the network (as before the split)
         self.rate_bps = self.phy.rate_bps
         self.overhead_bits = self.phy.overhead_bits
@@ -80,23 +83,32 @@ class SharedMedium(Network):
 
     def frame_time_s(self, packet: Packet) -> float:
         """Time the packet's frame occupies the medium."""
-        return self.phy.airtime_s(packet)
+        airtimes = self._airtimes
+        if airtimes is None:
+            return self.phy.airtime_s(packet)
+        duration = airtimes.get(packet.size_bits)
+        if duration is None:
+            duration = airtimes[packet.size_bits] = self.phy.airtime_s(packet)
+        return duration
 
     def start_frame(self, packet: Packet, duration_s: float) -> Transmission:
         """Put ``packet``'s frame on the medium now for ``duration_s``."""
-        tx = Transmission(packet, self.sim.now, duration_s)
+        sim = self.sim
+        tx = Transmission(packet, sim.now, duration_s)
         self.active.append(tx)
-        self.sim.record("tx_start", self._source, seq=packet.seq, src=packet.src,
-                        duration_s=duration_s)
-        self.sim.call_in(duration_s, Phase.DELIVER, self._frame_done, tx)
+        if sim.trace.enabled:      # a record's fields cost a dict even when not kept
+            sim.record("tx_start", self._source, seq=packet.seq, src=packet.src,
+                       duration_s=duration_s)
+        sim.call_in(duration_s, Phase.DELIVER, self._frame_done, tx)
         return tx
 
     def abort_frame(self, tx: Transmission, reason: str) -> None:
         """End ``tx`` now without delivering it (the MAC keeps the packet)."""
         tx.aborted = True
         self.active.remove(tx)
-        self.sim.record("tx_abort", self._source, seq=tx.packet.seq, src=tx.packet.src,
-                        reason=reason)
+        if self.sim.trace.enabled:
+            self.sim.record("tx_abort", self._source, seq=tx.packet.seq, src=tx.packet.src,
+                            reason=reason)
 
     def _frame_done(self, tx: Transmission) -> None:
         if not tx.aborted:
@@ -105,8 +117,9 @@ class SharedMedium(Network):
 
     def end_frame(self, packet: Packet) -> None:
         """The frame's last bit has left: loss, delivery, then the MAC's turn."""
-        self.sim.record("tx_end", self._source, seq=packet.seq, src=packet.src)
-        if self.is_lost(packet):
+        if self.sim.trace.enabled:
+            self.sim.record("tx_end", self._source, seq=packet.seq, src=packet.src)
+        if self.loss is not None and self.is_lost(packet):
             self.drop(packet, "loss")
         elif self.propagation_s > 0:
             self.sim.call_in(self.propagation_s, Phase.DELIVER, self.deliver, packet)

@@ -163,8 +163,9 @@ class SwitchedEthernet(Network):
         port.busy = True
         packet = port.queue[0]
         duration = self.phy.airtime_s(packet)
-        self.sim.record("tx_start", self._source, seq=packet.seq, src=port.src, dst=port.dst,
-                        duration_s=duration)
+        if self.sim.trace.enabled:
+            self.sim.record("tx_start", self._source, seq=packet.seq, src=port.src,
+                            dst=port.dst, duration_s=duration)
         self.sim.call_in(duration, Phase.DELIVER, self._arrive, port)
 
     def _arrive(self, port: Port) -> None:

@@ -113,7 +113,7 @@ class RadioMedium(Network):
             tx.deaf.add(other.src)
         self.on_air.append(tx)
         self._update_interference()
-        if packet is not None:
+        if packet is not None and self.sim.trace.enabled:
             self.sim.record("tx_start", self._source, seq=packet.seq, src=src,
                             duration_s=tx.end_s - now)
         self.sim.call_at(tx.end_s, Phase.DELIVER, self._end, tx)
@@ -136,7 +136,7 @@ class RadioMedium(Network):
     def _end(self, tx: RadioTx) -> None:
         busy_before = {s: self.senses_busy(s) for s in self.stations}
         self.on_air.remove(tx)
-        if tx.packet is not None:
+        if tx.packet is not None and self.sim.trace.enabled:
             self.sim.record("tx_end", self._source, seq=tx.packet.seq, src=tx.src)
         self.on_air_end(tx)
         for s in self.stations:

@@ -79,7 +79,8 @@ class ZigBee(RadioMedium):
 
     def _backoff(self, node: str, nb: int, be: int) -> None:
         slots = int(self._rng.integers(0, 2 ** be))
-        self.sim.record("backoff", self._source, src=node, nb=nb, be=be, slots=slots)
+        if self.sim.trace.enabled:
+            self.sim.record("backoff", self._source, src=node, nb=nb, be=be, slots=slots)
         self.sim.call_in(slots * self.backoff_period_s + self.cca_s, Phase.MEDIUM,
                          self._cca, node, nb, be)
 
