@@ -27,3 +27,26 @@ def test_benchmark_script_runs(script, args, expected):
                          text=True, timeout=300, env=ENV)   # this checkout, whatever is installed
     assert out.returncode == 0, out.stderr
     assert expected in out.stdout
+
+
+def _networks_benchmark():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("bench_networks", BENCH / "networks.py")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module      # its dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
+
+
+NETWORKS = _networks_benchmark()
+
+
+@pytest.mark.parametrize("medium", list(NETWORKS.MEDIA))
+def test_network_benchmark_pairs_deliver_the_same_frames(medium):
+    """Each medium's netsim side and bare SimPy twin deliver the same frames,
+    at the same nanosecond, in the same order (what the benchmark times)."""
+    ours = NETWORKS.deliveries_netsim(NETWORKS.netsim_run(NETWORKS.MEDIA[medium], 30))
+    bare = NETWORKS.deliveries_bare(NETWORKS.MEDIA[medium].bare(30))
+    assert len(ours) == 4 * 30
+    assert ours == bare
+    assert NETWORKS.check(medium, 30) == 120

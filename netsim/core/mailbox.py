@@ -153,7 +153,7 @@ class Fifo(Mailbox):
         self.refused = 0
 
     def _keep(self, item: Any) -> None:
-        fetcher = self._fetchers._pop()
+        fetcher = self._fetchers._pop() if self._fetchers._waiting else None
         if fetcher is not None:
             # a job blocked in fetch_wait gets the item straight away
             fetcher.fetched = item

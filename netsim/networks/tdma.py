@@ -68,6 +68,7 @@ class TDMABus(SharedMedium):
         self.schedule = tuple(schedule)
         self.cycle_s = len(self.schedule) * self.slot_s
         self._free_at: dict[str, float] = {}
+        self._slots: dict[str, list[int]] = {}     # slots_of, per node: the schedule is fixed
 
     def node_names(self) -> dict[str, Sequence[str]]:
         return {"schedule": self.schedule}
@@ -79,7 +80,9 @@ class TDMABus(SharedMedium):
     def next_start(self, node: str, earliest_s: float, duration_s: float) -> float:
         """Earliest time >= ``earliest_s`` at which a frame of ``duration_s``
         from ``node`` fits entirely inside one of its slots."""
-        slots = self.slots_of(node)
+        slots = self._slots.get(node)
+        if slots is None:
+            slots = self._slots[node] = self.slots_of(node)
         if not slots:
             raise ConfigurationError(f"network {self.name!r}: node {node!r} owns no TDMA slot "
                              f"(schedule {list(self.schedule)})")
