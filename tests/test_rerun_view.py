@@ -102,6 +102,33 @@ def test_blueprint_plots_one_unit_per_panel_and_no_bookkeeping(replica_rrd):
     assert {lv.values[0] for p in velocity.panels for lv in p.levels} == {80.0, -80.0}
 
 
+def test_the_blueprint_has_a_panel_per_agent_and_axis_for_five_agents(tmp_path):
+    """The same layout, generated for M agents: the chain of five carts gets
+    its position, velocity, force and tube panels for each of its 5 x 2
+    axes and QP panels for each of its 5 controllers."""
+    import rerun.blueprint as rrb
+
+    from netsim.views.replay import loaded_converter
+
+    chain = ROOT / "experiments/agents/chain_5.yaml"
+    assert main(["run", str(chain), "--out", str(tmp_path / "run"), "--quiet", "--set",
+                 "duration_s=2", "--set", "outputs.figures=false"]) == 0
+    conv = loaded_converter(tmp_path / "run" / "run.mcap")
+    series = [(tab, v) for tab, v in _views(conv.blueprint().root_container)
+              if isinstance(v, rrb.TimeSeriesView)]
+    by_tab: dict = {}
+    for tab, view in series:
+        by_tab.setdefault(tab, []).append(str(view.name))
+    for tab, prefix in (("position (mm)", "p"), ("velocity (mm/s)", "v"),
+                        ("force (mN)", "u"), ("tube (mm)", "e")):
+        expected = {f"robot{i} {prefix}_{axis}" for i in range(1, 6) for axis in "xy"}
+        assert {t.split(",")[0].split(":")[0].split(" =")[0] for t in by_tab[tab]} == expected
+        assert len(by_tab[tab]) == 10
+    assert len(by_tab["QP"]) == 5 * 3      # infeasible, iterations, solve time per agent
+    for titles in by_tab.values():
+        assert all(_unit(t) for t in titles)
+
+
 def _pixels(png: bytes) -> np.ndarray:
     from PIL import Image
 
