@@ -22,14 +22,13 @@ differences. Targets: one step at least 5x faster than cvxpy, and within
 """
 from __future__ import annotations
 
-import argparse
 import tempfile
 import time
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
-import _path  # noqa: F401  (must come before "import dpc")
+from _path import recorded_run_parser  # (must come before "import dpc")
 
 import cvxpy as cp  # noqa: E402
 import daqp  # noqa: E402
@@ -39,7 +38,6 @@ from dpc.mpc import qp  # noqa: E402
 from netsim.core.threads import blas_threads  # noqa: E402
 from netsim.experiments.runner import run_experiment  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
 #: cvxpy gets the settings of our Clarabel backend, so only the modelling layer differs.
 CLARABEL_SETTINGS = {"equilibrate_enable": False, "iterative_refinement_enable": False,
                      "tol_gap_abs": 1e-8, "tol_gap_rel": 1e-8, "tol_feas": 1e-8}
@@ -153,11 +151,7 @@ class RawDaqp:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("file", nargs="?",
-                        default=str(ROOT / "experiments/thesis/6_4_robust_dpc_replica.yaml"))
-    parser.add_argument("--duration", type=float, default=None,
-                        help="simulated s of the recorded run (default: the file's)")
+    parser = recorded_run_parser(__doc__)
     parser.add_argument("--steps", type=int, default=None,
                         help="use only the first this many problems")
     args = parser.parse_args()

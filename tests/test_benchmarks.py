@@ -17,6 +17,7 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
     ("plants.py", ["--duration", "5", "--repeat", "1"], "sim-s/s (target >= 200)"),
     ("dpc.py", ["--duration", "5"], "speed-up over cvxpy"),
     ("experiment.py", ["--repeat", "1"], "x its floor"),
+    ("log_write.py", ["--duration", "5", "--repeat", "1"], "same bytes: yes"),
     ("sweep.py", ["--runs", "4", "--duration", "2"], "speed-up"),
     ("tube_step.py", ["--repeats", "1"], "tube DPC / robust DPC per step"),
     ("networks.py", ["--frames", "50", "--repeat", "1"], "overhead bare/netsim"),

@@ -1,9 +1,16 @@
 """MCAP logs: read back, byte-identical for the same seed, readable after a kill."""
+import io
+import random
 import subprocess
 import sys
 
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+
 from netsim.examples import servo_can
 from netsim.logs import McapLogger, read_log, read_metadata
+from netsim.logs import writer as writer_module
+from netsim.logs.mcapfile import ChunkWriter
 from procs import ENV, kill_once_written
 
 
@@ -80,3 +87,62 @@ def test_a_killed_run_keeps_its_flushed_chunks(tmp_path):
     # ... and they are the run's records, in order
     for (topic, t_ns, payload), rec in zip(msgs, ref):
         assert t_ns == rec.time_ns and payload["kind"] == rec.kind
+
+
+def _writer_calls(seed):
+    """A random sequence of writer calls: schemas and channels registered
+    between messages, flushes (some with an empty chunk), times that go back."""
+    rng = random.Random(seed)
+    calls = [("add_metadata", "run", {"seed": str(seed)}),
+             ("add_attachment", 0, 0, "a.yaml", "application/octet-stream", b"x" * seed)]
+    schemas = channels = t = 0
+    for _ in range(rng.randint(0, 300)):
+        p = rng.random()
+        if p < 0.05 or channels == 0:
+            schemas += 1
+            calls.append(("register_schema", f"s{schemas}", "jsonschema", b"{}"))
+            channels += 1
+            calls.append(("register_channel", f"/t{channels}", "json", schemas))
+        elif p < 0.1:
+            calls.append(("flush",))
+        else:
+            t = max(0, t + rng.choice([0, 1000, 10 ** 9]) - rng.choice([0] * 9 + [500]))
+            calls.append(("add_message", rng.randint(1, channels), t,
+                          rng.randbytes(rng.randint(0, 60)), t, len(calls)))
+    return calls
+
+
+def _write(writer, calls):
+    writer.start(profile="", library="netsim")
+    for name, *args in calls:
+        getattr(writer, name)(*args)
+    writer.finish()
+
+
+def test_chunk_writer_writes_the_bytes_of_mcaps_writer():
+    """netsim's fast MCAP writer gives the same file as the mcap package's
+    Writer (zstd, chunks ended by flushes) for the same calls, and mcap's
+    own reader (with CRC checks) reads it."""
+    for seed in range(60):
+        calls = _writer_calls(seed)
+        ours, theirs = io.BytesIO(), io.BytesIO()
+        _write(ChunkWriter(ours), calls)
+        _write(Writer(theirs, compression=CompressionType.ZSTD, chunk_size=1 << 30), calls)
+        assert ours.getvalue() == theirs.getvalue(), seed
+    ours.seek(0)
+    reader = make_reader(ours, validate_crcs=True)
+    sent = [c for c in calls if c[0] == "add_message"]
+    got = [(m.channel_id, m.log_time, m.data)
+           for _, _, m in reader.iter_messages(log_time_order=False)]
+    assert got == [(c[1], c[2], c[3]) for c in sent] and len(sent) > 10
+    assert reader.get_summary().statistics.message_count == len(sent)
+
+
+def test_a_logged_run_is_the_file_mcaps_writer_would_write(tmp_path, monkeypatch):
+    """The same run logged through mcap's Writer (the write path before) gives
+    the same bytes."""
+    logged_run(tmp_path / "ours.mcap", seed=5, task_events="jobs")
+    monkeypatch.setattr(writer_module, "ChunkWriter", lambda stream: Writer(
+        stream, compression=CompressionType.ZSTD, chunk_size=1 << 30))
+    logged_run(tmp_path / "theirs.mcap", seed=5, task_events="jobs")
+    assert (tmp_path / "ours.mcap").read_bytes() == (tmp_path / "theirs.mcap").read_bytes()

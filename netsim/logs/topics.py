@@ -24,6 +24,10 @@ def default_topic(record: TraceRecord) -> str:
     return f"/{record.source}/{record.kind}"
 
 
+#: The topic depends on the record's source and kind only (the logger caches it).
+default_topic.by_source_and_kind = True  # type: ignore[attr-defined]
+
+
 def aliased_topics(aliases: dict[str, str]) -> Callable[[TraceRecord], str]:
     """:func:`default_topic` with some sources renamed: a setup can name its
     topics after what they mean (``{"agent1/controller": "ctrl1"}`` puts the
@@ -35,4 +39,5 @@ def aliased_topics(aliases: dict[str, str]) -> Callable[[TraceRecord], str]:
             return default_topic(record)
         return default_topic(record._replace(source=alias))
 
+    topic.by_source_and_kind = True  # type: ignore[attr-defined]
     return topic

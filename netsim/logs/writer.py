@@ -10,17 +10,17 @@ reader.
 from __future__ import annotations
 
 import json
-import time
+from time import perf_counter
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 import orjson
-from mcap.writer import CompressionType, Writer
 
 from ..core.kernel import Phase, Simulation
-from ..core.trace import TraceRecord, to_ns
+from ..core.trace import TraceRecord
 from ..errors import ConfigurationError
+from .mcapfile import ChunkWriter
 from .reader import NETSIM_LIBRARY
 from .topics import JOB_KINDS, PACKET_KINDS, TASK_KINDS, default_topic
 
@@ -89,14 +89,19 @@ class McapLogger:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._stream = self.path.open("wb")
-        self._writer = Writer(self._stream, compression=CompressionType.ZSTD,
-                              chunk_size=1 << 30)   # chunks end at flushes, not by size
+        # the bytes of mcap's Writer(compression=ZSTD), faster (netsim/logs/mcapfile.py);
+        # chunks end at flushes, not by size
+        self._writer = ChunkWriter(self._stream)
         self._writer.start(profile="", library=NETSIM_LIBRARY)   # check_log looks for it
         self._channels: dict[str, int] = {}
         self._schemas: dict[str, int] = {}
         self._seq = 0
         self._topic_for = topic_for
-        self._wall_fields = wall_clock_fields
+        # (source, kind) -> (channel, topic), if the topic depends on nothing else
+        self._routes: dict[tuple[str, str], tuple[int, str]] | None = \
+            {} if getattr(topic_for, "by_source_and_kind", False) else None
+        self._job_topics: dict[str, str] = {}   # source -> topic of its jobs (likewise)
+        self._wall_fields = frozenset(wall_clock_fields)
         self._side = None
         self.messages = 0
         self.wall_s = 0.0   # wall time spent logging (the cost of the log)
@@ -119,48 +124,63 @@ class McapLogger:
         return ch
 
     def _on_record(self, record: TraceRecord) -> None:
-        t0 = time.perf_counter()
-        self._log_record(record)
-        self.wall_s += time.perf_counter() - t0
-
-    def _log_record(self, record: TraceRecord) -> None:
-        if self._jobs is not None and record.kind in JOB_KINDS:
+        t0 = perf_counter()
+        time_s, kind, source, data = record
+        if self._jobs is not None and kind in JOB_KINDS:
             self._job_event(record)
-            return
-        if self._jobs is not None and record.kind == "kill":
-            # a killed job never finishes: forget it, and log the kill itself
-            self._jobs.pop((record.source, record.data["job"]), None)
-        schema = ("netsim.TaskEvent" if record.kind in TASK_KINDS else
-                  "netsim.PacketEvent" if record.kind in PACKET_KINDS else
-                  f"netsim.{record.kind}")
-        topic = self._topic_for(record)
+        elif not self.closed:
+            if kind == "kill" and self._jobs is not None:
+                # a killed job never finishes: forget it, and log the kill itself
+                self._jobs.pop((source, data["job"]), None)
+            route = self._routes.get((source, kind)) if self._routes is not None else None
+            if route is None:
+                topic = self._topic_for(record)
+                schema = ("netsim.TaskEvent" if kind in TASK_KINDS else
+                          "netsim.PacketEvent" if kind in PACKET_KINDS else f"netsim.{kind}")
+                route = (self._channel(topic, schema), topic)
+                if self._routes is not None:
+                    self._routes[(source, kind)] = route
+            if not self._wall_fields.isdisjoint(data):
+                data = self._wall_clock(route[1], record)
+            t = int(round(time_s * 1e9))   # to_ns
+            self._writer.add_message(route[0], t, orjson.dumps(
+                {"t_s": time_s, "kind": kind, **data}, default=_json_default,
+                option=orjson.OPT_SERIALIZE_NUMPY), t, self._seq)
+            self._seq += 1
+            self.messages += 1
+        self.wall_s += perf_counter() - t0
+
+    def _wall_clock(self, topic: str, record: TraceRecord) -> dict[str, Any]:
+        """Write the record's wall-clock fields to the side file; the rest of its data."""
         data = record.data
         wall = {k: data[k] for k in self._wall_fields if k in data}
-        if wall:
-            data = {k: v for k, v in data.items() if k not in wall}
-            if self._side is None:
-                self._side = wall_clock_file(self.path).open("w")
-            self._side.write(json.dumps({"topic": topic, "t_ns": record.time_ns, **wall},
-                                        default=_json_default) + "\n")
-        self.write(topic, record.time_s, {"t_s": record.time_s, "kind": record.kind, **data},
-                   schema)
+        if self._side is None:
+            self._side = wall_clock_file(self.path).open("w")
+        self._side.write(json.dumps({"topic": topic, "t_ns": record.time_ns, **wall},
+                                    default=_json_default) + "\n")
+        return {k: v for k, v in data.items() if k not in wall}
 
     def _job_event(self, record: TraceRecord) -> None:
         """Collect a job's release, start, preemptions and resumptions; log the
         job when it finishes."""
-        key = (record.source, record.data["job"])
-        kind = record.kind
+        time_s, kind, source, data = record
+        key = (source, data["job"])
         if kind == "release":
-            self._jobs[key] = {"release_s": record.time_s, "start_s": None,
-                               "preemptions": 0, "topic": self._topic_for(record)}
+            topic = self._job_topics.get(source) if self._routes is not None else None
+            if topic is None:
+                topic = self._topic_for(record)
+                if self._routes is not None:
+                    self._job_topics[source] = topic
+            self._jobs[key] = {"release_s": time_s, "start_s": None,
+                               "preemptions": 0, "topic": topic}
             return
         job = self._jobs.get(key)
         if job is None:
             return
         if kind == "start":
-            job["start_s"] = record.time_s
-            if "cpu" in record.data:            # a node with several CPUs
-                job["cpu"] = record.data["cpu"]
+            job["start_s"] = time_s
+            if "cpu" in data:            # a node with several CPUs
+                job["cpu"] = data["cpu"]
                 job["migrations"] = 0
         elif kind == "preempt":
             job["preemptions"] += 1
@@ -168,11 +188,11 @@ class McapLogger:
             job["migrations"] += 1
         elif kind == "finish":
             del self._jobs[key]
-            self.write(job.pop("topic"), record.time_s, {
-                "t_s": record.time_s, "kind": "job", "job": key[1], **job,
-                "finish_s": record.time_s, "response_s": record.data["response_s"],
+            self.write(job.pop("topic"), time_s, {
+                "t_s": time_s, "kind": "job", "job": key[1], **job,
+                "finish_s": time_s, "response_s": data["response_s"],
                 # TrueTime's task logs (release and start latency, execution time)
-                **{k: record.data[k] for k in _JOB_LOGS if k in record.data}},
+                **{k: data[k] for k in _JOB_LOGS if k in data}},
                 "netsim.Job")
 
     def write(self, topic: str, time_s: float, payload: dict[str, Any],
@@ -180,10 +200,9 @@ class McapLogger:
         """Log one message on ``topic`` at simulated time ``time_s``."""
         if self.closed:
             return
-        data = orjson.dumps(payload, default=_json_default, option=orjson.OPT_SERIALIZE_NUMPY)
-        t = to_ns(time_s)
-        self._writer.add_message(self._channel(topic, schema), log_time=t, data=data,
-                                 publish_time=t, sequence=self._seq)
+        t = int(round(time_s * 1e9))   # to_ns
+        self._writer.add_message(self._channel(topic, schema), t, orjson.dumps(
+            payload, default=_json_default, option=orjson.OPT_SERIALIZE_NUMPY), t, self._seq)
         self._seq += 1
         self.messages += 1
 
