@@ -13,7 +13,7 @@ import yaml
 
 from dpc.mpc import design as design_module
 from dpc.mpc import qp, tube_design
-from dpc.mpc.qp_backends import DaqpQP, qp_backend_registry
+from dpc.mpc.qp_backends import DaqpQP, SparseMatVec, qp_backend_registry
 from netsim.experiments.runner import run_experiment
 
 THESIS = Path(__file__).resolve().parents[1] / "experiments" / "thesis"
@@ -135,3 +135,18 @@ def test_the_backend_is_a_design_setting_named_by_registry():
     assert DesignModel(qp_backend="clarabel").settings().qp_backend == "clarabel"
     with pytest.raises(ValueError, match="unknown QP backend 'osqp'"):
         DesignModel(qp_backend="osqp")
+
+
+def test_sparse_matvec_is_scipys_product_bit_for_bit():
+    """SparseMatVec skips scipy's dispatch, not its arithmetic: the same bits
+    as ``M @ v`` (plans and logs stay byte-identical)."""
+    from scipy import sparse
+
+    rng = np.random.default_rng(0)
+    for fmt in ("csr", "csc"):
+        M = sparse.random(60, 40, density=0.2, format=fmt, random_state=1) * 1e3
+        for _ in range(20):
+            v = rng.standard_normal(40) * 10.0 ** rng.integers(-6, 6)
+            assert np.array_equal(SparseMatVec(M)(v), M @ v)
+    with pytest.raises(ValueError):
+        SparseMatVec(sparse.random(3, 3, format="coo"))

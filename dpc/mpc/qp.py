@@ -23,7 +23,7 @@ from scipy import sparse
 from netsim import ConfigurationError, NetsimError
 
 from .design import AgentDesign
-from .qp_backends import DEFAULT_QP_BACKEND, QPBackend, qp_backend_registry
+from .qp_backends import DEFAULT_QP_BACKEND, QPBackend, SparseMatVec, qp_backend_registry
 
 
 class QPError(NetsimError, RuntimeError):
@@ -90,6 +90,7 @@ class AgentQP:
         # cost: sum_{h<N} |xhat_h|_Q^2 + |uhat_h|_R^2 + |xhat_N|_P^2
         H = sparse.block_diag([agent.Q0] * N + [agent.P0] + [agent.R0] * N, format="csc")
         self.H = H
+        self._H_times = SparseMatVec(H)
         # equalities (ZeroCone): xhat_{h+1} - A xhat_h - B uhat_h = c_h
         Aeq = sparse.lil_matrix((n * N, nz))
         for h in range(N):
@@ -244,7 +245,7 @@ class AgentQP:
                           self.cost_of(z), iterations, solve_time_s, z)
 
     def cost_of(self, z: np.ndarray) -> float:
-        return float(z @ (self.H @ z))
+        return float(z @ self._H_times(z))
 
     def plan_from(self, x_hat0: np.ndarray, u_plan: np.ndarray, coupling: np.ndarray) -> np.ndarray:
         """z of the nominal trajectory from ``x_hat0`` under ``u_plan`` (4.2)."""

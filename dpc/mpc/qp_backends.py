@@ -23,8 +23,31 @@ import clarabel
 import daqp
 import numpy as np
 from scipy import sparse
+from scipy.sparse import _sparsetools
 
 from netsim.core.registry import Registry
+
+
+class SparseMatVec:
+    """``M @ v`` for a CSR or CSC matrix ``M`` and a float64 vector ``v``:
+    scipy's own kernel (``csr_matvec``/``csc_matvec``, what ``M @ v`` calls,
+    so the same sums in the same order), without the few microseconds of
+    scipy's operator dispatch around it."""
+
+    __slots__ = ("_fn", "_args", "_rows")
+
+    def __init__(self, M: sparse.spmatrix) -> None:
+        if M.format not in ("csr", "csc"):
+            raise ValueError(f"SparseMatVec takes CSR or CSC, got {M.format}")
+        M = M.astype(np.float64)
+        self._fn = getattr(_sparsetools, M.format + "_matvec")
+        self._args = (M.shape[0], M.shape[1], M.indptr, M.indices, M.data)
+        self._rows = M.shape[0]
+
+    def __call__(self, v: np.ndarray) -> np.ndarray:
+        out = np.zeros(self._rows)
+        self._fn(*self._args, np.ascontiguousarray(v, np.float64), out)
+        return out
 
 if TYPE_CHECKING:
     from .qp import AgentQP
@@ -147,6 +170,7 @@ class DaqpQP(QPBackend):
         self._SH2 = 2.0 * S.T @ H
         self._St = np.ascontiguousarray(S.T)
         self._G = qp._G.tocsr()
+        self._G_times = SparseMatVec(self._G)
         Hc = 2.0 * S.T @ H @ S
         Ac = np.asarray(self._G @ S)
         self._lower = np.full(qp.n_ineq, -1e30)
@@ -165,7 +189,7 @@ class DaqpQP(QPBackend):
         f = self._SH2 @ d
         if q is not None:
             f += self._St @ q
-        self._model.update(f=f, bupper=b[qp.n_eq:] - self._G @ d)
+        self._model.update(f=f, bupper=b[qp.n_eq:] - self._G_times(d))
         v, _, flag, info = self._model.solve()
         status = _DAQP_STATUS.get(int(flag), f"DAQP exit flag {int(flag)}")
         z = self._S @ np.asarray(v) + d
