@@ -143,3 +143,17 @@ def test_a_run_keeps_no_trace_record_and_its_metrics_do_not_change(tmp_path):
     assert json.dumps(kept_none, sort_keys=True, default=str) == \
         json.dumps(kept_all, sort_keys=True, default=str)
     assert (tmp_path / "a" / "run.mcap").read_bytes() == (tmp_path / "b" / "run.mcap").read_bytes()
+
+
+def test_a_listener_gets_only_its_kinds_in_subscription_order():
+    from netsim.core.trace import Trace
+
+    trace, got = Trace(), []
+    trace.subscribe(lambda r: got.append(("all", r.kind)))
+    trace.subscribe(lambda r: got.append(("qp", r.kind)), ["qp"])
+    trace.record(0.0, "sample", "s", {})
+    trace.subscribe(lambda r: got.append(("sample", r.kind)), {"sample"})   # after a record
+    trace.record(0.1, "qp", "c", {})
+    trace.record(0.2, "sample", "s", {})
+    assert got == [("all", "sample"), ("all", "qp"), ("qp", "qp"), ("all", "sample"),
+                   ("sample", "sample")]

@@ -18,7 +18,7 @@ Plan = tuple[float | None, np.ndarray | None]
 
 
 class RunRecords:
-    """A trace listener (``sim.trace.subscribe(records.on_record)``).
+    """A trace listener (``sim.trace.subscribe(records.on_record, RunRecords.KINDS)``).
 
     Parameters
     ----------
@@ -36,6 +36,9 @@ class RunRecords:
         self.fallbacks: dict[str, bytearray] = {}
         # source -> (state_time_s or NaN, x_hat flat, 1 where the record had x_hat)
         self._plans: dict[str, tuple[array, array, bytearray]] = {}
+
+    #: The record kinds :meth:`on_record` reads (``subscribe(on_record, KINDS)``).
+    KINDS = frozenset({"state", "actuate", "qp", "plan"})
 
     def on_record(self, r: TraceRecord) -> None:
         kind = r.kind

@@ -67,7 +67,7 @@ class AgentsRun(Run):
         # what the metrics and figures read, collected as it happens: the
         # trace keeps no record (trace_needs)
         self.records = RunRecords(self.robots)
-        sim.trace.subscribe(self.records.on_record)
+        sim.trace.subscribe(self.records.on_record, RunRecords.KINDS)
         self._record_states()
         self.truth = StateHistory(self._plant(), self._true_states)
 

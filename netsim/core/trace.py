@@ -66,7 +66,9 @@ class Trace:
         self.enabled = enabled
         self.kinds = None if kinds is None else frozenset(kinds)
         self.records: list[TraceRecord] = []
-        self._listeners: list[Any] = []
+        self._listeners: list[tuple[Any, frozenset[str] | None]] = []
+        # kind -> the listeners that want it, in subscription order (built lazily)
+        self._for_kind: dict[str, tuple[Any, ...]] = {}
         self._keep: dict[str, tuple[str, ...] | None] | None = None
         self._counts: dict[tuple[str, str], int] = {}
 
@@ -86,7 +88,11 @@ class Trace:
                 self.records.append(rec if fields is None else _new_record(
                     TraceRecord, (time_s, kind, source, {f: data[f] for f in fields if f in data})))
         if self._listeners:
-            for listener in self._listeners:
+            listeners = self._for_kind.get(kind)
+            if listeners is None:
+                listeners = self._for_kind[kind] = tuple(
+                    f for f, kinds in self._listeners if kinds is None or kind in kinds)
+            for listener in listeners:
                 listener(rec)
 
     def retain(self, keep: Mapping[str, Iterable[str] | None] | None) -> None:
@@ -117,9 +123,12 @@ class Trace:
             return sorted({r.source for r in self.records if r.kind == kind})
         return sorted({s for (k, s) in self._counts if k == kind})
 
-    def subscribe(self, listener: Any) -> None:
-        """Call ``listener(record)`` for every new record (e.g. a live logger)."""
-        self._listeners.append(listener)
+    def subscribe(self, listener: Any, kinds: Iterable[str] | None = None) -> None:
+        """Call ``listener(record)`` for every new record (e.g. a live
+        logger), or only for those of ``kinds``; listeners are called in the
+        order they subscribed."""
+        self._listeners.append((listener, None if kinds is None else frozenset(kinds)))
+        self._for_kind.clear()
 
     def of_kind(self, *kinds: str) -> list[TraceRecord]:
         """Records of the given kinds, in order (those kept: :meth:`retain`)."""

@@ -72,7 +72,7 @@ class StateHistory:
         self._read = read if read is not None else (lambda: plant.state)
         self._kinds = frozenset(kinds)
         self._by_ns: dict[int, Any] = {}
-        plant.sim.trace.subscribe(self._on_record)
+        plant.sim.trace.subscribe(self._on_record, self._kinds)
 
     def _on_record(self, record: TraceRecord) -> None:
         if record.kind not in self._kinds:
