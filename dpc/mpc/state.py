@@ -202,6 +202,7 @@ class DelayCompensation(_PositionsAndVelocities):
 
     def reset(self) -> None:
         self._vel: dict[int, np.ndarray] = {}
+        self._vel_low = 0   # no key of _vel is below it
         self._last_pos: Measurement | None = None
 
     def state(self, at_s: float, inputs: Inputs) -> np.ndarray | None:
@@ -240,8 +241,12 @@ class DelayCompensation(_PositionsAndVelocities):
     def _store_velocity(self, m: Measurement) -> None:
         idx = int(round(m.sample_time_s / self._vel_period))
         self._vel[idx] = np.asarray(m.value, float)
-        for old in [k for k in self._vel if k < idx - self._KEPT]:
-            del self._vel[old]
+        self._vel_low = min(self._vel_low, idx)
+        cut = idx - self._KEPT
+        if cut > self._vel_low:   # (else no key is below cut: nothing to scan for)
+            for old in [k for k in self._vel if k < cut]:
+                del self._vel[old]
+            self._vel_low = cut
 
 
 class ObserverState(DelayCompensation):
