@@ -138,6 +138,19 @@ class AgentQP:
         G = sparse.vstack(rows, format="csc")
         self.n_eq = n * N
         self.n_ineq = G.shape[0]
+        if self._fast:
+            # rhs's layout, and the parts of b that never change: U's and Uhat's
+            # bounds per stage and the terminal set's (rhs adds the rest)
+            ne, nu = self.n_eq, len(Upoly.b)
+            s0 = ne + len(cz)
+            s1 = s0 + N * self._stage_rows
+            self._rhs_at = (ne, s0, s1, nu)
+            template = np.zeros(self.n_eq + self.n_ineq)
+            stage = template[s0:s1].reshape(N, self._stage_rows)
+            stage[:, 2 * n:2 * n + nu] = Upoly.b
+            stage[:, 2 * n + nu:] = Ubox.b
+            template[s1:] = agent.X_f.b
+            self._b_template = template
         self.n_constraints = self.n_eq + self.n_ineq
         self.A_all = sparse.vstack([Aeq.tocsc(), G], format="csc")
         self._G = G
@@ -153,14 +166,13 @@ class AgentQP:
         """The right-hand side b = [c(0..N-1); inequality bounds] of the step."""
         if self._fast:
             # every stage has the same rows [box, U, Uhat]: one array operation
-            # each, written in place (this runs at every step of every agent)
-            n, ne = self.n, self.n_eq
-            b = np.empty(self.n_constraints)
+            # each, written in place into a copy of the constant parts (this
+            # runs at every step of every agent)
+            n = self.n
+            ne, s0, s1, nu = self._rhs_at
+            b = self._b_template.copy()
             b[:ne] = np.asarray(coupling, float).reshape(-1)
-            nzr = len(self._cz)
-            b[ne:ne + nzr] = self._cz - self._Tz @ x
-            s0 = ne + nzr
-            s1 = s0 + self.N * self._stage_rows
+            b[ne:s0] = self._cz - self._Tz @ x
             stage = b[s0:s1].reshape(self.N, self._stage_rows)
             hi, lo = stage[:, :n], stage[:, n:2 * n]
             np.add(self._E_hi, x_ref, out=hi)
@@ -168,11 +180,8 @@ class AgentQP:
             np.add(self._E_lo, x_ref, out=lo)
             np.maximum(lo, self._X_lo, out=lo)
             np.negative(lo, out=lo)
-            nu = len(self._U_b)
-            stage[:, 2 * n:2 * n + nu] = u_ref @ self._U_AT
-            stage[:, 2 * n:2 * n + nu] += self._U_b
-            stage[:, 2 * n + nu:] = self._Uh_b
-            b[s1:] = self._cf
+            # U's bounds are there: b_U + A_U u~ is the same sum as A_U u~ + b_U
+            stage[:, 2 * n:2 * n + nu] += u_ref @ self._U_AT
             return b
         parts = [np.asarray(coupling, float).reshape(-1)]
         for kind, h, const, gain in self._rhs_parts:

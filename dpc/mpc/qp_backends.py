@@ -191,6 +191,6 @@ class DaqpQP(QPBackend):
             f += self._St @ q
         self._model.update(f=f, bupper=b[qp.n_eq:] - self._G_times(d))
         v, _, flag, info = self._model.solve()
-        status = _DAQP_STATUS.get(int(flag), f"DAQP exit flag {int(flag)}")
+        status = _DAQP_STATUS.get(flag) or f"DAQP exit flag {int(flag)}"
         z = self._S @ np.asarray(v) + d
         return BackendResult(z, flag > 0, status, int(info["iterations"]))
