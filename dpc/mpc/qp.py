@@ -23,7 +23,7 @@ from scipy import sparse
 from netsim import ConfigurationError, NetsimError
 
 from .design import AgentDesign
-from .qp_backends import DEFAULT_QP_BACKEND, QPBackend, qp_backend_registry
+from .qp_backends import DEFAULT_QP_BACKEND, QPBackend, SparseMatVec, qp_backend_registry
 
 
 class QPError(NetsimError, RuntimeError):
@@ -90,6 +90,7 @@ class AgentQP:
         # cost: sum_{h<N} |xhat_h|_Q^2 + |uhat_h|_R^2 + |xhat_N|_P^2
         H = sparse.block_diag([agent.Q0] * N + [agent.P0] + [agent.R0] * N, format="csc")
         self.H = H
+        self._H_times = SparseMatVec(H)
         # equalities (ZeroCone): xhat_{h+1} - A xhat_h - B uhat_h = c_h
         Aeq = sparse.lil_matrix((n * N, nz))
         for h in range(N):
@@ -137,6 +138,19 @@ class AgentQP:
         G = sparse.vstack(rows, format="csc")
         self.n_eq = n * N
         self.n_ineq = G.shape[0]
+        if self._fast:
+            # rhs's layout, and the parts of b that never change: U's and Uhat's
+            # bounds per stage and the terminal set's (rhs adds the rest)
+            ne, nu = self.n_eq, len(Upoly.b)
+            s0 = ne + len(cz)
+            s1 = s0 + N * self._stage_rows
+            self._rhs_at = (ne, s0, s1, nu)
+            template = np.zeros(self.n_eq + self.n_ineq)
+            stage = template[s0:s1].reshape(N, self._stage_rows)
+            stage[:, 2 * n:2 * n + nu] = Upoly.b
+            stage[:, 2 * n + nu:] = Ubox.b
+            template[s1:] = agent.X_f.b
+            self._b_template = template
         self.n_constraints = self.n_eq + self.n_ineq
         self.A_all = sparse.vstack([Aeq.tocsc(), G], format="csc")
         self._G = G
@@ -152,14 +166,13 @@ class AgentQP:
         """The right-hand side b = [c(0..N-1); inequality bounds] of the step."""
         if self._fast:
             # every stage has the same rows [box, U, Uhat]: one array operation
-            # each, written in place (this runs at every step of every agent)
-            n, ne = self.n, self.n_eq
-            b = np.empty(self.n_constraints)
+            # each, written in place into a copy of the constant parts (this
+            # runs at every step of every agent)
+            n = self.n
+            ne, s0, s1, nu = self._rhs_at
+            b = self._b_template.copy()
             b[:ne] = np.asarray(coupling, float).reshape(-1)
-            nzr = len(self._cz)
-            b[ne:ne + nzr] = self._cz - self._Tz @ x
-            s0 = ne + nzr
-            s1 = s0 + self.N * self._stage_rows
+            b[ne:s0] = self._cz - self._Tz @ x
             stage = b[s0:s1].reshape(self.N, self._stage_rows)
             hi, lo = stage[:, :n], stage[:, n:2 * n]
             np.add(self._E_hi, x_ref, out=hi)
@@ -167,11 +180,8 @@ class AgentQP:
             np.add(self._E_lo, x_ref, out=lo)
             np.maximum(lo, self._X_lo, out=lo)
             np.negative(lo, out=lo)
-            nu = len(self._U_b)
-            stage[:, 2 * n:2 * n + nu] = u_ref @ self._U_AT
-            stage[:, 2 * n:2 * n + nu] += self._U_b
-            stage[:, 2 * n + nu:] = self._Uh_b
-            b[s1:] = self._cf
+            # U's bounds are there: b_U + A_U u~ is the same sum as A_U u~ + b_U
+            stage[:, 2 * n:2 * n + nu] += u_ref @ self._U_AT
             return b
         parts = [np.asarray(coupling, float).reshape(-1)]
         for kind, h, const, gain in self._rhs_parts:
@@ -244,7 +254,7 @@ class AgentQP:
                           self.cost_of(z), iterations, solve_time_s, z)
 
     def cost_of(self, z: np.ndarray) -> float:
-        return float(z @ (self.H @ z))
+        return float(z @ self._H_times(z))
 
     def plan_from(self, x_hat0: np.ndarray, u_plan: np.ndarray, coupling: np.ndarray) -> np.ndarray:
         """z of the nominal trajectory from ``x_hat0`` under ``u_plan`` (4.2)."""
