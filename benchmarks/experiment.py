@@ -3,10 +3,11 @@ the E-PUCK replica, ``experiments/thesis/6_4_robust_dpc_replica.yaml``).
 
 Runs the file with the MCAP log (without figures) on one BLAS thread and
 prints simulated seconds per wall second of the run itself, beside bare
-SimPy's ping-pong rate measured in the same run (``benchmarks/kernel.py``)
-and the real-time factor normalised to a machine where that rate is 295k
-messages/s; the run's floor: raw DAQP solving the run's own QPs (update and
-solve of the condensed problems, ``benchmarks/dpc.py``) plus the plant's
+SimPy's ping-pong rate measured right before and after each run
+(``benchmarks/kernel.py``) and the real-time factor normalised to a machine
+where that rate is 295k messages/s, each run by its own yardstick (median);
+the run's floor: raw DAQP solving the run's own QPs (update and solve of the
+condensed problems, ``benchmarks/dpc.py``) plus the plant's
 integration, and the run's time over it; the share of its wall time spent in QP
 solves (the agents' measured solve times), in the plant (every integration
 goes through ``Plant.advance``, timed here), in logging (the logger's own
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -56,12 +58,24 @@ def main() -> None:
     parser.add_argument("file", nargs="?",
                         default=str(ROOT / "experiments/thesis/6_4_robust_dpc_replica.yaml"))
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--repeat", type=int, default=3, help="runs; the fastest is reported")
+    parser.add_argument("--repeat", type=int, default=5,
+                        help="runs; the fastest is reported, and the median normalised factor")
     parser.add_argument("--live", action="store_true",
                         help="also time the run streamed live to Rerun (.rrd file sink)")
     args = parser.parse_args()
-    pingpong = kernel.pingpong_rate()
-    runs = [timed_run(Path(args.file), args.seed) for _ in range(args.repeat)]
+    # The yardstick is measured right before and right after each run, and each
+    # run is normalised by its own: on a shared machine the ping-pong rate moves
+    # by 2-3x within minutes, and a yardstick taken at another moment than the
+    # run it scales says little.
+    runs, normalised, yardsticks = [], [], []
+    for _ in range(args.repeat):
+        before = kernel.pingpong_rate(messages=50_000, repeat=1)
+        run = timed_run(Path(args.file), args.seed)
+        after = kernel.pingpong_rate(messages=50_000, repeat=1)
+        pingpong = (before + after) / 2
+        runs.append(run)
+        yardsticks.append(pingpong)
+        normalised.append(run["simulated_s"] / run["wall_s"] * REFERENCE_PINGPONG / pingpong)
     best = min(runs, key=lambda r: r["wall_s"])
     wall, sim_s = best["wall_s"], best["simulated_s"]
     qp, plant, logging = best["qp_s"], best["plant_s"], best["logging_wall_s"]
@@ -71,9 +85,11 @@ def main() -> None:
           f"({best['log_messages']} messages): {rtf:.1f}x real time; "
           f"set-up (validation, design, Algorithm 4.1) {best['setup_wall_s']:.2f} s before; "
           f"fastest of {args.repeat}")
-    print(f"bare SimPy ping-pong in this run: {pingpong:,.0f} messages/s; real-time factor "
-          f"normalised to 295k messages/s: {rtf * REFERENCE_PINGPONG / pingpong:.0f}x "
-          f"(target >= 100x)")
+    print(f"bare SimPy ping-pong around each run: {min(yardsticks):,.0f} to "
+          f"{max(yardsticks):,.0f} messages/s; real-time factor normalised to 295k "
+          f"messages/s, each run by its own yardstick: median "
+          f"{statistics.median(normalised):.0f}x (runs {min(normalised):.0f} to "
+          f"{max(normalised):.0f}x; target >= 100x)")
     floor = best["raw_daqp_s"] + plant
     print(f"floor: raw DAQP on the run's {best['qps']} QPs {best['raw_daqp_s']:.2f} s + plant "
           f"{plant:.2f} s = {floor:.2f} s; the run takes {wall / floor:.1f}x its floor "
