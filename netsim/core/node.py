@@ -281,7 +281,7 @@ class Node:
         return self._plain and not self.servers
 
     def _make_ready(self, job: "Job") -> None:
-        if self._plain and not self.servers:     # _sorted(), inline: once per job
+        if self._sorted():
             job.key = self._key(job)
             insort(self._ready, job, key=_KEY)
         else:
@@ -443,7 +443,7 @@ class Node:
             while True:
                 self._again = False
                 # segment code may have added a handler or a server since
-                in_order = self._plain and not self.servers
+                in_order = self._sorted()
                 pick = self._key if self._plain else self.rank
                 if not ready or not self.alive:
                     runs[:] = [None] * len(runs)

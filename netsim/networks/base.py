@@ -144,8 +144,7 @@ class Network(ABC):
             return packet
         if src.battery is not None:
             src.battery.sent(size_bits)
-        default_s, table = self._pre_s            # pre_delay_s, inlined: once per packet
-        pre_s = table.get(src.name, default_s) if table else default_s
+        pre_s = self.pre_delay_s(src.name)
         if pre_s > 0:
             sim.call_in(pre_s, Phase.RELEASE, self.transmit, packet)
         else:
@@ -196,8 +195,7 @@ class Network(ABC):
             for receiver in self.broadcast_receivers(packet):
                 self.deliver(replace(packet, dst=receiver))
             return
-        default_s, table = self._post_s           # post_delay_s, inlined: once per packet
-        post_s = table.get(packet.dst, default_s) if table else default_s
+        post_s = self.post_delay_s(packet.dst)
         if post_s > 0:
             self.sim.call_in(post_s, Phase.DELIVER, self.post, packet)
         else:
