@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 
 from ..errors import ConfigurationError, SimulationError
 from .kernel import Phase
+from .trace import on_ns_grid
 
 if TYPE_CHECKING:
     from .node import Node
@@ -95,8 +96,7 @@ class Job:
         self.ready_s = release_s
         # on the nanosecond grid of event times, so that EDF sees deadlines
         # computed in different ways (0.1 + 0.02, 0.105 + 0.015) as equal
-        deadline = release_s + task.deadline_s
-        self.deadline_abs_s = round(deadline * 1e9) / 1e9 if deadline != math.inf else deadline
+        self.deadline_abs_s = on_ns_grid(release_s + task.deadline_s)
         self.message = message
         #: the scheduler's key, kept by nodes whose keys only change on reschedule
         self.key: Any = None
@@ -186,7 +186,7 @@ class Job:
         reorders at once, and the miss check and deadline handler follow."""
         if self.finished:
             raise SimulationError(f"{self!r} has finished: it has no deadline to set")
-        self.deadline_abs_s = float(deadline_s)
+        self.deadline_abs_s = on_ns_grid(float(deadline_s))
         self.task.schedule_deadline_check(self)
         self.task.node.reschedule()
 

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING
 
 from ..errors import ConfigurationError
 from .kernel import Phase
+from .trace import on_ns_grid
 from .registry import Registry
 
 if TYPE_CHECKING:
@@ -157,7 +158,7 @@ class ConstantBandwidthServer(Server):
         self.period_s = float(period_s)
 
     def _reset(self, now: float) -> None:
-        self.deadline_s = now + self.period_s
+        self.deadline_s = on_ns_grid(now + self.period_s)
         self.budget_left_s = self.budget_s
         self.periods += 1
 
@@ -183,12 +184,12 @@ class ConstantBandwidthServer(Server):
         node = self.node
         node.sim.record("server_exhausted", self.source, deadline_s=self.deadline_s)
         if not self.hard:
-            self.deadline_s += self.period_s
+            self.deadline_s = on_ns_grid(self.deadline_s + self.period_s)
             self.budget_left_s = self.budget_s
             return
         self._throttled = True
         wake_s = self.deadline_s
-        self.deadline_s += self.period_s
+        self.deadline_s = on_ns_grid(self.deadline_s + self.period_s)
         for job in node.ready_jobs():
             if job.task.server is self:
                 self._suspend(job)
@@ -249,6 +250,6 @@ class TotalBandwidthServer(Server):
 
     def arrival(self, job: "Job") -> None:
         now = self.node.sim.now
-        deadline = max(now, self.last_deadline_s) + job.task.wcet_s / self.utilisation
+        deadline = on_ns_grid(max(now, self.last_deadline_s) + job.task.wcet_s / self.utilisation)
         self.last_deadline_s = deadline
         job.deadline_abs_s = deadline

@@ -46,6 +46,12 @@ def to_ns(time_s: float) -> int:
     return int(round(time_s * 1e9))
 
 
+def on_ns_grid(time_s: float) -> float:
+    """``time_s`` rounded to the nanosecond grid of event times (infinite
+    stays infinite): instants computed in different ways compare equal."""
+    return round(time_s * 1e9) / 1e9 if time_s != float("inf") else time_s
+
+
 class Trace:
     """An append-only list of :class:`TraceRecord`, and the listeners that
     get every record as it happens (a logger, a live view).
