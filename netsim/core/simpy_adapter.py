@@ -13,18 +13,25 @@ speed, and nowhere else in netsim does:
    run reads the time several times);
 3. :meth:`EventQueue.push` puts an event on the environment's heap
    (``_queue``) with the next insertion number (``_eid``) itself: what
-   ``Environment.schedule`` does, one Python call less per event.
+   ``Environment.schedule`` does, one Python call less per event;
+4. :meth:`EventQueue.run` is ``Environment.run`` and ``Environment.step``
+   as one loop: the same pops from the same heap, the same callbacks in the
+   same order and the same crash on an undefused failed event, without a
+   method call and an exception frame per event; a run with a time limit
+   stops before the first event at that time and leaves ``now`` there, as
+   SimPy's urgent ``until`` event does.
 
 If a SimPy release changes any of them, this module is the only one to update.
 """
 from __future__ import annotations
 
-from heapq import heappush
+from heapq import heappop, heappush
 from operator import attrgetter
 from typing import Any, Callable
 
 import simpy
-from simpy.events import Event
+from simpy.core import StopSimulation
+from simpy.events import URGENT, Event
 
 __all__ = ["CallEvent", "EventQueue"]
 
@@ -78,5 +85,39 @@ class EventQueue:
     now = property(attrgetter("env._now"), doc="Simulated time in seconds.")
 
     def run(self, until_s: float | None) -> None:
-        """Process events strictly before ``until_s`` (all if None)."""
-        self.env.run(until=until_s)
+        """Process events strictly before ``until_s`` (all if None), as
+        ``Environment.run(until=until_s)`` would (item 4 of the module
+        docstring)."""
+        env = self.env
+        heap = self._heap
+        stop = None
+        if until_s is not None:
+            at = float(until_s)
+            if at <= env._now:
+                raise ValueError(f"until ({at}) must be greater than the current "
+                                 "simulation time")
+            # SimPy's own marker: an urgent event at ``at``, before every other event then
+            stop = Event(env)
+            stop._ok, stop._value = True, None
+            heappush(heap, (at, URGENT, next(self._eids), stop))
+        try:
+            while heap:
+                env._now, _, _, event = heappop(heap)
+                if event is stop:
+                    return
+                callbacks, event.callbacks = event.callbacks, None
+                try:
+                    for callback in callbacks:
+                        callback(event)
+                except StopSimulation:
+                    # as Environment.step: the rest of the callbacks run when resumed
+                    event.callbacks = callbacks[callbacks.index(callback) + 1:]
+                    heappush(heap, (env._now, -1, next(self._eids), event))
+                    raise
+                if not event._ok and not hasattr(event, "_defused"):
+                    # an undefused failure crashes the run, as Environment.step
+                    exc = type(event._value)(*event._value.args)
+                    exc.__cause__ = event._value
+                    raise exc
+        except StopSimulation:
+            return
