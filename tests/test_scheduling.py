@@ -167,6 +167,24 @@ def test_delivery_is_visible_to_a_release_at_the_same_instant():
     assert order[:2] == ["delivered", "release"]
 
 
+def test_phase_order_holds_for_events_scheduled_from_different_instants():
+    """0.0003 + (0.0008 - 0.0003) is 0.0007999999999999999 in floating point:
+    an event scheduled at 0.0008 from 0.0003 must still fall on the same
+    instant as one scheduled at 0.0008 from 0, so that phases order them."""
+    a, t = 0.0003, 0.0008
+    assert a + (t - a) != t             # the case is real
+    sim = ns.Simulation(trace=False)
+    order: list[str] = []
+    sim.call_at(t, ns.Phase.RELEASE, order.append, "release (from 0)")
+    sim.call_at(a, ns.Phase.PLANT, lambda: sim.call_at(t, ns.Phase.MEDIUM, order.append,
+                                                       "medium (from 0.0003)"))
+    sim.call_at(a, ns.Phase.PLANT, lambda: sim.call_in(t - a, ns.Phase.DELIVER, order.append,
+                                                       "deliver (in 0.0005)"))
+    sim.run()
+    assert order == ["deliver (in 0.0005)", "release (from 0)", "medium (from 0.0003)"]
+    assert sim.now == t
+
+
 def test_missing_node_and_bad_task_are_clear_errors():
     sim = ns.Simulation()
     net = ns.IdealNetwork(sim, "net")

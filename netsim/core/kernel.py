@@ -101,12 +101,12 @@ class Simulation(EventQueue):
         if time_s < now - 1e-9:
             raise SchedulingError(f"cannot schedule at {time_s} s: it is already {now} s")
         try:
-            delay = round(time_s * 1e9) / 1e9 - now
+            t = round(time_s * 1e9) / 1e9
         except (OverflowError, ValueError):     # inf, NaN: no nanosecond is that time
             raise SchedulingError(f"cannot schedule at {time_s} s: not a time the "
                                   "simulation can represent") from None
-        # every event of a run passes here or in call_in
-        return self.push(delay if delay > 0.0 else 0.0, phase, fn, args)
+        # every event of a run passes here or in call_in, at a time on the grid
+        return self.push(t if t > now else now, phase, fn, args)
 
     def call_in(self, delay_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> Event:
         """Call ``fn(*args)`` after ``delay_s`` seconds (the time snapped to
@@ -115,11 +115,11 @@ class Simulation(EventQueue):
             raise SchedulingError(f"negative delay {delay_s} s")
         now = self.now
         try:
-            delay = round((now + delay_s) * 1e9) / 1e9 - now
+            t = round((now + delay_s) * 1e9) / 1e9
         except (OverflowError, ValueError):     # inf, NaN: no nanosecond is that time
             raise SchedulingError(f"cannot schedule {delay_s} s after {now} s: not a time "
                                   "the simulation can represent") from None
-        return self.push(delay if delay > 0.0 else 0.0, phase, fn, args)
+        return self.push(t if t > now else now, phase, fn, args)
 
     def every(self, period_s: float, phase: Phase, fn: Callable[[int], Any],
               offset_s: float = 0.0, until_s: float = float("inf")) -> None:

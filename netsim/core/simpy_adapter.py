@@ -13,7 +13,8 @@ speed, and nowhere else in netsim does:
    run reads the time several times);
 3. :meth:`EventQueue.push` puts an event on the environment's heap
    (``_queue``) with the next insertion number (``_eid``) itself: what
-   ``Environment.schedule`` does, one Python call less per event;
+   ``Environment.schedule`` does, one Python call less per event, and at an
+   absolute time (``schedule`` adds a delay to ``now``);
 4. :meth:`EventQueue.run` is ``Environment.run`` and ``Environment.step``
    as one loop: the same pops from the same heap, the same callbacks in the
    same order and the same crash on an undefused failed event, without a
@@ -68,16 +69,27 @@ class EventQueue:
     """
 
     def __init__(self) -> None:
-        self.env = simpy.Environment()
+        self.env = simpy.Environment(initial_time=0.0)   # float time from the start
         self._heap = self.env._queue        # item 3 of the module docstring
         self._eids = self.env._eid
 
-    def push(self, delay: float, priority: int, fn: Callable[..., Any], args: tuple) -> CallEvent:
-        """Schedule ``fn(*args)`` ``delay`` (>= 0) seconds from now at
-        ``priority``, exactly as ``Environment.schedule`` would order it."""
+    def push(self, time: float, priority: int, fn: Callable[..., Any], args: tuple) -> CallEvent:
+        """Schedule ``fn(*args)`` at the absolute time ``time`` (>= now) at
+        ``priority``, ordered as ``Environment.schedule`` would order it.
+
+        The time is absolute, not a delay added to ``now``: ``now + (t - now)``
+        is not always ``t`` in floating point, and two events meant for one
+        instant must compare equal for their priorities to order them."""
         ev = CallEvent(self.env, fn, args)
-        heappush(self._heap, (self.env._now + delay, priority, next(self._eids), ev))
+        heappush(self._heap, (time, priority, next(self._eids), ev))
         return ev
+
+    def alone_now(self) -> bool:
+        """Whether no other event is scheduled at the current instant (in any
+        phase): what a caller does now is then what it would do in any later
+        phase of this instant, since nothing can happen in between."""
+        heap = self._heap
+        return not heap or heap[0][0] > self.env._now
 
     #: Simulated time in seconds. A C-level getter of ``env._now``: read
     #: several times per event, a Python-level property would cost ~5 % of a

@@ -7,7 +7,7 @@ import heapq
 from dataclasses import dataclass
 from typing import Any, Callable, Literal, Mapping
 
-from ..core.kernel import Phase, Simulation
+from ..core.kernel import Simulation
 from ..core.messages import Packet
 from ..errors import ConfigurationError
 from .base import NodeDelays, network_registry
@@ -174,7 +174,7 @@ class CANBus(SharedMedium):
     def _request_arbitration(self) -> None:
         if not self._busy and not self._arbitration_pending and self._queue:
             self._arbitration_pending = True
-            self.sim.call_in(0.0, Phase.MEDIUM, self._arbitrate)
+            self.in_medium_phase(self._arbitrate)
 
     def _arbitrate(self) -> None:
         self._arbitration_pending = False

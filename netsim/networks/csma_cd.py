@@ -71,7 +71,7 @@ class CSMACDBus(SharedMedium):
             self.sim.call_in(delay_s, Phase.MEDIUM, self._contend)
         elif not self._contention_pending:
             self._contention_pending = True
-            self.sim.call_in(0.0, Phase.MEDIUM, self._contend)
+            self.in_medium_phase(self._contend)
 
     def _ready(self) -> list[str]:
         now = self.sim.now + 1e-12

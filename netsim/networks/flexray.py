@@ -13,10 +13,7 @@ from ..errors import ConfigurationError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
 from .shared import SharedMedium
-from .tdma import first_fit, send_in_slots
-
-#: Round-off allowed when a frame is compared with the time left in a slot.
-_EPS = 1e-12
+from .tdma import StaticSlots
 
 
 @network_registry.register("flexray")
@@ -84,26 +81,17 @@ class FlexRayBus(SharedMedium):
         self.static_s = len(self.schedule) * self.slot_s
         self.dynamic_s = len(self.dynamic_schedule) * self.minislot_s
         self.cycle_s = self.static_s + self.dynamic_s + idle_bits / self.rate_bps
-        self._static_free_s: dict[str, float] = {}
-        self._dynamic: dict[str, list[tuple[int, int, Packet]]] = {
+        self.static = StaticSlots(self, self.schedule, self.slot_s, self.cycle_s)
+        # per owner, a heap of (priority, order, packet, its minislots)
+        self._dynamic: dict[str, list[tuple[int, int, Packet, int]]] = {
             n: [] for n in set(self.dynamic_schedule)}
         self._dynamic_free_s = 0.0     # the end of the minislots of the last dynamic frame
         self._token = 0
+        self._planned: tuple[float, int] | None = None    # the pending minislot's (time, k)
         self._order = 0
 
     def node_names(self) -> dict[str, Sequence[str]]:
         return {"schedule": self.schedule, "dynamic_schedule": self.dynamic_schedule}
-
-    # -- the static segment -----------------------------------------------------------------
-    def static_start(self, node: str, earliest_s: float, duration_s: float) -> float:
-        """Earliest time >= ``earliest_s`` at which a static frame of
-        ``duration_s`` from ``node`` fits entirely inside one of its slots."""
-        if duration_s > self.slot_s * (1 + _EPS):
-            raise ConfigurationError(f"network {self.name!r}: a {duration_s * 1e6:.3f} us "
-                                     f"frame does not fit a {self.slot_s * 1e6:.3f} us "
-                                     "static slot")
-        slots = [i for i, owner in enumerate(self.schedule) if owner == node]
-        return first_fit(slots, self.slot_s, self.cycle_s, earliest_s, duration_s)
 
     # -- the dynamic segment ----------------------------------------------------------------
     def minislots_of(self, packet: Packet) -> int:
@@ -114,41 +102,59 @@ class FlexRayBus(SharedMedium):
         if packet.src not in self._dynamic:
             raise ConfigurationError(f"network {self.name!r}: node {packet.src!r} owns no "
                                      f"minislot of the dynamic segment")
-        if self.minislots_of(packet) > len(self.dynamic_schedule):
+        minislots = self.minislots_of(packet)
+        if minislots > len(self.dynamic_schedule):
             raise ConfigurationError(f"network {self.name!r}: a {packet.size_bits}-bit frame "
                                      "never fits the dynamic segment")
         self._order += 1
         # a heap, smallest (priority, order) at [0]: a saturated sender costs log time
-        heapq.heappush(self._dynamic[packet.src], (packet.priority, self._order, packet))
-        self._plan()
+        queue = self._dynamic[packet.src]
+        entry = (packet.priority, self._order, packet, minislots)
+        heapq.heappush(queue, entry)
+        if queue[0] is entry:      # a new head: the next minislot to use may move
+            self._plan()
 
     def _plan(self) -> None:
         """Find the next minislot whose owner has a frame that fits, from now
-        (or the end of the dynamic frame on the medium), and schedule it."""
-        self._token += 1
-        if not any(self._dynamic.values()):
+        (or the end of the dynamic frame on the medium), and schedule it: in
+        this instant's ``MEDIUM`` phase if it is now. A plan that is already
+        pending stays."""
+        found = self._next_minislot()
+        if found == self._planned:
             return
+        self._token += 1
+        self._planned = found
+        if found is None:
+            return
+        t, k = found
+        if round(t * 1e9) == round(self.sim.now * 1e9):
+            self.in_medium_phase(self._minislot, self._token, k)
+        else:
+            self.sim.call_at(t, Phase.MEDIUM, self._minislot, self._token, k)
+
+    def _next_minislot(self) -> tuple[float, int] | None:
+        dynamic, schedule = self._dynamic, self.dynamic_schedule
+        if not any(dynamic.values()):
+            return None
         earliest = max(self.sim.now, self._dynamic_free_s)
-        n = len(self.dynamic_schedule)
+        n = len(schedule)
         cycle = math.floor(earliest / self.cycle_s)
         while True:
             seg = cycle * self.cycle_s + self.static_s
             k0 = 0 if earliest <= seg else math.ceil((earliest - seg) / self.minislot_s - 1e-9)
             for k in range(k0, n):
-                queue = self._dynamic[self.dynamic_schedule[k]]
-                if queue and self.minislots_of(queue[0][2]) <= n - k:
-                    self.sim.call_at(seg + k * self.minislot_s, Phase.MEDIUM, self._minislot,
-                                     self._token, k)
-                    return
+                queue = dynamic[schedule[k]]
+                if queue and queue[0][3] <= n - k:
+                    return seg + k * self.minislot_s, k
             cycle += 1
 
     def _minislot(self, token: int, k: int) -> None:
         if token != self._token:
             return
-        _, _, packet = heapq.heappop(self._dynamic[self.dynamic_schedule[k]])
-        self._dynamic_free_s = self.sim.now + self.minislots_of(packet) * self.minislot_s
+        self._planned = None
+        packet, minislots = heapq.heappop(self._dynamic[self.dynamic_schedule[k]])[2:]
+        self._dynamic_free_s = self.sim.now + minislots * self.minislot_s
         self.start_frame(packet, self.frame_time_s(packet))
-        self._plan()
 
     # -- the MAC ------------------------------------------------------------------------------
     def is_dynamic(self, packet: Packet) -> bool:
@@ -159,4 +165,10 @@ class FlexRayBus(SharedMedium):
         if self.is_dynamic(packet):
             self._send_dynamic(packet)
         else:
-            send_in_slots(self, self._static_free_s, packet, self.static_start)
+            self.static.queue(packet, self.frame_time_s(packet))
+
+    def medium_free(self) -> None:
+        # the next frame is planned when the medium frees: the one after it may
+        # then start in this frame's end (one kernel event per frame under load)
+        self.static.plan()
+        self._plan()

@@ -8,8 +8,7 @@ protocol's subclass) queues frames and starts them.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping, NamedTuple
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
@@ -17,15 +16,20 @@ from .base import Network, NodeDelays
 from .loss import LossModel
 from .phy import FramePhy
 
+_DELIVER, _MEDIUM = Phase.DELIVER, Phase.MEDIUM
 
-@dataclass(eq=False, slots=True)
-class Transmission:
-    """A frame on the medium: its packet, when it started and how long it lasts."""
+
+class Transmission(NamedTuple):
+    """A frame on the medium: its packet, when it started and how long it
+    lasts. It is on the medium while it is in :attr:`SharedMedium.active`."""
 
     packet: Packet
     start_s: float
     duration_s: float
-    aborted: bool = False
+
+
+# NamedTuple's generated __new__ is a Python function; tuple.__new__ is not
+_new_tx = tuple.__new__
 
 
 class SharedMedium(Network):
@@ -44,7 +48,9 @@ class SharedMedium(Network):
        (several at once only where the MAC allows it, e.g. FDMA's bands);
     3. the MAC is the subclass: :meth:`transmit` queues the frame and decides
        when it starts; :meth:`medium_free` is called after every frame ends
-       (a MAC that aborts a frame continues by itself);
+       (a MAC that aborts a frame continues by itself), as the last thing
+       the frame's end does, so that :meth:`in_medium_phase` may decide
+       there and then;
     4. every packet ends in :meth:`deliver` or :meth:`drop` (a broadcast
        frame is delivered to every receiver).
 
@@ -67,6 +73,7 @@ class SharedMedium(Network):
                                    propagation_s)
         super().__init__(sim, name, loss, pre_delay_s, post_delay_s)
         self.active: list[Transmission] = []
+        self._ending = False        # in a frame's end, until medium_free returns
         # airtime per frame size, when the PHY's timing depends on the size alone
         # (under saturation every frame would otherwise recompute the same division)
         self._airtimes: dict[int, float] | None = {} if self.phy.size_only() else None
@@ -75,6 +82,23 @@ class SharedMedium(Network):
         self.overhead_bits = self.phy.overhead_bits
         self.min_frame_bits = self.phy.min_frame_bits
         self.propagation_s = self.phy.propagation_s
+
+    def in_medium_phase(self, fn: Callable[..., Any], *args: Any) -> None:
+        """Call ``fn(*args)`` in this instant's ``MEDIUM`` phase (where every
+        frame queued at this instant competes).
+
+        From :meth:`medium_free` (the end of a frame's event, item 3) this is
+        done at once when no other event is scheduled at this instant: no
+        frame can then be queued before the ``MEDIUM`` phase, so deciding now
+        is deciding then, one kernel event fewer per frame under load.
+        Anywhere else (a ``send``, which more sends may follow) it is an event.
+        """
+        sim = self.sim
+        if self._ending and sim.alone_now():
+            self._ending = False    # once: what fn asks for in turn waits for its phase
+            fn(*args)
+        else:
+            sim.push(sim.now, _MEDIUM, fn, args)
 
     @property
     def busy(self) -> bool:
@@ -94,38 +118,44 @@ class SharedMedium(Network):
     def start_frame(self, packet: Packet, duration_s: float) -> Transmission:
         """Put ``packet``'s frame on the medium now for ``duration_s``."""
         sim = self.sim
-        tx = Transmission(packet, sim.now, duration_s)
+        tx = _new_tx(Transmission, (packet, sim.now, duration_s))
         self.active.append(tx)
         if sim.trace.enabled:      # a record's fields cost a dict even when not kept
             sim.record("tx_start", self._source, seq=packet.seq, src=packet.src,
                        duration_s=duration_s)
-        sim.call_in(duration_s, Phase.DELIVER, self._frame_done, tx)
+        sim.call_in(duration_s, _DELIVER, self._frame_done, tx)
         return tx
 
     def abort_frame(self, tx: Transmission, reason: str) -> None:
         """End ``tx`` now without delivering it (the MAC keeps the packet)."""
-        tx.aborted = True
         self.active.remove(tx)
         if self.sim.trace.enabled:
             self.sim.record("tx_abort", self._source, seq=tx.packet.seq, src=tx.packet.src,
                             reason=reason)
 
     def _frame_done(self, tx: Transmission) -> None:
-        if not tx.aborted:
+        try:
             self.active.remove(tx)
-            self.end_frame(tx.packet)
+        except ValueError:      # aborted: no longer on the medium
+            return
+        self.end_frame(tx.packet)
 
     def end_frame(self, packet: Packet) -> None:
         """The frame's last bit has left: loss, delivery, then the MAC's turn."""
-        if self.sim.trace.enabled:
-            self.sim.record("tx_end", self._source, seq=packet.seq, src=packet.src)
+        sim = self.sim
+        if sim.trace.enabled:
+            sim.record("tx_end", self._source, seq=packet.seq, src=packet.src)
         if self.loss is not None and self.is_lost(packet):
             self.drop(packet, "loss")
         elif self.propagation_s > 0:
-            self.sim.call_in(self.propagation_s, Phase.DELIVER, self.deliver, packet)
+            sim.call_in(self.propagation_s, _DELIVER, self.deliver, packet)
         else:
             self.deliver(packet)
-        self.medium_free()
+        self._ending = True
+        try:
+            self.medium_free()
+        finally:
+            self._ending = False
 
     def medium_free(self) -> None:
         """Hook: a frame has ended."""

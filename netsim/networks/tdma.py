@@ -2,7 +2,8 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Callable, Mapping, Sequence
+from collections import deque
+from typing import Any, Mapping, Sequence
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
@@ -12,30 +13,115 @@ from .loss import LossModel
 from .shared import SharedMedium
 
 
-def first_fit(slots: Sequence[int], slot_s: float, cycle_s: float, earliest_s: float,
-              duration_s: float) -> float:
-    """The earliest time >= ``earliest_s`` at which ``duration_s`` fits entirely
-    inside one of the ``slots`` (indices of ``slot_s`` slots from the start of
-    each ``cycle_s`` cycle, the first at 0)."""
-    cycle = math.floor(earliest_s / cycle_s)
-    while True:
-        for i in slots:
-            start = cycle * cycle_s + i * slot_s
-            t = max(start, earliest_s)
-            if t + duration_s <= start + slot_s + 1e-12:
-                return t
-        cycle += 1
+class StaticSlots:
+    """Frames that leave, first in first out per sender, only inside the
+    slots their sender owns, and only if they end within the slot: TDMA's
+    schedule, and FlexRay's static segment.
 
+    Slot ``i`` of cycle ``c`` starts at ``c * cycle_s + i * slot_s``. A
+    frame's start is decided only when the medium may take it (when it is
+    queued on an idle medium, and when a frame ends): the first slot, in time
+    order from now, whose owner's oldest frame fits in what is left of it.
+    That is the start a plan made at send time would give, because no other
+    sender's frame can use a sender's slot; deciding late keeps one kernel
+    event per frame under load (a frame that follows another in the same
+    slot starts in the first one's end, :meth:`SharedMedium.in_medium_phase`)
+    and no queue of planned starts.
 
-def send_in_slots(bus: SharedMedium, free_at: dict[str, float], packet: Packet,
-                  next_start: Callable[[str, float, float], float]) -> None:
-    """Start ``packet`` at ``next_start(src, earliest, duration)``, behind its
-    sender's earlier frames (``free_at``: when each sender's last frame ends)."""
-    duration = bus.frame_time_s(packet)
-    earliest = max(bus.sim.now, free_at.get(packet.src, 0.0))
-    start = next_start(packet.src, earliest, duration)
-    free_at[packet.src] = start + duration
-    bus.sim.call_at(start, Phase.MEDIUM, bus.start_frame, packet, duration)
+    Parameters
+    ----------
+    medium : SharedMedium
+    schedule : sequence of str
+        The owner of each slot of the cycle.
+    slot_s, cycle_s : float
+        Slot and cycle lengths (the cycle may be longer than the slots).
+    """
+
+    def __init__(self, medium: SharedMedium, schedule: Sequence[str], slot_s: float,
+                 cycle_s: float) -> None:
+        self.medium = medium
+        self.schedule = tuple(schedule)
+        self.slot_s = slot_s
+        self.cycle_s = cycle_s
+        self._queues: dict[str, deque[tuple[Packet, float]]] = {
+            n: deque() for n in self.schedule}
+        self._queued = 0
+        self._token = 0           # the pending wake-up's; an older one is stale
+        self._wake_s = math.inf   # when the pending wake-up is
+
+    def owns_slot(self, node: str) -> bool:
+        """Whether ``node`` owns a slot."""
+        return node in self._queues
+
+    def queue(self, packet: Packet, duration_s: float) -> None:
+        """Queue ``packet``, a frame of ``duration_s``; it is checked to fit a slot."""
+        medium = self.medium
+        if packet.src not in self._queues:
+            raise ConfigurationError(f"network {medium.name!r}: node {packet.src!r} owns no "
+                                     f"slot (schedule {list(self.schedule)})")
+        if duration_s > self.slot_s * (1 + 1e-12):
+            raise ConfigurationError(f"network {medium.name!r}: a {duration_s * 1e6:.3f} us "
+                                     f"frame does not fit a {self.slot_s * 1e6:.3f} us slot")
+        self._queues[packet.src].append((packet, duration_s))
+        self._queued += 1
+        if not medium.active:
+            self.plan()
+
+    def next_fit(self) -> tuple[float, deque[tuple[Packet, float]]] | None:
+        """The earliest start from now of a queued frame, and its sender's
+        queue (None if nothing is queued)."""
+        if not self._queued:
+            return None
+        now = self.medium.sim.now
+        slot_s, cycle_s, schedule = self.slot_s, self.cycle_s, self.schedule
+        n = len(schedule)
+        cycle = math.floor(now / cycle_s)
+        i = min(n, int((now - cycle * cycle_s) // slot_s))     # n: past the last slot
+        queues = self._queues
+        while True:     # ends within a cycle: every queued frame fits a whole slot
+            if i >= n:
+                cycle, i = cycle + 1, 0
+            q = queues[schedule[i]]
+            if q:
+                start = cycle * cycle_s + i * slot_s
+                t = start if start > now else now
+                if t + q[0][1] <= start + slot_s + 1e-12:
+                    return t, q
+            i += 1
+
+    def plan(self) -> None:
+        """Start the next frame in this instant's ``MEDIUM`` phase if it
+        starts now, else wake up when it does (unless a wake-up at or before
+        then is pending: it plans again)."""
+        fit = self.next_fit()
+        if fit is None or fit[0] >= self._wake_s:
+            return
+        t = fit[0]
+        self._token += 1
+        sim = self.medium.sim
+        if round(t * 1e9) == round(sim.now * 1e9):
+            self._wake_s = sim.now
+            self.medium.in_medium_phase(self._wake, self._token)
+        else:
+            self._wake_s = t
+            sim.call_at(t, Phase.MEDIUM, self._wake, self._token)
+
+    def _wake(self, token: int) -> None:
+        if token != self._token:        # stale: planned again since
+            return
+        self._wake_s = math.inf
+        fit = self.next_fit()
+        if fit is None:
+            return
+        t, q = fit
+        if self.medium.active:          # another segment's frame: planned at its end
+            return
+        if round(t * 1e9) != round(self.medium.sim.now * 1e9):
+            self.plan()
+            return
+        packet, duration_s = q.popleft()
+        self._queued -= 1
+        self.medium.start_frame(packet, duration_s)
 
 
 @network_registry.register("tdma")
@@ -67,29 +153,13 @@ class TDMABus(SharedMedium):
         self.slot_s = float(slot_s)
         self.schedule = tuple(schedule)
         self.cycle_s = len(self.schedule) * self.slot_s
-        self._free_at: dict[str, float] = {}
-        self._slots: dict[str, list[int]] = {}     # slots_of, per node: the schedule is fixed
+        self.slots = StaticSlots(self, self.schedule, self.slot_s, self.cycle_s)
 
     def node_names(self) -> dict[str, Sequence[str]]:
         return {"schedule": self.schedule}
 
-    def slots_of(self, node: str) -> list[int]:
-        """Indices of the slots ``node`` owns."""
-        return [i for i, owner in enumerate(self.schedule) if owner == node]
-
-    def next_start(self, node: str, earliest_s: float, duration_s: float) -> float:
-        """Earliest time >= ``earliest_s`` at which a frame of ``duration_s``
-        from ``node`` fits entirely inside one of its slots."""
-        slots = self._slots.get(node)
-        if slots is None:
-            slots = self._slots[node] = self.slots_of(node)
-        if not slots:
-            raise ConfigurationError(f"network {self.name!r}: node {node!r} owns no TDMA slot "
-                             f"(schedule {list(self.schedule)})")
-        if duration_s > self.slot_s * (1 + 1e-12):
-            raise ConfigurationError(f"network {self.name!r}: a {duration_s * 1e3:.3f} ms frame "
-                             f"does not fit a {self.slot_s * 1e3:.3f} ms slot")
-        return first_fit(slots, self.slot_s, self.cycle_s, earliest_s, duration_s)
-
     def transmit(self, packet: Packet) -> None:
-        send_in_slots(self, self._free_at, packet, self.next_start)
+        self.slots.queue(packet, self.frame_time_s(packet))
+
+    def medium_free(self) -> None:
+        self.slots.plan()
