@@ -54,13 +54,16 @@ class RoundRobinBus(SharedMedium):
         self._turn_i = 0
         self._sending = False
         self._token = 0
+        self._planned: tuple[float, int] | None = None    # the pending turn's (time, node)
 
     def node_names(self) -> dict[str, Sequence[str]]:
         return {"nodes": self.nodes}
 
     def transmit(self, packet: Packet) -> None:
-        queue_of(self.name, self._queues, packet).append(packet)
-        if not self._sending:
+        queue = queue_of(self.name, self._queues, packet)
+        queue.append(packet)
+        # a sender that already had a frame was in the pending turn's plan
+        if not self._sending and len(queue) == 1:
             self._schedule_turn()
 
     def turn_time_s(self, index: int, earliest_s: float) -> float:
@@ -79,6 +82,16 @@ class RoundRobinBus(SharedMedium):
     def _schedule_turn(self) -> None:
         now = self.sim.now
         n = len(self.nodes)
+        if self._turn_s >= now:
+            # the token is not yet past anyone: the turns come in ring order, so
+            # the next sender is the first in ring order with a frame
+            queues, nodes, i0 = self._queues, self.nodes, self._turn_i
+            for k in range(n):
+                i = (i0 + k) % n
+                if queues[nodes[i]]:
+                    self._plan_turn(self._turn_s + k * self.token_s, i)
+                    return
+            return
         best = None
         for i, node in enumerate(self.nodes):
             if self._queues[node]:
@@ -86,12 +99,19 @@ class RoundRobinBus(SharedMedium):
                 if best is None or key < best[0]:
                     best = (key, i)
         if best is not None:
-            self._token += 1
-            self.sim.call_at(best[0][0], Phase.MEDIUM, self._turn, self._token, best[1])
+            self._plan_turn(best[0][0], best[1])
+
+    def _plan_turn(self, time_s: float, index: int) -> None:
+        if self._planned == (time_s, index):
+            return              # the pending turn stays
+        self._planned = (time_s, index)
+        self._token += 1
+        self.sim.call_at(time_s, Phase.MEDIUM, self._turn, self._token, index)
 
     def _turn(self, token: int, index: int) -> None:
         if token != self._token or self._sending:
             return
+        self._planned = None
         packet = self._queues[self.nodes[index]].popleft()
         self._sending = True
         self._turn_i = index

@@ -93,12 +93,18 @@ class SharedMedium(Network):
         is deciding then, one kernel event fewer per frame under load.
         Anywhere else (a ``send``, which more sends may follow) it is an event.
         """
-        sim = self.sim
-        if self._ending and sim.alone_now():
-            self._ending = False    # once: what fn asks for in turn waits for its phase
+        if self.decide_now():
             fn(*args)
         else:
-            sim.push(sim.now, _MEDIUM, fn, args)
+            self.sim.push(self.sim.now, _MEDIUM, fn, args)
+
+    def decide_now(self) -> bool:
+        """Whether what this instant's ``MEDIUM`` phase would decide may be
+        decided now (:meth:`in_medium_phase`); true once per frame end."""
+        if self._ending and self.sim.alone_now():
+            self._ending = False    # once: what follows waits for its phase
+            return True
+        return False
 
     @property
     def busy(self) -> bool:

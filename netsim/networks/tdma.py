@@ -64,8 +64,8 @@ class StaticSlots:
                                      f"frame does not fit a {self.slot_s * 1e6:.3f} us slot")
         self._queues[packet.src].append((packet, duration_s))
         self._queued += 1
-        if not medium.active:
-            self.plan()
+        if not medium.active and self._wake_s > medium.sim.now:
+            self.plan()         # else a frame's end or a wake-up due now plans
 
     def next_fit(self) -> tuple[float, deque[tuple[Packet, float]]] | None:
         """The earliest start from now of a queued frame, and its sender's
@@ -96,12 +96,16 @@ class StaticSlots:
         fit = self.next_fit()
         if fit is None or fit[0] >= self._wake_s:
             return
-        t = fit[0]
+        t, q = fit
         self._token += 1
-        sim = self.medium.sim
+        medium = self.medium
+        sim = medium.sim
         if round(t * 1e9) == round(sim.now * 1e9):
+            if medium.decide_now():
+                self._start(q)
+                return
             self._wake_s = sim.now
-            self.medium.in_medium_phase(self._wake, self._token)
+            sim.push(sim.now, Phase.MEDIUM, self._wake, (self._token,))
         else:
             self._wake_s = t
             sim.call_at(t, Phase.MEDIUM, self._wake, self._token)
@@ -119,6 +123,9 @@ class StaticSlots:
         if round(t * 1e9) != round(self.medium.sim.now * 1e9):
             self.plan()
             return
+        self._start(q)
+
+    def _start(self, q: deque[tuple[Packet, float]]) -> None:
         packet, duration_s = q.popleft()
         self._queued -= 1
         self.medium.start_frame(packet, duration_s)
