@@ -63,8 +63,12 @@ class CSMACDBus(SharedMedium):
         self._contention_pending = False
 
     def transmit(self, packet: Packet) -> None:
-        self._queues.setdefault(packet.src, deque()).append(packet)
-        self._request_contention()
+        queue = self._queues.get(packet.src)
+        if queue is None:
+            queue = self._queues[packet.src] = deque()
+        queue.append(packet)
+        if not self._contention_pending:
+            self._request_contention()
 
     def _request_contention(self, delay_s: float = 0.0) -> None:
         if delay_s > 0:

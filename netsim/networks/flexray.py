@@ -171,4 +171,5 @@ class FlexRayBus(SharedMedium):
         # the next frame is planned when the medium frees: the one after it may
         # then start in this frame's end (one kernel event per frame under load)
         self.static.plan()
-        self._plan()
+        if self._planned is None:   # else pending, and every new head re-planned it
+            self._plan()

@@ -47,7 +47,8 @@ class StaticSlots:
             n: deque() for n in self.schedule}
         self._queued = 0
         self._token = 0           # the pending wake-up's; an older one is stale
-        self._wake_s = math.inf   # when the pending wake-up is
+        self._wake_s = math.inf   # when the pending wake-up is (inf: none)
+        self._dirty = False       # a frame was queued since the last plan
 
     def owns_slot(self, node: str) -> bool:
         """Whether ``node`` owns a slot."""
@@ -64,6 +65,7 @@ class StaticSlots:
                                      f"frame does not fit a {self.slot_s * 1e6:.3f} us slot")
         self._queues[packet.src].append((packet, duration_s))
         self._queued += 1
+        self._dirty = True
         if not medium.active and self._wake_s > medium.sim.now:
             self.plan()         # else a frame's end or a wake-up due now plans
 
@@ -93,6 +95,9 @@ class StaticSlots:
         """Start the next frame in this instant's ``MEDIUM`` phase if it
         starts now, else wake up when it does (unless a wake-up at or before
         then is pending: it plans again)."""
+        if self._wake_s < math.inf and not self._dirty:
+            return              # the pending wake-up is still the next start
+        self._dirty = False
         fit = self.next_fit()
         if fit is None or fit[0] >= self._wake_s:
             return
@@ -102,6 +107,7 @@ class StaticSlots:
         sim = medium.sim
         if round(t * 1e9) == round(sim.now * 1e9):
             if medium.decide_now():
+                self._wake_s = math.inf     # a pending one is stale now
                 self._start(q)
                 return
             self._wake_s = sim.now
