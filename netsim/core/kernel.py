@@ -24,7 +24,10 @@ this fixed order, and in insertion (FIFO) order within a phase:
 
 Event times are snapped to whole nanoseconds (the resolution of the logs), so
 grids computed in different ways, ``0.2 + 2 * 0.2`` and ``3 * 0.2``, fall on
-the same instant and the phase order between them holds.
+the same instant and the phase order between them holds. The snapped time is
+the event's absolute time in the queue: an event meant for 0.0008 s and
+scheduled at 0.0003 s is not put at ``0.0003 + 0.0005``, which is
+0.0007999999999999999 and would run before the instant's earlier phases.
 
 Consequences of an event (SimPy callbacks, ``succeed()``) run before the next
 phase. So at one instant a disturbance lands before the sensor samples, a
