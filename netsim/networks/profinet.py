@@ -44,6 +44,7 @@ class _Link:
     queue: list[tuple[int, int, Packet]] = field(default_factory=list)   # a heap
     free_s: float = 0.0
     pending: bool = False       # a try is scheduled
+    hop: str = ""               # the neighbour it leads to
 
 
 @dataclass(eq=False)
@@ -198,7 +199,10 @@ class ProfinetIO(Network):
         except KeyError:
             raise ConfigurationError(f"network {self.name!r}: no path from {node!r} to "
                                      f"{dst!r} over its links") from None
-        return hop, self._out.setdefault((node, hop), _Link())
+        link = self._out.get((node, hop))
+        if link is None:
+            link = self._out[(node, hop)] = _Link(hop=hop)
+        return hop, link
 
     def _enqueue(self, node: str, packet: Packet) -> None:
         _, link = self._link(node, packet.dst)
@@ -233,7 +237,7 @@ class ProfinetIO(Network):
             return
         heapq.heappop(link.queue)
         link.free_s = now + duration
-        hop = self._link(node, packet.dst)[0]
+        hop = link.hop
         if self.sim.trace.enabled:
             self.sim.record("tx_start", self._source, seq=packet.seq, src=node,
                             duration_s=duration)
@@ -268,12 +272,12 @@ class ProfinetIO(Network):
             self.drop(packet, "switch_overflow")
 
     def _release(self, node: str, packet: Packet) -> None:
-        if (node, id(packet)) in self._held:
+        if self._held and (node, id(packet)) in self._held:
             self._held.discard((node, id(packet)))
             self._memory_free[node] += self.phy.frame_bits(packet)
 
     def _arrive(self, packet: Packet) -> None:
-        if self.is_lost(packet):
+        if self.loss is not None and self.is_lost(packet):
             self.drop(packet, "loss")
         else:
             self.deliver(packet)
