@@ -185,6 +185,41 @@ def test_phase_order_holds_for_events_scheduled_from_different_instants():
     assert sim.now == t
 
 
+def test_simpy_processes_share_the_queue_with_netsim_calls():
+    """A user's SimPy process (timeouts, an event it succeeds, a failure it
+    catches) interleaves with netsim's calls by time, then by SimPy's
+    priority against the phases (SimPy's NORMAL = 1 runs before every phase),
+    and a run with a limit stops before it, with ``now`` at the limit."""
+    sim = ns.Simulation(trace=False)
+    env = sim.env
+    seen: list[tuple[float, str]] = []
+
+    def proc():
+        yield env.timeout(0.001)
+        seen.append((env.now, "process after 1 ms"))
+        done = env.event()
+        sim.call_in(0.001, ns.Phase.PLANT, done.succeed, "ok")
+        value = yield done
+        seen.append((env.now, f"process woken: {value}"))
+        bad = env.event()
+        bad.fail(ValueError("caught"))
+        try:
+            yield bad
+        except ValueError as e:
+            seen.append((env.now, str(e)))
+        yield env.timeout(1.0)
+        seen.append((env.now, "never: after the limit"))
+
+    env.process(proc())
+    sim.call_at(0.001, ns.Phase.RELEASE, lambda: seen.append((sim.now, "release at 1 ms")))
+    sim.call_at(0.002, ns.Phase.MONITOR, lambda: seen.append((sim.now, "monitor at 2 ms")))
+    sim.run(0.5)
+    assert seen == [(0.001, "process after 1 ms"), (0.001, "release at 1 ms"),
+                    (0.002, "process woken: ok"), (0.002, "caught"),
+                    (0.002, "monitor at 2 ms")]
+    assert sim.now == 0.5
+
+
 def test_missing_node_and_bad_task_are_clear_errors():
     sim = ns.Simulation()
     net = ns.IdealNetwork(sim, "net")

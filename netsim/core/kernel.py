@@ -41,7 +41,6 @@ from enum import IntEnum
 from typing import Any, Callable, Iterable
 
 import numpy as np
-from simpy.events import Event
 
 from ..errors import ConfigurationError, SchedulingError
 from .seeding import SeedBank
@@ -97,7 +96,7 @@ class Simulation(EventQueue):
         return self.seeds.root_seed
 
     # -- scheduling -------------------------------------------------------
-    def call_at(self, time_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> Event:
+    def call_at(self, time_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> None:
         """Call ``fn(*args)`` at absolute time ``time_s`` (snapped to the
         nanosecond grid) in ``phase``."""
         now = self.now
@@ -109,9 +108,9 @@ class Simulation(EventQueue):
             raise SchedulingError(f"cannot schedule at {time_s} s: not a time the "
                                   "simulation can represent") from None
         # every event of a run passes here or in call_in, at a time on the grid
-        return self.push(t if t > now else now, phase, fn, args)
+        self.push(t if t > now else now, phase, fn, args)
 
-    def call_in(self, delay_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> Event:
+    def call_in(self, delay_s: float, phase: Phase, fn: Callable[..., Any], *args: Any) -> None:
         """Call ``fn(*args)`` after ``delay_s`` seconds (the time snapped to
         the nanosecond grid) in ``phase``."""
         if delay_s < 0.0:
@@ -122,7 +121,7 @@ class Simulation(EventQueue):
         except (OverflowError, ValueError):     # inf, NaN: no nanosecond is that time
             raise SchedulingError(f"cannot schedule {delay_s} s after {now} s: not a time "
                                   "the simulation can represent") from None
-        return self.push(t if t > now else now, phase, fn, args)
+        self.push(t if t > now else now, phase, fn, args)
 
     def every(self, period_s: float, phase: Phase, fn: Callable[[int], Any],
               offset_s: float = 0.0, until_s: float = float("inf")) -> None:

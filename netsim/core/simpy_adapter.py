@@ -2,25 +2,28 @@
 
 netsim schedules its own events (a function call at a time, in a phase) on a
 plain :class:`simpy.Environment`, so that SimPy processes written by a user
-run in the same queue. Three things here go below SimPy's public API, for
+run in the same queue. These things here go below SimPy's public API, for
 speed, and nowhere else in netsim does:
 
-1. :class:`CallEvent` initialises a SimPy ``Event`` as already triggered, the
-   way ``simpy.Timeout`` does, without the generic ``Event.__init__`` and
-   ``succeed()`` path (a run schedules hundreds of thousands of them);
+1. a netsim call is not a SimPy ``Event``: :meth:`EventQueue.push` puts
+   ``(time, priority, eid, fn, args)`` on the environment's heap
+   (``_queue``), with the next insertion number (``_eid``), where SimPy puts
+   ``(time, priority, eid, event)``; both order by their first three items,
+   which are unique, so calls and SimPy's events share one order. No event
+   object, no callback list and no callback call per netsim event (a run has
+   hundreds of thousands of them); the time is absolute (``schedule`` adds
+   a delay to ``now``);
 2. :attr:`EventQueue.now` reads the environment's ``_now`` attribute (the
    public ``Environment.now`` is a property around it, and every event of a
    run reads the time several times);
-3. :meth:`EventQueue.push` puts an event on the environment's heap
-   (``_queue``) with the next insertion number (``_eid``) itself: what
-   ``Environment.schedule`` does, one Python call less per event, and at an
-   absolute time (``schedule`` adds a delay to ``now``);
-4. :meth:`EventQueue.run` is ``Environment.run`` and ``Environment.step``
-   as one loop: the same pops from the same heap, the same callbacks in the
-   same order and the same crash on an undefused failed event, without a
-   method call and an exception frame per event; a run with a time limit
-   stops before the first event at that time and leaves ``now`` there, as
-   SimPy's urgent ``until`` event does.
+3. :meth:`EventQueue.run` is ``Environment.run`` and ``Environment.step``
+   as one loop over that heap: a call is made; a SimPy event gets the same
+   callbacks in the same order and the same crash on an undefused failure
+   as ``step`` gives it; a run with a time limit stops before the first
+   event at that time and leaves ``now`` there, as SimPy's urgent ``until``
+   event does. So a run goes through :meth:`EventQueue.run`
+   (``Simulation.run``): ``Environment.run`` and ``step`` cannot take the
+   calls' entries.
 
 If a SimPy release changes any of them, this module is the only one to update.
 """
@@ -34,29 +37,7 @@ import simpy
 from simpy.core import StopSimulation
 from simpy.events import URGENT, Event
 
-__all__ = ["CallEvent", "EventQueue"]
-
-
-class CallEvent(Event):
-    """A scheduled function call ``fn(*args)``: an already-triggered event
-    whose only callback runs the call."""
-
-    __slots__ = ("fn", "args")
-
-    def __init__(self, env: simpy.Environment, fn: Callable[..., Any], args: tuple) -> None:
-        # What Event.__init__ + succeed() would set, inlined as simpy.Timeout does.
-        self.env = env
-        self.callbacks = [_fire]
-        self._value = None
-        self._ok = True
-        self.fn = fn
-        self.args = args
-
-
-def _fire(event: CallEvent) -> None:
-    """The callback of every :class:`CallEvent` (a function: no bound method
-    to create per event)."""
-    event.fn(*event.args)
+__all__ = ["EventQueue"]
 
 
 class EventQueue:
@@ -70,19 +51,18 @@ class EventQueue:
 
     def __init__(self) -> None:
         self.env = simpy.Environment(initial_time=0.0)   # float time from the start
-        self._heap = self.env._queue        # item 3 of the module docstring
+        self._heap = self.env._queue        # item 1 of the module docstring
         self._eids = self.env._eid
 
-    def push(self, time: float, priority: int, fn: Callable[..., Any], args: tuple) -> CallEvent:
+    def push(self, time: float, priority: int, fn: Callable[..., Any], args: tuple) -> None:
         """Schedule ``fn(*args)`` at the absolute time ``time`` (>= now) at
-        ``priority``, ordered as ``Environment.schedule`` would order it.
+        ``priority``, ordered as ``Environment.schedule`` would order an
+        event (item 1 of the module docstring).
 
         The time is absolute, not a delay added to ``now``: ``now + (t - now)``
         is not always ``t`` in floating point, and two events meant for one
         instant must compare equal for their priorities to order them."""
-        ev = CallEvent(self.env, fn, args)
-        heappush(self._heap, (time, priority, next(self._eids), ev))
-        return ev
+        heappush(self._heap, (time, priority, next(self._eids), fn, args))
 
     def alone_now(self) -> bool:
         """Whether no other event is scheduled at the current instant (in any
@@ -98,7 +78,7 @@ class EventQueue:
 
     def run(self, until_s: float | None) -> None:
         """Process events strictly before ``until_s`` (all if None), as
-        ``Environment.run(until=until_s)`` would (item 4 of the module
+        ``Environment.run(until=until_s)`` would (item 3 of the module
         docstring)."""
         env = self.env
         heap = self._heap
@@ -114,7 +94,12 @@ class EventQueue:
             heappush(heap, (at, URGENT, next(self._eids), stop))
         try:
             while heap:
-                env._now, _, _, event = heappop(heap)
+                item = heappop(heap)
+                env._now = item[0]
+                if len(item) == 5:          # a netsim call (item 1)
+                    item[3](*item[4])
+                    continue
+                event = item[3]
                 if event is stop:
                     return
                 callbacks, event.callbacks = event.callbacks, None
