@@ -33,6 +33,8 @@ network_registry: Registry["Network"] = Registry("network")
 BROADCAST = "*"
 #: A delay for every node, or one per node name (absent nodes: 0).
 NodeDelays = Union[float, Mapping[str, float]]
+#: The ``(default, per node)`` table of no delays (a look-up to skip).
+_NO_DELAYS = (0.0, {})
 
 
 def node_delay_table(network: str, field: str, value: NodeDelays) -> tuple[float, dict[str, float]]:
@@ -92,6 +94,9 @@ class Network(ABC):
                  pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
         self._pre_s = node_delay_table(name, "pre_delay_s", pre_delay_s)
         self._post_s = node_delay_table(name, "post_delay_s", post_delay_s)
+        # whether any node has a delay: most networks have none, and skip the look-up
+        self._any_pre = self._pre_s != _NO_DELAYS
+        self._any_post = self._post_s != _NO_DELAYS
         self.sim = sim
         self.name = name
         self.loss = as_loss_model(loss)
@@ -123,10 +128,12 @@ class Network(ABC):
         """Send ``payload`` from ``src`` to mailbox ``port`` of ``dst``
         (:data:`BROADCAST` or 0: of every other node that has one); the
         priority defaults to the sender's node number."""
-        if dst == 0 or dst == BROADCAST:
+        if isinstance(dst, Node):       # the common case first: a node, registered
+            dst_name = dst.name
+        elif dst == 0 or dst == BROADCAST:
             dst_name = BROADCAST
         else:
-            dst_name = dst if isinstance(dst, str) else dst.name  # type: ignore[union-attr]
+            dst_name = dst  # type: ignore[assignment]
             if dst_name not in self.sim.components:
                 self._node(dst_name)  # raises the clear error
         if priority is None:
@@ -144,7 +151,7 @@ class Network(ABC):
             return packet
         if src.battery is not None:
             src.battery.sent(size_bits)
-        pre_s = self.pre_delay_s(src.name)
+        pre_s = self.pre_delay_s(src.name) if self._any_pre else 0.0
         if pre_s > 0:
             sim.call_in(pre_s, Phase.RELEASE, self.transmit, packet)
         else:
@@ -195,7 +202,7 @@ class Network(ABC):
             for receiver in self.broadcast_receivers(packet):
                 self.deliver(replace(packet, dst=receiver))
             return
-        post_s = self.post_delay_s(packet.dst)
+        post_s = self.post_delay_s(packet.dst) if self._any_post else 0.0
         if post_s > 0:
             self.sim.call_in(post_s, Phase.DELIVER, self.post, packet)
         else:
