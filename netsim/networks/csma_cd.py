@@ -79,8 +79,9 @@ class CSMACDBus(SharedMedium):
 
     def _ready(self) -> list[str]:
         now = self.sim.now + 1e-12
-        return [n for n, q in self._queues.items() if q and n not in self._sending
-                and self._backoff_until.get(n, -math.inf) <= now]
+        sending, backoff = self._sending, self._backoff_until
+        return [n for n, q in self._queues.items() if q and n not in sending
+                and backoff.get(n, -math.inf) <= now]
 
     def _contend(self) -> None:
         self._contention_pending = False
@@ -134,4 +135,6 @@ class CSMACDBus(SharedMedium):
         super().end_frame(packet)
 
     def medium_free(self) -> None:
-        self._request_contention()
+        if not self._contention_pending:
+            self._contention_pending = True
+            self.in_medium_phase(self._contend)
