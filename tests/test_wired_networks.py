@@ -420,3 +420,66 @@ def test_profinet_full_switch_memory_drops():
     sim.run(1e-3)
     assert delivered_us(sim) == pytest.approx([390.0, 490.0])
     assert [r.data["reason"] for r in kinds(sim, "dropped")] == ["switch_overflow"]
+
+
+# -- slot starts decided late equal a plan made at send time -------------------------------
+
+def planned_starts_ns(sends, schedule, slot_s, cycle_s):
+    """The reference: each frame planned when it is sent, at the first slot of
+    its sender that holds it whole, after the sender's earlier frames; every
+    time in integer nanoseconds so the comparison is exact."""
+    slot, cycle = round(slot_s * 1e9), round(cycle_s * 1e9)
+    free: dict[str, int] = {}
+    out = {}
+    for seq, (t_ns, src, dur_ns) in enumerate(sends, start=1):
+        earliest = max(t_ns, free.get(src, 0))
+        c = earliest // cycle
+        while seq not in out:
+            for i, owner in enumerate(schedule):
+                start = c * cycle + i * slot
+                t = max(start, earliest)
+                if owner == src and t + dur_ns <= start + slot:
+                    out[seq] = t
+                    free[src] = t + dur_ns
+                    break
+            c += 1
+    return out
+
+
+@pytest.mark.parametrize("medium", ["tdma", "flexray"])
+def test_slot_starts_equal_a_plan_made_at_send_time(medium):
+    """StaticSlots decides a frame's start only when the medium may take it;
+    over 4 seeds x 300 random frames (sizes 40..300 bits, bursts at one
+    instant, sends in PLANT and RELEASE) every start equals the send-time plan."""
+    rate, slot_bits = 1e6, 350
+    schedule = ["n0", "n1", "n2", "n3", "n0"]
+    compared = 0
+    for seed in range(4):
+        sim = ns.Simulation(seed=seed)
+        if medium == "tdma":
+            net = ns.TDMABus(sim, "bus", rate, slot_s=slot_bits / rate, schedule=schedule)
+            cycle_s = len(schedule) * slot_bits / rate
+        else:       # a static segment, then 10 minislots and idle time nobody uses
+            net = ns.FlexRayBus(sim, "bus", rate, slot_bits=slot_bits, schedule=schedule,
+                                dynamic_schedule=["n0"] * 10, minislot_bits=50,
+                                idle_bits=120)
+            cycle_s = (len(schedule) * slot_bits + 10 * 50 + 120) / rate
+        senders = nodes(sim, "n0", "n1", "n2", "n3", "rx")
+        rng = np.random.default_rng(seed)
+        sends = []
+        for k in range(300):
+            t_ns = int(rng.integers(0, 60)) * 50_000 if rng.random() < 0.5 \
+                else int(rng.integers(0, 3_000_000))
+            phase = ns.Phase.PLANT if rng.random() < 0.3 else ns.Phase.RELEASE
+            sends.append((t_ns, phase, k, f"n{int(rng.integers(0, 4))}",
+                          int(rng.choice([40, 100, 200, 300]))))
+            sim.call_at(t_ns / 1e9, phase, net.send, senders[sends[-1][3]], "rx", "in", None,
+                        sends[-1][4])
+        sends.sort()             # the kernel's order: time, phase, then scheduling order
+        sim.run(1.0)
+        expected = planned_starts_ns([(t, src, bits * 1000) for t, _, _, src, bits in sends],
+                                     schedule, slot_bits / rate, cycle_s)
+        got = {r.data["seq"]: r.time_ns for r in kinds(sim, "tx_start")}
+        assert got == expected
+        compared += len(got)
+    assert compared == 1200

@@ -49,6 +49,9 @@ class StaticSlots:
         self._token = 0           # the pending wake-up's; an older one is stale
         self._wake_s = math.inf   # when the pending wake-up is (inf: none)
         self._dirty = False       # a frame was queued since the last plan
+        # (cycle, slot, its start and end) of the last answer of next_fit: a scan
+        # from now may start there while now is in that slot
+        self._cursor: tuple[int, int, float, float] = (0, 0, math.inf, -math.inf)
 
     def owns_slot(self, node: str) -> bool:
         """Whether ``node`` owns a slot."""
@@ -77,8 +80,10 @@ class StaticSlots:
         now = self.medium.sim.now
         slot_s, cycle_s, schedule = self.slot_s, self.cycle_s, self.schedule
         n = len(schedule)
-        cycle = math.floor(now / cycle_s)
-        i = min(n, int((now - cycle * cycle_s) // slot_s))     # n: past the last slot
+        cycle, i, start, end = self._cursor
+        if not start <= now < end:      # not in the slot of the last answer: find now's
+            cycle = math.floor(now / cycle_s)
+            i = min(n, int((now - cycle * cycle_s) // slot_s))     # n: past the last slot
         queues = self._queues
         while True:     # ends within a cycle: every queued frame fits a whole slot
             if i >= n:
@@ -88,6 +93,7 @@ class StaticSlots:
                 start = cycle * cycle_s + i * slot_s
                 t = start if start > now else now
                 if t + q[0][1] <= start + slot_s + 1e-12:
+                    self._cursor = (cycle, i, start, start + slot_s)
                     return t, q
             i += 1
 
@@ -105,7 +111,7 @@ class StaticSlots:
         self._token += 1
         medium = self.medium
         sim = medium.sim
-        if round(t * 1e9) == round(sim.now * 1e9):
+        if t == sim.now or round(t * 1e9) == round(sim.now * 1e9):
             if medium.decide_now():
                 self._wake_s = math.inf     # a pending one is stale now
                 self._start(q)
