@@ -115,13 +115,11 @@ class Simulation(EventQueue):
         the nanosecond grid) in ``phase``."""
         if delay_s < 0.0:
             raise SchedulingError(f"negative delay {delay_s} s")
-        now = self.now
         try:
-            t = round((now + delay_s) * 1e9) / 1e9
+            self.push_in(delay_s, phase, fn, args)
         except (OverflowError, ValueError):     # inf, NaN: no nanosecond is that time
-            raise SchedulingError(f"cannot schedule {delay_s} s after {now} s: not a time "
-                                  "the simulation can represent") from None
-        self.push(t if t > now else now, phase, fn, args)
+            raise SchedulingError(f"cannot schedule {delay_s} s after {self.now} s: not a "
+                                  "time the simulation can represent") from None
 
     def every(self, period_s: float, phase: Phase, fn: Callable[[int], Any],
               offset_s: float = 0.0, until_s: float = float("inf")) -> None:

@@ -64,6 +64,14 @@ class EventQueue:
         instant must compare equal for their priorities to order them."""
         heappush(self._heap, (time, priority, next(self._eids), fn, args))
 
+    def push_in(self, delay: float, priority: int, fn: Callable[..., Any], args: tuple) -> None:
+        """:meth:`push` at ``now + delay`` (``delay`` >= 0) snapped to the
+        nanosecond grid (no earlier than now): the body of
+        ``Simulation.call_in``, here so that an event costs one Python call."""
+        now = self.env._now
+        t = round((now + delay) * 1e9) / 1e9
+        heappush(self._heap, (t if t > now else now, priority, next(self._eids), fn, args))
+
     def alone_now(self) -> bool:
         """Whether no other event is scheduled at the current instant (in any
         phase): what a caller does now is then what it would do in any later
