@@ -96,7 +96,12 @@ class Positions:
                 raise ConfigurationError(f"network {network!r}: the position of {node!r} "
                                          f"must be (x_m, y_m), a function of time or "
                                          f"{{plant, state, scale_m, offset_m}}, got {where!r}")
+            if not callable(where) and not isinstance(where, StatePosition):
+                where = (float(where[0]), float(where[1]))   # a copy: fixed means fixed
             self._where[node] = where
+        #: Whether every position is fixed (none a function of time or a state),
+        #: so what depends on them alone may be computed once.
+        self.fixed = all(isinstance(w, tuple) for w in self._where.values())
 
     @property
     def nodes(self) -> list[str]:

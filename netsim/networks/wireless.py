@@ -18,11 +18,13 @@ from .radio import PathLoss, Position, Positions, as_path_loss, dbm_to_mw, \
     frame_success_probability
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, slots=True)
 class RadioTx:
-    """A frame on the air: who sends it, its bits, and, per station, the
-    strongest interference seen while it lasted (mW) and whether that
-    station was itself sending (deaf)."""
+    """A frame on the air: who sends it, its bits, the power it reaches each
+    other station with (mW), the stations that sense it (``sensed_by``: its
+    sender and those it reaches at or above the threshold, in the network's
+    station order) and, per station, the strongest interference seen while
+    it lasted (mW) and whether that station was itself sending (deaf)."""
 
     src: str
     packet: Packet | None       # None: a MAC frame of its own (an ACK)
@@ -30,6 +32,7 @@ class RadioTx:
     start_s: float
     end_s: float
     power_mw: dict[str, float]
+    sensed_by: list[str]
     interference_mw: dict[str, float] = field(default_factory=dict)
     deaf: set[str] = field(default_factory=set)
     ack_for: str | None = None  # an ACK: the station it acknowledges
@@ -79,6 +82,13 @@ class RadioMedium(Network):
         self.min_frame_bits = min_frame_bits
         self.phy_header_s = phy_header_s
         self.on_air: list[RadioTx] = []
+        # how many frames on the air each station senses (its own included):
+        # senses_busy without a pass over the frames
+        self._senses = dict.fromkeys(self.stations, 0)
+        # per sender, (power at each other station, the stations that sense it):
+        # kept while positions are fixed, else computed at each frame's start
+        self._links: dict[str, tuple[dict[str, float], list[str]]] | None = \
+            {} if self.positions.fixed else None
         self._rx_rng = sim.rng(f"net/{name}/rx")
 
     def built_problems(self) -> list[tuple[tuple, str]]:
@@ -100,25 +110,41 @@ class RadioMedium(Network):
         return dbm_to_mw(self.tx_power_dbm - self.path_loss.loss_db(d))
 
     def senses_busy(self, station: str) -> bool:
-        return any(tx.src == station or tx.power_mw.get(station, 0.0) >= self.threshold_mw
-                   for tx in self.on_air)
+        return self._senses.get(station, 0) > 0
+
+    def _link(self, src: str) -> tuple[dict[str, float], list[str]]:
+        """The power of ``src``'s frame at every other station now, and the
+        stations that sense it (``RadioTx.sensed_by``)."""
+        links = self._links
+        if links is not None and src in links:
+            return links[src]
+        power = {s: self.power_mw(src, s) for s in self.stations if s != src}
+        link = power, [s for s in self.stations if s == src or power[s] >= self.threshold_mw]
+        if links is not None:
+            links[src] = link
+        return link
 
     def begin(self, src: str, packet: Packet | None, bits: int) -> RadioTx:
         now = self.sim.now
-        power = {s: self.power_mw(src, s) for s in self.stations if s != src}
-        tx = RadioTx(src, packet, bits, now, now + self.airtime_s(bits), power)
-        was_idle = {s: not self.senses_busy(s) for s in self.stations}
-        for other in self.on_air:
+        power, sensed_by = self._link(src)
+        tx = RadioTx(src, packet, bits, now, now + self.airtime_s(bits), power, sensed_by)
+        senses = self._senses
+        was_idle = [s for s in sensed_by if not senses[s] and s != src]
+        for s in sensed_by:
+            senses[s] += 1
+        on_air = self.on_air
+        for other in on_air:
             other.deaf.add(src)
             tx.deaf.add(other.src)
-        self.on_air.append(tx)
-        self._update_interference()
+        on_air.append(tx)
+        if len(on_air) > 1:             # alone on the air: no interference anywhere
+            self._update_interference()
         if packet is not None and self.sim.trace.enabled:
             self.sim.record("tx_start", self._source, seq=packet.seq, src=src,
                             duration_s=tx.end_s - now)
         self.sim.call_at(tx.end_s, Phase.DELIVER, self._end, tx)
-        for s in self.stations:
-            if s != src and was_idle[s] and self.senses_busy(s):
+        for s in was_idle:
+            if senses[s]:
                 self.on_busy(s)
         self.medium_changed()
         return tx
@@ -134,13 +160,16 @@ class RadioMedium(Network):
                     tx.interference_mw[s] = noise
 
     def _end(self, tx: RadioTx) -> None:
-        busy_before = {s: self.senses_busy(s) for s in self.stations}
+        # only the stations that sensed tx can turn idle (every end is an event)
         self.on_air.remove(tx)
+        senses = self._senses
+        for s in tx.sensed_by:
+            senses[s] -= 1
         if tx.packet is not None and self.sim.trace.enabled:
             self.sim.record("tx_end", self._source, seq=tx.packet.seq, src=tx.src)
         self.on_air_end(tx)
-        for s in self.stations:
-            if busy_before[s] and not self.senses_busy(s):
+        for s in tx.sensed_by:
+            if not senses[s]:
                 self.on_idle(s, tx)
         self.medium_changed()
 
@@ -150,8 +179,9 @@ class RadioMedium(Network):
         if station in tx.deaf or signal < self.threshold_mw or self.stopped(station):
             return False
         noise = self.noise_mw + tx.interference_mw.get(station, 0.0)
-        snr = math.inf if noise == 0.0 else signal / noise
-        p = frame_success_probability(snr, max(tx.bits, self.min_frame_bits),
+        if noise == 0.0:                # an infinite SNR: certain, no draw
+            return True
+        p = frame_success_probability(signal / noise, max(tx.bits, self.min_frame_bits),
                                       self.coding_threshold)
         return p >= 1.0 or bool(self._rx_rng.random() < p)
 

@@ -152,16 +152,18 @@ class WLAN(RadioMedium):
         self._schedule()
 
     def _due_s(self, node: str, st: _Station) -> float | None:
-        if st.sending or st.counter is None or not st.queue or self.senses_busy(node) \
+        if st.sending or st.counter is None or not st.queue or self._senses[node] \
                 or st.resume_s == math.inf:         # idle, but on_idle has not run yet
             return None
         return st.resume_s + st.counter * self.timing.slot_s
 
     def _schedule(self) -> None:
-        due = [t for s, st in self._st.items() if (t := self._due_s(s, st)) is not None]
+        # the token makes every _fire scheduled before this one a no-op
         self._token += 1
+        due = [t for s, st in self._st.items() if (t := self._due_s(s, st)) is not None]
         if due:
-            self.sim.call_at(max(min(due), self.sim.now), Phase.MEDIUM, self._fire, self._token)
+            now = self.sim.now
+            self.sim.call_at(max(min(due), now), Phase.MEDIUM, self._fire, self._token)
 
     def _fire(self, token: int) -> None:
         if token != self._token:
@@ -169,13 +171,11 @@ class WLAN(RadioMedium):
         now = self.sim.now
         starters = [s for s, st in self._st.items()
                     if (t := self._due_s(s, st)) is not None and t <= now + 1e-10]
-        if not starters:                # rounding: look again
-            self._schedule()
         for s in [s for s in starters if self.stopped(s)]:
             starters.remove(s)
             self.silence(s, self._st[s].queue)
             self._st[s].counter = None
-        if not starters:
+        if not starters:                # rounding, or only stopped stations: look again
             self._schedule()
         for s in starters:
             st = self._st[s]
@@ -233,7 +233,8 @@ class WLAN(RadioMedium):
         st.sending, st.retries, st.cw = False, 0, self.timing.cw_min
         st.attempt += 1                 # the pending timeout is stale
         self._draw(st)
-        self._schedule()
+        # no _schedule: _done runs in on_air_end, and RadioMedium._end calls
+        # medium_changed after it, in the same event
 
     def _timeout(self, node: str, attempt: int) -> None:
         st = self._st[node]
