@@ -17,6 +17,9 @@ from .phy import check_rate
 from .radio import PathLoss, Position, Positions, as_path_loss, dbm_to_mw, \
     frame_success_probability
 
+# names: Phase.X is an enum lookup at every use
+_DELIVER, _MEDIUM = Phase.DELIVER, Phase.MEDIUM
+
 
 @dataclass(eq=False, slots=True)
 class RadioTx:
@@ -90,6 +93,12 @@ class RadioMedium(Network):
         self._links: dict[str, tuple[dict[str, float], list[str]]] | None = \
             {} if self.positions.fixed else None
         self._rx_rng = sim.rng(f"net/{name}/rx")
+        self._airtimes: dict[int, float] = {}
+        # the hooks a MAC leaves as they are are not called per frame
+        mac = type(self)
+        self._tells_busy = mac.on_busy is not RadioMedium.on_busy
+        self._tells_idle = mac.on_idle is not RadioMedium.on_idle
+        self._tells_change = mac.medium_changed is not RadioMedium.medium_changed
 
     def built_problems(self) -> list[tuple[tuple, str]]:
         """Positions read from a plant's state that the built setup cannot give."""
@@ -103,7 +112,11 @@ class RadioMedium(Network):
         return self.path_loss.range_m(budget)
 
     def airtime_s(self, bits: int) -> float:
-        return self.phy_header_s + max(bits, self.min_frame_bits) / self.rate_bps
+        airtime = self._airtimes.get(bits)
+        if airtime is None:             # a MAC sends few sizes: one division each
+            airtime = self._airtimes[bits] = \
+                self.phy_header_s + max(bits, self.min_frame_bits) / self.rate_bps
+        return airtime
 
     def power_mw(self, src: str, dst: str) -> float:
         d = self.positions.distance_m(src, dst, self.sim.now)
@@ -125,28 +138,33 @@ class RadioMedium(Network):
         return link
 
     def begin(self, src: str, packet: Packet | None, bits: int) -> RadioTx:
-        now = self.sim.now
+        sim = self.sim
+        now = sim.now
         power, sensed_by = self._link(src)
         tx = RadioTx(src, packet, bits, now, now + self.airtime_s(bits), power, sensed_by)
         senses = self._senses
-        was_idle = [s for s in sensed_by if not senses[s] and s != src]
+        was_idle = [s for s in sensed_by if not senses[s] and s != src] \
+            if self._tells_busy else ()
         for s in sensed_by:
             senses[s] += 1
         on_air = self.on_air
-        for other in on_air:
-            other.deaf.add(src)
-            tx.deaf.add(other.src)
-        on_air.append(tx)
-        if len(on_air) > 1:             # alone on the air: no interference anywhere
+        if on_air:
+            for other in on_air:
+                other.deaf.add(src)
+                tx.deaf.add(other.src)
+            on_air.append(tx)
             self._update_interference()
-        if packet is not None and self.sim.trace.enabled:
-            self.sim.record("tx_start", self._source, seq=packet.seq, src=src,
-                            duration_s=tx.end_s - now)
-        self.sim.call_at(tx.end_s, Phase.DELIVER, self._end, tx)
+        else:                           # alone on the air: no interference anywhere
+            on_air.append(tx)
+        if packet is not None and sim.trace.enabled:
+            sim.record("tx_start", self._source, seq=packet.seq, src=src,
+                       duration_s=tx.end_s - now)
+        sim.call_at(tx.end_s, _DELIVER, self._end, tx)
         for s in was_idle:
             if senses[s]:
                 self.on_busy(s)
-        self.medium_changed()
+        if self._tells_change:
+            self.medium_changed()
         return tx
 
     def _update_interference(self) -> None:
@@ -168,10 +186,12 @@ class RadioMedium(Network):
         if tx.packet is not None and self.sim.trace.enabled:
             self.sim.record("tx_end", self._source, seq=tx.packet.seq, src=tx.src)
         self.on_air_end(tx)
-        for s in tx.sensed_by:
-            if not senses[s]:
-                self.on_idle(s, tx)
-        self.medium_changed()
+        if self._tells_idle:
+            for s in tx.sensed_by:
+                if not senses[s]:
+                    self.on_idle(s, tx)
+        if self._tells_change:
+            self.medium_changed()
 
     def received(self, tx: RadioTx, station: str) -> bool:
         """Whether ``station`` decodes ``tx`` (one draw if it might)."""

@@ -7,13 +7,13 @@ from collections import deque
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal, Mapping
 
-from ..core.kernel import Phase, Simulation
+from ..core.kernel import Simulation
 from ..core.messages import Packet
 from ..errors import ConfigurationError
 from .base import BROADCAST, NodeDelays, network_registry
 from .loss import LossModel
 from .radio import PathLoss, Position
-from .wireless import RadioMedium, RadioTx
+from .wireless import _DELIVER, _MEDIUM, RadioMedium, RadioTx
 
 
 @dataclass(frozen=True)
@@ -108,9 +108,14 @@ class WLAN(RadioMedium):
         self.ack_timeout_s = t.sifs_s + self.ack_s if ack_timeout_s is None else ack_timeout_s
         self.retry_limit = retry_limit
         self._st = {s: _Station(t.cw_min) for s in self.stations}
+        # the stations with frames queued that are not sending: the only ones that can
+        # be due (_track keeps it after every change of a queue or of sending)
+        self._contending: dict[str, _Station] = {}
         self._backoff_rng = sim.rng(f"net/{name}/backoff")
         self._received: set[int] = set()
         self._token = 0
+        # the live _fire: (its time, when it was scheduled, its event), or None
+        self._pending: tuple[float, float, Any] | None = None
 
     def node_names(self) -> dict[str, Any]:
         return {"positions": self.stations}
@@ -122,6 +127,12 @@ class WLAN(RadioMedium):
             raise ConfigurationError(f"network {self.name!r}: node {node!r} has no "
                                      "position") from None
 
+    def _track(self, node: str, st: _Station) -> None:
+        if st.queue and not st.sending:
+            self._contending[node] = st
+        else:
+            self._contending.pop(node, None)
+
     def _draw(self, st: _Station) -> None:
         st.counter = int(self._backoff_rng.integers(0, st.cw + 1))
 
@@ -131,6 +142,7 @@ class WLAN(RadioMedium):
         st.queue.append(packet)
         if st.sending:
             return
+        self._contending[packet.src] = st
         now = self.sim.now
         busy = self.senses_busy(packet.src)
         if st.counter is not None and len(st.queue) == 1:
@@ -158,16 +170,32 @@ class WLAN(RadioMedium):
         return st.resume_s + st.counter * self.timing.slot_s
 
     def _schedule(self) -> None:
+        pending = self._pending
+        if pending is None and not self._contending:
+            return      # nothing can be due, and no _fire is live to be made stale
+        at = None
+        for s, st in self._contending.items():
+            t = self._due_s(s, st)
+            if t is not None and (at is None or t < at):
+                at = t
+        now = self.sim.now
+        if at is not None and at < now:
+            at = now
+        if pending is not None and at == pending[0] and now == pending[1]:
+            heap = self.sim._heap
+            if len(heap) == 1 and heap[0][3] is pending[2]:
+                # the live _fire is the one this would schedule (same time, from the same
+                # instant) and nothing else is queued to come between them: keep it
+                return
         # the token makes every _fire scheduled before this one a no-op
         self._token += 1
-        due = [t for s, st in self._st.items() if (t := self._due_s(s, st)) is not None]
-        if due:
-            now = self.sim.now
-            self.sim.call_at(max(min(due), now), Phase.MEDIUM, self._fire, self._token)
+        self._pending = None if at is None else \
+            (at, now, self.sim.call_at(at, _MEDIUM, self._fire, self._token))
 
     def _fire(self, token: int) -> None:
         if token != self._token:
             return
+        self._pending = None            # this is it, no longer pending
         now = self.sim.now
         starters = [s for s, st in self._st.items()
                     if (t := self._due_s(s, st)) is not None and t <= now + 1e-10]
@@ -175,12 +203,14 @@ class WLAN(RadioMedium):
             starters.remove(s)
             self.silence(s, self._st[s].queue)
             self._st[s].counter = None
+            self._track(s, self._st[s])
         if not starters:                # rounding, or only stopped stations: look again
             self._schedule()
         for s in starters:
             st = self._st[s]
             st.sending, st.counter = True, None
             st.attempt += 1
+            self._track(s, st)
         for s in starters:
             packet = self._st[s].queue[0]
             self.begin(s, packet, self.timing.mac_header_bits + packet.size_bits)
@@ -220,8 +250,8 @@ class WLAN(RadioMedium):
             if packet.seq not in self._received:    # a retry of a frame whose ACK was lost
                 self._received.add(packet.seq)
                 self.deliver(packet)
-            self.sim.call_in(self.timing.sifs_s, Phase.DELIVER, self._ack, packet.dst, src)
-        self.sim.call_in(self.ack_timeout_s, Phase.MEDIUM, self._timeout, src,
+            self.sim.call_in(self.timing.sifs_s, _DELIVER, self._ack, packet.dst, src)
+        self.sim.call_in(self.ack_timeout_s, _MEDIUM, self._timeout, src,
                          self._st[src].attempt)
 
     def _ack(self, receiver: str, sender: str) -> None:
@@ -231,6 +261,7 @@ class WLAN(RadioMedium):
         st = self._st[node]
         st.queue.popleft()
         st.sending, st.retries, st.cw = False, 0, self.timing.cw_min
+        self._track(node, st)
         st.attempt += 1                 # the pending timeout is stale
         self._draw(st)
         # no _schedule: _done runs in on_air_end, and RadioMedium._end calls
@@ -247,6 +278,7 @@ class WLAN(RadioMedium):
             st.retries, st.cw = 0, self.timing.cw_min
         else:
             st.cw = min(2 * st.cw + 1, self.timing.cw_max)
+        self._track(node, st)
         self._draw(st)
         if not self.senses_busy(node):
             st.resume_s = max(st.resume_s, self.sim.now + self.timing.difs_s)

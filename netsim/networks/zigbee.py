@@ -6,13 +6,13 @@ from collections import deque
 from dataclasses import replace
 from typing import Any, Mapping
 
-from ..core.kernel import Phase, Simulation
+from ..core.kernel import Simulation
 from ..core.messages import Packet
 from ..errors import ConfigurationError
 from .base import BROADCAST, NodeDelays, network_registry
 from .loss import LossModel
 from .radio import PathLoss, Position
-from .wireless import RadioMedium, RadioTx
+from .wireless import _DELIVER, _MEDIUM, RadioMedium, RadioTx
 
 
 @network_registry.register("zigbee")
@@ -81,7 +81,7 @@ class ZigBee(RadioMedium):
         slots = int(self._rng.integers(0, 2 ** be))
         if self.sim.trace.enabled:
             self.sim.record("backoff", self._source, src=node, nb=nb, be=be, slots=slots)
-        self.sim.call_in(slots * self.backoff_period_s + self.cca_s, Phase.MEDIUM,
+        self.sim.call_in(slots * self.backoff_period_s + self.cca_s, _MEDIUM,
                          self._cca, node, nb, be)
 
     def _cca(self, node: str, nb: int, be: int) -> None:
@@ -122,10 +122,10 @@ class ZigBee(RadioMedium):
             if packet.seq not in self._received:    # a retry of a frame whose ACK was lost
                 self._received.add(packet.seq)
                 self.deliver(packet)
-            self.sim.call_in(self.turnaround_s, Phase.DELIVER, self._send_ack, packet.dst,
+            self.sim.call_in(self.turnaround_s, _DELIVER, self._send_ack, packet.dst,
                              tx.src)
         self._attempt[tx.src] += 1
-        self.sim.call_in(self.ack_timeout_s, Phase.MEDIUM, self._timeout, tx.src,
+        self.sim.call_in(self.ack_timeout_s, _MEDIUM, self._timeout, tx.src,
                          self._attempt[tx.src])
 
     def _send_ack(self, receiver: str, sender: str) -> None:
