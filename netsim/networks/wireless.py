@@ -127,10 +127,9 @@ class RadioMedium(Network):
 
     def _link(self, src: str) -> tuple[dict[str, float], list[str]]:
         """The power of ``src``'s frame at every other station now, and the
-        stations that sense it (``RadioTx.sensed_by``)."""
+        stations that sense it (``RadioTx.sensed_by``); kept in ``_links``
+        while positions are fixed, where ``begin`` looks first."""
         links = self._links
-        if links is not None and src in links:
-            return links[src]
         power = {s: self.power_mw(src, s) for s in self.stations if s != src}
         link = power, [s for s in self.stations if s == src or power[s] >= self.threshold_mw]
         if links is not None:
@@ -140,7 +139,8 @@ class RadioMedium(Network):
     def begin(self, src: str, packet: Packet | None, bits: int) -> RadioTx:
         sim = self.sim
         now = sim.now
-        power, sensed_by = self._link(src)
+        links = self._links
+        power, sensed_by = links[src] if links and src in links else self._link(src)
         tx = RadioTx(src, packet, bits, now, now + self.airtime_s(bits), power, sensed_by)
         senses = self._senses
         was_idle = [s for s in sensed_by if not senses[s] and s != src] \

@@ -111,6 +111,7 @@ class WLAN(RadioMedium):
         # the stations with frames queued that are not sending: the only ones that can
         # be due (_track keeps it after every change of a queue or of sending)
         self._contending: dict[str, _Station] = {}
+        self._order = {s: i for i, s in enumerate(self.stations)}
         self._backoff_rng = sim.rng(f"net/{name}/backoff")
         self._received: set[int] = set()
         self._token = 0
@@ -197,8 +198,10 @@ class WLAN(RadioMedium):
             return
         self._pending = None            # this is it, no longer pending
         now = self.sim.now
-        starters = [s for s, st in self._st.items()
+        starters = [s for s, st in self._contending.items()
                     if (t := self._due_s(s, st)) is not None and t <= now + 1e-10]
+        if len(starters) > 1:           # in the network's station order
+            starters.sort(key=self._order.__getitem__)
         for s in [s for s in starters if self.stopped(s)]:
             starters.remove(s)
             self.silence(s, self._st[s].queue)
@@ -228,8 +231,8 @@ class WLAN(RadioMedium):
                                            or last.interference_mw.get(station, 0.0) > 0)
         st.resume_s = self.sim.now + (self.eifs_s if garbled else self.timing.difs_s)
 
-    def medium_changed(self) -> None:
-        self._schedule()
+    #: every change of the medium may change who is due (one call less per frame)
+    medium_changed = _schedule
 
     # -- frames and ACKs ----------------------------------------------------------------------
     def on_air_end(self, tx: RadioTx) -> None:
