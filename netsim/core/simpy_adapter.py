@@ -72,6 +72,10 @@ class EventQueue:
         t = round((now + delay) * 1e9) / 1e9
         heappush(self._heap, (t if t > now else now, priority, next(self._eids), fn, args))
 
+    def queued(self) -> int:
+        """How many events are scheduled (netsim's calls and SimPy's events)."""
+        return len(self._heap)
+
     def alone_now(self) -> bool:
         """Whether no other event is scheduled at the current instant (in any
         phase): what a caller does now is then what it would do in any later

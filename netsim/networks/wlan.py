@@ -116,7 +116,7 @@ class WLAN(RadioMedium):
         self._received: set[int] = set()
         self._token = 0
         # the live _fire: (its time, when it was scheduled, its event), or None
-        self._pending: tuple[float, float, Any] | None = None
+        self._pending: tuple[float, float] | None = None     # the live _fire: (at, from)
 
     def node_names(self) -> dict[str, Any]:
         return {"positions": self.stations}
@@ -182,16 +182,16 @@ class WLAN(RadioMedium):
         now = self.sim.now
         if at is not None and at < now:
             at = now
-        if pending is not None and at == pending[0] and now == pending[1]:
-            heap = self.sim._heap
-            if len(heap) == 1 and heap[0][3] is pending[2]:
-                # the live _fire is the one this would schedule (same time, from the same
-                # instant) and nothing else is queued to come between them: keep it
-                return
+        if pending is not None and at == pending[0] and now == pending[1] \
+                and self.sim.queued() == 1:
+            # the live _fire is the one this would schedule (same time, from the same
+            # instant) and, the only event queued, nothing can come between them: keep it
+            return
         # the token makes every _fire scheduled before this one a no-op
         self._token += 1
-        self._pending = None if at is None else \
-            (at, now, self.sim.call_at(at, _MEDIUM, self._fire, self._token))
+        self._pending = None if at is None else (at, now)
+        if at is not None:
+            self.sim.call_at(at, _MEDIUM, self._fire, self._token)
 
     def _fire(self, token: int) -> None:
         if token != self._token:
