@@ -77,17 +77,15 @@ class CSMACDBus(SharedMedium):
             self._contention_pending = True
             self.in_medium_phase(self._contend)
 
-    def _ready(self) -> list[str]:
-        now = self.sim.now + 1e-12
-        sending, backoff = self._sending, self._backoff_until
-        return [n for n, q in self._queues.items() if q and n not in sending
-                and backoff.get(n, -math.inf) <= now]
-
     def _contend(self) -> None:
         self._contention_pending = False
         now = self.sim.now
-        ready = self._ready()
-        if not ready or now < self._jam_until - 1e-12:
+        if now < self._jam_until - 1e-12:
+            return
+        sending, backoff, late = self._sending, self._backoff_until, now + 1e-12
+        ready = [n for n, q in self._queues.items() if q and n not in sending
+                 and backoff.get(n, -math.inf) <= late]     # carrier sense aside
+        if not ready:
             return
         if self.active:
             tx = self.active[0]
