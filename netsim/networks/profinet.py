@@ -114,6 +114,8 @@ class ProfinetIO(Network):
         self.sync_s = sync_bits / self.rate_bps
         self.irt_s = max((r.start_s + r.transmission_s for r in self.irt), default=0.0)
         self.nrt_start_s = self.sync_s + self.irt_s
+        # (start, end) of the NRT interval nrt_start last answered in
+        self._nrt_window = (math.inf, -math.inf)
         self.cycle_s = self.nrt_start_s + nrt_bits / self.rate_bps
         if self.cycle_s <= 0:
             raise ConfigurationError(f"network {name!r}: the cycle must be longer than 0")
@@ -217,10 +219,15 @@ class ProfinetIO(Network):
         if duration_s > self.cycle_s - self.nrt_start_s + _EPS_S:
             raise ConfigurationError(f"network {self.name!r}: a {duration_s * 1e6:.3f} us "
                                      "frame never fits the NRT interval")
+        if self._nrt_window[0] <= earliest_s and \
+                earliest_s + duration_s <= self._nrt_window[1] + _EPS_S:
+            return earliest_s       # inside the NRT interval of the last answer, and fits
         cycle = math.floor(earliest_s / self.cycle_s + 1e-12)
         while True:
             start = max(earliest_s, cycle * self.cycle_s + self.nrt_start_s)
             if start + duration_s <= (cycle + 1) * self.cycle_s + _EPS_S:
+                self._nrt_window = (cycle * self.cycle_s + self.nrt_start_s,
+                                    (cycle + 1) * self.cycle_s)
                 return start
             cycle += 1
 
