@@ -13,6 +13,9 @@ from .loss import LossModel
 from .phy import check_nonnegative
 from .shared import SharedMedium, Transmission
 
+# a module constant: Phase.X goes through EnumType's attribute hook at every use
+_MEDIUM = Phase.MEDIUM
+
 
 @network_registry.register("csma_cd")
 class CSMACDBus(SharedMedium):
@@ -72,7 +75,7 @@ class CSMACDBus(SharedMedium):
 
     def _request_contention(self, delay_s: float = 0.0) -> None:
         if delay_s > 0:
-            self.sim.call_in(delay_s, Phase.MEDIUM, self._contend)
+            self.sim.call_in(delay_s, _MEDIUM, self._contend)
         elif not self._contention_pending:
             self._contention_pending = True
             self.in_medium_phase(self._contend)

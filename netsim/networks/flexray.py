@@ -15,6 +15,9 @@ from .loss import LossModel
 from .shared import SharedMedium
 from .tdma import StaticSlots
 
+# a module constant: Phase.X goes through EnumType's attribute hook at every use
+_MEDIUM = Phase.MEDIUM
+
 
 @network_registry.register("flexray")
 class FlexRayBus(SharedMedium):
@@ -130,7 +133,7 @@ class FlexRayBus(SharedMedium):
         if round(t * 1e9) == round(self.sim.now * 1e9):
             self.in_medium_phase(self._minislot, self._token, k)
         else:
-            self.sim.call_at(t, Phase.MEDIUM, self._minislot, self._token, k)
+            self.sim.call_at(t, _MEDIUM, self._minislot, self._token, k)
 
     def _next_minislot(self) -> tuple[float, int] | None:
         dynamic, schedule = self._dynamic, self.dynamic_schedule

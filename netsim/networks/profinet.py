@@ -17,6 +17,9 @@ from .base import BROADCAST, Network, NodeDelays, network_registry
 from .loss import LossModel
 from .phy import FramePhy
 
+# a module constant: Phase.X goes through EnumType's attribute hook at every use
+_MEDIUM, _DELIVER = Phase.MEDIUM, Phase.DELIVER
+
 #: TrueTime's address: a node has read a frame's destination after these bits.
 ADDRESS_BITS = 114
 #: Ports of a node (TrueTime's): it links to at most this many others.
@@ -180,7 +183,7 @@ class ProfinetIO(Network):
                    == (packet.src, packet.dst, packet.port))
         offset = self.sync_s + row.start_s
         cycle = math.ceil((self.sim.now - offset) / self.cycle_s - 1e-9)
-        self.sim.call_at(cycle * self.cycle_s + offset, Phase.MEDIUM, self._irt_send, row)
+        self.sim.call_at(cycle * self.cycle_s + offset, _MEDIUM, self._irt_send, row)
 
     def _irt_send(self, row: IrtSlot) -> None:
         state = self._irt_rows[(row.src, row.dst, row.port)]
@@ -191,8 +194,8 @@ class ProfinetIO(Network):
             self.sim.record("tx_start", self._source, seq=packet.seq, src=row.src,
                             duration_s=row.transmission_s)
         # a copy each cycle: a mailbox may keep the frames it was handed
-        self.sim.call_in(row.transmission_s, Phase.DELIVER, self._arrive, replace(packet))
-        self.sim.call_in(self.cycle_s, Phase.MEDIUM, self._irt_send, row)
+        self.sim.call_in(row.transmission_s, _DELIVER, self._arrive, replace(packet))
+        self.sim.call_in(self.cycle_s, _MEDIUM, self._irt_send, row)
 
     # -- NRT ----------------------------------------------------------------------------------
     def _link(self, node: str, dst: str) -> tuple[str, _Link]:
@@ -240,7 +243,7 @@ class ProfinetIO(Network):
         start = self.nrt_start(now, duration)
         if start > now + _EPS_S:
             link.pending = True
-            self.sim.call_at(start, Phase.MEDIUM, self._retry, node, link)
+            self.sim.call_at(start, _MEDIUM, self._retry, node, link)
             return
         heapq.heappop(link.queue)
         link.free_s = now + duration
@@ -248,9 +251,9 @@ class ProfinetIO(Network):
         if self.sim.trace.enabled:
             self.sim.record("tx_start", self._source, seq=packet.seq, src=node,
                             duration_s=duration)
-        self.sim.call_in(duration, Phase.MEDIUM, self._hop_done, node, hop, packet, link)
+        self.sim.call_in(duration, _MEDIUM, self._hop_done, node, hop, packet, link)
         if hop != packet.dst:
-            self.sim.call_in(min(self.address_s, duration), Phase.MEDIUM, self._address, hop,
+            self.sim.call_in(min(self.address_s, duration), _MEDIUM, self._address, hop,
                              packet)
 
     def _retry(self, node: str, link: _Link) -> None:

@@ -12,6 +12,9 @@ from .base import NodeDelays, network_registry
 from .loss import LossModel
 from .shared import SharedMedium
 
+# a module constant: Phase.X goes through EnumType's attribute hook at every use
+_MEDIUM = Phase.MEDIUM
+
 
 def member_queues(network: str, nodes: Sequence[str], what: str) -> dict[str, deque[Packet]]:
     """One FIFO per member node, in order; the list must be non-empty, without repeats."""
@@ -106,7 +109,7 @@ class RoundRobinBus(SharedMedium):
             return              # the pending turn stays
         self._planned = (time_s, index)
         self._token += 1
-        self.sim.call_at(time_s, Phase.MEDIUM, self._turn, self._token, index)
+        self.sim.call_at(time_s, _MEDIUM, self._turn, self._token, index)
 
     def _turn(self, token: int, index: int) -> None:
         if token != self._token or self._sending:

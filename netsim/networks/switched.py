@@ -16,6 +16,9 @@ from .base import BROADCAST, Network, NodeDelays, network_registry
 from .loss import LossModel
 from .phy import FramePhy, check_nonnegative
 
+# a module constant: Phase.X goes through EnumType's attribute hook at every use
+_DELIVER = Phase.DELIVER
+
 #: The switch of a network built without a topology: every node is on it.
 DEFAULT_SWITCH = "switch"
 
@@ -166,7 +169,7 @@ class SwitchedEthernet(Network):
         if self.sim.trace.enabled:
             self.sim.record("tx_start", self._source, seq=packet.seq, src=port.src,
                             dst=port.dst, duration_s=duration)
-        self.sim.call_in(duration, Phase.DELIVER, self._arrive, port)
+        self.sim.call_in(duration, _DELIVER, self._arrive, port)
 
     def _arrive(self, port: Port) -> None:
         packet = port.queue.popleft()
@@ -175,7 +178,7 @@ class SwitchedEthernet(Network):
         self._start(port)
         if port.dst in self._neighbours:          # a switch: store, then forward
             if self.switch_delay_s > 0:
-                self.sim.call_in(self.switch_delay_s, Phase.DELIVER, self._forward,
+                self.sim.call_in(self.switch_delay_s, _DELIVER, self._forward,
                                  port.dst, packet, port.src)
             else:
                 self._forward(port.dst, packet, port.src)

@@ -12,6 +12,9 @@ from .base import NodeDelays, network_registry
 from .loss import LossModel
 from .shared import SharedMedium
 
+# a module constant: Phase.X goes through EnumType's attribute hook at every use
+_MEDIUM = Phase.MEDIUM
+
 
 class StaticSlots:
     """Frames that leave, first in first out per sender, only inside the
@@ -117,10 +120,10 @@ class StaticSlots:
                 self._start(q)
                 return
             self._wake_s = sim.now
-            sim.push(sim.now, Phase.MEDIUM, self._wake, (self._token,))
+            sim.push(sim.now, _MEDIUM, self._wake, (self._token,))
         else:
             self._wake_s = t
-            sim.call_at(t, Phase.MEDIUM, self._wake, self._token)
+            sim.call_at(t, _MEDIUM, self._wake, self._token)
 
     def _wake(self, token: int) -> None:
         if token != self._token:        # stale: planned again since
