@@ -151,9 +151,13 @@ class Simulation(EventQueue):
         return component
 
     def record(self, kind: str, source: str, **data: Any) -> None:
-        """Append a trace record stamped with the current time."""
-        if self.trace.enabled:
-            self.trace.record(self.now, kind, source, data)
+        """Append a trace record stamped with the current time: the same as
+        ``trace.record(sim.now, kind, source, {...})``, which the paths run
+        for every message and job call directly (no keyword dict, and none
+        at all when ``trace.enabled`` is false)."""
+        trace = self.trace
+        if trace.enabled:
+            trace.record(self.now, kind, source, data)
 
     # -- running ----------------------------------------------------------
     def run(self, until_s: float | None = None) -> None:

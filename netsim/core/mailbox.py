@@ -89,14 +89,15 @@ class Mailbox:
         self._keep(item)
         self.accepted += 1
         payload = item.payload if isinstance(item, Packet) else item
-        if isinstance(payload, Measurement):
+        if isinstance(payload, Measurement) and sim.trace.enabled:
             # one record per received measurement, on the sensor's topic, with the
             # three instants a delay study needs: sampled, sent, arrived
             sent = item.send_time_s if isinstance(item, Packet) else payload.sample_time_s
             now = sim.now
-            sim.record("meas", payload.sensor, index=payload.index, y=payload.value,
-                       sample_s=payload.sample_time_s, sent_s=sent, arrival_s=now,
-                       age_s=now - payload.sample_time_s, receiver=self.source)
+            sim.trace.record(now, "meas", payload.sensor, {
+                "index": payload.index, "y": payload.value,
+                "sample_s": payload.sample_time_s, "sent_s": sent, "arrival_s": now,
+                "age_s": now - payload.sample_time_s, "receiver": self.source})
         for task in self._subscribers:
             task.release(item)
         return True

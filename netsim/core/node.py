@@ -432,7 +432,8 @@ class Node:
         self._dispatching = True
         sim = self.sim
         now = sim.now
-        record = sim.record
+        trace = sim.trace
+        tracing = trace.enabled
         switch_s = self.context_switch_s
         try:
             self._account()
@@ -459,11 +460,13 @@ class Node:
                         if server.admit(best) is not True:
                             continue  # suspended by its server, or its deadline moved
                     if best is not run:
-                        if run is not None and not run.finished and not run.waiting:
-                            record("preempt", run.task.source, job=run.index,
-                                   by=best.task.source)
-                        if best.started:
-                            record("resume", best.task.source, job=best.index)
+                        if tracing:
+                            if run is not None and not run.finished and not run.waiting:
+                                trace.record(now, "preempt", run.task.source,
+                                             {"job": run.index, "by": best.task.source})
+                            if best.started:
+                                trace.record(now, "resume", best.task.source,
+                                             {"job": best.index})
                         runs[0] = best
                     chosen: list["Job | None"] | tuple["Job", ...] = (best,)
                 else:
@@ -482,10 +485,10 @@ class Node:
                         if not best.started:
                             best.started = True
                             best.start_s = now
-                            if single:
-                                record("start", task.source, job=best.index)
-                            else:
-                                record("start", task.source, job=best.index, cpu=cpu)
+                            if tracing:
+                                trace.record(now, "start", task.source,
+                                             {"job": best.index} if single
+                                             else {"job": best.index, "cpu": cpu})
                             if switch_s > 0 and not task.is_handler:
                                 # switching in: the first segment starts after it
                                 best.segment = -1
@@ -509,8 +512,10 @@ class Node:
                         if best.blocked is not None:
                             ready.remove(best)
                             best.waiting = True
-                            record("block", task.source, job=best.index,
-                                   on=getattr(best.blocked, "source", best.blocked))
+                            if tracing:
+                                trace.record(now, "block", task.source, {
+                                    "job": best.index,
+                                    "on": getattr(best.blocked, "source", best.blocked)})
                             runs[cpu] = None
                             restart = True
                             break
@@ -533,11 +538,13 @@ class Node:
                         best.finish_s = now
                         ready.remove(best)
                         runs[cpu] = None
-                        record("finish", task.source, job=best.index,
-                               response_s=now - best.release_s,
-                               release_latency_s=best.ready_s - best.release_s,
-                               start_latency_s=best.start_s - best.release_s,
-                               exec_s=best.exec_s)
+                        if tracing:
+                            release_s = best.release_s
+                            trace.record(now, "finish", task.source, {
+                                "job": best.index, "response_s": now - release_s,
+                                "release_latency_s": best.ready_s - release_s,
+                                "start_latency_s": best.start_s - release_s,
+                                "exec_s": best.exec_s})
                         for monitor in reversed(list(best.held)):
                             monitor.exit(best)    # a job may not end inside a monitor
                         nxt_job = task.job_finished(best)

@@ -191,8 +191,11 @@ class Task:
             if self.on_overrun == "skip":
                 stats.skipped += 1
                 return None
-        job = Job(self, index, node.next_job_seq(), sim.now, message)
-        sim.record("release", self.source, job=index)
+        now = sim.now
+        job = Job(self, index, node.next_job_seq(), now, message)
+        trace = sim.trace
+        if trace.enabled:
+            trace.record(now, "release", self.source, {"job": index})
         if self.server is not None:
             self.server.arrival(job)   # a TBS sets the job's deadline here
         if job.deadline_abs_s != math.inf:

@@ -5,6 +5,7 @@ layer can write them to MCAP without knowing the kernel's classes.
 """
 from __future__ import annotations
 
+from operator import attrgetter
 from typing import Any, Iterable, Iterator, Mapping, NamedTuple
 
 
@@ -60,6 +61,12 @@ class Trace:
     stream to a logger keeps in memory only what is read after it
     (:meth:`retain`): memory then stays flat however long the run.
 
+    Components record through :meth:`Simulation.record
+    <netsim.core.kernel.Simulation.record>` (keyword fields, stamped with the
+    current time); the paths taken for every message and job call
+    :meth:`record` itself with the fields as a dict, after testing
+    :attr:`enabled`, so that a disabled trace costs them no dict.
+
     Parameters
     ----------
     enabled : bool
@@ -69,30 +76,59 @@ class Trace:
     """
 
     def __init__(self, enabled: bool = True, kinds: Iterable[str] | None = None) -> None:
-        self.enabled = enabled
-        self.kinds = None if kinds is None else frozenset(kinds)
+        self._enabled = bool(enabled)
+        self._kinds = None if kinds is None else frozenset(kinds)
         self.records: list[TraceRecord] = []
         self._listeners: list[tuple[Any, frozenset[str] | None]] = []
         # kind -> the listeners that want it, in subscription order (built lazily)
         self._for_kind: dict[str, tuple[Any, ...]] = {}
         self._keep: dict[str, tuple[str, ...] | None] | None = None
         self._counts: dict[tuple[str, str], int] = {}
+        self._plain = True
+        self._settle()
+
+    def _settle(self) -> None:
+        # whether a record is only appended: on, every kind, all kept, nobody listening
+        self._plain = (self._enabled and self._kinds is None and self._keep is None
+                       and not self._listeners)
+
+    def _set_enabled(self, value: bool) -> None:
+        self._enabled = bool(value)
+        self._settle()
+
+    def _set_kinds(self, kinds: Iterable[str] | None) -> None:
+        self._kinds = None if kinds is None else frozenset(kinds)
+        self._settle()
+
+    #: Whether anything is recorded (C-level getters: tested on every message).
+    enabled = property(attrgetter("_enabled"), _set_enabled,
+                       doc="Record anything at all.")
+    kinds = property(attrgetter("_kinds"), _set_kinds,
+                     doc="The kinds recorded (a frozenset), or None: all of them.")
 
     def record(self, time_s: float, kind: str, source: str, data: dict[str, Any]) -> None:
-        """Append a record (if enabled and of a wanted kind)."""
-        if not self.enabled or (self.kinds is not None and kind not in self.kinds):
-            return
-        rec = _new_record(TraceRecord, (time_s, kind, source, data))
+        """Append a record (if enabled and of a wanted kind); ``data`` becomes
+        the record's own dict (not copied)."""
+        if self._plain:
+            self.records.append(_new_record(TraceRecord, (time_s, kind, source, data)))
+        elif self._enabled and (self._kinds is None or kind in self._kinds):
+            self._record(_new_record(TraceRecord, (time_s, kind, source, data)))
+
+    def _record(self, rec: TraceRecord) -> None:
+        """:meth:`record` when some are filtered, counted or listened to."""
+        kind = rec.kind
         keep = self._keep
         if keep is None:
             self.records.append(rec)
         else:
-            key = (kind, source)
+            key = (kind, rec.source)
             self._counts[key] = self._counts.get(key, 0) + 1
             if kind in keep:
                 fields = keep[kind]
+                data = rec.data
                 self.records.append(rec if fields is None else _new_record(
-                    TraceRecord, (time_s, kind, source, {f: data[f] for f in fields if f in data})))
+                    TraceRecord, (rec.time_s, kind, rec.source,
+                                  {f: data[f] for f in fields if f in data})))
         if self._listeners:
             listeners = self._for_kind.get(kind)
             if listeners is None:
@@ -113,6 +149,7 @@ class Trace:
                 key = (r.kind, r.source)
                 self._counts[key] = self._counts.get(key, 0) + 1
             self.records = [r for r in self.records if r.kind in self._keep]
+        self._settle()
 
     def count(self, kind: str, source: str | None = None) -> int:
         """Records of ``kind`` (from ``source``, or any) so far, kept or not."""
@@ -135,6 +172,7 @@ class Trace:
         order they subscribed."""
         self._listeners.append((listener, None if kinds is None else frozenset(kinds)))
         self._for_kind.clear()
+        self._settle()
 
     def of_kind(self, *kinds: str) -> list[TraceRecord]:
         """Records of the given kinds, in order (those kept: :meth:`retain`)."""

@@ -136,9 +136,11 @@ class Network(ABC):
         packet = Packet(self._seq, self.name, src.name, dst_name, port, payload,
                         size_bits, priority, sim.now)
         self.stats.sent += 1
-        if sim.trace.enabled:
-            sim.record("sent", self._source, seq=packet.seq, src=packet.src, dst=dst_name,
-                       port=port, size_bits=size_bits, priority=priority)
+        trace = sim.trace
+        if trace.enabled:
+            trace.record(packet.send_time_s, "sent", self._source, {
+                "seq": packet.seq, "src": packet.src, "dst": dst_name, "port": port,
+                "size_bits": size_bits, "priority": priority})
         if not src.alive:
             self.drop(packet, "node_stopped")       # its radio, its interface: off
             return packet
@@ -215,9 +217,11 @@ class Network(ABC):
         delay = now - packet.send_time_s
         self.stats.delivered += 1
         self.delays_s.append(delay)
-        if sim.trace.enabled:
-            sim.record("delivered", self._source, seq=packet.seq, src=packet.src,
-                       dst=packet.dst, sent_s=packet.send_time_s, delay_s=delay)
+        trace = sim.trace
+        if trace.enabled:
+            trace.record(now, "delivered", self._source, {
+                "seq": packet.seq, "src": packet.src, "dst": packet.dst,
+                "sent_s": packet.send_time_s, "delay_s": delay})
         box = node.mailboxes.get(packet.port)
         (box if box is not None else node.mailbox(packet.port)).post(packet)
 
