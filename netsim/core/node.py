@@ -436,19 +436,20 @@ class Node:
         tracing = trace.enabled
         switch_s = self.context_switch_s
         try:
-            self._account()
+            if now != self._run_start:
+                self._account()         # (no time since the last charge: nothing to charge)
             self._speed = self.speed
             runs = self._runs
             ready = self._ready
             single = self.cpus == 1
             while True:
                 self._again = False
-                # segment code may have added a handler or a server since
-                in_order = self._sorted()
-                pick = self._key if self._plain else self.rank
                 if not ready or not self.alive:
                     runs[:] = [None] * len(runs)
                     break
+                # segment code may have added a handler or a server since
+                in_order = self._sorted()
+                pick = self._key if self._plain else self.rank
                 if single:
                     run = runs[0]
                     best = ready[0] if in_order or len(ready) == 1 else min(ready, key=pick)
@@ -545,8 +546,9 @@ class Node:
                                 "release_latency_s": best.ready_s - release_s,
                                 "start_latency_s": best.start_s - release_s,
                                 "exec_s": best.exec_s})
-                        for monitor in reversed(list(best.held)):
-                            monitor.exit(best)    # a job may not end inside a monitor
+                        if best.held:
+                            for monitor in reversed(list(best.held)):
+                                monitor.exit(best)    # a job may not end inside a monitor
                         nxt_job = task.job_finished(best)
                         if nxt_job is not None:
                             self._make_ready(nxt_job)

@@ -5,9 +5,10 @@ plain :class:`simpy.Environment`, so that SimPy processes written by a user
 run in the same queue. Three things here go below SimPy's public API, for
 speed, and nowhere else in netsim does:
 
-1. :class:`CallEvent` initialises a SimPy ``Event`` as already triggered, the
-   way ``simpy.Timeout`` does, without the generic ``Event.__init__`` and
-   ``succeed()`` path (a run schedules hundreds of thousands of them);
+1. :class:`CallEvent` is a SimPy ``Event`` created as already triggered, the
+   way ``simpy.Timeout`` initialises itself, without the generic
+   ``Event.__init__`` and ``succeed()`` path (a run schedules hundreds of
+   thousands of them), and the run loop calls its function directly;
 2. :attr:`EventQueue.now` reads the environment's ``_now`` attribute (the
    public ``Environment.now`` is a property around it, and every event of a
    run reads the time several times);
@@ -38,23 +39,19 @@ __all__ = ["CallEvent", "EventQueue"]
 
 class CallEvent(Event):
     """A scheduled function call ``fn(*args)``: an already-triggered event
-    whose only callback runs the call."""
+    whose only callback runs the call. Made by :meth:`EventQueue.push` only
+    (item 1 of the module docstring)."""
 
     __slots__ = ("fn", "args")
 
-    def __init__(self, env: simpy.Environment, fn: Callable[..., Any], args: tuple) -> None:
-        # What Event.__init__ + succeed() would set, inlined as simpy.Timeout does.
-        self.env = env
-        self.callbacks = [_fire]
-        self._value = None
-        self._ok = True
-        self.fn = fn
-        self.args = args
+
+_new_event = object.__new__
 
 
 def _fire(event: CallEvent) -> None:
     """The callback of every :class:`CallEvent` (a function: no bound method
-    to create per event)."""
+    to create per event; :meth:`EventQueue.run` makes the call itself when
+    it meets it)."""
     event.fn(*event.args)
 
 
@@ -75,8 +72,17 @@ class EventQueue:
     def push(self, delay: float, priority: int, fn: Callable[..., Any], args: tuple) -> CallEvent:
         """Schedule ``fn(*args)`` ``delay`` (>= 0) seconds from now at
         ``priority``, exactly as ``Environment.schedule`` would order it."""
-        ev = CallEvent(self.env, fn, args)
-        heappush(self._heap, (self.env._now + delay, priority, next(self._eids), ev))
+        env = self.env
+        # What Event.__init__ + succeed() would set, inlined as simpy.Timeout does,
+        # without even an __init__ frame (every event netsim schedules is one)
+        ev = _new_event(CallEvent)
+        ev.env = env
+        ev.callbacks = [_fire]
+        ev._value = None
+        ev._ok = True
+        ev.fn = fn
+        ev.args = args
+        heappush(self._heap, (env._now + delay, priority, next(self._eids), ev))
         return ev
 
     #: Simulated time in seconds. A C-level getter of ``env._now``: read
@@ -108,7 +114,10 @@ class EventQueue:
                 callbacks, event.callbacks = event.callbacks, None
                 try:
                     for callback in callbacks:
-                        callback(event)
+                        if callback is _fire:
+                            event.fn(*event.args)   # _fire(event), a frame less
+                        else:
+                            callback(event)
                 except StopSimulation:
                     # as Environment.step: the rest of the callbacks run when resumed
                     event.callbacks = callbacks[callbacks.index(callback) + 1:]

@@ -47,10 +47,13 @@ def to_ns(time_s: float) -> int:
     return int(round(time_s * 1e9))
 
 
+_INF = float("inf")
+
+
 def on_ns_grid(time_s: float) -> float:
     """``time_s`` rounded to the nanosecond grid of event times (infinite
     stays infinite): instants computed in different ways compare equal."""
-    return round(time_s * 1e9) / 1e9 if time_s != float("inf") else time_s
+    return round(time_s * 1e9) / 1e9 if time_s != _INF else time_s
 
 
 class Trace:

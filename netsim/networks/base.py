@@ -92,6 +92,9 @@ class Network(ABC):
                  pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
         self._pre_s = node_delay_table(name, "pre_delay_s", pre_delay_s)
         self._post_s = node_delay_table(name, "post_delay_s", post_delay_s)
+        # whether any node has an interface delay at all (else no lookup per packet)
+        self._any_pre = self._pre_s != (0.0, {})
+        self._any_post = self._post_s != (0.0, {})
         self.sim = sim
         self.name = name
         self.loss = as_loss_model(loss)
@@ -146,7 +149,7 @@ class Network(ABC):
             return packet
         if src.battery is not None:
             src.battery.sent(size_bits)
-        pre_s = self.pre_delay_s(src.name)
+        pre_s = self.pre_delay_s(src.name) if self._any_pre else 0.0
         if pre_s > 0:
             sim.call_in(pre_s, Phase.RELEASE, self.transmit, packet)
         else:
@@ -197,7 +200,7 @@ class Network(ABC):
             for receiver in self.broadcast_receivers(packet):
                 self.deliver(replace(packet, dst=receiver))
             return
-        post_s = self.post_delay_s(packet.dst)
+        post_s = self.post_delay_s(packet.dst) if self._any_post else 0.0
         if post_s > 0:
             self.sim.call_in(post_s, Phase.DELIVER, self.post, packet)
         else:

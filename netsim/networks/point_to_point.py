@@ -29,11 +29,13 @@ class DelayNetwork(Network):
         return self.delay.least_s + super().least_delay_s
 
     def transmit(self, packet: Packet) -> None:
-        if self.is_lost(packet):
+        if self.loss is not None and self.is_lost(packet):
             self.drop(packet, "loss")
             return
-        self.sim.call_in(self.delay.sample(self._delay_rng), Phase.DELIVER,
-                         self.deliver, packet)
+        delay = self.delay
+        # a constant delay (the ideal network's 0) without a call per packet
+        delay_s = delay.delay_s if type(delay) is ConstantDelay else delay.sample(self._delay_rng)
+        self.sim.call_in(delay_s, Phase.DELIVER, self.deliver, packet)
 
 
 @network_registry.register("ideal")
