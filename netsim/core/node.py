@@ -65,6 +65,10 @@ _EPS_S = 1e-12
 
 _KEY = attrgetter("key")
 
+# Phase members as module constants: looking one up on the enum goes through
+# EnumType.__getattr__'s slow attribute hook (~0.15 us), for every job or message.
+_COMPLETE, _DEADLINE = Phase.COMPLETE, Phase.DEADLINE
+
 
 class Node:
     """A computer with preemptive CPUs (TrueTime's kernel block).
@@ -563,14 +567,14 @@ class Node:
                 if run is None:
                     continue
                 busy += 1
-                sim.call_in(run.remaining_s / speed, Phase.COMPLETE, self._on_segment_end,
+                sim.call_in(run.remaining_s / speed, _COMPLETE, self._on_segment_end,
                             token, cpu)
                 if run.budget_s != math.inf and not run.overran:
-                    sim.call_in(max(run.budget_s, 0.0) / speed, Phase.DEADLINE,
+                    sim.call_in(max(run.budget_s, 0.0) / speed, _DEADLINE,
                                 self._on_budget_end, token, cpu)
                 server = run.task.server
                 if server is not None and server.budget_left_s != math.inf:
-                    sim.call_in(max(server.budget_left_s, 0.0), Phase.DEADLINE,
+                    sim.call_in(max(server.budget_left_s, 0.0), _DEADLINE,
                                 self._on_server_budget, token, cpu)
             if self.battery is not None:
                 self.battery.cpu_busy(busy)

@@ -40,6 +40,11 @@ if TYPE_CHECKING:
 __all__ = ["FINISHED", "EventTask", "Job", "PeriodicTask", "Segment", "SegmentCode", "Task",
            "TaskStats", "make_task", "segments_of"]
 
+# Phase members as module constants: looking one up on the enum goes through
+# EnumType.__getattr__'s slow attribute hook (~0.15 us), for every job or message.
+_RELEASE, _DEADLINE = Phase.RELEASE, Phase.DEADLINE
+
+
 class Task:
     """Base of periodic and event-triggered tasks, and of interrupt handlers.
 
@@ -199,7 +204,7 @@ class Task:
         if self.server is not None:
             self.server.arrival(job)   # a TBS sets the job's deadline here
         if job.deadline_abs_s != math.inf:
-            sim.call_at(job.deadline_abs_s, Phase.DEADLINE, self._check_deadline, job)
+            sim.call_at(job.deadline_abs_s, _DEADLINE, self._check_deadline, job)
         self._pending.append(job)
         if len(self._pending) == 1:
             node.submit(job)
@@ -384,7 +389,7 @@ class PeriodicTask(Task):
         self.release()
         t_next = self.release_time(k + 1)
         if t_next <= self.until_s:
-            self.node.sim.call_at(t_next, Phase.RELEASE, self._tick, k + 1, generation)
+            self.node.sim.call_at(t_next, _RELEASE, self._tick, k + 1, generation)
 
 
 class EventTask(Task):

@@ -126,23 +126,26 @@ class Network(ABC):
         """Send ``payload`` from ``src`` to mailbox ``port`` of ``dst``
         (:data:`BROADCAST` or 0: of every other node that has one); the
         priority defaults to the sender's node number."""
-        if dst == 0 or dst == BROADCAST:
+        sim = self.sim
+        if isinstance(dst, Node):           # (first: a node is neither 0 nor BROADCAST)
+            dst_name = dst.name
+        elif dst == 0 or dst == BROADCAST:
             dst_name = BROADCAST
         else:
             dst_name = dst if isinstance(dst, str) else dst.name  # type: ignore[union-attr]
-            if dst_name not in self.sim.components:
-                self._node(dst_name)  # raises the clear error
+        if dst_name not in sim.components and dst_name is not BROADCAST:
+            self._node(dst_name)  # raises the clear error
         if priority is None:
             priority = src.number
-        self._seq += 1
-        sim = self.sim
-        packet = Packet(self._seq, self.name, src.name, dst_name, port, payload,
-                        size_bits, priority, sim.now)
+        self._seq = seq = self._seq + 1
+        now = sim.now
+        packet = Packet(seq, self.name, src.name, dst_name, port, payload,
+                        size_bits, priority, now)
         self.stats.sent += 1
         trace = sim.trace
         if trace.enabled:
-            trace.record(packet.send_time_s, "sent", self._source, {
-                "seq": packet.seq, "src": packet.src, "dst": dst_name, "port": port,
+            trace.record(now, "sent", self._source, {
+                "seq": seq, "src": packet.src, "dst": dst_name, "port": port,
                 "size_bits": size_bits, "priority": priority})
         if not src.alive:
             self.drop(packet, "node_stopped")       # its radio, its interface: off

@@ -13,6 +13,10 @@ from .base import Network, NodeDelays, network_registry
 from .delay import ConstantDelay, DelayModel, EmpiricalDelay, GaussianDelay
 from .loss import LossModel
 
+# Phase members as module constants: looking one up on the enum goes through
+# EnumType.__getattr__'s slow attribute hook (~0.15 us), for every job or message.
+_DELIVER = Phase.DELIVER
+
 
 class DelayNetwork(Network):
     """Point-to-point network: each packet gets an independent delay."""
@@ -35,7 +39,7 @@ class DelayNetwork(Network):
         delay = self.delay
         # a constant delay (the ideal network's 0) without a call per packet
         delay_s = delay.delay_s if type(delay) is ConstantDelay else delay.sample(self._delay_rng)
-        self.sim.call_in(delay_s, Phase.DELIVER, self.deliver, packet)
+        self.sim.call_in(delay_s, _DELIVER, self.deliver, packet)
 
 
 @network_registry.register("ideal")
