@@ -87,7 +87,6 @@ class Trace:
         self._for_kind: dict[str, tuple[Any, ...]] = {}
         self._keep: dict[str, tuple[str, ...] | None] | None = None
         self._counts: dict[tuple[str, str], int] = {}
-        self._plain = True
         self._settle()
 
     def _settle(self) -> None:
@@ -103,7 +102,7 @@ class Trace:
         self._kinds = None if kinds is None else frozenset(kinds)
         self._settle()
 
-    #: Whether anything is recorded (C-level getters: tested on every message).
+    # C-level getters: enabled is tested on every message and job
     enabled = property(attrgetter("_enabled"), _set_enabled,
                        doc="Record anything at all.")
     kinds = property(attrgetter("_kinds"), _set_kinds,
@@ -115,23 +114,22 @@ class Trace:
         if self._plain:
             self.records.append(_new_record(TraceRecord, (time_s, kind, source, data)))
         elif self._enabled and (self._kinds is None or kind in self._kinds):
-            self._record(_new_record(TraceRecord, (time_s, kind, source, data)))
+            self._record(time_s, kind, source, data)
 
-    def _record(self, rec: TraceRecord) -> None:
-        """:meth:`record` when some are filtered, counted or listened to."""
-        kind = rec.kind
+    def _record(self, time_s: float, kind: str, source: str, data: dict[str, Any]) -> None:
+        """:meth:`record` past the kind filter, when records are counted,
+        trimmed (:meth:`retain`) or listened to."""
+        rec = _new_record(TraceRecord, (time_s, kind, source, data))
         keep = self._keep
         if keep is None:
             self.records.append(rec)
         else:
-            key = (kind, rec.source)
+            key = (kind, source)
             self._counts[key] = self._counts.get(key, 0) + 1
             if kind in keep:
                 fields = keep[kind]
-                data = rec.data
                 self.records.append(rec if fields is None else _new_record(
-                    TraceRecord, (rec.time_s, kind, rec.source,
-                                  {f: data[f] for f in fields if f in data})))
+                    TraceRecord, (time_s, kind, source, {f: data[f] for f in fields if f in data})))
         if self._listeners:
             listeners = self._for_kind.get(kind)
             if listeners is None:
