@@ -65,6 +65,10 @@ _EPS_S = 1e-12
 
 _KEY = attrgetter("key")
 
+# Phase members as module constants: looking one up on the enum goes through
+# EnumType.__getattr__'s slow attribute hook (~0.15 us), for every job or message.
+_COMPLETE, _DEADLINE = Phase.COMPLETE, Phase.DEADLINE
+
 
 class Node:
     """A computer with preemptive CPUs (TrueTime's kernel block).
@@ -432,22 +436,24 @@ class Node:
         self._dispatching = True
         sim = self.sim
         now = sim.now
-        record = sim.record
+        trace = sim.trace
+        tracing = trace.enabled
         switch_s = self.context_switch_s
         try:
-            self._account()
+            if now != self._run_start:
+                self._account()         # (no time since the last charge: nothing to charge)
             self._speed = self.speed
             runs = self._runs
             ready = self._ready
             single = self.cpus == 1
             while True:
                 self._again = False
-                # segment code may have added a handler or a server since
-                in_order = self._sorted()
-                pick = self._key if self._plain else self.rank
                 if not ready or not self.alive:
                     runs[:] = [None] * len(runs)
                     break
+                # segment code may have added a handler or a server since
+                in_order = self._sorted()
+                pick = self._key if self._plain else self.rank
                 if single:
                     run = runs[0]
                     best = ready[0] if in_order or len(ready) == 1 else min(ready, key=pick)
@@ -459,11 +465,13 @@ class Node:
                         if server.admit(best) is not True:
                             continue  # suspended by its server, or its deadline moved
                     if best is not run:
-                        if run is not None and not run.finished and not run.waiting:
-                            record("preempt", run.task.source, job=run.index,
-                                   by=best.task.source)
-                        if best.started:
-                            record("resume", best.task.source, job=best.index)
+                        if tracing:
+                            if run is not None and not run.finished and not run.waiting:
+                                trace.record(now, "preempt", run.task.source,
+                                             {"job": run.index, "by": best.task.source})
+                            if best.started:
+                                trace.record(now, "resume", best.task.source,
+                                             {"job": best.index})
                         runs[0] = best
                     chosen: list["Job | None"] | tuple["Job", ...] = (best,)
                 else:
@@ -482,10 +490,10 @@ class Node:
                         if not best.started:
                             best.started = True
                             best.start_s = now
-                            if single:
-                                record("start", task.source, job=best.index)
-                            else:
-                                record("start", task.source, job=best.index, cpu=cpu)
+                            if tracing:
+                                trace.record(now, "start", task.source,
+                                             {"job": best.index} if single
+                                             else {"job": best.index, "cpu": cpu})
                             if switch_s > 0 and not task.is_handler:
                                 # switching in: the first segment starts after it
                                 best.segment = -1
@@ -509,8 +517,10 @@ class Node:
                         if best.blocked is not None:
                             ready.remove(best)
                             best.waiting = True
-                            record("block", task.source, job=best.index,
-                                   on=getattr(best.blocked, "source", best.blocked))
+                            if tracing:
+                                trace.record(now, "block", task.source, {
+                                    "job": best.index,
+                                    "on": getattr(best.blocked, "source", best.blocked)})
                             runs[cpu] = None
                             restart = True
                             break
@@ -533,13 +543,16 @@ class Node:
                         best.finish_s = now
                         ready.remove(best)
                         runs[cpu] = None
-                        record("finish", task.source, job=best.index,
-                               response_s=now - best.release_s,
-                               release_latency_s=best.ready_s - best.release_s,
-                               start_latency_s=best.start_s - best.release_s,
-                               exec_s=best.exec_s)
-                        for monitor in reversed(list(best.held)):
-                            monitor.exit(best)    # a job may not end inside a monitor
+                        if tracing:
+                            release_s = best.release_s
+                            trace.record(now, "finish", task.source, {
+                                "job": best.index, "response_s": now - release_s,
+                                "release_latency_s": best.ready_s - release_s,
+                                "start_latency_s": best.start_s - release_s,
+                                "exec_s": best.exec_s})
+                        if best.held:
+                            for monitor in reversed(list(best.held)):
+                                monitor.exit(best)    # a job may not end inside a monitor
                         nxt_job = task.job_finished(best)
                         if nxt_job is not None:
                             self._make_ready(nxt_job)
@@ -554,14 +567,14 @@ class Node:
                 if run is None:
                     continue
                 busy += 1
-                sim.call_in(run.remaining_s / speed, Phase.COMPLETE, self._on_segment_end,
+                sim.call_in(run.remaining_s / speed, _COMPLETE, self._on_segment_end,
                             token, cpu)
                 if run.budget_s != math.inf and not run.overran:
-                    sim.call_in(max(run.budget_s, 0.0) / speed, Phase.DEADLINE,
+                    sim.call_in(max(run.budget_s, 0.0) / speed, _DEADLINE,
                                 self._on_budget_end, token, cpu)
                 server = run.task.server
                 if server is not None and server.budget_left_s != math.inf:
-                    sim.call_in(max(server.budget_left_s, 0.0), Phase.DEADLINE,
+                    sim.call_in(max(server.budget_left_s, 0.0), _DEADLINE,
                                 self._on_server_budget, token, cpu)
             if self.battery is not None:
                 self.battery.cpu_busy(busy)

@@ -29,7 +29,7 @@ from collections import deque
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Sequence
 
 from ..errors import ConfigurationError, SimulationError
-from .exectime import RETURNED, ExecutionTime
+from .exectime import RETURNED, ConstantTime, ExecutionTime
 from .jobs import FINISHED, Job, code_result_time
 from .kernel import Phase
 from .segments import Segment, SegmentCode, TaskStats
@@ -39,6 +39,11 @@ if TYPE_CHECKING:
 
 __all__ = ["FINISHED", "EventTask", "Job", "PeriodicTask", "Segment", "SegmentCode", "Task",
            "TaskStats", "make_task", "segments_of"]
+
+# Phase members as module constants: looking one up on the enum goes through
+# EnumType.__getattr__'s slow attribute hook (~0.15 us), for every job or message.
+_RELEASE, _DEADLINE = Phase.RELEASE, Phase.DEADLINE
+
 
 class Task:
     """Base of periodic and event-triggered tasks, and of interrupt handlers.
@@ -191,12 +196,15 @@ class Task:
             if self.on_overrun == "skip":
                 stats.skipped += 1
                 return None
-        job = Job(self, index, node.next_job_seq(), sim.now, message)
-        sim.record("release", self.source, job=index)
+        now = sim.now
+        job = Job(self, index, node.next_job_seq(), now, message)
+        trace = sim.trace
+        if trace.enabled:
+            trace.record(now, "release", self.source, {"job": index})
         if self.server is not None:
             self.server.arrival(job)   # a TBS sets the job's deadline here
         if job.deadline_abs_s != math.inf:
-            sim.call_at(job.deadline_abs_s, Phase.DEADLINE, self._check_deadline, job)
+            sim.call_at(job.deadline_abs_s, _DEADLINE, self._check_deadline, job)
         self._pending.append(job)
         if len(self._pending) == 1:
             node.submit(job)
@@ -261,6 +269,8 @@ class Task:
         if result is FINISHED:
             return -1.0
         model = seg.exec_time
+        if type(model) is ConstantTime:
+            return model.time_s             # no call for a constant time
         if model is RETURNED:
             return code_result_time(result, self.source)
         return model.sample(self._rng, wall)
@@ -379,7 +389,7 @@ class PeriodicTask(Task):
         self.release()
         t_next = self.release_time(k + 1)
         if t_next <= self.until_s:
-            self.node.sim.call_at(t_next, Phase.RELEASE, self._tick, k + 1, generation)
+            self.node.sim.call_at(t_next, _RELEASE, self._tick, k + 1, generation)
 
 
 class EventTask(Task):

@@ -128,7 +128,8 @@ class Network(ABC):
         """Send ``payload`` from ``src`` to mailbox ``port`` of ``dst``
         (:data:`BROADCAST` or 0: of every other node that has one); the
         priority defaults to the sender's node number."""
-        if isinstance(dst, Node):       # the common case first: a node, registered
+        sim = self.sim
+        if isinstance(dst, Node):           # (first: a node is neither 0 nor BROADCAST)
             dst_name = dst.name
         elif dst == 0 or dst == BROADCAST:
             dst_name = BROADCAST
@@ -138,14 +139,16 @@ class Network(ABC):
                 self._node(dst_name)  # raises the clear error
         if priority is None:
             priority = src.number
-        self._seq += 1
-        sim = self.sim
-        packet = Packet(self._seq, self.name, src.name, dst_name, port, payload,
-                        size_bits, priority, sim.now)
+        self._seq = seq = self._seq + 1
+        now = sim.now
+        packet = Packet(seq, self.name, src.name, dst_name, port, payload,
+                        size_bits, priority, now)
         self.stats.sent += 1
-        if sim.trace.enabled:
-            sim.record("sent", self._source, seq=packet.seq, src=packet.src, dst=dst_name,
-                       port=port, size_bits=size_bits, priority=priority)
+        trace = sim.trace
+        if trace.enabled:
+            trace.record(now, "sent", self._source, {
+                "seq": seq, "src": packet.src, "dst": dst_name, "port": port,
+                "size_bits": size_bits, "priority": priority})
         if not src.alive:
             self.drop(packet, "node_stopped")       # its radio, its interface: off
             return packet
@@ -222,9 +225,11 @@ class Network(ABC):
         delay = now - packet.send_time_s
         self.stats.delivered += 1
         self.delays_s.append(delay)
-        if sim.trace.enabled:
-            sim.record("delivered", self._source, seq=packet.seq, src=packet.src,
-                       dst=packet.dst, sent_s=packet.send_time_s, delay_s=delay)
+        trace = sim.trace
+        if trace.enabled:
+            trace.record(now, "delivered", self._source, {
+                "seq": packet.seq, "src": packet.src, "dst": packet.dst,
+                "sent_s": packet.send_time_s, "delay_s": delay})
         box = node.mailboxes.get(packet.port)
         (box if box is not None else node.mailbox(packet.port)).post(packet)
 

@@ -115,8 +115,8 @@ class WLAN(RadioMedium):
         self._backoff_rng = sim.rng(f"net/{name}/backoff")
         self._received: set[int] = set()
         self._token = 0
-        # the live _fire: (its time, when it was scheduled, its event), or None
-        self._pending: tuple[float, float] | None = None     # the live _fire: (at, from)
+        # the live _fire: (its time, when it was scheduled), or None
+        self._pending: tuple[float, float] | None = None
 
     def node_names(self) -> dict[str, Any]:
         return {"positions": self.stations}
