@@ -118,6 +118,66 @@ def test_agents_design_is_feasible(kind, M):
                                               else [1, 1])
 
 
+# -- grids: up to four neighbours an agent -------------------------------------------------
+def _lattice_neighbours(n: int) -> list[list[int]]:
+    """The neighbours of each cart of an n x n grid numbered row by row, from
+    the lattice alone: the carts left, right, above and below."""
+    out = []
+    for r in range(n):
+        for c in range(n):
+            out.append(sorted(rr * n + cc for rr, cc in ((r - 1, c), (r + 1, c), (r, c - 1),
+                                                         (r, c + 1))
+                              if 0 <= rr < n and 0 <= cc < n))
+    return out
+
+
+#: What the grids' designs measured (AGENTS_SETTINGS): the thesis's M^P
+#: (sufficient only) is Hurwitz up to 3 x 3 and not from 4 x 4 on, where the
+#: per-facet test decides; its largest real eigenvalue.
+GRID_MP_EIG = {2: -0.2809, 3: -0.0094, 4: 0.1202, 5: 0.1923}
+
+
+@pytest.mark.parametrize("n", [2, 3, 4, 5])
+def test_grid_designs_are_feasible(n):
+    """n x n grids with AGENTS_SETTINGS: every agent's neighbours are its
+    lattice neighbours (2 at a corner, 3 on an edge, 4 inside: (n - 2)^2 of
+    them); a horizontal spring couples the x axis only and a vertical one y
+    only (a spring at its rest length has no stiffness across it); the design
+    is feasible with l = 1 although an agent with four neighbours has
+    sum_j mu_ij = 1.365 (0.719 with two, 1.042 with three): mu_ij is the
+    support's maximum over the facets, the per-facet rows are what must hold
+    (below 0.95), and from 4 x 4 on the thesis's M^P test fails."""
+    M = n * n
+    d = _design(_model("grid", M, rows=n), AGENTS_SETTINGS)
+    assert d.feasible, d.problems
+    expected = _lattice_neighbours(n)
+    assert [sorted(nb) for nb in d.neighbours] == expected
+    counts = [len(nb) for nb in expected]
+    assert counts.count(4) == (n - 2) ** 2 and counts.count(2) == 4
+    assert counts.count(3) == 4 * (n - 2)
+    Ab, _ = d.model.blocks()
+    x_axis, y_axis = [0, 1], [2, 3]   # (x, vx), (y, vy)
+    for i, nb in enumerate(expected):
+        for j in nb:
+            across = y_axis if abs(i - j) == 1 else x_axis   # same row: a horizontal spring
+            assert np.all(Ab[i][j][np.ix_(across, range(4))] == 0), (i, j)
+            assert np.all(Ab[i][j][np.ix_(range(4), across)] == 0), (i, j)
+            assert np.any(Ab[i][j] != 0), (i, j)
+    np.testing.assert_array_equal(d.l, np.ones(M))
+    assert d.kaux.rho_F <= 0.8 and max(d.kaux.rho_Fii) < 0.8
+    assert d.terminal.margin > 0 and d.terminal_scale == pytest.approx(1.0)
+    mu = d.M_P.sum(axis=1) + 1.0      # sum_j mu_ij (M^P's diagonal is -1)
+    for k, want in ((2, 0.7191), (3, 1.0418), (4, 1.3645)):
+        got = [mu[i] for i in range(M) if counts[i] == k]
+        assert len(got) == counts.count(k)
+        if got:
+            np.testing.assert_allclose(got, want, atol=2e-4, err_msg=f"{k} neighbours")
+    eig = float(np.max(np.real(np.linalg.eigvals(d.M_P))))
+    assert eig == pytest.approx(GRID_MP_EIG[n], abs=2e-4)
+    hurwitz_note = [t for t in d.notes if t.startswith("M^P =")]
+    assert bool(hurwitz_note) == (eig >= 0) == (n >= 4)
+
+
 def test_a_ring_of_two_is_refused():
     with pytest.raises(ConfigurationError, match="a ring needs at least 3 carts, got 2"):
         _model("ring", 2)
@@ -294,3 +354,85 @@ def test_lossy_links_are_counted_in_the_metrics(tmp_path):
         assert set(r["by_neighbour"]) <= {f"agent{j}" for j in range(1, 6)}
         assert sum(n["received"] for n in r["by_neighbour"].values()) == r["received"]
         assert a["tube"]["checked"] == 20
+
+
+# -- a start drawn per run (setup.random_start) -----------------------------------------------
+def test_random_start_draws_from_the_run_seed(tmp_path):
+    """The draw is the run's stream ``setup.random_start``: the same seed the
+    same start, another seed another; uniform draws stay inside the box
+    around ``start``, corner draws sit on its corners (|d| = half-width on
+    both axes); x0() without a generator refuses."""
+    from netsim import Simulation
+    from dpc.plugin.setups import RANDOM_START_STREAM
+
+    body = ("  graph: {kind: chain, agents: 4}\n  start: [[10, 0], [0, 0], [0, 0], [0, -5]]\n"
+            "  random_start: {half_mm: [30, 20]}\n")
+    p = _params(tmp_path, body)
+    with pytest.raises(ValueError, match="needs its generator"):
+        p.x0()
+    xs = [np.array(p.x0(Simulation(seed=s).rng(RANDOM_START_STREAM))).reshape(4, 4)
+          for s in (7, 7, 8)]
+    np.testing.assert_array_equal(xs[0], xs[1])
+    assert not np.array_equal(xs[0], xs[2])
+    start = np.array([[10, 0], [0, 0], [0, 0], [0, -5]], float)
+    draws = np.array([p.x0(Simulation(seed=s).rng(RANDOM_START_STREAM)) for s in range(50)]
+                     ).reshape(50, 4, 4)
+    d = draws[:, :, [0, 2]] - start
+    assert np.all(draws[:, :, [1, 3]] == 0)                   # at rest
+    assert np.all(np.abs(d) <= [30, 20]) and np.abs(d).max(axis=(0, 1)) == \
+        pytest.approx([30, 20], rel=0.1)                       # 200 draws fill the box
+    corners = _params(tmp_path, body.replace("20]}", "20], corners: true}"))
+    c = np.array([corners.x0(Simulation(seed=s).rng(RANDOM_START_STREAM)) for s in range(50)]
+                 ).reshape(50, 4, 4)[:, :, [0, 2]] - start
+    np.testing.assert_allclose(np.abs(c), np.broadcast_to([30, 20], c.shape), rtol=0, atol=1e-12)
+    signs = {tuple(v) for v in np.sign(c).reshape(-1, 2)}
+    assert signs == {(1, 1), (1, -1), (-1, 1), (-1, -1)}
+
+
+@pytest.mark.parametrize("body,line,sub,words", [
+    ("  random_start: {half_mm: [-1, 5]}\n", 5, "half_mm", "half-widths must be >= 0"),
+    ("  random_start: {half_mm: [0, 0]}\n", 5, "half_mm", "one of them > 0"),
+    ("  x0_deviation: [0, 0, 0, 0, 0, 0, 0, 0]\n  random_start: {half_mm: [1, 1]}\n", 6, "",
+     "give random_start or x0_deviation, not both"),
+])
+def test_bad_random_starts_are_refused_at_their_line(tmp_path, body, line, sub, words):
+    path = tmp_path / "bad.yaml"
+    path.write_text(HEAD + body)
+    with pytest.raises(ExperimentError) as err:
+        validate(path)
+    field = "setup.random_start" + (f".{sub}" if sub else "")
+    found = [i for i in err.value.issues if i.field == field and words in i.message]
+    assert found and found[0].line == line, err.value.issues
+
+
+def test_a_run_starts_where_its_seed_draws(tmp_path):
+    """A 0.4 s run of chain_5.yaml with a random start around the rest
+    positions: the metrics' initial positions are the draw of the run's seed."""
+    from netsim import Simulation
+    from dpc.plugin.setups import RANDOM_START_STREAM
+
+    over = {("duration_s",): 0.4, ("outputs", "figures"): False,
+            ("setup", "start"): None, ("setup", "random_start"): {"half_mm": [60, 60]}}
+    m = run_experiment(ROOT / "experiments/agents/chain_5.yaml", tmp_path / "out", seed=11,
+                       overrides=over, progress=False)
+    _, _, p = validate(ROOT / "experiments/agents/chain_5.yaml", over)
+    want = np.array(p.x0(Simulation(seed=11).rng(RANDOM_START_STREAM))).reshape(5, 4)
+    got = [[a["axes"]["x"]["initial_mm"], a["axes"]["y"]["initial_mm"]]
+           for a in m["agents"].values()]
+    np.testing.assert_allclose(got, want[:, [0, 2]], rtol=0, atol=1e-9)
+    assert not np.allclose(got, [[100, -100], [0, 0], [-80, 60], [0, 0], [120, 80]])
+    assert m["qp"]["infeasible"] == 0
+
+
+def test_the_agents_sweep_files_validate():
+    """The M-agent sweeps of docs/dpc.md ("M agents: sweeps") validate, every
+    variant applied to its experiment file (the sweeps themselves are run by
+    hand: minutes each)."""
+    from netsim.cli import main
+
+    files = sorted((ROOT / "experiments" / "sweeps").glob("agents_*.yaml"))
+    assert [f.name for f in files] == ["agents_chain5_adversarial.yaml",
+                                       "agents_chain5_links.yaml",
+                                       "agents_chain5_starts.yaml", "agents_ring20_starts.yaml"]
+    for f in files:
+        assert main(["sweep", str(f), "--dry-run"]) == 0, f

@@ -14,6 +14,7 @@ import contextvars
 import dataclasses
 from typing import Annotated, Any, Callable, Literal
 
+import numpy as np
 from pydantic import (Field, ModelWrapValidatorHandler, ValidationInfo, field_validator,
                       model_validator)
 
@@ -355,6 +356,36 @@ def _unreached(M: int, edges: list[tuple[int, int]]) -> list[int]:
     return sorted(set(adj) - seen)
 
 
+class RandomStartModel(Strict):
+    """A start drawn per run (a sweep's replicates then start apart): each
+    agent's initial position is its ``start`` (default its rest position)
+    displaced by a draw in the box [-x, x] x [-y, y] of ``half_mm``, at rest.
+    The draws come from the run's seed (stream ``setup.random_start``), so the
+    same seed gives the same start; the metrics record it
+    (``agents.<agent>.axes.<axis>.initial_mm``)."""
+
+    half_mm: tuple[Real, Real]
+    """The box's half-widths along x and y, mm (>= 0; 0 keeps that axis)."""
+    corners: bool = False
+    """Draw each agent's displacement from the box's four corners (each
+    equally likely, independently per agent) instead of uniformly inside it:
+    the starts farthest out that the box allows."""
+
+    @field_validator("half_mm")
+    @classmethod
+    def _non_negative(cls, half: tuple[float, float]) -> tuple[float, float]:
+        if any(h < 0 for h in half) or not any(h > 0 for h in half):
+            raise ValueError(f"half-widths must be >= 0, one of them > 0, got {list(half)}")
+        return half
+
+    def draw(self, rng: np.random.Generator, agents: int) -> np.ndarray:
+        """The displacements, (agents, 2) in mm."""
+        half = np.asarray(self.half_mm, float)
+        if self.corners:
+            return rng.choice([-1.0, 1.0], size=(agents, 2)) * half
+        return rng.uniform(-1.0, 1.0, size=(agents, 2)) * half
+
+
 class CartsParams(Strict):
     """Chapter 6's simulations: DPC agents on the carts (linear or nonlinear),
     two as in the thesis or M on any spring graph (``graph``)."""
@@ -378,6 +409,9 @@ class CartsParams(Strict):
     start: list[tuple[Real, Real]] | None = None
     """The agents' initial positions as deviations (x, y) from their rest
     positions (mm), at rest; one per agent. Instead of ``x0_deviation``."""
+    random_start: RandomStartModel | None = None
+    """Each run's start displaced by a random draw from its seed (around
+    ``start``, or the rest positions). Instead of ``x0_deviation``."""
     sensor_network: NetworkRef | None = None
     """The network measurements travel over (a name in ``networks``); default none."""
     tag_nodes: bool = False
@@ -452,19 +486,35 @@ class CartsParams(Strict):
             raise ValueError(f"one (x, y) per agent ({M}), got {len(start)}")
         return start
 
-    def x0(self) -> list[float]:
+    @field_validator("random_start")
+    @classmethod
+    def _random_start_alone(cls, rs: RandomStartModel | None,
+                            info: ValidationInfo) -> RandomStartModel | None:
+        if rs is not None and info.data.get("x0_deviation") is not None:
+            raise ValueError("give random_start or x0_deviation, not both")
+        return rs
+
+    def x0(self, rng: np.random.Generator | None = None) -> list[float]:
         """x(0) as deviations: ``x0_deviation``, or ``start`` at rest, or the
-        thesis's for two agents, or rest."""
+        thesis's for two agents, or rest; with ``random_start``, the positions
+        displaced by its draw from ``rng`` (required then: a run's
+        ``setup.random_start`` stream)."""
         M = self.graph.agents
         if self.x0_deviation is not None:
             return list(self.x0_deviation)
-        if self.start is not None:
-            x = [0.0] * (M * _N_STATE)
-            for i, (px, py) in enumerate(self.start):
-                x[_N_STATE * i + CART_LAYOUT.positions[0]] = float(px)
-                x[_N_STATE * i + CART_LAYOUT.positions[1]] = float(py)
-            return x
-        return THESIS_X0_DEVIATION.tolist() if M == _N_AGENTS else [0.0] * (M * _N_STATE)
+        if self.start is None and self.random_start is None:
+            return THESIS_X0_DEVIATION.tolist() if M == _N_AGENTS else [0.0] * (M * _N_STATE)
+        pos = np.zeros((M, 2)) if self.start is None else np.array(self.start, float)
+        if self.random_start is not None:
+            if rng is None:
+                raise ValueError("setup.random_start draws the start from a run's seed: "
+                                 "x0() needs its generator")
+            pos = pos + self.random_start.draw(rng, M)
+        x = [0.0] * (M * _N_STATE)
+        for i, (px, py) in enumerate(pos):
+            x[_N_STATE * i + CART_LAYOUT.positions[0]] = float(px)
+            x[_N_STATE * i + CART_LAYOUT.positions[1]] = float(py)
+        return x
 
     def case_study(self) -> CaseStudy:
         """The case study on this graph."""

@@ -23,6 +23,9 @@ from .params import CartsParams, ReplicaParams
 from .replica_loop import replica_dpc
 from .runs import CartsRun, ReplicaRun
 
+#: The random stream a run's ``setup.random_start`` draws from.
+RANDOM_START_STREAM = "setup.random_start"
+
 
 @setup_registry.register("dpc_carts")
 class CartsSetup(Setup):
@@ -58,7 +61,8 @@ class CartsSetup(Setup):
         d = self.design(p)
         goals = None if p.goals is None else Waypoints.of(
             p.goals.times_s, p.goals.positions, p.goals.max_rate_mm_s, layout=CART_LAYOUT)
-        loop = carts_loop(sim, d, p.x0(), controller=p.controller, goals=goals,
+        x0 = p.x0(sim.rng(RANDOM_START_STREAM) if p.random_start else None)
+        loop = carts_loop(sim, d, x0, controller=p.controller, goals=goals,
                           control_offset_s=p.control_offset_s, horizon=p.horizon,
                           plant=p.plant, sensor_network=net, tag_nodes=p.tag_nodes,
                           measurement_bits=p.measurement_bits,
