@@ -436,3 +436,23 @@ def test_the_agents_sweep_files_validate():
                                        "agents_chain5_starts.yaml", "agents_ring20_starts.yaml"]
     for f in files:
         assert main(["sweep", str(f), "--dry-run"]) == 0, f
+
+
+# -- robust DPC (chapter 5) for M > 2 ---------------------------------------------------------
+def test_robust_design_for_three_carts_needs_the_agents_cal_e():
+    """6.4's robust settings (calE (100 mm, 40 mm/s)) fail on a chain of three
+    for the reason nominal DPC's do (the middle cart's vx facet, 1.451 of
+    calE); with the M-agent calE (20 mm, 40 mm/s) and decay 0.8 the design is
+    feasible, l above 1 being the noise's share (|w| <= 2 mm, |v| <= 0.5 mm),
+    the end carts alike."""
+    bad = _design(_model("chain", 3), ROBUST_SETTINGS)
+    assert not bad.feasible
+    assert bad.problems[1].startswith("agent 2: facet vx [mm/s]+: its neighbours' tubes take "
+                                      "1.451 of calE")
+    ok = _design(_model("chain", 3), dataclasses.replace(
+        ROBUST_SETTINGS, cal_e_shape=AGENTS_SETTINGS.cal_e_shape,
+        kaux_decay=AGENTS_SETTINGS.kaux_decay))
+    assert ok.feasible, ok.problems
+    np.testing.assert_allclose(ok.l, [1.3733, 1.5947, 1.3733], atol=2e-4)
+    assert ok.l[0] == pytest.approx(ok.l[2], rel=1e-5)   # mirror images, to the LMIs' tolerance
+    assert ok.terminal_scale == pytest.approx(0.6712, abs=2e-4)

@@ -4,9 +4,11 @@
 # else is random in this run (no noise, no network), so each replicate draws its
 # own start from its seed (setup.random_start): every cart displaced in
 # [-A, A] x [-A, A] mm at rest, uniformly inside the box or at one of its four
-# corners (each cart its own corner). A = 90 mm: Algorithm 4.1 finds
-# references from all 4^5 corner patterns of the 90 mm box and fails from some
-# of the 100 mm box (docs/dpc.md, "M agents: sweeps").
+# corners (each cart its own corner). A = 90 mm, inside what the design
+# admits: Algorithm 4.1 finds references from the worst corner pattern
+# measured (neighbours at opposite corners of the diagonal, (+A, +A),
+# (-A, -A), ...) up to A = 97 mm, and from one displaced cart up to 127-131 mm
+# (docs/dpc.md, "M agents: sweeps").
 #   netsim sweep experiments/sweeps/agents_chain5_starts.yaml --out runs/agents_starts --workers 1
 #   netsim report runs/agents_starts
 name: "agents: chain of 5, random starts in the admitted box"
