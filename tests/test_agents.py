@@ -433,7 +433,8 @@ def test_the_agents_sweep_files_validate():
     files = sorted((ROOT / "experiments" / "sweeps").glob("agents_*.yaml"))
     assert [f.name for f in files] == ["agents_chain5_adversarial.yaml",
                                        "agents_chain5_links.yaml",
-                                       "agents_chain5_starts.yaml", "agents_ring20_starts.yaml"]
+                                       "agents_chain5_starts.yaml", "agents_ring20_starts.yaml",
+                                       "agents_tube_chain.yaml"]
     for f in files:
         assert main(["sweep", str(f), "--dry-run"]) == 0, f
 
