@@ -457,3 +457,36 @@ def test_robust_design_for_three_carts_needs_the_agents_cal_e():
     np.testing.assert_allclose(ok.l, [1.3733, 1.5947, 1.3733], atol=2e-4)
     assert ok.l[0] == pytest.approx(ok.l[2], rel=1e-5)   # mirror images, to the LMIs' tolerance
     assert ok.terminal_scale == pytest.approx(0.6712, abs=2e-4)
+
+
+def test_the_agents_sweep_table_counts_by_run():
+    """dpc.plugin.agents_sweep's cells from two hand-made runs (and a failed
+    one): totals, the runs where a count is not zero, the worst run."""
+    from dpc.plugin.agents_sweep import column
+
+    def run(infeasible, exits, v_excess, final, x0):
+        r = {"status": "ok", "metric.qp.infeasible": infeasible, "metric.qp.fallbacks": 0,
+             "metric.max_violation.position_mm": 0.0,
+             "metric.max_violation.velocity_mm_s": v_excess,
+             "metric.max_violation.force_mN": 0.0, "metric.settling_time_s": 4.0,
+             "wall.run.wall_s": 1.0, "wall.run.setup_wall_s": 0.5}
+        for i, (e, f, x) in enumerate(zip(exits, final, x0), start=1):
+            a = f"metric.agents.agent{i}."
+            r.update({a + "tube.exits": e, a + "tube.checked": 10, a + "tube.unchecked": 0,
+                      a + "tube.used": 0.5, a + "steady.max_mm": f,
+                      a + "references.extrapolated": 1, a + "references.never_arrived": 0,
+                      a + "axes.x.initial_mm": x, a + "axes.y.initial_mm": 0.0})
+        return r
+
+    rows = [run(3, [1, 2], 0.0, [1e-9, 2e-9], [90, -10]),
+            run(0, [0, 0], 1.5, [5e-9, 1e-9], [20, -95]),
+            {"status": "failed", "error": "SetupError: Algorithm 4.1"}]
+    c = column(rows)
+    assert c["runs ok / failed"] == "2 / 1" and c["failed runs"] == "SetupError: Algorithm 4.1"
+    assert c["QP infeasible (all agents)"] == "3 (runs > 0: 1; worst 3)"
+    assert c["tube exits (sum over agents)"] == "3 (runs > 0: 1; worst 3)"
+    assert c["tube checks / unchecked"] == "40 / 0"
+    assert c["velocity bound exceeded"] == "runs > 0: 1; worst 1.5 mm/s"
+    assert c["final error: largest abs p from 20 s, mm"] == "median 3.5e-09; worst 5e-09"
+    assert c["largest start abs p0, mm"] == "90-95"
+    assert c["wall per run, s (median; of it set-up)"] == "1.50; 0.50"
