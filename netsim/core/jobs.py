@@ -96,8 +96,7 @@ class Job:
         self.ready_s = release_s
         # on the nanosecond grid of event times, so that EDF sees deadlines
         # computed in different ways (0.1 + 0.02, 0.105 + 0.015) as equal
-        # (the attributes behind Task.deadline_s and wcet_s: one job per release)
-        deadline_s = task._deadline_s
+        deadline_s = task.deadline_s
         self.deadline_abs_s = (math.inf if deadline_s == math.inf
                                else on_ns_grid(release_s + deadline_s))
         self.message = message
@@ -114,7 +113,7 @@ class Job:
         self.start_s = math.nan
         self.finish_s = math.nan
         self.missed = False
-        self.budget_s = task._wcet_s
+        self.budget_s = task.wcet_s
         self.exec_s = 0.0
         #: What the job waits on (a wait queue, or "sleep"), or None.
         self.blocked: Any = None

@@ -90,6 +90,12 @@ class Simulation(EventQueue):
         """Simulated time in integer nanoseconds."""
         return to_ns(self.now)
 
+    def is_now(self, time_s: float) -> bool:
+        """Whether ``time_s`` is the current instant: the same nanosecond
+        (what an event scheduled at it would be snapped to)."""
+        now = self.now
+        return time_s == now or to_ns(time_s) == to_ns(now)
+
     @property
     def seed(self) -> int:
         """The run's root seed."""

@@ -29,7 +29,7 @@ from collections import deque
 from typing import TYPE_CHECKING, Any, Callable, Iterable, Sequence
 
 from ..errors import ConfigurationError, SimulationError
-from .exectime import RETURNED, ConstantTime, ExecutionTime
+from .exectime import RETURNED, ExecutionTime
 from .jobs import FINISHED, Job, code_result_time
 from .kernel import Phase
 from .segments import Segment, SegmentCode, TaskStats
@@ -269,8 +269,6 @@ class Task:
         if result is FINISHED:
             return -1.0
         model = seg.exec_time
-        if type(model) is ConstantTime:
-            return model.time_s             # no call for a constant time
         if model is RETURNED:
             return code_result_time(result, self.source)
         return model.sample(self._rng, wall)

@@ -186,6 +186,4 @@ class CANBus(SharedMedium):
 
     def medium_free(self) -> None:
         self._busy = False
-        if self._queue and not self._arbitration_pending:
-            self._arbitration_pending = True
-            self.in_medium_phase(self._arbitrate)
+        self._request_arbitration()

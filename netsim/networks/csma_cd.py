@@ -70,8 +70,7 @@ class CSMACDBus(SharedMedium):
         if queue is None:
             queue = self._queues[packet.src] = deque()
         queue.append(packet)
-        if not self._contention_pending:
-            self._request_contention()
+        self._request_contention()
 
     def _request_contention(self, delay_s: float = 0.0) -> None:
         if delay_s > 0:
@@ -136,6 +135,4 @@ class CSMACDBus(SharedMedium):
         super().end_frame(packet)
 
     def medium_free(self) -> None:
-        if not self._contention_pending:
-            self._contention_pending = True
-            self.in_medium_phase(self._contend)
+        self._request_contention()

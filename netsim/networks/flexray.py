@@ -130,7 +130,7 @@ class FlexRayBus(SharedMedium):
         if found is None:
             return
         t, k = found
-        if round(t * 1e9) == round(self.sim.now * 1e9):
+        if self.sim.is_now(t):
             self.in_medium_phase(self._minislot, self._token, k)
         else:
             self.sim.call_at(t, _MEDIUM, self._minislot, self._token, k)

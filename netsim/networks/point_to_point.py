@@ -36,10 +36,7 @@ class DelayNetwork(Network):
         if self.loss is not None and self.is_lost(packet):
             self.drop(packet, "loss")
             return
-        delay = self.delay
-        # a constant delay (the ideal network's 0) without a call per packet
-        delay_s = delay.delay_s if type(delay) is ConstantDelay else delay.sample(self._delay_rng)
-        self.sim.call_in(delay_s, _DELIVER, self.deliver, packet)
+        self.sim.call_in(self.delay.sample(self._delay_rng), _DELIVER, self.deliver, packet)
 
 
 @network_registry.register("ideal")

@@ -56,10 +56,6 @@ class StaticSlots:
         # from now may start there while now is in that slot
         self._cursor: tuple[int, int, float, float] = (0, 0, math.inf, -math.inf)
 
-    def owns_slot(self, node: str) -> bool:
-        """Whether ``node`` owns a slot."""
-        return node in self._queues
-
     def queue(self, packet: Packet, duration_s: float) -> None:
         """Queue ``packet``, a frame of ``duration_s``; it is checked to fit a slot."""
         medium = self.medium
@@ -114,7 +110,7 @@ class StaticSlots:
         self._token += 1
         medium = self.medium
         sim = medium.sim
-        if t == sim.now or round(t * 1e9) == round(sim.now * 1e9):
+        if sim.is_now(t):
             if medium.decide_now():
                 self._wake_s = math.inf     # a pending one is stale now
                 self._start(q)
@@ -135,7 +131,7 @@ class StaticSlots:
         t, q = fit
         if self.medium.active:          # another segment's frame: planned at its end
             return
-        if round(t * 1e9) != round(self.medium.sim.now * 1e9):
+        if not self.medium.sim.is_now(t):
             self.plan()
             return
         self._start(q)
