@@ -4,9 +4,12 @@ SimPy model of the same medium written plainly, in the same run.
 Every sender has ``--frames`` frames of 100 bits queued at time 0 (saturation)
 for one receiver; the medium delivers them all. Each bare model does the same
 work with SimPy timeouts (and a Store for the switch), plain deques and
-lists: the same frames, in the same order, at the same times. Before timing,
-each pair is checked to deliver the same (time to the nanosecond, sender,
-frame number) list. What each pair compares:
+lists: it makes the same record per frame at its send (netsim's own
+``Packet``, ``send_all``), queues it at its sender, carries it and sets its
+arrival time into the receiver's list, so both sides build and hand over the
+same objects: the same frames, in the same order, at the same times. Before
+timing, each pair is checked to deliver the same packets, every field equal
+(times to the nanosecond; ``deliveries``). What each pair compares:
 
 - ``can``: 4 senders, 1 Mbit/s, TrueTime timing; bare: the lowest-numbered
   sender with a frame wins each arbitration.
@@ -49,21 +52,22 @@ import time
 from collections import deque
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Callable, Iterator
+from typing import Callable, Iterable, Iterator
 
 import numpy as np
 import simpy
 
 import netsim as ns
 from netsim.networks import WLAN, DcfTiming, ZigBee
+from netsim.core.messages import Packet
 from netsim.core.seeding import spawn_key
 
 RATE_BPS = 1e6
 BITS = 100
 FRAME_S = BITS / RATE_BPS
 NODES = ["n0", "n1", "n2", "n3"]
-#: (time in ns, sender, frame number) of every delivery, in delivery order.
-Deliveries = list[tuple[int, str, int]]
+#: Every delivered packet's fields (``deliveries``), in delivery order.
+Deliveries = list[tuple]
 
 
 @contextmanager
@@ -83,9 +87,25 @@ def run_bare(env: simpy.Environment) -> None:
 
 
 # -- bare SimPy ---------------------------------------------------------------------------------
+def send_all(senders: list[str], per_sender: int) -> dict[str, deque[Packet]]:
+    """A plain model's sends at time 0, as ``netsim_run`` makes them: per
+    sender in turn, ``per_sender`` packets of ``BITS`` to ``rx``'s port
+    ``in``, numbered in send order, the sender's index as priority; each
+    queued at its sender. The record is netsim's own :class:`Packet`, so both
+    sides build the same object per frame (and set its ``arrival_s``)."""
+    queues: dict[str, deque[Packet]] = {}
+    seq = 0
+    for i, node in enumerate(senders):
+        queue = queues[node] = deque()
+        for k in range(per_sender):
+            seq += 1
+            queue.append(Packet(seq, "bus", node, "rx", "in", k, BITS, i, 0.0))
+    return queues
+
+
 def bare_can(frames: int) -> list:
     env = simpy.Environment()
-    queues = [deque((n, k) for k in range(frames)) for n in NODES]   # priority = index
+    queues = list(send_all(NODES, frames).values())   # priority = index
     delivered: list = []
 
     def bus():
@@ -95,7 +115,8 @@ def bare_can(frames: int) -> list:
                 return
             frame = ready[0].popleft()
             yield env.timeout(FRAME_S)
-            delivered.append((env.now, *frame))
+            frame.arrival_s = env.now
+            delivered.append(frame)
 
     env.process(bus())
     run_bare(env)
@@ -107,7 +128,7 @@ TDMA_SLOT_S = 10 * FRAME_S
 
 def bare_tdma(frames: int) -> list:
     env = simpy.Environment()
-    queues = [deque((n, k) for k in range(frames)) for n in NODES]
+    queues = list(send_all(NODES, frames).values())
     delivered: list = []
 
     def bus():
@@ -119,7 +140,8 @@ def bare_tdma(frames: int) -> list:
                     break
                 frame = q.popleft()
                 yield env.timeout(FRAME_S)
-                delivered.append((env.now, *frame))
+                frame.arrival_s = env.now
+                delivered.append(frame)
             slot += 1
             if env.now < slot * TDMA_SLOT_S:
                 yield env.timeout(slot * TDMA_SLOT_S - env.now)
@@ -131,7 +153,7 @@ def bare_tdma(frames: int) -> list:
 
 def bare_round_robin(frames: int) -> list:
     env = simpy.Environment()
-    queues = [deque((n, k) for k in range(frames)) for n in NODES]
+    queues = list(send_all(NODES, frames).values())
     delivered: list = []
 
     def bus():
@@ -141,7 +163,8 @@ def bare_round_robin(frames: int) -> list:
             if q:
                 frame = q.popleft()
                 yield env.timeout(FRAME_S)
-                delivered.append((env.now, *frame))
+                frame.arrival_s = env.now
+                delivered.append(frame)
             yield env.timeout(FRAME_S)       # passing the token
             turn += 1
 
@@ -152,14 +175,15 @@ def bare_round_robin(frames: int) -> list:
 
 def bare_csma_cd(frames: int) -> list:
     env = simpy.Environment()
-    queue = deque(("n0", k) for k in range(4 * frames))
+    queue = send_all(["n0"], 4 * frames)["n0"]
     delivered: list = []
 
     def sender():
         while queue:
             frame = queue.popleft()
             yield env.timeout(FRAME_S)
-            delivered.append((env.now, *frame))
+            frame.arrival_s = env.now
+            delivered.append(frame)
 
     env.process(sender())
     run_bare(env)
@@ -170,15 +194,15 @@ def bare_fdma(frames: int) -> list:
     env = simpy.Environment()
     delivered: list = []
 
-    def band(node: str):
-        queue = deque((node, k) for k in range(frames))
+    def band(queue: deque):
         while queue:
             frame = queue.popleft()
             yield env.timeout(4 * FRAME_S)   # a quarter of the rate
-            delivered.append((env.now, *frame))
+            frame.arrival_s = env.now
+            delivered.append(frame)
 
-    for n in NODES:
-        env.process(band(n))
+    for queue in send_all(NODES, frames).values():
+        env.process(band(queue))
     run_bare(env)
     return delivered
 
@@ -190,7 +214,7 @@ FR_DYNAMIC = ["n2", "n2", "n3", "n3"] * 5
 
 def bare_flexray(frames: int) -> list:
     env = simpy.Environment()
-    queues = {n: deque((n, k) for k in range(frames)) for n in NODES}
+    queues = send_all(NODES, frames)
     delivered: list = []
     slot_s, minislot_s = FR_SLOT_BITS / RATE_BPS, FR_MINISLOT_BITS / RATE_BPS
     static_s = len(FR_STATIC) * slot_s
@@ -200,7 +224,8 @@ def bare_flexray(frames: int) -> list:
         if env.now < t:
             yield env.timeout(t - env.now)
         yield env.timeout(FRAME_S)
-        delivered.append((env.now, *frame))
+        frame.arrival_s = env.now
+        delivered.append(frame)
 
     def bus():
         cycle = 0
@@ -234,8 +259,7 @@ def bare_profinet(frames: int) -> list:
     delivered: list = []
     cycle_s = (PN_SYNC_BITS + PN_NRT_BITS) / RATE_BPS
 
-    def link(node: str):
-        queue = deque((node, k) for k in range(frames))
+    def link(queue: deque):
         cycle = 0
         while queue:
             yield env.timeout(cycle * cycle_s + PN_SYNC_BITS / RATE_BPS - env.now)
@@ -243,11 +267,12 @@ def bare_profinet(frames: int) -> list:
                 if queue:
                     frame = queue.popleft()
                     yield env.timeout(FRAME_S)
-                    delivered.append((env.now, *frame))
+                    frame.arrival_s = env.now
+                    delivered.append(frame)
             cycle += 1
 
-    for n in NODES:
-        env.process(link(n))
+    for queue in send_all(NODES, frames).values():
+        env.process(link(queue))
     run_bare(env)
     return delivered
 
@@ -257,8 +282,7 @@ def bare_switched(frames: int) -> list:
     delivered: list = []
     output = simpy.Store(env)          # the switch's port towards the receiver
 
-    def uplink(node: str):
-        queue = deque((node, k) for k in range(frames))
+    def uplink(queue: deque):
         while queue:
             frame = queue.popleft()
             yield env.timeout(FRAME_S)
@@ -268,10 +292,11 @@ def bare_switched(frames: int) -> list:
         while True:
             frame = yield output.get()
             yield env.timeout(FRAME_S)
-            delivered.append((env.now, *frame))
+            frame.arrival_s = env.now
+            delivered.append(frame)
 
-    for n in NODES:
-        env.process(uplink(n))
+    for queue in send_all(NODES, frames).values():
+        env.process(uplink(queue))
     env.process(downlink())
     run_bare(env)
     return delivered
@@ -293,14 +318,15 @@ def bare_wlan(frames: int) -> list:
     t = DCF
     data_s = t.phy_header_s + (t.mac_header_bits + BITS) / t.rate_bps
     ack_s = t.phy_header_s + t.ack_bits / t.rate_bps
-    queue = deque(("n0", k) for k in range(4 * frames))
+    queue = send_all(["n0"], 4 * frames)["n0"]
     delivered: list = []
 
     def station():
         while queue:                  # the first frame finds the medium idle: at once
             frame = queue.popleft()
             yield env.timeout(data_s)
-            delivered.append((env.now, *frame))
+            frame.arrival_s = env.now
+            delivered.append(frame)
             yield env.timeout(t.sifs_s + ack_s)                  # SIFS, the ACK
             slots = int(rng.integers(0, t.cw_min + 1))           # post-backoff
             yield env.timeout(t.difs_s + slots * t.slot_s)
@@ -319,7 +345,7 @@ def bare_zigbee(frames: int) -> list:
     rng = same_stream("zigbee")
     data_s = (ZB_HEADER_BITS + BITS) / ZB_RATE_BPS
     ack_s = (ZB_HEADER_BITS + ZB_ACK_BITS) / ZB_RATE_BPS
-    queue = deque(("n0", k) for k in range(4 * frames))
+    queue = send_all(["n0"], 4 * frames)["n0"]
     delivered: list = []
 
     def station():
@@ -328,7 +354,8 @@ def bare_zigbee(frames: int) -> list:
             slots = int(rng.integers(0, 2 ** ZB_MIN_BE))       # backoff, then CCA
             yield env.timeout(slots * ZB_PERIOD_S + ZB_CCA_S)
             yield env.timeout(data_s)
-            delivered.append((env.now, *frame))
+            frame.arrival_s = env.now
+            delivered.append(frame)
             yield env.timeout(ZB_TURNAROUND_S + ack_s)          # turnaround, the ACK
 
     env.process(station())
@@ -387,20 +414,19 @@ def netsim_run(medium: Medium, frames: int) -> ns.Fifo:
     return box
 
 
-def deliveries_netsim(box: ns.Fifo) -> Deliveries:
-    return [(round(p.arrival_s * 1e9), p.src, p.payload) for p in box.take()]
-
-
-def deliveries_bare(delivered: list) -> Deliveries:
-    return [(round(t * 1e9), src, k) for t, src, k in delivered]
+def deliveries(packets: Iterable[Packet]) -> Deliveries:
+    """What a receiver got, in arrival order: every field of every packet
+    (times in integer ns; the network's name aside, which differs)."""
+    return [(round(p.arrival_s * 1e9), p.seq, p.src, p.dst, p.port, p.payload, p.size_bits,
+             p.priority, round(p.send_time_s * 1e9)) for p in packets]
 
 
 def check(name: str, frames: int) -> int:
     """Assert that both sides of ``name`` deliver the same frames at the same
     times in the same order; the number of frames."""
     medium = MEDIA[name]
-    ours = deliveries_netsim(netsim_run(medium, frames))
-    bare = deliveries_bare(medium.bare(frames))
+    ours = deliveries(netsim_run(medium, frames).take())
+    bare = deliveries(medium.bare(frames))
     assert len(ours) == frames * len(NODES), (name, len(ours))
     if ours != bare:
         first = next(i for i, (a, b) in enumerate(zip(ours, bare)) if a != b) \

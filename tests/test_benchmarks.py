@@ -44,10 +44,12 @@ NETWORKS = _networks_benchmark()
 
 @pytest.mark.parametrize("medium", list(NETWORKS.MEDIA))
 def test_network_benchmark_pairs_deliver_the_same_frames(medium):
-    """Each medium's netsim side and bare SimPy twin deliver the same frames,
-    at the same nanosecond, in the same order (what the benchmark times)."""
-    ours = NETWORKS.deliveries_netsim(NETWORKS.netsim_run(NETWORKS.MEDIA[medium], 30))
-    bare = NETWORKS.deliveries_bare(NETWORKS.MEDIA[medium].bare(30))
+    """Each medium's netsim side and bare SimPy twin deliver the same packets
+    (every field), at the same nanosecond, in the same order (what the
+    benchmark times)."""
+    ours = NETWORKS.deliveries(NETWORKS.netsim_run(NETWORKS.MEDIA[medium], 30).take())
+    bare = NETWORKS.deliveries(NETWORKS.MEDIA[medium].bare(30))
     assert len(ours) == 4 * 30
+    assert len({d[1] for d in ours}) == 4 * 30          # every packet once
     assert ours == bare
     assert NETWORKS.check(medium, 30) == 120
