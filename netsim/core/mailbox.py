@@ -77,19 +77,18 @@ class Mailbox:
 
     def post(self, item: Any) -> bool:
         """Put ``item``; returns False if it was rejected as stale."""
-        sim = self.sim
         if self.drop_stale and isinstance(item, Packet):
             newest = self._newest_sent_s.get(item.src)
             if newest is not None and item.send_time_s < newest:
                 self.rejected_stale += 1
-                sim.record("stale", self.source, seq=item.seq, src=item.src,
+                self.sim.record("stale", self.source, seq=item.seq, src=item.src,
                            sent_s=item.send_time_s, newest_sent_s=newest)
                 return False
             self._newest_sent_s[item.src] = item.send_time_s
         self._keep(item)
         self.accepted += 1
         payload = item.payload if isinstance(item, Packet) else item
-        if isinstance(payload, Measurement) and sim.trace.enabled:
+        if isinstance(payload, Measurement) and (sim := self.sim).trace.enabled:
             # one record per received measurement, on the sensor's topic, with the
             # three instants a delay study needs: sampled, sent, arrived
             sent = item.send_time_s if isinstance(item, Packet) else payload.sample_time_s

@@ -28,6 +28,8 @@ from ..errors import ConfigurationError, RegistryError
 from .loss import LossModel, as_loss_model
 
 network_registry: Registry["Network"] = Registry("network")
+# module constants: Phase.X goes through EnumType's attribute hook at every use
+_RELEASE, _DELIVER = Phase.RELEASE, Phase.DELIVER
 
 #: The destination of a broadcast: every other node that has the port's mailbox.
 BROADCAST = "*"
@@ -100,12 +102,20 @@ class Network(ABC):
         self.sim = sim
         self.name = name
         self.loss = as_loss_model(loss)
-        self.stats = NetworkStats()
+        #: The delay of every packet delivered so far, in delivery order.
         self.delays_s: list[float] = []
-        self._seq = 0
+        self._seq = 0               # packets sent so far (the last one's number)
+        self._dropped = 0
         self._source = f"net/{name}"
         self._loss_rng = sim.rng(f"net/{name}/loss")
         sim.add(self._source, self)
+
+    @property
+    def stats(self) -> NetworkStats:
+        """The counters so far (a snapshot). Each is kept where it is counted
+        anyway: sent is the last sequence number, delivered the number of
+        delays recorded, so the per-packet paths count nothing twice."""
+        return NetworkStats(self._seq, len(self.delays_s), self._dropped)
 
     @property
     def least_delay_s(self) -> float:
@@ -143,10 +153,8 @@ class Network(ABC):
         now = sim.now
         packet = Packet(seq, self.name, src.name, dst_name, port, payload,
                         size_bits, priority, now)
-        self.stats.sent += 1
-        trace = sim.trace
-        if trace.enabled:
-            trace.record(now, "sent", self._source, {
+        if sim.trace.enabled:
+            sim.trace.record(now, "sent", self._source, {
                 "seq": seq, "src": packet.src, "dst": dst_name, "port": port,
                 "size_bits": size_bits, "priority": priority})
         if not src.alive:
@@ -154,9 +162,8 @@ class Network(ABC):
             return packet
         if src.battery is not None:
             src.battery.sent(size_bits)
-        pre_s = self.pre_delay_s(src.name) if self._any_pre else 0.0
-        if pre_s > 0:
-            sim.call_in(pre_s, Phase.RELEASE, self.transmit, packet)
+        if self._any_pre and (pre_s := self.pre_delay_s(src.name)) > 0:
+            sim.push_in(pre_s, _RELEASE, self.transmit, (packet,))
         else:
             self.transmit(packet)
         return packet
@@ -205,9 +212,8 @@ class Network(ABC):
             for receiver in self.broadcast_receivers(packet):
                 self.deliver(replace(packet, dst=receiver))
             return
-        post_s = self.post_delay_s(packet.dst) if self._any_post else 0.0
-        if post_s > 0:
-            self.sim.call_in(post_s, Phase.DELIVER, self.post, packet)
+        if self._any_post and (post_s := self.post_delay_s(packet.dst)) > 0:
+            self.sim.push_in(post_s, _DELIVER, self.post, (packet,))
         else:
             self.post(packet)
 
@@ -220,14 +226,11 @@ class Network(ABC):
             return
         if node.battery is not None:
             node.battery.received(packet.size_bits)
-        now = sim.now
-        packet.arrival_s = now
+        packet.arrival_s = now = sim.now
         delay = now - packet.send_time_s
-        self.stats.delivered += 1
-        self.delays_s.append(delay)
-        trace = sim.trace
-        if trace.enabled:
-            trace.record(now, "delivered", self._source, {
+        self.delays_s.append(delay)         # (also the count of deliveries: stats)
+        if sim.trace.enabled:
+            sim.trace.record(now, "delivered", self._source, {
                 "seq": packet.seq, "src": packet.src, "dst": packet.dst,
                 "sent_s": packet.send_time_s, "delay_s": delay})
         box = node.mailboxes.get(packet.port)
@@ -235,7 +238,7 @@ class Network(ABC):
 
     def drop(self, packet: Packet, reason: str) -> None:
         """``packet`` is lost for ``reason`` (traced ``dropped``)."""
-        self.stats.dropped += 1
+        self._dropped += 1
         self.sim.record("dropped", self._source, seq=packet.seq, src=packet.src,
                         dst=packet.dst, sent_s=packet.send_time_s, reason=reason)
 

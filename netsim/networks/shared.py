@@ -93,7 +93,8 @@ class SharedMedium(Network):
         is deciding then, one kernel event fewer per frame under load.
         Anywhere else (a ``send``, which more sends may follow) it is an event.
         """
-        if self.decide_now():
+        if self._ending and self.sim.alone_now():    # decide_now, inline: once per frame
+            self._ending = False
             fn(*args)
         else:
             self.sim.push(self.sim.now, _MEDIUM, fn, args)
@@ -129,7 +130,8 @@ class SharedMedium(Network):
         if sim.trace.enabled:      # a record's fields cost a dict even when not kept
             sim.record("tx_start", self._source, seq=packet.seq, src=packet.src,
                        duration_s=duration_s)
-        sim.call_in(duration_s, _DELIVER, self._frame_done, tx)
+        # (the PHY's airtime: >= 0 and finite, so no call_in check)
+        sim.push_in(duration_s, _DELIVER, self._frame_done, (tx,))
         return tx
 
     def abort_frame(self, tx: Transmission, reason: str) -> None:
