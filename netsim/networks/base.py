@@ -51,9 +51,10 @@ def node_delay_table(network: str, field: str, value: NodeDelays) -> tuple[float
     return default, {k: float(v) for k, v in table.items()}
 
 
-@dataclass
+@dataclass(frozen=True)
 class NetworkStats:
-    """Counters of a network."""
+    """Counters of a network, as :attr:`Network.stats` gives them: a snapshot
+    taken when read (read it again for later counts)."""
 
     sent: int = 0
     delivered: int = 0
