@@ -11,10 +11,12 @@ from ..errors import ConfigurationError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
 from .phy import check_nonnegative
-from .shared import SharedMedium, Transmission
+from .shared import SharedMedium
 
 # a module constant: Phase.X goes through EnumType's attribute hook at every use
 _MEDIUM = Phase.MEDIUM
+#: The backoff end of a node that has never backed off.
+_NEVER = -math.inf
 
 
 @network_registry.register("csma_cd")
@@ -59,62 +61,86 @@ class CSMACDBus(SharedMedium):
         self.collisions = 0
         self._rng = sim.rng(f"net/{name}/backoff")
         self._queues: dict[str, deque[Packet]] = {}
+        # the nodes whose queue is not empty (any order: only its size and, when it
+        # is one, its node are read), so that one saturating sender is not a scan
+        self._backlogged: dict[str, deque[Packet]] = {}
         self._collided: dict[str, int] = {}      # collisions in a row, per node
         self._backoff_until: dict[str, float] = {}
-        self._sending: dict[str, Transmission] = {}
         self._jam_until = -math.inf
         self._contention_pending = False
 
     def transmit(self, packet: Packet) -> None:
-        queue = self._queues.get(packet.src)
+        src = packet.src
+        queue = self._queues.get(src)
         if queue is None:
-            queue = self._queues[packet.src] = deque()
+            queue = self._queues[src] = deque()
         queue.append(packet)
+        if len(queue) == 1:
+            self._backlogged[src] = queue
         self._request_contention()
 
-    def _request_contention(self, delay_s: float = 0.0) -> None:
-        if delay_s > 0:
-            self.sim.call_in(delay_s, _MEDIUM, self._contend)
-        elif not self._contention_pending:
+    def _request_contention(self) -> None:
+        """Contend in this instant's ``MEDIUM`` phase (once, however many ask)."""
+        if not self._contention_pending:
             self._contention_pending = True
             self.in_medium_phase(self._contend)
+
+    #: A frame's end is a request to contend (the hook is the request itself:
+    #: one call fewer a frame).
+    medium_free = _request_contention
 
     def _contend(self) -> None:
         self._contention_pending = False
         now = self.sim.now
         if now < self._jam_until - 1e-12:
             return
-        sending, backoff, late = self._sending, self._backoff_until, now + 1e-12
-        ready = [n for n, q in self._queues.items() if q and n not in sending
-                 and backoff.get(n, -math.inf) <= late]     # carrier sense aside
-        if not ready:
-            return
-        if self.active:
-            tx = self.active[0]
+        backoff, late, active = self._backoff_until, now + 1e-12, self.active
+        # at most one frame is on the medium (two that start together collide and
+        # are aborted), and its sender is the one node that is sending
+        sending = active[0].packet.src if active else None
+        backlogged = self._backlogged
+        if len(backlogged) == 1:
+            # one node has frames: the scan below, of its one queue
+            [(node, queue)] = backlogged.items()
+            if node == sending or backoff.get(node, _NEVER) > late:
+                return
+            if not active:
+                packet = queue[0]
+                self.start_frame(packet, self.frame_time_s(packet))
+                return
+            ready = [node]
+        else:
+            ready = [n for n, q in self._queues.items() if q and n != sending
+                     and backoff.get(n, _NEVER) <= late]     # carrier sense aside
+            if not ready:
+                return
+        if active:
+            tx = active[0]
             if now < tx.start_s + self.collision_window_s:
                 self._collide(ready + [tx.packet.src])
             return       # 1-persistent: they try again when the medium is free
         if len(ready) > 1:
             self._collide(ready)
             return
-        node = ready[0]
-        packet = self._queues[node][0]
-        self._sending[node] = self.start_frame(packet, self.frame_time_s(packet))
+        packet = self._queues[ready[0]][0]
+        self.start_frame(packet, self.frame_time_s(packet))
 
     def _collide(self, nodes: list[str]) -> None:
         self.collisions += 1
         for tx in list(self.active):
             self.abort_frame(tx, "collision")
-            del self._sending[tx.packet.src]
         self._jam_until = self.sim.now + self.jam_s
         if self.jam_s > 0:     # frames queued during the jam go when it ends
-            self._request_contention(self.jam_s)
+            self.sim.call_in(self.jam_s, _MEDIUM, self._contend)
         unit_s = self.min_frame_bits / self.rate_bps
         for node in nodes:
             k = self._collided.get(node, 0) + 1
             packet = self._queues[node][0]
             if self.retry_limit is not None and k > self.retry_limit:
-                self._queues[node].popleft()
+                queue = self._queues[node]
+                queue.popleft()
+                if not queue:
+                    del self._backlogged[node]
                 self._collided[node] = 0
                 self.drop(packet, "collisions")
                 wait_s = self.jam_s
@@ -126,13 +152,16 @@ class CSMACDBus(SharedMedium):
                     self.sim.record("backoff", self._source, src=node, seq=packet.seq,
                                     collisions=k, slots=r, wait_s=wait_s)
             self._backoff_until[node] = self.sim.now + wait_s
-            self._request_contention(wait_s)
+            if wait_s > 0:
+                self.sim.call_in(wait_s, _MEDIUM, self._contend)
+            else:
+                self._request_contention()
 
     def end_frame(self, packet: Packet) -> None:
-        del self._sending[packet.src]
-        self._queues[packet.src].popleft()
-        self._collided[packet.src] = 0
-        super().end_frame(packet)
-
-    def medium_free(self) -> None:
-        self._request_contention()
+        src = packet.src
+        queue = self._queues[src]
+        queue.popleft()
+        if not queue:
+            del self._backlogged[src]
+        self._collided[src] = 0
+        SharedMedium.end_frame(self, packet)     # (super() would build an object a frame)
