@@ -12,8 +12,9 @@ from .base import NodeDelays, network_registry
 from .loss import LossModel
 from .shared import SharedMedium
 
-# a module constant: Phase.X goes through EnumType's attribute hook at every use
+# module constants: Phase.X goes through EnumType's attribute hook at every use
 _MEDIUM = Phase.MEDIUM
+_INF = math.inf
 
 
 class StaticSlots:
@@ -46,6 +47,7 @@ class StaticSlots:
         self.schedule = tuple(schedule)
         self.slot_s = slot_s
         self.cycle_s = cycle_s
+        self._longest_s = slot_s * (1 + 1e-12)      # the longest frame that fits a slot
         self._queues: dict[str, deque[tuple[Packet, float]]] = {
             n: deque() for n in self.schedule}
         self._queued = 0
@@ -59,13 +61,14 @@ class StaticSlots:
     def queue(self, packet: Packet, duration_s: float) -> None:
         """Queue ``packet``, a frame of ``duration_s``; it is checked to fit a slot."""
         medium = self.medium
-        if packet.src not in self._queues:
+        queue = self._queues.get(packet.src)
+        if queue is None:
             raise ConfigurationError(f"network {medium.name!r}: node {packet.src!r} owns no "
                                      f"slot (schedule {list(self.schedule)})")
-        if duration_s > self.slot_s * (1 + 1e-12):
+        if duration_s > self._longest_s:
             raise ConfigurationError(f"network {medium.name!r}: a {duration_s * 1e6:.3f} us "
                                      f"frame does not fit a {self.slot_s * 1e6:.3f} us slot")
-        self._queues[packet.src].append((packet, duration_s))
+        queue.append((packet, duration_s))
         self._queued += 1
         self._dirty = True
         if not medium.active and self._wake_s > medium.sim.now:
@@ -77,13 +80,20 @@ class StaticSlots:
         if not self._queued:
             return None
         now = self.medium.sim.now
-        slot_s, cycle_s, schedule = self.slot_s, self.cycle_s, self.schedule
-        n = len(schedule)
         cycle, i, start, end = self._cursor
-        if not start <= now < end:      # not in the slot of the last answer: find now's
+        schedule, queues = self.schedule, self._queues
+        in_cursor = start <= now < end
+        if in_cursor:
+            # in the slot of the last answer (a frame after another in one slot): the
+            # first step of the scan below, whose answer leaves the cursor as it is
+            q = queues[schedule[i]]
+            if q and now + q[0][1] <= end + 1e-12:
+                return now, q
+        slot_s, cycle_s = self.slot_s, self.cycle_s
+        n = len(schedule)
+        if not in_cursor:               # not in the slot of the last answer: find now's
             cycle = math.floor(now / cycle_s)
             i = min(n, int((now - cycle * cycle_s) // slot_s))     # n: past the last slot
-        queues = self._queues
         while True:     # ends within a cycle: every queued frame fits a whole slot
             if i >= n:
                 cycle, i = cycle + 1, 0
@@ -100,7 +110,7 @@ class StaticSlots:
         """Start the next frame in this instant's ``MEDIUM`` phase if it
         starts now, else wake up when it does (unless a wake-up at or before
         then is pending: it plans again)."""
-        if self._wake_s < math.inf and not self._dirty:
+        if self._wake_s < _INF and not self._dirty:
             return              # the pending wake-up is still the next start
         self._dirty = False
         fit = self.next_fit()
@@ -110,10 +120,12 @@ class StaticSlots:
         self._token += 1
         medium = self.medium
         sim = medium.sim
-        if sim.is_now(t):
+        if t == sim.now or sim.is_now(t):     # (the first: a frame after another, no call)
             if medium.decide_now():
-                self._wake_s = math.inf     # a pending one is stale now
-                self._start(q)
+                self._wake_s = _INF     # a pending one is stale now
+                packet, duration_s = q.popleft()       # _start(q), a call fewer a frame
+                self._queued -= 1
+                medium.start_frame(packet, duration_s)
                 return
             self._wake_s = sim.now
             sim.push(sim.now, _MEDIUM, self._wake, (self._token,))
@@ -124,7 +136,7 @@ class StaticSlots:
     def _wake(self, token: int) -> None:
         if token != self._token:        # stale: planned again since
             return
-        self._wake_s = math.inf
+        self._wake_s = _INF
         fit = self.next_fit()
         if fit is None:
             return
