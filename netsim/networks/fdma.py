@@ -9,7 +9,7 @@ from ..core.kernel import Simulation
 from ..errors import ConfigurationError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
-from .round_robin import member_queues, queue_of
+from .round_robin import member_queues, not_a_member
 from .shared import SharedMedium
 
 
@@ -41,15 +41,31 @@ class FDMABus(SharedMedium):
         self.shares = dict(zip(self.nodes, (float(s) for s in shares)))
         self._queues = member_queues(name, self.nodes, "nodes")
         self._sending: set[str] = set()
+        # each band's rate, and its frames' airtimes per size when the PHY's timing
+        # depends on the size alone (every frame would otherwise recompute the same)
+        self._band_bps = {n: share * self.rate_bps for n, share in self.shares.items()}
+        self._band_airtimes: dict[str, dict[int, float]] | None = \
+            {n: {} for n in self.nodes} if self.phy.size_only() else None
 
     def node_names(self) -> dict[str, Sequence[str]]:
         return {"nodes": self.nodes}
 
     def frame_time_s(self, packet: Packet) -> float:
-        return self.phy.frame_bits(packet) / (self.shares[packet.src] * self.rate_bps)
+        """The frame's bits at its sender's share of the rate."""
+        if self._band_airtimes is None:
+            return self.phy.frame_bits(packet) / self._band_bps[packet.src]
+        airtimes = self._band_airtimes[packet.src]
+        duration = airtimes.get(packet.size_bits)
+        if duration is None:
+            duration = airtimes[packet.size_bits] = \
+                self.phy.frame_bits(packet) / self._band_bps[packet.src]
+        return duration
 
     def transmit(self, packet: Packet) -> None:
-        queue_of(self.name, self._queues, packet).append(packet)
+        queue = self._queues.get(packet.src)
+        if queue is None:
+            raise not_a_member(self.name, self._queues, packet)
+        queue.append(packet)
         self._start(packet.src)
 
     def _start(self, node: str) -> None:
@@ -60,5 +76,5 @@ class FDMABus(SharedMedium):
 
     def end_frame(self, packet: Packet) -> None:
         self._sending.discard(packet.src)
-        super().end_frame(packet)
+        SharedMedium.end_frame(self, packet)     # (super() would build an object a frame)
         self._start(packet.src)

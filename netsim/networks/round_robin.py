@@ -24,13 +24,11 @@ def member_queues(network: str, nodes: Sequence[str], what: str) -> dict[str, de
     return {n: deque() for n in nodes}
 
 
-def queue_of(network: str, queues: dict[str, deque[Packet]], packet: Packet) -> deque[Packet]:
-    """The sender's FIFO; a sender that is no member is an error."""
-    try:
-        return queues[packet.src]
-    except KeyError:
-        raise ConfigurationError(f"network {network!r}: node {packet.src!r} is not one of "
-                                 f"its nodes {list(queues)}") from None
+def not_a_member(network: str, queues: dict[str, deque[Packet]],
+                 packet: Packet) -> ConfigurationError:
+    """The error of a packet whose sender has no FIFO in ``queues`` (no member)."""
+    return ConfigurationError(f"network {network!r}: node {packet.src!r} is not one of "
+                              f"its nodes {list(queues)}")
 
 
 @network_registry.register("round_robin")
@@ -52,6 +50,7 @@ class RoundRobinBus(SharedMedium):
                          pre_delay_s, post_delay_s)
         self.nodes = tuple(nodes)
         self._queues = member_queues(name, self.nodes, "nodes")
+        self._ring = [self._queues[n] for n in self.nodes]     # the FIFOs in turn order
         self.token_s = self.min_frame_bits / self.rate_bps
         self._turn_s = 0.0       # the token reaches nodes[_turn_i] at _turn_s
         self._turn_i = 0
@@ -63,7 +62,9 @@ class RoundRobinBus(SharedMedium):
         return {"nodes": self.nodes}
 
     def transmit(self, packet: Packet) -> None:
-        queue = queue_of(self.name, self._queues, packet)
+        queue = self._queues.get(packet.src)
+        if queue is None:
+            raise not_a_member(self.name, self._queues, packet)
         queue.append(packet)
         # a sender that already had a frame was in the pending turn's plan
         if not self._sending and len(queue) == 1:
@@ -83,28 +84,32 @@ class RoundRobinBus(SharedMedium):
         return t
 
     def _schedule_turn(self) -> None:
+        """Schedule the next turn of a node with a frame (unless it is the
+        pending one)."""
         now = self.sim.now
         n = len(self.nodes)
+        ring = self._ring
         if self._turn_s >= now:
             # the token is not yet past anyone: the turns come in ring order, so
             # the next sender is the first in ring order with a frame
-            queues, nodes, i0 = self._queues, self.nodes, self._turn_i
+            i0 = self._turn_i
             for k in range(n):
-                i = (i0 + k) % n
-                if queues[nodes[i]]:
-                    self._plan_turn(self._turn_s + k * self.token_s, i)
-                    return
-            return
-        best = None
-        for i, node in enumerate(self.nodes):
-            if self._queues[node]:
-                key = (self.turn_time_s(i, now), (i - self._turn_i) % n)
-                if best is None or key < best[0]:
-                    best = (key, i)
-        if best is not None:
-            self._plan_turn(best[0][0], best[1])
-
-    def _plan_turn(self, time_s: float, index: int) -> None:
+                index = (i0 + k) % n
+                if ring[index]:
+                    time_s = self._turn_s + k * self.token_s
+                    break
+            else:
+                return
+        else:
+            best = None
+            for i, queue in enumerate(ring):
+                if queue:
+                    key = (self.turn_time_s(i, now), (i - self._turn_i) % n)
+                    if best is None or key < best[0]:
+                        best = (key, i)
+            if best is None:
+                return
+            time_s, index = best[0][0], best[1]
         if self._planned == (time_s, index):
             return              # the pending turn stays
         self._planned = (time_s, index)
@@ -115,7 +120,7 @@ class RoundRobinBus(SharedMedium):
         if token != self._token or self._sending:
             return
         self._planned = None
-        packet = self._queues[self.nodes[index]].popleft()
+        packet = self._ring[index].popleft()
         self._sending = True
         self._turn_i = index
         self.start_frame(packet, self.frame_time_s(packet))
