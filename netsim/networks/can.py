@@ -2,9 +2,8 @@
 its PHY: the frame format's overhead and bit stuffing."""
 from __future__ import annotations
 
-import heapq
-
 from dataclasses import dataclass
+from heapq import heappop, heappush
 from typing import Any, Callable, Literal, Mapping
 
 from ..core.kernel import Simulation
@@ -168,7 +167,7 @@ class CANBus(SharedMedium):
 
     def transmit(self, packet: Packet) -> None:
         # a heap: arbitration takes the smallest (priority, seq) in log time under load
-        heapq.heappush(self._queue, (packet.priority, packet.seq, packet))
+        heappush(self._queue, (packet.priority, packet.seq, packet))
         self._request_arbitration()
 
     def _request_arbitration(self) -> None:
@@ -180,7 +179,7 @@ class CANBus(SharedMedium):
         self._arbitration_pending = False
         if self._busy or not self._queue:
             return
-        winner = heapq.heappop(self._queue)[2]
+        winner = heappop(self._queue)[2]
         self._busy = True
         self.start_frame(winner, self.frame_time_s(winner))
 

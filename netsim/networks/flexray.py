@@ -3,8 +3,8 @@ segment of minislots, and an idle segment (symbol window and network idle
 time), all sized in bits at the data rate."""
 from __future__ import annotations
 
-import heapq
 import math
+from heapq import heappop, heappush
 from typing import Any, Mapping, Sequence
 
 from ..core.kernel import Phase, Simulation
@@ -78,6 +78,7 @@ class FlexRayBus(SharedMedium):
         self.schedule = tuple(schedule)
         self.dynamic_schedule = tuple(dynamic_schedule)
         self.dynamic_ports = frozenset(dynamic_ports)
+        self._static_owners = frozenset(self.schedule)     # (a set: one test a frame)
         self.slot_s = slot_bits / self.rate_bps
         self.minislot_bits = int(minislot_bits)
         self.minislot_s = minislot_bits / self.rate_bps
@@ -88,6 +89,9 @@ class FlexRayBus(SharedMedium):
         # per owner, a heap of (priority, order, packet, its minislots)
         self._dynamic: dict[str, list[tuple[int, int, Packet, int]]] = {
             n: [] for n in set(self.dynamic_schedule)}
+        self._dynamic_queued = 0       # frames in those heaps
+        # minislots per frame size, when the PHY's bits depend on the size alone
+        self._minislots: dict[int, int] | None = {} if self.phy.size_only() else None
         self._dynamic_free_s = 0.0     # the end of the minislots of the last dynamic frame
         self._token = 0
         self._planned: tuple[float, int] | None = None    # the pending minislot's (time, k)
@@ -105,15 +109,22 @@ class FlexRayBus(SharedMedium):
         if packet.src not in self._dynamic:
             raise ConfigurationError(f"network {self.name!r}: node {packet.src!r} owns no "
                                      f"minislot of the dynamic segment")
-        minislots = self.minislots_of(packet)
+        cache = self._minislots
+        if cache is None:
+            minislots = self.minislots_of(packet)
+        else:
+            minislots = cache.get(packet.size_bits)
+            if minislots is None:
+                minislots = cache[packet.size_bits] = self.minislots_of(packet)
         if minislots > len(self.dynamic_schedule):
             raise ConfigurationError(f"network {self.name!r}: a {packet.size_bits}-bit frame "
                                      "never fits the dynamic segment")
         self._order += 1
+        self._dynamic_queued += 1
         # a heap, smallest (priority, order) at [0]: a saturated sender costs log time
         queue = self._dynamic[packet.src]
         entry = (packet.priority, self._order, packet, minislots)
-        heapq.heappush(queue, entry)
+        heappush(queue, entry)
         if queue[0] is entry:      # a new head: the next minislot to use may move
             self._plan()
 
@@ -136,33 +147,36 @@ class FlexRayBus(SharedMedium):
             self.sim.call_at(t, _MEDIUM, self._minislot, self._token, k)
 
     def _next_minislot(self) -> tuple[float, int] | None:
-        dynamic, schedule = self._dynamic, self.dynamic_schedule
-        if not any(dynamic.values()):
+        if not self._dynamic_queued:
             return None
-        earliest = max(self.sim.now, self._dynamic_free_s)
+        dynamic, schedule = self._dynamic, self.dynamic_schedule
+        now, free_s = self.sim.now, self._dynamic_free_s
+        earliest = free_s if free_s > now else now
         n = len(schedule)
-        cycle = math.floor(earliest / self.cycle_s)
+        cycle_s, minislot_s = self.cycle_s, self.minislot_s
+        cycle = math.floor(earliest / cycle_s)
         while True:
-            seg = cycle * self.cycle_s + self.static_s
-            k0 = 0 if earliest <= seg else math.ceil((earliest - seg) / self.minislot_s - 1e-9)
+            seg = cycle * cycle_s + self.static_s
+            k0 = 0 if earliest <= seg else math.ceil((earliest - seg) / minislot_s - 1e-9)
             for k in range(k0, n):
                 queue = dynamic[schedule[k]]
                 if queue and queue[0][3] <= n - k:
-                    return seg + k * self.minislot_s, k
+                    return seg + k * minislot_s, k
             cycle += 1
 
     def _minislot(self, token: int, k: int) -> None:
         if token != self._token:
             return
         self._planned = None
-        packet, minislots = heapq.heappop(self._dynamic[self.dynamic_schedule[k]])[2:]
+        _, _, packet, minislots = heappop(self._dynamic[self.dynamic_schedule[k]])
+        self._dynamic_queued -= 1
         self._dynamic_free_s = self.sim.now + minislots * self.minislot_s
         self.start_frame(packet, self.frame_time_s(packet))
 
     # -- the MAC ------------------------------------------------------------------------------
     def is_dynamic(self, packet: Packet) -> bool:
         """Whether ``packet`` goes in the dynamic segment."""
-        return packet.port in self.dynamic_ports or packet.src not in self.schedule
+        return packet.port in self.dynamic_ports or packet.src not in self._static_owners
 
     def transmit(self, packet: Packet) -> None:
         if self.is_dynamic(packet):
