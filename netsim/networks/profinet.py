@@ -4,10 +4,10 @@ interval, an RT Class 3 (IRT) interval on a fixed schedule, and an RT Class 1
 switch with up to four ports, cutting through a node whose queue is empty."""
 from __future__ import annotations
 
-import heapq
 import math
 from collections import deque
 from dataclasses import dataclass, field, replace
+from heapq import heappop, heappush
 from typing import Any, Mapping, Sequence
 
 from ..core.kernel import Phase, Simulation
@@ -126,6 +126,9 @@ class ProfinetIO(Network):
         self.links = [tuple(pair) for pair in links]
         self._next_hop = self._routes()
         self._out: dict[tuple[str, str], _Link] = {}
+        self._link_to: dict[str, dict[str, _Link]] = {}     # node -> destination -> link
+        self._airtimes: dict[int, float] = {}       # per frame size (FramePhy: size alone)
+        self._longest_s = self.cycle_s - self.nrt_start_s + _EPS_S   # what fits an NRT interval
         self._memory_free = {n: float(switch_memory_bits) for n in self._next_hop}
         self._irt_rows = {(r.src, r.dst, r.port): _IrtState() for r in self.irt}
         self._order = 0
@@ -166,11 +169,15 @@ class ProfinetIO(Network):
 
     # -- sending ------------------------------------------------------------------------------
     def transmit(self, packet: Packet) -> None:
-        row = self._irt_rows.get((packet.src, packet.dst, packet.port))
-        if row is not None:
-            row.fresh.append(packet)
-            if row.last is None:
-                self._schedule_irt(packet)
+        if self._irt_rows:
+            row = self._irt_rows.get((packet.src, packet.dst, packet.port))
+            if row is not None:
+                row.fresh.append(packet)
+                if row.last is None:
+                    self._schedule_irt(packet)
+                return
+        if packet.dst != BROADCAST:
+            self._enqueue(packet.src, packet)
             return
         receivers = self.broadcast_receivers(packet) if packet.dst == BROADCAST \
             else [packet.dst]
@@ -198,28 +205,35 @@ class ProfinetIO(Network):
         self.sim.call_in(self.cycle_s, _MEDIUM, self._irt_send, row)
 
     # -- NRT ----------------------------------------------------------------------------------
-    def _link(self, node: str, dst: str) -> tuple[str, _Link]:
-        try:
-            hop = self._next_hop[node][dst]
-        except KeyError:
-            raise ConfigurationError(f"network {self.name!r}: no path from {node!r} to "
-                                     f"{dst!r} over its links") from None
-        link = self._out.get((node, hop))
+    def _link(self, node: str, dst: str) -> _Link:
+        """``node``'s output towards the next hop to ``dst`` (kept per destination)."""
+        links = self._link_to.get(node)
+        if links is None:
+            links = self._link_to[node] = {}
+        link = links.get(dst)
         if link is None:
-            link = self._out[(node, hop)] = _Link(hop=hop)
-        return hop, link
+            try:
+                hop = self._next_hop[node][dst]
+            except KeyError:
+                raise ConfigurationError(f"network {self.name!r}: no path from {node!r} to "
+                                         f"{dst!r} over its links") from None
+            link = self._out.get((node, hop))
+            if link is None:
+                link = self._out[(node, hop)] = _Link(hop=hop)
+            links[dst] = link
+        return link
 
     def _enqueue(self, node: str, packet: Packet) -> None:
-        _, link = self._link(node, packet.dst)
+        link = self._link(node, packet.dst)
         self._order += 1
         # a heap, smallest (priority, arrival) at [0]: a long queue costs log time
-        heapq.heappush(link.queue, (packet.priority, self._order, packet))
+        heappush(link.queue, (packet.priority, self._order, packet))
         self._try(node, link)
 
     def nrt_start(self, earliest_s: float, duration_s: float) -> float:
         """The earliest time >= ``earliest_s`` in an NRT interval at which a
         frame of ``duration_s`` ends before its cycle does."""
-        if duration_s > self.cycle_s - self.nrt_start_s + _EPS_S:
+        if duration_s > self._longest_s:
             raise ConfigurationError(f"network {self.name!r}: a {duration_s * 1e6:.3f} us "
                                      "frame never fits the NRT interval")
         if self._nrt_window[0] <= earliest_s and \
@@ -239,22 +253,24 @@ class ProfinetIO(Network):
         if link.pending or not link.queue or link.free_s > now + _EPS_S:
             return
         packet = link.queue[0][2]
-        duration = self.phy.airtime_s(packet)
+        duration = self._airtimes.get(packet.size_bits)
+        if duration is None:
+            duration = self._airtimes[packet.size_bits] = self.phy.airtime_s(packet)
         start = self.nrt_start(now, duration)
+        sim = self.sim
         if start > now + _EPS_S:
             link.pending = True
-            self.sim.call_at(start, _MEDIUM, self._retry, node, link)
+            sim.call_at(start, _MEDIUM, self._retry, node, link)
             return
-        heapq.heappop(link.queue)
+        heappop(link.queue)
         link.free_s = now + duration
         hop = link.hop
-        if self.sim.trace.enabled:
-            self.sim.record("tx_start", self._source, seq=packet.seq, src=node,
-                            duration_s=duration)
-        self.sim.call_in(duration, _MEDIUM, self._hop_done, node, hop, packet, link)
+        if sim.trace.enabled:
+            sim.record("tx_start", self._source, seq=packet.seq, src=node, duration_s=duration)
+        # push_in: call_in without its checks, which a PHY's airtime (finite, >= 0) passes
+        sim.push_in(duration, _MEDIUM, self._hop_done, (node, hop, packet, link))
         if hop != packet.dst:
-            self.sim.call_in(min(self.address_s, duration), _MEDIUM, self._address, hop,
-                             packet)
+            sim.push_in(min(self.address_s, duration), _MEDIUM, self._address, (hop, packet))
 
     def _retry(self, node: str, link: _Link) -> None:
         link.pending = False
@@ -262,13 +278,14 @@ class ProfinetIO(Network):
 
     def _address(self, node: str, packet: Packet) -> None:
         """The destination bits have reached ``node``: cut through if it is free."""
-        _, link = self._link(node, packet.dst)
+        link = self._link(node, packet.dst)
         if not link.queue and link.free_s <= self.sim.now + _EPS_S and not link.pending:
             self._cut.add((node, id(packet)))
             self._enqueue(node, packet)
 
     def _hop_done(self, node: str, hop: str, packet: Packet, link: _Link) -> None:
-        self._release(node, packet)
+        if self._held:          # (no call a hop while no node stores a frame)
+            self._release(node, packet)
         self._try(node, link)
         if hop == packet.dst:
             self._arrive(packet)
@@ -282,7 +299,7 @@ class ProfinetIO(Network):
             self.drop(packet, "switch_overflow")
 
     def _release(self, node: str, packet: Packet) -> None:
-        if self._held and (node, id(packet)) in self._held:
+        if (node, id(packet)) in self._held:
             self._held.discard((node, id(packet)))
             self._memory_free[node] += self.phy.frame_bits(packet)
 
