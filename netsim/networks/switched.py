@@ -79,6 +79,12 @@ class SwitchedEthernet(Network):
         self._build_topology(switches or {DEFAULT_SWITCH: []})
         self.implicit = switches is None
         self.ports: dict[tuple[str, str], Port] = {}
+        # each node's uplink, a unicast frame's next port from a switch per destination
+        # (no topology walk a hop), and a frame's (bits, airtime) per size (FramePhy:
+        # the size alone)
+        self._uplinks: dict[str, Port] = {}
+        self._next_ports: dict[str, dict[str, Port]] = {}
+        self._frames: dict[int, tuple[int, float]] = {}
 
     # -- topology ---------------------------------------------------------------------------
     def _build_topology(self, switches: Mapping[str, Sequence[str]]) -> None:
@@ -148,38 +154,60 @@ class SwitchedEthernet(Network):
 
     # -- frames -----------------------------------------------------------------------------
     def transmit(self, packet: Packet) -> None:
-        self._enqueue(self._port(packet.src, self.switch_of(packet.src)), packet)
+        port = self._uplinks.get(packet.src)
+        if port is None:
+            port = self._uplinks[packet.src] = self._port(packet.src,
+                                                          self.switch_of(packet.src))
+        self._enqueue(port, packet)
+
+    def _next_port(self, switch: str, packet: Packet) -> Port:
+        """The port a unicast ``packet`` leaves ``switch`` by."""
+        ports = self._next_ports.get(switch)
+        if ports is None:
+            ports = self._next_ports[switch] = {}
+        port = ports.get(packet.dst)
+        if port is None:
+            [(hop, _)] = self._outputs(switch, packet, switch)     # (one, for a unicast)
+            port = ports[packet.dst] = self._port(switch, hop)
+        return port
 
     def _enqueue(self, port: Port, packet: Packet) -> None:
-        bits = self.phy.frame_bits(packet)
+        frame = self._frames.get(packet.size_bits)
+        if frame is None:
+            frame = self._frames[packet.size_bits] = (self.phy.frame_bits(packet),
+                                                      self.phy.airtime_s(packet))
+        bits = frame[0]
         if port.used_bits + bits > port.limit_bits:
             port.overflows += 1
             self.drop(packet, "switch_overflow")
             return
         port.used_bits += bits
         port.queue.append(packet)
-        self._start(port)
+        if not port.busy:
+            self._start(port)
 
     def _start(self, port: Port) -> None:
-        if port.busy or not port.queue:
-            return
+        """Put the frame at the head of the idle ``port``'s queue on the wire."""
         port.busy = True
         packet = port.queue[0]
-        duration = self.phy.airtime_s(packet)
-        if self.sim.trace.enabled:
-            self.sim.record("tx_start", self._source, seq=packet.seq, src=port.src,
-                            dst=port.dst, duration_s=duration)
-        self.sim.call_in(duration, _DELIVER, self._arrive, port)
+        duration = self._frames[packet.size_bits][1]       # kept when it was queued
+        sim = self.sim
+        if sim.trace.enabled:
+            sim.record("tx_start", self._source, seq=packet.seq, src=port.src,
+                       dst=port.dst, duration_s=duration)
+        # push_in: call_in without its checks, which a PHY's airtime (finite, >= 0) passes
+        sim.push_in(duration, _DELIVER, self._arrive, (port,))
 
     def _arrive(self, port: Port) -> None:
         packet = port.queue.popleft()
         port.busy = False
-        port.used_bits -= self.phy.frame_bits(packet)
-        self._start(port)
+        port.used_bits -= self._frames[packet.size_bits][0]
+        if port.queue:
+            self._start(port)
         if port.dst in self._neighbours:          # a switch: store, then forward
-            if self.switch_delay_s > 0:
-                self.sim.call_in(self.switch_delay_s, _DELIVER, self._forward,
-                                 port.dst, packet, port.src)
+            if self.switch_delay_s > 0:     # (checked >= 0 and finite: push_in, as above)
+                self.sim.push_in(self.switch_delay_s, _DELIVER, self._forward,
+                                 (port.dst, packet, port.src))
             else:
                 self._forward(port.dst, packet, port.src)
         elif self.is_lost(packet):
@@ -188,5 +216,8 @@ class SwitchedEthernet(Network):
             self.deliver(packet)
 
     def _forward(self, switch: str, packet: Packet, came_from: str) -> None:
+        if packet.dst != BROADCAST:
+            self._enqueue(self._next_port(switch, packet), packet)
+            return
         for nb, copy in self._outputs(switch, packet, came_from):
             self._enqueue(self._port(switch, nb), copy)
