@@ -162,27 +162,26 @@ class CANBus(SharedMedium):
         super().__init__(sim, name, rate_bps, loss=loss, pre_delay_s=pre_delay_s,
                          post_delay_s=post_delay_s, phy=phy)
         self._queue: list[tuple[int, int, Packet]] = []
-        self._busy = False
-        self._arbitration_pending = False
+        # the bus is claimed from an arbitration's request until the end of its
+        # winner's frame (so one flag, not "pending" and "busy"): a frame queued
+        # meanwhile waits for the arbitration the frame's end asks for
+        self._claimed = False
 
     def transmit(self, packet: Packet) -> None:
         # a heap: arbitration takes the smallest (priority, seq) in log time under load
         heappush(self._queue, (packet.priority, packet.seq, packet))
-        self._request_arbitration()
-
-    def _request_arbitration(self) -> None:
-        if not self._busy and not self._arbitration_pending and self._queue:
-            self._arbitration_pending = True
+        if not self._claimed:
+            self._claimed = True
             self.in_medium_phase(self._arbitrate)
 
     def _arbitrate(self) -> None:
-        self._arbitration_pending = False
-        if self._busy or not self._queue:
-            return
+        # the queue is not empty: an arbitration is asked for only with a frame
+        # queued, and only arbitrations take frames (one at a time: the claim)
         winner = heappop(self._queue)[2]
-        self._busy = True
         self.start_frame(winner, self.frame_time_s(winner))
 
     def medium_free(self) -> None:
-        self._busy = False
-        self._request_arbitration()
+        if self._queue:     # the next arbitration, the bus still claimed
+            self.in_medium_phase(self._arbitrate)
+        else:
+            self._claimed = False
