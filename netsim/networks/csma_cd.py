@@ -94,26 +94,23 @@ class CSMACDBus(SharedMedium):
         now = self.sim.now
         if now < self._jam_until - 1e-12:
             return
-        backoff, late, active = self._backoff_until, now + 1e-12, self.active
-        # at most one frame is on the medium (two that start together collide and
-        # are aborted), and its sender is the one node that is sending
-        sending = active[0].packet.src if active else None
-        backlogged = self._backlogged
-        if len(backlogged) == 1:
-            # one node has frames: the scan below, of its one queue
+        active, backlogged, late = self.active, self._backlogged, now + 1e-12
+        if len(backlogged) == 1 and not active:
+            # one node has frames and the medium is idle (one saturating sender):
+            # the scan below, of its one queue
             [(node, queue)] = backlogged.items()
-            if node == sending or backoff.get(node, _NEVER) > late:
-                return
-            if not active:
+            if self._backoff_until.get(node, _NEVER) <= late:
                 packet = queue[0]
                 self.start_frame(packet, self.frame_time_s(packet))
-                return
-            ready = [node]
-        else:
-            ready = [n for n, q in self._queues.items() if q and n != sending
-                     and backoff.get(n, _NEVER) <= late]     # carrier sense aside
-            if not ready:
-                return
+            return
+        # at most one frame is on the medium (two that start together collide and
+        # are aborted): its sender is the one node that is sending
+        sending = active[0].packet.src if active else None
+        backoff = self._backoff_until
+        ready = [n for n, q in self._queues.items() if q and n != sending
+                 and backoff.get(n, _NEVER) <= late]     # carrier sense aside
+        if not ready:
+            return
         if active:
             tx = active[0]
             if now < tx.start_s + self.collision_window_s:

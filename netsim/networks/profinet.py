@@ -179,10 +179,8 @@ class ProfinetIO(Network):
         if packet.dst != BROADCAST:
             self._enqueue(packet.src, packet)
             return
-        receivers = self.broadcast_receivers(packet) if packet.dst == BROADCAST \
-            else [packet.dst]
-        for r in receivers:
-            self._enqueue(packet.src, packet if r == packet.dst else replace(packet, dst=r))
+        for r in self.broadcast_receivers(packet):      # a copy for every receiver
+            self._enqueue(packet.src, replace(packet, dst=r))
 
     # -- IRT ----------------------------------------------------------------------------------
     def _schedule_irt(self, packet: Packet) -> None:
