@@ -246,3 +246,37 @@ def test_wlan_frame_after_the_post_backoff_draws_a_backoff_if_the_medium_is_busy
         assert abs(k - round(k)) < 1e-3 and 0 <= round(k) <= t.cw_min   # times in ns
         ks.append(round(k))
     assert max(ks) > 0
+
+
+def radio_run(make, hold: bool):
+    """Random unicasts among stations that hear each other badly (noise: ACKs
+    and frames lost), one hidden from another; the trace and the counters."""
+    sim = ns.Simulation(seed=3)
+    pos = {"a": (0.0, 0.0), "b": (9.0, 0.0), "c": (18.0, 0.0), "d": (9.0, 4.0)}
+    net = make(sim, pos)
+    net._hold_timeouts = hold       # what is under test: held against scheduled at once
+    nodes = listening(sim, *pos)
+    rng = np.random.default_rng(5)
+    names = list(pos)
+    for k in range(300):
+        src, dst = rng.choice(names, 2, replace=False)
+        sim.call_at(round(rng.uniform(0, 0.3), 4), ns.Phase.RELEASE, net.send, nodes[src],
+                    str(dst), "in", k, int(rng.choice([100, 800])))
+    sim.run(0.6)
+    return ([(r.time_s, r.kind, sorted(r.data.items())) for r in sim.trace.records],
+            (net.stats.sent, net.stats.delivered, net.stats.dropped))
+
+
+@pytest.mark.parametrize("make", [
+    lambda sim, pos: WLAN(sim, "w", pos, tx_power_dbm=0, threshold_dbm=-40,
+                          noise_floor_dbm=-48, retry_limit=2),
+    # a timeout before the ACK's end: begin_ack schedules it
+    lambda sim, pos: WLAN(sim, "w", pos, tx_power_dbm=0, threshold_dbm=-40,
+                          noise_floor_dbm=-48, ack_timeout_s=100e-6),
+    lambda sim, pos: ns.networks.ZigBee(sim, "z", pos, threshold_dbm=-40,
+                                        noise_floor_dbm=-48),
+], ids=["wlan", "wlan-short-timeout", "zigbee"])
+def test_held_ack_timeouts_give_the_trace_of_timeouts_scheduled_at_once(make):
+    held, scheduled = radio_run(make, True), radio_run(make, False)
+    assert held == scheduled
+    assert 0 < held[1][1] < held[1][0]  # some delivered, some not (the ACK paths ran)

@@ -12,7 +12,10 @@ speed, and nowhere else in netsim does:
    which are unique, so calls and SimPy's events share one order. No event
    object, no callback list and no callback call per netsim event (a run has
    hundreds of thousands of them); the time is absolute (``schedule`` adds
-   a delay to ``now``);
+   a delay to ``now``). :meth:`EventQueue.hold_in` takes the insertion
+   number now and pushes the entry later (:meth:`EventQueue.commit`), or
+   never (:meth:`EventQueue.cancel`): an entry pushed late with an early
+   number sorts exactly where it would have sorted if pushed at once;
 2. :attr:`EventQueue.now` reads the environment's ``_now`` attribute (the
    public ``Environment.now`` is a property around it, and every event of a
    run reads the time several times);
@@ -37,6 +40,8 @@ import simpy
 from simpy.core import StopSimulation
 from simpy.events import URGENT, Event
 
+from ..errors import SchedulingError
+
 __all__ = ["EventQueue"]
 
 
@@ -53,6 +58,7 @@ class EventQueue:
         self.env = simpy.Environment(initial_time=0.0)   # float time from the start
         self._heap = self.env._queue        # item 1 of the module docstring
         self._eids = self.env._eid
+        self._held = 0                      # entries of hold_in not yet committed or cancelled
 
     def push(self, time: float, priority: int, fn: Callable[..., Any], args: tuple) -> None:
         """Schedule ``fn(*args)`` at the absolute time ``time`` (>= now) at
@@ -72,9 +78,50 @@ class EventQueue:
         t = round((now + delay) * 1e9) / 1e9
         heappush(self._heap, (t if t > now else now, priority, next(self._eids), fn, args))
 
+    def push_at(self, time: float, priority: int, fn: Callable[..., Any], args: tuple) -> None:
+        """:meth:`push` at ``time`` snapped to the nanosecond grid (no earlier
+        than now): ``Simulation.call_at`` without its checks, for a caller
+        whose ``time`` is finite and not in the past by construction."""
+        now = self.env._now
+        t = round(time * 1e9) / 1e9
+        heappush(self._heap, (t if t > now else now, priority, next(self._eids), fn, args))
+
+    def hold_in(self, delay: float, priority: int, fn: Callable[..., Any],
+                args: tuple) -> tuple:
+        """The entry :meth:`push_in` would push now, with its insertion number
+        taken now, but not pushed: :meth:`commit` pushes it later, where it
+        sorts as if pushed now (the order is by time, priority and that
+        number); :meth:`cancel` gives it up. For an event that is usually
+        made stale before its time (a timeout that an answer cancels): giving
+        it up costs no pop and no call.
+
+        Contract: the holder commits or cancels the entry in an event that
+        sorts before it (at an earlier time, or at its time in an earlier
+        priority), because the queue cannot run an entry it does not hold.
+        Until then :meth:`queued` counts it as scheduled; :meth:`alone_now`
+        does not look at it (by the contract, the event that will commit or
+        cancel it is queued at or before its time, or running)."""
+        now = self.env._now
+        t = round((now + delay) * 1e9) / 1e9
+        self._held += 1
+        return (t if t > now else now, priority, next(self._eids), fn, args)
+
+    def commit(self, entry: tuple) -> None:
+        """Push an entry of :meth:`hold_in` (in an event that sorts before it)."""
+        if entry[0] < self.env._now:
+            raise SchedulingError(f"a held event for {entry[0]} s committed at "
+                                  f"{self.env._now} s, after its time")
+        self._held -= 1
+        heappush(self._heap, entry)
+
+    def cancel(self, entry: tuple) -> None:
+        """Give up an entry of :meth:`hold_in`: it never runs."""
+        self._held -= 1
+
     def queued(self) -> int:
-        """How many events are scheduled (netsim's calls and SimPy's events)."""
-        return len(self._heap)
+        """How many events are scheduled (netsim's calls and SimPy's events,
+        and the entries of :meth:`hold_in` not yet committed or cancelled)."""
+        return len(self._heap) + self._held
 
     def alone_now(self) -> bool:
         """Whether no other event is scheduled at the current instant (in any

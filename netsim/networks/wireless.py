@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..core.node import Node
+from ..core.trace import to_ns
 from .base import Network, NodeDelays
 from .loss import LossModel
 from .phy import check_rate
@@ -41,6 +42,16 @@ class RadioTx:
     ack_for: str | None = None  # an ACK: the station it acknowledges
 
 
+class _Powered:
+    """What :meth:`RadioMedium.stopped` sees where a station's name is not
+    (yet) a node: a radio that is on."""
+
+    alive = True
+
+
+_ALWAYS_ON = _Powered()
+
+
 class RadioMedium(Network):
     """A radio channel shared by the stations that have a position.
 
@@ -51,8 +62,10 @@ class RadioMedium(Network):
        power at each station is the transmit power less the path loss at
        the positions of that instant;
     2. a station senses the medium busy (:meth:`senses_busy`) while a frame
-       from another station reaches it at or above ``threshold_dbm``, and
-       :meth:`on_idle` is called when that ends;
+       from another station reaches it at or above ``threshold_dbm``;
+       :meth:`on_busy` is called with the stations that begin to, when a
+       frame begins, and :meth:`on_idle` with those that stop, when one ends
+       (one call per frame's edge, not per station);
     3. :meth:`received` judges a frame at a station once: below the
        threshold or while the station was sending it fails, else it passes
        with TrueTime's probability at the worst SNR during the frame (the
@@ -60,7 +73,14 @@ class RadioMedium(Network):
        from the network's stream;
     4. a station whose node has stopped (:meth:`stopped`) decodes nothing;
        its MAC drops its frames (:meth:`silence`) instead of starting them;
-    5. the MAC is the subclass (``transmit``, ``on_air_end``, ``on_busy``,
+    5. an ACK timeout that the ACK usually makes stale may be held
+       (:meth:`hold_timeout`) instead of scheduled: it runs as if scheduled
+       then, unless :meth:`stale_timeout` gives it up first. The MAC holds
+       it only if the ACK's start (:meth:`begin_ack`) comes before it, and
+       calls :meth:`release_timeout` when no ACK will end before it (the ACK
+       is lost or not sent); :meth:`begin_ack` releases it itself if the
+       ACK would end after it;
+    6. the MAC is the subclass (``transmit``, ``on_air_end``, ``on_busy``,
        ``on_idle``, ``medium_changed``).
     """
 
@@ -94,6 +114,10 @@ class RadioMedium(Network):
             {} if self.positions.fixed else None
         self._rx_rng = sim.rng(f"net/{name}/rx")
         self._airtimes: dict[int, float] = {}
+        # the stations' nodes, once they exist (stopped and received, per frame)
+        self._radios: dict[str, Node] = {}
+        # per station awaiting an ACK, its held ACK timeout (item 5)
+        self._held: dict[str, tuple] = {}
         # the hooks a MAC leaves as they are are not called per frame
         mac = type(self)
         self._tells_busy = mac.on_busy is not RadioMedium.on_busy
@@ -140,11 +164,15 @@ class RadioMedium(Network):
         sim = self.sim
         now = sim.now
         links = self._links
-        power, sensed_by = links[src] if links and src in links else self._link(src)
-        tx = RadioTx(src, packet, bits, now, now + self.airtime_s(bits), power, sensed_by)
+        link = links.get(src) if links is not None else None
+        power, sensed_by = link if link is not None else self._link(src)
+        airtime = self._airtimes.get(bits)
+        if airtime is None:
+            airtime = self.airtime_s(bits)
+        tx = RadioTx(src, packet, bits, now, now + airtime, power, sensed_by)
         senses = self._senses
         was_idle = [s for s in sensed_by if not senses[s] and s != src] \
-            if self._tells_busy else ()
+            if self._tells_busy else None
         for s in sensed_by:
             senses[s] += 1
         on_air = self.on_air
@@ -159,13 +187,52 @@ class RadioMedium(Network):
         if packet is not None and sim.trace.enabled:
             sim.record("tx_start", self._source, seq=packet.seq, src=src,
                        duration_s=tx.end_s - now)
-        sim.call_at(tx.end_s, _DELIVER, self._end, tx)
-        for s in was_idle:
-            if senses[s]:
-                self.on_busy(s)
+        # (now + airtime snapped, as call_at(tx.end_s) would; the time is valid)
+        sim.push_in(airtime, _DELIVER, self._end, (tx,))
+        if was_idle:
+            self.on_busy(was_idle)
         if self._tells_change:
             self.medium_changed()
         return tx
+
+    def begin_ack(self, src: str, bits: int, sender: str) -> RadioTx:
+        """:meth:`begin` an ACK of ``bits`` from ``src`` to ``sender``; if it
+        would end after ``sender``'s held timeout, release that (item 5)."""
+        tx = self.begin(src, None, bits)
+        tx.ack_for = sender
+        held = self._held.get(sender)
+        # its end is pushed at end_s snapped (DELIVER): before a timeout at the same ns
+        if held is not None and tx.end_s > held[0] and to_ns(tx.end_s) > to_ns(held[0]):
+            self.release_timeout(sender)
+        return tx
+
+    def ack_decoded(self, tx: RadioTx) -> bool:
+        """Whether the station the ACK ``tx`` is for decodes it
+        (:meth:`received`); if not, its held timeout is released (item 5)."""
+        if self.received(tx, tx.ack_for):
+            return True
+        self.release_timeout(tx.ack_for)
+        return False
+
+    def hold_timeout(self, station: str, delay_s: float, fn: Callable[..., Any],
+                     *args: Any) -> None:
+        """``fn(*args)`` after ``delay_s`` (>= 0, finite) in the ``MEDIUM``
+        phase, ``station``'s ACK timeout, held until the ACK decides (item 5;
+        :meth:`~netsim.core.simpy_adapter.EventQueue.hold_in`)."""
+        self._held[station] = self.sim.hold_in(delay_s, _MEDIUM, fn, args)
+
+    def release_timeout(self, station: str) -> None:
+        """Schedule ``station``'s held ACK timeout, if any: it will run."""
+        held = self._held.pop(station, None)
+        if held is not None:
+            self.sim.commit(held)
+
+    def stale_timeout(self, station: str) -> None:
+        """Give up ``station``'s held ACK timeout, if any: it would find its
+        frame acknowledged."""
+        held = self._held.pop(station, None)
+        if held is not None:
+            self.sim.cancel(held)
 
     def _update_interference(self) -> None:
         for tx in self.on_air:
@@ -187,16 +254,19 @@ class RadioMedium(Network):
             self.sim.record("tx_end", self._source, seq=tx.packet.seq, src=tx.src)
         self.on_air_end(tx)
         if self._tells_idle:
-            for s in tx.sensed_by:
-                if not senses[s]:
-                    self.on_idle(s, tx)
+            idle = [s for s in tx.sensed_by if not senses[s]]
+            if idle:
+                self.on_idle(idle, tx)
         if self._tells_change:
             self.medium_changed()
 
     def received(self, tx: RadioTx, station: str) -> bool:
         """Whether ``station`` decodes ``tx`` (one draw if it might)."""
         signal = tx.power_mw.get(station, 0.0)
-        if station in tx.deaf or signal < self.threshold_mw or self.stopped(station):
+        if station in tx.deaf or signal < self.threshold_mw:
+            return False
+        node = self._radios.get(station)
+        if not (node or self._radio(station)).alive:
             return False
         noise = self.noise_mw + tx.interference_mw.get(station, 0.0)
         if noise == 0.0:                # an infinite SNR: certain, no draw
@@ -208,8 +278,17 @@ class RadioMedium(Network):
     def stopped(self, station: str) -> bool:
         """Whether ``station``'s node has stopped (its battery ran out): its
         radio neither sends nor receives."""
+        node = self._radios.get(station)
+        return not (node or self._radio(station)).alive
+
+    def _radio(self, station: str) -> Node | _Powered:
+        """``station``'s node, kept in ``_radios`` once it exists (a component
+        is never replaced); an always-alive stand-in while it is not a node."""
         node = self.sim.components.get(station)
-        return isinstance(node, Node) and not node.alive
+        if isinstance(node, Node):
+            self._radios[station] = node
+            return node
+        return _ALWAYS_ON
 
     def silence(self, station: str, queue: Any) -> None:
         """Drop every frame of a stopped ``station``'s MAC ``queue``."""
@@ -220,11 +299,12 @@ class RadioMedium(Network):
     def on_air_end(self, tx: RadioTx) -> None:
         """A frame's last bit has left ``tx.src``."""
 
-    def on_busy(self, station: str) -> None:
-        """``station`` has begun to sense the medium busy."""
+    def on_busy(self, stations: list[str]) -> None:
+        """``stations`` (not empty) have begun to sense the medium busy."""
 
-    def on_idle(self, station: str, last: RadioTx) -> None:
-        """``station`` senses the medium idle again (``last`` just ended)."""
+    def on_idle(self, stations: list[str], last: RadioTx) -> None:
+        """``stations`` (not empty) sense the medium idle again (``last`` just
+        ended)."""
 
     def medium_changed(self) -> None:
         """After a frame began or ended and every station was told."""

@@ -12,6 +12,7 @@ from ..core.messages import Packet
 from ..errors import ConfigurationError
 from .base import BROADCAST, NodeDelays, network_registry
 from .loss import LossModel
+from .phy import check_nonnegative
 from .radio import PathLoss, Position
 from .wireless import _DELIVER, _MEDIUM, RadioMedium, RadioTx
 
@@ -106,7 +107,12 @@ class WLAN(RadioMedium):
         self.ack_s = self.airtime_s(t.ack_bits)
         self.eifs_s = t.sifs_s + self.ack_s + t.difs_s
         self.ack_timeout_s = t.sifs_s + self.ack_s if ack_timeout_s is None else ack_timeout_s
+        for field_, value in (("sifs_s", t.sifs_s), ("ack_timeout_s", self.ack_timeout_s)):
+            check_nonnegative(name, field_, value)
         self.retry_limit = retry_limit
+        # the ACK starts SIFS after its frame: its timeout can be held, unless
+        # it comes first (RadioMedium, item 5)
+        self._hold_timeouts = t.sifs_s <= self.ack_timeout_s
         self._st = {s: _Station(t.cw_min) for s in self.stations}
         # the stations with frames queued that are not sending: the only ones that can
         # be due (_track keeps it after every change of a queue or of sending)
@@ -139,13 +145,16 @@ class WLAN(RadioMedium):
 
     # -- access -----------------------------------------------------------------------------
     def transmit(self, packet: Packet) -> None:
-        st = self._station(packet.src)
+        src = packet.src
+        st = self._st.get(src)
+        if st is None:
+            st = self._station(src)         # raises the clear error
         st.queue.append(packet)
         if st.sending:
             return
-        self._contending[packet.src] = st
+        self._contending[src] = st
         now = self.sim.now
-        busy = self.senses_busy(packet.src)
+        busy = self._senses[src] > 0
         if st.counter is not None and len(st.queue) == 1:
             # a post-backoff counted down while the queue was empty: take off the idle
             # slots since the medium was last idle for DIFS (on_busy counts busy spells);
@@ -190,75 +199,93 @@ class WLAN(RadioMedium):
         # the token makes every _fire scheduled before this one a no-op
         self._token += 1
         self._pending = None if at is None else (at, now)
-        if at is not None:
-            self.sim.call_at(at, _MEDIUM, self._fire, self._token)
+        if at is not None:                  # (at >= now, finite)
+            self.sim.push_at(at, _MEDIUM, self._fire, (self._token,))
 
     def _fire(self, token: int) -> None:
         if token != self._token:
             return
         self._pending = None            # this is it, no longer pending
-        now = self.sim.now
-        starters = [s for s, st in self._contending.items()
-                    if (t := self._due_s(s, st)) is not None and t <= now + 1e-10]
+        limit = self.sim.now + 1e-10
+        due_s = self._due_s
+        starters = []
+        for s, st in self._contending.items():
+            t = due_s(s, st)
+            if t is not None and t <= limit:
+                starters.append(s)
         if len(starters) > 1:           # in the network's station order
             starters.sort(key=self._order.__getitem__)
+        stations = self._st
         for s in [s for s in starters if self.stopped(s)]:
             starters.remove(s)
-            self.silence(s, self._st[s].queue)
-            self._st[s].counter = None
-            self._track(s, self._st[s])
+            self.silence(s, stations[s].queue)
+            stations[s].counter = None
+            self._track(s, stations[s])
         if not starters:                # rounding, or only stopped stations: look again
             self._schedule()
+            return
+        contending = self._contending
         for s in starters:
-            st = self._st[s]
+            st = stations[s]
             st.sending, st.counter = True, None
             st.attempt += 1
-            self._track(s, st)
+            del contending[s]           # (_track: sending)
+        header_bits = self.timing.mac_header_bits
         for s in starters:
-            packet = self._st[s].queue[0]
-            self.begin(s, packet, self.timing.mac_header_bits + packet.size_bits)
+            packet = stations[s].queue[0]
+            self.begin(s, packet, header_bits + packet.size_bits)
 
-    def on_busy(self, station: str) -> None:
-        st = self._st[station]
-        if st.counter is not None and not st.sending and self.sim.now > st.resume_s:
-            slots = math.floor((self.sim.now - st.resume_s) / self.timing.slot_s + 1e-9)
-            st.counter = max(0, st.counter - slots)
-        st.resume_s = math.inf
+    def on_busy(self, stations: list[str]) -> None:
+        now = self.sim.now
+        slot_s = self.timing.slot_s
+        for station in stations:
+            st = self._st[station]
+            if st.counter is not None and not st.sending and now > st.resume_s:
+                slots = math.floor((now - st.resume_s) / slot_s + 1e-9)
+                st.counter = max(0, st.counter - slots)
+            st.resume_s = math.inf
 
-    def on_idle(self, station: str, last: RadioTx) -> None:
-        st = self._st[station]
-        garbled = last.src != station and (station in last.deaf
-                                           or last.interference_mw.get(station, 0.0) > 0)
-        st.resume_s = self.sim.now + (self.eifs_s if garbled else self.timing.difs_s)
+    def on_idle(self, stations: list[str], last: RadioTx) -> None:
+        now = self.sim.now
+        src, deaf, interference = last.src, last.deaf, last.interference_mw
+        eifs_s, difs_s = self.eifs_s, self.timing.difs_s
+        for station in stations:
+            garbled = station != src and (station in deaf
+                                          or interference.get(station, 0.0) > 0)
+            self._st[station].resume_s = now + (eifs_s if garbled else difs_s)
 
     #: every change of the medium may change who is due (one call less per frame)
     medium_changed = _schedule
 
     # -- frames and ACKs ----------------------------------------------------------------------
     def on_air_end(self, tx: RadioTx) -> None:
-        if tx.packet is None:                       # an ACK: its data frame's sender
-            sender = tx.ack_for
-            if sender is not None and self.received(tx, sender):
-                self._done(sender)
+        packet = tx.packet
+        if packet is None:          # an ACK: if decoded, its data frame's sender is done
+            if tx.ack_for is not None and self.ack_decoded(tx):
+                self._done(tx.ack_for)
             return
-        packet, src = tx.packet, tx.src
+        src = packet.src
         if packet.dst == BROADCAST:
             for r in self.broadcast_receivers(packet):
                 if r in self._st and self.received(tx, r) and not self.is_lost(packet):
                     self.deliver(replace(packet, dst=r))
             self._done(src)
             return
+        sim = self.sim
+        st = self._st[src]
         if packet.dst in self._st and self.received(tx, packet.dst) \
-                and not self.is_lost(packet):
+                and not (self.loss is not None and self.is_lost(packet)):
             if packet.seq not in self._received:    # a retry of a frame whose ACK was lost
                 self._received.add(packet.seq)
                 self.deliver(packet)
-            self.sim.call_in(self.timing.sifs_s, _DELIVER, self._ack, packet.dst, src)
-        self.sim.call_in(self.ack_timeout_s, _MEDIUM, self._timeout, src,
-                         self._st[src].attempt)
+            sim.push_in(self.timing.sifs_s, _DELIVER, self._ack, (packet.dst, src))
+            if self._hold_timeouts:     # scheduled only if the ACK is late or lost
+                self.hold_timeout(src, self.ack_timeout_s, self._timeout, src, st.attempt)
+                return
+        sim.push_in(self.ack_timeout_s, _MEDIUM, self._timeout, (src, st.attempt))
 
     def _ack(self, receiver: str, sender: str) -> None:
-        self.begin(receiver, None, self.timing.ack_bits).ack_for = sender
+        self.begin_ack(receiver, self.timing.ack_bits, sender)
 
     def _done(self, node: str) -> None:
         st = self._st[node]
@@ -266,6 +293,7 @@ class WLAN(RadioMedium):
         st.sending, st.retries, st.cw = False, 0, self.timing.cw_min
         self._track(node, st)
         st.attempt += 1                 # the pending timeout is stale
+        self.stale_timeout(node)        # (if held: never scheduled)
         self._draw(st)
         # no _schedule: _done runs in on_air_end, and RadioMedium._end calls
         # medium_changed after it, in the same event

@@ -11,6 +11,7 @@ from ..core.messages import Packet
 from ..errors import ConfigurationError
 from .base import BROADCAST, NodeDelays, network_registry
 from .loss import LossModel
+from .phy import check_nonnegative
 from .radio import PathLoss, Position
 from .wireless import _DELIVER, _MEDIUM, RadioMedium, RadioTx
 
@@ -48,6 +49,10 @@ class ZigBee(RadioMedium):
         if not 0 <= min_be <= max_be or max_csma_backoffs < 0 or retry_limit < 0:
             raise ConfigurationError(f"network {name!r}: need 0 <= min_be <= max_be, "
                                      "max_csma_backoffs >= 0 and retry_limit >= 0")
+        for field, value in (("backoff_period_s", backoff_period_s), ("cca_s", cca_s),
+                             ("turnaround_s", turnaround_s),
+                             ("ack_timeout_s", ack_timeout_s)):
+            check_nonnegative(name, field, value)
         super().__init__(sim, name, rate_bps, positions, tx_power_dbm, threshold_dbm,
                          path_loss, noise_floor_dbm, coding_threshold, 0,
                          phy_header_bits / rate_bps, loss, pre_delay_s, post_delay_s)
@@ -61,16 +66,23 @@ class ZigBee(RadioMedium):
         self._retries: dict[str, int] = {s: 0 for s in self.stations}
         self._attempt: dict[str, int] = {s: 0 for s in self.stations}
         self._received: set[int] = set()
+        # the ACK starts turnaround_s after its frame: its timeout can be held,
+        # unless it comes first (RadioMedium, item 5)
+        self._hold_timeouts = turnaround_s <= ack_timeout_s
 
     def node_names(self) -> dict[str, Any]:
         return {"positions": self.stations}
 
     def transmit(self, packet: Packet) -> None:
-        if packet.src not in self._queues:
-            raise ConfigurationError(f"network {self.name!r}: node {packet.src!r} has no "
+        src = packet.src
+        queue = self._queues.get(src)
+        if queue is None:
+            raise ConfigurationError(f"network {self.name!r}: node {src!r} has no "
                                      "position")
-        self._queues[packet.src].append(packet)
-        self._access(packet.src)
+        queue.append(packet)
+        if src not in self._busy:       # (_access: the queue is not empty)
+            self._busy.add(src)
+            self._backoff(src, 0, self.min_be)
 
     def _access(self, node: str) -> None:
         if node not in self._busy and self._queues[node]:
@@ -81,16 +93,17 @@ class ZigBee(RadioMedium):
         slots = int(self._rng.integers(0, 2 ** be))
         if self.sim.trace.enabled:
             self.sim.record("backoff", self._source, src=node, nb=nb, be=be, slots=slots)
-        self.sim.call_in(slots * self.backoff_period_s + self.cca_s, _MEDIUM,
-                         self._cca, node, nb, be)
+        self.sim.push_in(slots * self.backoff_period_s + self.cca_s, _MEDIUM,
+                         self._cca, (node, nb, be))
 
     def _cca(self, node: str, nb: int, be: int) -> None:
         if self.stopped(node):
             self.silence(node, self._queues[node])
             self._busy.discard(node)
             return
-        if not self.senses_busy(node):
-            self.begin(node, self._queues[node][0], self._queues[node][0].size_bits)
+        if not self._senses[node]:
+            packet = self._queues[node][0]
+            self.begin(node, packet, packet.size_bits)
             return
         nb, be = nb + 1, min(be + 1, self.max_be)
         if nb > self.max_csma_backoffs:
@@ -102,40 +115,46 @@ class ZigBee(RadioMedium):
 
     def on_air_end(self, tx: RadioTx) -> None:
         packet = tx.packet
-        if packet is None:                  # an ACK: its data frame's sender is done
-            if tx.ack_for is not None and self.received(tx, tx.ack_for):
+        if packet is None:          # an ACK: if decoded, its data frame's sender is done
+            if tx.ack_for is not None and self.ack_decoded(tx):
                 self._done(tx.ack_for)
             return
+        src = tx.src
         if packet.dst == BROADCAST:
             for r in self.broadcast_receivers(packet):
                 if r in self._queues and self.received(tx, r) and not self.is_lost(packet):
                     self.deliver(replace(packet, dst=r))
-            self._done(tx.src)
+            self._done(src)
             return
         got = packet.dst in self._queues and self.received(tx, packet.dst) \
-            and not self.is_lost(packet)
+            and not (self.loss is not None and self.is_lost(packet))
         if not self.ack:
             self.deliver(packet) if got else self.drop(packet, "not_received")
-            self._done(tx.src)
+            self._done(src)
             return
+        sim = self.sim
+        self._attempt[src] = attempt = self._attempt[src] + 1
         if got:
             if packet.seq not in self._received:    # a retry of a frame whose ACK was lost
                 self._received.add(packet.seq)
                 self.deliver(packet)
-            self.sim.call_in(self.turnaround_s, _DELIVER, self._send_ack, packet.dst,
-                             tx.src)
-        self._attempt[tx.src] += 1
-        self.sim.call_in(self.ack_timeout_s, _MEDIUM, self._timeout, tx.src,
-                         self._attempt[tx.src])
+            sim.push_in(self.turnaround_s, _DELIVER, self._send_ack, (packet.dst, src))
+            if self._hold_timeouts:         # scheduled only if the ACK is late or lost
+                self.hold_timeout(src, self.ack_timeout_s, self._timeout, src, attempt)
+                return
+        sim.push_in(self.ack_timeout_s, _MEDIUM, self._timeout, (src, attempt))
 
     def _send_ack(self, receiver: str, sender: str) -> None:
-        if not self.stopped(receiver):
-            self.begin(receiver, None, self.ack_bits).ack_for = sender
+        if self.stopped(receiver):
+            self.release_timeout(sender)    # no ACK: the timeout will run
+        else:
+            self.begin_ack(receiver, self.ack_bits, sender)
 
     def _done(self, node: str) -> None:
         self._queues[node].popleft()
         self._retries[node] = 0
         self._attempt[node] += 1            # a pending timeout is stale
+        self.stale_timeout(node)            # (if held: never scheduled)
         self._busy.discard(node)
         self._access(node)
 

@@ -1,0 +1,82 @@
+"""The event queue's held entries (``EventQueue.hold_in``, ``commit``,
+``cancel``) and ``push_at``: a held entry committed later runs exactly where
+the same entry pushed at once would have run, among netsim's calls and
+SimPy's own events, at equal times and phases."""
+import pytest
+
+import netsim as ns
+from netsim.errors import SchedulingError
+
+
+def order_of_calls(defer: bool) -> list[str]:
+    """Calls at one instant and phase (and one phase earlier), with SimPy
+    timeouts in the same queue; ``held`` taken between ``a`` and ``b``,
+    committed (if ``defer``) from an event that runs before it."""
+    sim = ns.Simulation()
+    out: list[str] = []
+    P = ns.Phase.MEDIUM
+
+    def mark(name):
+        out.append(name)
+
+    def proc():
+        yield sim.env.timeout(0.002)
+        out.append("simpy")
+
+    sim.push_in(0.002, P, mark, ("a",))
+    if defer:
+        held = sim.hold_in(0.002, P, mark, ("held",))
+        assert sim.queued() == 2
+        # the guard: an earlier phase of that instant, pushed after the rest
+        sim.call_in(0.001, ns.Phase.RELEASE, lambda: sim.push_in(0.001, ns.Phase.DELIVER,
+                                                                 sim.commit, (held,)))
+    else:
+        sim.push_in(0.002, P, mark, ("held",))
+    sim.env.process(proc())
+    sim.push_in(0.002, P, mark, ("b",))
+    sim.call_at(0.002, ns.Phase.DELIVER, mark, "deliver")
+    sim.run()
+    return out
+
+
+def test_a_held_entry_committed_later_keeps_the_order_of_an_immediate_push():
+    immediate = order_of_calls(defer=False)
+    # SimPy's NORMAL priority (1) comes before every phase
+    assert immediate == ["simpy", "deliver", "a", "held", "b"]
+    assert order_of_calls(defer=True) == immediate
+
+
+def test_a_cancelled_entry_never_runs_and_held_entries_count_as_queued():
+    sim = ns.Simulation()
+    out = []
+    held = sim.hold_in(0.001, ns.Phase.MEDIUM, out.append, ("held",))
+    assert sim.queued() == 1
+    sim.call_in(0.0005, ns.Phase.DELIVER, sim.cancel, held)
+    sim.call_in(0.002, ns.Phase.DELIVER, out.append, "later")
+    sim.run(0.00075)
+    assert sim.queued() == 1          # only "later": the held entry was given up
+    sim.run()
+    assert out == ["later"]
+
+
+def test_a_held_entry_is_snapped_as_push_in_and_cannot_be_committed_late():
+    sim = ns.Simulation()
+    got = []
+    sim.call_at(0.0003, ns.Phase.PLANT,
+                lambda: got.append(sim.hold_in(0.0005, ns.Phase.MEDIUM, print, ())))
+    sim.call_in(0.001, ns.Phase.DELIVER, lambda: None)
+    sim.run()
+    held, = got
+    assert held[0] == 0.0008          # not 0.0003 + 0.0005 = 0.0007999999999999999
+    with pytest.raises(SchedulingError, match="after its time"):
+        sim.commit(held)
+
+
+def test_push_at_snaps_as_call_at():
+    times = {}
+    sim = ns.Simulation()
+    sim.push_at(0.2 + 2 * 0.2, ns.Phase.MONITOR, lambda: times.setdefault("push_at", sim.now),
+                ())
+    sim.call_at(3 * 0.2, ns.Phase.PLANT, lambda: times.setdefault("call_at", sim.now))
+    sim.run()
+    assert times["push_at"] == times["call_at"] == 0.6
