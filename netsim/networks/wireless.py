@@ -169,12 +169,19 @@ class RadioMedium(Network):
         airtime = self._airtimes.get(bits)
         if airtime is None:
             airtime = self.airtime_s(bits)
-        tx = RadioTx(src, packet, bits, now, now + airtime, power, sensed_by)
+        # (the two containers given: cheaper than the fields' factories)
+        tx = RadioTx(src, packet, bits, now, now + airtime, power, sensed_by, {}, set())
         senses = self._senses
-        was_idle = [s for s in sensed_by if not senses[s] and s != src] \
-            if self._tells_busy else None
-        for s in sensed_by:
-            senses[s] += 1
+        was_idle = None
+        if self._tells_busy:
+            was_idle = []
+            for s in sensed_by:
+                if not senses[s] and s != src:
+                    was_idle.append(s)
+                senses[s] += 1
+        else:
+            for s in sensed_by:
+                senses[s] += 1
         on_air = self.on_air
         if on_air:
             for other in on_air:
@@ -254,7 +261,10 @@ class RadioMedium(Network):
             self.sim.record("tx_end", self._source, seq=tx.packet.seq, src=tx.src)
         self.on_air_end(tx)
         if self._tells_idle:
-            idle = [s for s in tx.sensed_by if not senses[s]]
+            idle = []
+            for s in tx.sensed_by:
+                if not senses[s]:
+                    idle.append(s)
             if idle:
                 self.on_idle(idle, tx)
         if self._tells_change:

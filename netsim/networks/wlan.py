@@ -216,7 +216,11 @@ class WLAN(RadioMedium):
         if len(starters) > 1:           # in the network's station order
             starters.sort(key=self._order.__getitem__)
         stations = self._st
-        for s in [s for s in starters if self.stopped(s)]:
+        stopped = []
+        for s in starters:
+            if self.stopped(s):
+                stopped.append(s)
+        for s in stopped:
             starters.remove(s)
             self.silence(s, stations[s].queue)
             stations[s].counter = None

@@ -155,8 +155,10 @@ class ZigBee(RadioMedium):
         self._retries[node] = 0
         self._attempt[node] += 1            # a pending timeout is stale
         self.stale_timeout(node)            # (if held: never scheduled)
-        self._busy.discard(node)
-        self._access(node)
+        if self._queues[node]:              # (_access: no longer busy)
+            self._backoff(node, 0, self.min_be)
+        else:
+            self._busy.discard(node)
 
     def _timeout(self, node: str, attempt: int) -> None:
         if attempt != self._attempt[node]:
