@@ -184,9 +184,14 @@ class WLAN(RadioMedium):
         if pending is None and not self._contending:
             return      # nothing can be due, and no _fire is live to be made stale
         at = None
+        senses, slot_s = self._senses, self.timing.slot_s
         for s, st in self._contending.items():
-            t = self._due_s(s, st)
-            if t is not None and (at is None or t < at):
+            # (_due_s, inline: this loop runs for every frame)
+            if st.sending or st.counter is None or not st.queue or senses[s] \
+                    or st.resume_s == math.inf:
+                continue
+            t = st.resume_s + st.counter * slot_s
+            if at is None or t < at:
                 at = t
         now = self.sim.now
         if at is not None and at < now:
@@ -253,6 +258,11 @@ class WLAN(RadioMedium):
         now = self.sim.now
         src, deaf, interference = last.src, last.deaf, last.interference_mw
         eifs_s, difs_s = self.eifs_s, self.timing.difs_s
+        if not deaf and not interference:   # a frame alone on the air: garbled nowhere
+            resume_s = now + difs_s
+            for station in stations:
+                self._st[station].resume_s = resume_s
+            return
         for station in stations:
             garbled = station != src and (station in deaf
                                           or interference.get(station, 0.0) > 0)
@@ -282,23 +292,24 @@ class WLAN(RadioMedium):
             if packet.seq not in self._received:    # a retry of a frame whose ACK was lost
                 self._received.add(packet.seq)
                 self.deliver(packet)
-            sim.push_in(self.timing.sifs_s, _DELIVER, self._ack, (packet.dst, src))
+            sim.push_in(self.timing.sifs_s, _DELIVER, self.begin_ack,
+                        (packet.dst, self.timing.ack_bits, src))
             if self._hold_timeouts:     # scheduled only if the ACK is late or lost
                 self.hold_timeout(src, self.ack_timeout_s, self._timeout, src, st.attempt)
                 return
         sim.push_in(self.ack_timeout_s, _MEDIUM, self._timeout, (src, st.attempt))
 
-    def _ack(self, receiver: str, sender: str) -> None:
-        self.begin_ack(receiver, self.timing.ack_bits, sender)
-
     def _done(self, node: str) -> None:
         st = self._st[node]
         st.queue.popleft()
         st.sending, st.retries, st.cw = False, 0, self.timing.cw_min
-        self._track(node, st)
+        if st.queue:                    # (_track, inline: not sending)
+            self._contending[node] = st
+        else:
+            self._contending.pop(node, None)
         st.attempt += 1                 # the pending timeout is stale
         self.stale_timeout(node)        # (if held: never scheduled)
-        self._draw(st)
+        st.counter = int(self._backoff_rng.integers(0, st.cw + 1))     # (_draw)
         # no _schedule: _done runs in on_air_end, and RadioMedium._end calls
         # medium_changed after it, in the same event
 
