@@ -433,6 +433,7 @@ def test_the_agents_sweep_files_validate():
     files = sorted((ROOT / "experiments" / "sweeps").glob("agents_*.yaml"))
     assert [f.name for f in files] == ["agents_chain5_adversarial.yaml",
                                        "agents_chain5_links.yaml",
+                                       "agents_chain5_no_links.yaml",
                                        "agents_chain5_starts.yaml", "agents_ring20_starts.yaml",
                                        "agents_tube_chain.yaml"]
     for f in files:
