@@ -434,8 +434,11 @@ def test_the_agents_sweep_files_validate():
     assert [f.name for f in files] == ["agents_chain5_adversarial.yaml",
                                        "agents_chain5_links.yaml",
                                        "agents_chain5_no_links.yaml",
+                                       "agents_chain5_noise.yaml",
+                                       "agents_chain5_outside.yaml",
                                        "agents_chain5_starts.yaml", "agents_ring20_starts.yaml",
-                                       "agents_tube_chain.yaml"]
+                                       "agents_tube_chain.yaml",
+                                       "agents_tube_chain5_corners.yaml"]
     for f in files:
         assert main(["sweep", str(f), "--dry-run"]) == 0, f
 
