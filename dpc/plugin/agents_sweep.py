@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,9 @@ import numpy as np
 from netsim.sweeps import load
 
 from .comparison import _cols, _maxcols
+
+#: Characters of a failed run's reason kept in the table.
+REASON_CHARS = 160
 
 
 def _count(values: np.ndarray) -> str:
@@ -39,9 +43,13 @@ def column(rows: list[dict[str, Any]]) -> dict[str, str]:
     """The table's cells of one variant's runs (the summary's rows)."""
     ok = [r for r in rows if r["status"] == "ok"]
     out = {"runs ok / failed": f"{len(ok)} / {len(rows) - len(ok)}"}
-    failed = sorted({str(r.get("error"))[:100] for r in rows if r["status"] != "ok"})
-    if failed:
-        out["failed runs"] = "; ".join(failed)
+    reasons = Counter(str(r.get("error"))[:REASON_CHARS] for r in rows if r["status"] != "ok")
+    if reasons:
+        out["failed runs"] = "; ".join(f"{n} x {why}" for why, n in
+                                       sorted(reasons.items(), key=lambda kv: (-kv[1], kv[0])))
+    starts = [r["start_abs_mm"] for r in rows if r["status"] != "ok" and "start_abs_mm" in r]
+    if starts:
+        out["failed runs' largest start abs p0, mm"] = f"{min(starts):.3g}-{max(starts):.3g}"
     if not ok:
         return out
     out["QP infeasible (all agents)"] = _count(_metric(ok, "metric.qp.infeasible"))
@@ -66,6 +74,10 @@ def column(rows: list[dict[str, Any]]) -> dict[str, str]:
         out["updates dropped on the links"] = (f"mean {np.nanmean(dropped):.1f} of "
                                                f"{np.nanmean(sent):.0f} sent; "
                                                f"{np.nanmin(dropped):g}-{np.nanmax(dropped):g}")
+    received = _cols(ok, "references.received")
+    if not np.all(np.isnan(received)):
+        out["reference updates received"] = (f"mean {np.nanmean(received):.1f}; "
+                                             f"{np.nanmin(received):g}-{np.nanmax(received):g}")
     ext, never = _cols(ok, "references.extrapolated"), _cols(ok, "references.never_arrived")
     out["reference steps extrapolated (never arrived)"] = (
         f"mean {np.nanmean(ext):.1f} ({np.nanmean(never):.1f}); "
@@ -85,9 +97,41 @@ def _mincols(rows: list[dict[str, Any]], pattern: str) -> np.ndarray:
                       for r in rows], pattern)
 
 
+def failed_starts(folder: Path, rows: list[dict[str, Any]]) -> None:
+    """Add ``start_abs_mm``, the largest |p| of its start (mm), to every failed
+    run of ``rows`` whose experiment draws its start (``setup.random_start``)
+    or gives it: the run's x(0) from its seed, as the run drew it (a failed
+    run has no metrics to say where it started)."""
+    from netsim import Simulation
+    from netsim.experiments import ExperimentError, validate
+    from netsim.sweeps.loading import load_sweep
+    from netsim.sweeps.patterns import dotted
+
+    from ..casestudy.carts import CART_LAYOUT
+    from .params import CartsParams
+    from .setups import RANDOM_START_STREAM
+
+    failed = {r["run_id"]: r for r in rows if r["status"] != "ok"}
+    if not failed:
+        return
+    for run in load_sweep(folder / "sweep.yaml").runs:
+        if run.run_id not in failed:
+            continue
+        try:
+            p = validate(Path(run.experiment), {dotted(k): v for k, v in run.overrides})[2]
+        except ExperimentError:    # the experiment no longer validates: no start to give
+            continue
+        if not isinstance(p, CartsParams):
+            continue
+        rng = Simulation(seed=run.seed).rng(RANDOM_START_STREAM) if p.random_start else None
+        x0 = np.asarray(p.x0(rng), float).reshape(p.graph.agents, -1)
+        failed[run.run_id]["start_abs_mm"] = float(np.abs(x0[:, list(CART_LAYOUT.positions)]).max())
+
+
 def table(folder: Path) -> str:
     """The markdown table of a finished M-agent sweep in ``folder``."""
     data = load(folder)
+    failed_starts(Path(folder), data.rows)
     variants = [v for v in data.variants if any(r["variant"] == v for r in data.rows)]
     cols = {v: column([r for r in data.rows if r["variant"] == v]) for v in variants}
     reps = max(sum(r["variant"] == v for r in data.rows) for v in variants)

@@ -1,0 +1,117 @@
+"""The M-agent cases docs/dpc.md's sweeps ("M agents: sweeps") run at their
+limits: every reference update lost, starts outside the box the design
+admits (refused at set-up with the reason, in a run and in a sweep's
+journal), and the admitted box measured by bisection
+(dpc/plugin/admitted_box.py)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from dpc.mpc.design import DesignError
+from netsim.experiments.runner import run_experiment
+
+ROOT = Path(__file__).resolve().parents[1]
+CHAIN_5 = ROOT / "experiments/agents/chain_5.yaml"
+REST = [[0, 0]] * 5
+
+def _start(cart: int, p: tuple[float, float]) -> list[list[float]]:
+    start = [list(q) for q in REST]
+    start[cart - 1] = list(p)
+    return start
+
+# -- 100 % loss on the links between agents ---------------------------------------------------
+def test_every_update_lost_leaves_only_extrapolated_references(tmp_path):
+    """chain_5_lossy_links.yaml with loss 1.0 for 4 s (20 steps of tau = 0.2 s):
+    the 8 directed links of the chain's 4 springs deliver none of their 160
+    updates, no agent receives one, and from step 1 on each step needs one
+    new step of each neighbour's reference beyond the initial horizon, so an
+    agent extrapolates 19 steps per neighbour, all never arrived (none late);
+    the tubes hold."""
+    m = run_experiment(ROOT / "experiments/agents/chain_5_lossy_links.yaml", tmp_path / "out",
+                       overrides={("duration_s",): 4.0, ("outputs", "figures"): False,
+                                  ("networks", "links", "loss", "p"): 1.0},
+                       progress=False)
+    net = m["packets"]["links"]
+    assert (net["sent"], net["delivered"], net["dropped"]) == (160, 0, 160)
+    neighbours = {"agent1": 1, "agent2": 2, "agent3": 2, "agent4": 2, "agent5": 1}
+    for name, a in m["agents"].items():
+        r = a["references"]
+        assert r["received"] == 0 and r["late"] == 0, name
+        assert r["extrapolated"] == r["never_arrived"] == 19 * neighbours[name], name
+        assert r["stale_steps"] == 19, name
+        assert all(n["received"] == 0 for n in r["by_neighbour"].values()), name
+        assert a["tube"]["checked"] == 20 and a["tube"]["exits"] == 0, name
+    assert m["qp"]["infeasible"] == 0
+
+# -- starts outside the admitted box ------------------------------------------------------------
+@pytest.mark.parametrize("cart,p,agent", [(1, (140, 0), 1), (1, (0, 140), 1),
+                                          (1, (140, -140), 1), (3, (140, 0), 3)])
+def test_a_start_outside_the_admitted_box_is_refused_with_its_reason(tmp_path, cart, p, agent):
+    """chain_5.yaml's design admits cart 1 displaced alone up to 130.7 mm
+    along x or y (docs/dpc.md): at 140 mm set-up refuses, naming Algorithm
+    4.1, the agent whose i-DPC problem is infeasible and the horizon, and no
+    run is written."""
+    out = tmp_path / "out"
+    with pytest.raises(DesignError) as err:
+        run_experiment(CHAIN_5, out, overrides={("duration_s",): 0.4,
+                                                 ("setup", "start"): _start(cart, p)},
+                       progress=False)
+    assert str(err.value) == (f"Algorithm 4.1: agent {agent}'s i-DPC problem is "
+                              "PrimalInfeasible at N = 2: x(0) is outside the feasible region")
+    assert not (out / "metrics.json").exists()
+
+def test_the_command_line_refuses_an_outside_start_with_status_3(tmp_path, capsys):
+    """The same refusal from ``netsim run``: exit status 3 (valid input that
+    cannot be carried out), the reason on stderr, no traceback; 130 mm (inside
+    the measured 130.7 mm) runs."""
+    from netsim.cli import main
+
+    bad = main(["run", str(CHAIN_5), "--out", str(tmp_path / "bad"), "--quiet",
+                "--set", "duration_s=0.4", "--set", f"setup.start={_start(1, (140, 0))}"])
+    err = capsys.readouterr().err
+    assert bad == 3
+    assert "cannot run: Algorithm 4.1: agent 1's i-DPC problem is PrimalInfeasible" in err
+    assert "Traceback" not in err
+    ok = main(["run", str(CHAIN_5), "--out", str(tmp_path / "ok"), "--quiet",
+               "--set", "duration_s=0.4", "--set", f"setup.start={_start(1, (130, 0))}"])
+    assert ok == 0 and (tmp_path / "ok" / "metrics.json").exists()
+
+def test_a_sweep_journals_refused_starts_with_their_reason(tmp_path):
+    """agents_chain5_outside.yaml, its first 5 replicates of each variant in
+    this process (0.4 s runs): a refused run is a failed run of the journal
+    whose error is Algorithm 4.1's (the infeasible agent, the horizon), with
+    the command that repeats it; the table counts the failed runs by reason;
+    the starts it draws again from the seeds are the runs' own (checked on the
+    runs that ran, against the initial positions their metrics recorded)."""
+    from dpc.plugin.agents_sweep import column, failed_starts
+    from netsim.cli import main
+
+    out = tmp_path / "sweep"
+    assert main(["sweep", str(ROOT / "experiments/sweeps/agents_chain5_outside.yaml"),
+                 "--out", str(out), "--workers", "0", "--quiet", "--replicates", "5",
+                 "--set", "duration_s=0.4"]) == 0
+    rows = [json.loads(line) for line in (out / "journal.jsonl").read_text().splitlines()]
+    by = {v: [r for r in rows if r["variant"] == v] for v in ("cart1_110_150", "corners_110")}
+    assert [len(v) for v in by.values()] == [5, 5]
+    failed = [r for r in rows if r["status"] != "ok"]
+    ok = [r for r in rows if r["status"] == "ok"]
+    assert all(r["status"] != "ok" for r in by["corners_110"])     # every cart 110 mm out
+    assert ok, "every start refused: nothing to check the redrawn starts against"
+    for r in failed:
+        assert r["error"].startswith("DesignError: Algorithm 4.1: agent "), r["error"]
+        assert "'s i-DPC problem is PrimalInfeasible at N = " in r["error"], r["error"]
+        assert r["reproduce"].startswith("netsim run ") and f"--seed {r['seed']}" in r["reproduce"]
+    as_failed = [dict(r, status="failed") for r in ok]
+    failed_starts(out, as_failed)
+    for r, f in zip(ok, as_failed):
+        recorded = max(abs(a["axes"][ax]["initial_mm"])
+                       for a in r["metrics"]["agents"].values() for ax in ("x", "y"))
+        assert f["start_abs_mm"] == pytest.approx(recorded, abs=1e-9)
+    failed_starts(out, rows)
+    c = column(by["corners_110"])
+    assert c["runs ok / failed"] == "0 / 5"
+    assert sum(int(part.split(" x ")[0]) for part in c["failed runs"].split("; ")) == 5
+    assert c["failed runs' largest start abs p0, mm"] == "110-110"
