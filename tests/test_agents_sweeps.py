@@ -17,10 +17,12 @@ ROOT = Path(__file__).resolve().parents[1]
 CHAIN_5 = ROOT / "experiments/agents/chain_5.yaml"
 REST = [[0, 0]] * 5
 
+
 def _start(cart: int, p: tuple[float, float]) -> list[list[float]]:
     start = [list(q) for q in REST]
     start[cart - 1] = list(p)
     return start
+
 
 # -- 100 % loss on the links between agents ---------------------------------------------------
 def test_every_update_lost_leaves_only_extrapolated_references(tmp_path):
@@ -46,6 +48,7 @@ def test_every_update_lost_leaves_only_extrapolated_references(tmp_path):
         assert a["tube"]["checked"] == 20 and a["tube"]["exits"] == 0, name
     assert m["qp"]["infeasible"] == 0
 
+
 # -- starts outside the admitted box ------------------------------------------------------------
 @pytest.mark.parametrize("cart,p,agent", [(1, (140, 0), 1), (1, (0, 140), 1),
                                           (1, (140, -140), 1), (3, (140, 0), 3)])
@@ -63,6 +66,7 @@ def test_a_start_outside_the_admitted_box_is_refused_with_its_reason(tmp_path, c
                               "PrimalInfeasible at N = 2: x(0) is outside the feasible region")
     assert not (out / "metrics.json").exists()
 
+
 def test_the_command_line_refuses_an_outside_start_with_status_3(tmp_path, capsys):
     """The same refusal from ``netsim run``: exit status 3 (valid input that
     cannot be carried out), the reason on stderr, no traceback; 130 mm (inside
@@ -78,6 +82,7 @@ def test_the_command_line_refuses_an_outside_start_with_status_3(tmp_path, capsy
     ok = main(["run", str(CHAIN_5), "--out", str(tmp_path / "ok"), "--quiet",
                "--set", "duration_s=0.4", "--set", f"setup.start={_start(1, (130, 0))}"])
     assert ok == 0 and (tmp_path / "ok" / "metrics.json").exists()
+
 
 def test_a_sweep_journals_refused_starts_with_their_reason(tmp_path):
     """agents_chain5_outside.yaml, its first 5 replicates of each variant in
