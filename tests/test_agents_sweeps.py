@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from dpc.mpc.design import DesignError
@@ -120,3 +121,43 @@ def test_a_sweep_journals_refused_starts_with_their_reason(tmp_path):
     assert c["runs ok / failed"] == "0 / 5"
     assert sum(int(part.split(" x ")[0]) for part in c["failed runs"].split("; ")) == 5
     assert c["failed runs' largest start abs p0, mm"] == "110-110"
+
+
+# -- the admitted box, by bisection (dpc/plugin/admitted_box.py) ------------------------------
+def test_pattern_directions_on_a_ring():
+    """ring of 20 (a regular 20-gon of side l0): ``along`` points to the next
+    cart at unit length, ``across`` is perpendicular to it, ``outward`` is
+    radial (the centroid to the cart) and 9 degrees off ``across`` (half the
+    20-gon's 18-degree turn); ``alternating`` flips every other cart; an
+    unknown pattern is refused with the known ones."""
+    from dpc.plugin.admitted_box import directions
+    from dpc.casestudy.params import CaseStudy, GraphSpec
+    from dpc.casestudy.carts import SpringGraph
+
+    g = SpringGraph.of(CaseStudy(masses_kg=(0.2,) * 20, graph=GraphSpec(kind="ring")))
+    rest = g.equilibrium()
+    along = directions("cart1:along", g)
+    assert np.count_nonzero(np.abs(along).sum(axis=1)) == 1
+    np.testing.assert_allclose(along[0], (rest[1] - rest[0]) / 500.0, atol=1e-9)
+    across, out = directions("cart1:across", g)[0], directions("cart1:outward", g)[0]
+    assert along[0] @ across == pytest.approx(0.0, abs=1e-12)
+    assert np.degrees(np.arccos(abs(across @ out))) == pytest.approx(9.0, abs=1e-6)
+    alt = directions("alternating:xy", g)
+    np.testing.assert_array_equal(alt[:3], [[1, 1], [-1, -1], [1, 1]])
+    with pytest.raises(ValueError, match="unknown direction 'up'; known: x, y, xy, x-y"):
+        directions("cart1:up", g)
+    with pytest.raises(ValueError, match="expected cart<1..20>"):
+        directions("cart21:x", g)
+
+
+def test_the_admitted_size_of_one_cart_is_the_measured_one():
+    """chain_5.yaml, cart 1 displaced alone along x: docs/dpc.md measured
+    130.7 mm with another script (bisection to 0.6 mm); this one, to 2 mm
+    between 0 and 140 mm, brackets it, and the refusal names agent 1."""
+    from dpc.plugin.admitted_box import measure
+
+    (m,) = measure(CHAIN_5, ["cart1:x"], hi=140.0, tol=2.0)
+    assert m.refused_mm is not None and m.refused_mm - m.admitted_mm <= 2.0
+    assert m.admitted_mm <= 131.2 and m.refused_mm >= 130.7
+    assert m.reason.startswith("Algorithm 4.1: agent 1's i-DPC problem is PrimalInfeasible")
+    assert m.horizon >= 15
