@@ -161,3 +161,31 @@ def test_the_admitted_size_of_one_cart_is_the_measured_one():
     assert m.admitted_mm <= 131.2 and m.refused_mm >= 130.7
     assert m.reason.startswith("Algorithm 4.1: agent 1's i-DPC problem is PrimalInfeasible")
     assert m.horizon >= 15
+
+
+# -- a sweep's variant may set a network and the field that names it ---------------------------
+def test_a_variant_may_add_a_network_and_name_it(tmp_path):
+    """A variant of chain_5.yaml (which has no networks) that defines
+    ``networks.uwb`` and sets ``setup.sensor_network: uwb`` on two lines is
+    valid, as ``netsim run --set`` takes the pair; each line alone is not, and
+    the sweep checker validated them one at a time (it refused the pair with
+    "no network 'uwb' in networks"). A variant naming a network nobody defines
+    is still refused at its line."""
+    from netsim.experiments import ExperimentError
+    from netsim.sweeps.loading import load_sweep
+
+    head = (f"name: t\nbase: {CHAIN_5}\nseed: 1\nreplicates: 1\nvariants:\n"
+            "  delayed:\n    set:\n")
+    good = tmp_path / "good.yaml"
+    good.write_text(head + "      networks.uwb: {model: constant, delay_s: 0.2}\n"
+                    "      setup.sensor_network: uwb\n")
+    sweep = load_sweep(good)
+    assert dict(sweep.runs[0].overrides)["setup.sensor_network"] == "uwb"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(head + "      networks.uwb: {model: constant, delay_s: 0.2}\n"
+                   "      setup.sensor_network: radio\n")
+    with pytest.raises(ExperimentError) as err:
+        load_sweep(bad)
+    found = [i for i in err.value.issues
+             if "no network 'radio' in networks; defined: uwb" in i.message]
+    assert found and found[0].line == 9, err.value.issues

@@ -65,6 +65,11 @@ def check_against_experiments(sweep: Sweep, marks: dict) -> list[Issue]:
         layers += [(("variants", v, "set", k), k, val) for k, val in variant.set.items()]
         layers += [(None, k, val) for k, val in sweep.variant_sets[v].items()
                    if k not in variant.set or variant.set[k] != val]
+        every = {k: val for _, k, val in layers}
+        if attempt(exp, every) is None:
+            # valid together: each layer alone may not be (a network and the
+            # field that names it, set by two lines), and then none is at fault
+            layers, common = [], every
         for loc, k, val in layers:
             key = (str(exp), k, json.dumps(val, default=str))
             if key not in checked:
