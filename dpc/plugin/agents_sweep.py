@@ -66,8 +66,9 @@ def column(rows: list[dict[str, Any]]) -> dict[str, str]:
     out["final error: largest abs p from 20 s, mm"] = \
         f"median {np.nanmedian(final):.2g}; worst {np.nanmax(final):.2g}"
     st = _metric(ok, "metric.settling_time_s")
+    never = int(np.isnan(st).sum())
     out["settling time, s"] = (f"median {np.nanmedian(st):.3g}; worst {np.nanmax(st):.3g}; "
-                               f"never {int(np.isnan(st).sum())}")
+                               f"never {never}" if never < len(st) else f"never {never}")
     dropped = _metric(ok, "metric.packets.links.dropped")
     if not np.all(np.isnan(dropped)):
         sent = _metric(ok, "metric.packets.links.sent")
