@@ -436,7 +436,8 @@ def test_the_agents_sweep_files_validate():
                                        "agents_chain5_no_links.yaml",
                                        "agents_chain5_noise.yaml",
                                        "agents_chain5_outside.yaml",
-                                       "agents_chain5_starts.yaml", "agents_ring20_starts.yaml",
+                                       "agents_chain5_starts.yaml", "agents_ring20_corners.yaml",
+                                       "agents_ring20_starts.yaml",
                                        "agents_tube_chain.yaml",
                                        "agents_tube_chain5_corners.yaml"]
     for f in files:
