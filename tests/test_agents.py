@@ -487,7 +487,8 @@ def test_the_agents_sweep_table_counts_by_run():
             run(0, [0, 0], 1.5, [5e-9, 1e-9], [20, -95]),
             {"status": "failed", "error": "SetupError: Algorithm 4.1"}]
     c = column(rows)
-    assert c["runs ok / failed"] == "2 / 1" and c["failed runs"] == "SetupError: Algorithm 4.1"
+    assert c["runs ok / failed"] == "2 / 1" and c["failed runs"] == \
+        "1 x SetupError: Algorithm 4.1"
     assert c["QP infeasible (all agents)"] == "3 (runs > 0: 1; worst 3)"
     assert c["tube exits (sum over agents)"] == "3 (runs > 0: 1; worst 3)"
     assert c["tube checks / unchecked"] == "40 / 0"

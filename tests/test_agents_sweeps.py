@@ -170,7 +170,8 @@ def test_a_variant_may_add_a_network_and_name_it(tmp_path):
     valid, as ``netsim run --set`` takes the pair; each line alone is not, and
     the sweep checker validated them one at a time (it refused the pair with
     "no network 'uwb' in networks"). A variant naming a network nobody defines
-    is still refused at its line."""
+    is still refused at its line, with the networks defined before it (the
+    variant's own)."""
     from netsim.experiments import ExperimentError
     from netsim.sweeps.loading import load_sweep
 

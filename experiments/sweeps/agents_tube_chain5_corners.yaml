@@ -12,7 +12,7 @@
 name: "agents: tube DPC on a chain of 5, noise at its boxes' corners"
 base: ../agents/tube_chain_5.yaml
 seed: 1522
-replicates: 25
+replicates: 100
 retries: 1
 timeout_s: 1200
 variants:

@@ -71,9 +71,12 @@ def check_against_experiments(sweep: Sweep, marks: dict) -> list[Issue]:
             # field that names it, set by two lines), and then none is at fault
             layers, common = [], every
         for loc, k, val in layers:
-            key = (str(exp), k, json.dumps(val, default=str))
+            # each line on top of the valid ones before it (a network the
+            # variant defines is there for the field that names it)
+            key = (str(exp), json.dumps(common, default=str, sort_keys=True), k,
+                   json.dumps(val, default=str))
             if key not in checked:
-                checked[key] = attempt(exp, {k: val})
+                checked[key] = attempt(exp, {**common, k: val})
             inner = checked[key]
             if inner is not None:
                 ok = False
