@@ -433,8 +433,13 @@ def test_the_agents_sweep_files_validate():
     files = sorted((ROOT / "experiments" / "sweeps").glob("agents_*.yaml"))
     assert [f.name for f in files] == ["agents_chain5_adversarial.yaml",
                                        "agents_chain5_links.yaml",
-                                       "agents_chain5_starts.yaml", "agents_ring20_starts.yaml",
-                                       "agents_tube_chain.yaml"]
+                                       "agents_chain5_no_links.yaml",
+                                       "agents_chain5_noise.yaml",
+                                       "agents_chain5_outside.yaml",
+                                       "agents_chain5_starts.yaml", "agents_ring20_corners.yaml",
+                                       "agents_ring20_starts.yaml",
+                                       "agents_tube_chain.yaml",
+                                       "agents_tube_chain5_corners.yaml"]
     for f in files:
         assert main(["sweep", str(f), "--dry-run"]) == 0, f
 
@@ -482,7 +487,8 @@ def test_the_agents_sweep_table_counts_by_run():
             run(0, [0, 0], 1.5, [5e-9, 1e-9], [20, -95]),
             {"status": "failed", "error": "SetupError: Algorithm 4.1"}]
     c = column(rows)
-    assert c["runs ok / failed"] == "2 / 1" and c["failed runs"] == "SetupError: Algorithm 4.1"
+    assert c["runs ok / failed"] == "2 / 1" and c["failed runs"] == \
+        "1 x SetupError: Algorithm 4.1"
     assert c["QP infeasible (all agents)"] == "3 (runs > 0: 1; worst 3)"
     assert c["tube exits (sum over agents)"] == "3 (runs > 0: 1; worst 3)"
     assert c["tube checks / unchecked"] == "40 / 0"

@@ -65,10 +65,18 @@ def check_against_experiments(sweep: Sweep, marks: dict) -> list[Issue]:
         layers += [(("variants", v, "set", k), k, val) for k, val in variant.set.items()]
         layers += [(None, k, val) for k, val in sweep.variant_sets[v].items()
                    if k not in variant.set or variant.set[k] != val]
+        every = {k: val for _, k, val in layers}
+        if attempt(exp, every) is None:
+            # valid together: each layer alone may not be (a network and the
+            # field that names it, set by two lines), and then none is at fault
+            layers, common = [], every
         for loc, k, val in layers:
-            key = (str(exp), k, json.dumps(val, default=str))
+            # each line on top of the valid ones before it (a network the
+            # variant defines is there for the field that names it)
+            key = (str(exp), json.dumps(common, default=str, sort_keys=True), k,
+                   json.dumps(val, default=str))
             if key not in checked:
-                checked[key] = attempt(exp, {k: val})
+                checked[key] = attempt(exp, {**common, k: val})
             inner = checked[key]
             if inner is not None:
                 ok = False
