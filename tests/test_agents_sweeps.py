@@ -51,20 +51,31 @@ def test_every_update_lost_leaves_only_extrapolated_references(tmp_path):
 
 
 # -- starts outside the admitted box ------------------------------------------------------------
-@pytest.mark.parametrize("cart,p,agent", [(1, (140, 0), 1), (1, (0, 140), 1),
-                                          (1, (140, -140), 1), (3, (140, 0), 3)])
-def test_a_start_outside_the_admitted_box_is_refused_with_its_reason(tmp_path, cart, p, agent):
+@pytest.mark.parametrize("cart,p,agent,binds", [
+    (1, (140, 0), 1, "(4.9) xhat in Xhat at h = 2: vx [mm/s] >= -66.67 by "),
+    (1, (0, 140), 1, "(4.9) xhat in Xhat at h = 2: vy [mm/s] >= -66.67 by "),
+    (1, (140, -140), 1, "(4.9) xhat in Xhat at h = 2: vy [mm/s] <= 66.67 by "),
+    (3, (140, 0), 3, "(4.9) xhat in Xhat at h = 2: vx [mm/s] >= ")])
+def test_a_start_outside_the_admitted_box_is_refused_with_its_reason(tmp_path, cart, p, agent,
+                                                                     binds):
     """chain_5.yaml's design admits cart 1 displaced alone up to 130.7 mm
     along x or y (docs/dpc.md): at 140 mm set-up refuses, naming Algorithm
-    4.1, the agent whose i-DPC problem is infeasible and the horizon, and no
-    run is written."""
+    4.1, the agent whose i-DPC problem is infeasible, the horizon and the
+    constraint the least relaxation moves, and no run is written. For cart 1
+    that is Xhat's velocity bound (80 mm/s less Z's 13.3) at h = 2: its
+    reference velocity already sits on it at h = 1 and U around K_aux x~(1)
+    pushes the plan past it, as found by dropping rows one group at a time
+    for the sweep's notes (docs/dpc.md, "Starts outside")."""
     out = tmp_path / "out"
     with pytest.raises(DesignError) as err:
         run_experiment(CHAIN_5, out, overrides={("duration_s",): 0.4,
                                                  ("setup", "start"): _start(cart, p)},
                        progress=False)
-    assert str(err.value) == (f"Algorithm 4.1: agent {agent}'s i-DPC problem is "
-                              "PrimalInfeasible at N = 2: x(0) is outside the feasible region")
+    message = str(err.value)
+    assert message.startswith(f"Algorithm 4.1: agent {agent}'s i-DPC problem is "
+                              "PrimalInfeasible at N = 2: x(0) is outside the feasible region "
+                              "(the least relaxation that makes it feasible moves "), message
+    assert binds in message, message
     assert not (out / "metrics.json").exists()
 
 

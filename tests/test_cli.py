@@ -222,3 +222,13 @@ def test_replay_refuses_an_mcap_of_another_writer(tmp_path, capsys):
     (tmp_path / "empty.mcap").write_bytes(b"")
     assert main(["replay", str(tmp_path / "empty.mcap"), "--rrd", str(tmp_path / "x.rrd")]) == 1
     assert "empty file" in capsys.readouterr().err
+
+
+def test_python_dash_m_netsim_is_the_command():
+    """``python -m netsim`` runs the same entry point as the ``netsim`` script."""
+    from netsim import __version__
+
+    done = subprocess.run([sys.executable, "-m", "netsim", "--version"], capture_output=True,
+                          text=True, timeout=120, env=ENV)
+    assert done.returncode == 0, done.stderr
+    assert __version__ in done.stdout

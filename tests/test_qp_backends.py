@@ -127,6 +127,48 @@ def test_an_infeasible_problem_is_reported_with_its_reason():
     assert [s.status for s in sols] == ["PrimalInfeasible", "PrimalInfeasible"]
 
 
+@pytest.mark.parametrize("terminal,x0", [(True, 1e4), (False, 150.0), (False, -120.0)])
+def test_an_infeasible_problem_names_its_least_relaxation(terminal, x0):
+    """least_relaxation's rows, let out by their amounts, make the problem
+    feasible, and by 0.99 of them do not (a smaller L1 relaxation would
+    contradict the least one): checked by HiGHS on the dense problem, an
+    independent formulation; a feasible problem moves nothing."""
+    from scipy.optimize import linprog
+
+    from dpc.casestudy.designs import THESIS_SETTINGS
+    from dpc.casestudy.model import carts_model
+    from dpc.mpc.design import cached_design
+
+    d = cached_design(carts_model(), THESIS_SETTINGS)
+    a = d.agents[0]
+    N = 3
+    problem = qp.AgentQP(a, N, terminal=terminal)
+    args = (np.full(a.n, x0), np.zeros((N, a.n)), np.zeros((N, a.m)), np.zeros((N, a.n)))
+    assert not problem.solve(*args).ok
+    moved = problem.least_relaxation(*args, d.model.layout.state_labels,
+                                     d.model.layout.input_labels)
+    assert moved and all(r.amount > 0 for r in moved)
+    assert [r.amount for r in moved] == sorted((r.amount for r in moved), reverse=True)
+    _, _, A, upper, _ = problem.dense_problem(*args)
+    ne = problem.n_eq
+    norms = np.linalg.norm(A[ne:], axis=1)
+
+    def feasible(scale: float) -> bool:
+        b = upper[ne:].copy()
+        for r in moved:
+            b[r.row] += scale * r.amount * norms[r.row]
+        res = linprog(np.zeros(problem.nz), A_ub=A[ne:], b_ub=b, A_eq=A[:ne], b_eq=upper[:ne],
+                      bounds=[(None, None)] * problem.nz, method="highs")
+        return res.status == 0
+
+    assert feasible(1.0 + 1e-6) and not feasible(0.99)
+    first = moved[0].name
+    assert first.startswith("(4.") and " at h = " in first, first
+    # a feasible problem: nothing moves
+    ok_args = (np.zeros(a.n),) + args[1:]
+    assert problem.solve(*ok_args).ok and problem.least_relaxation(*ok_args) == []
+
+
 def test_the_backend_is_a_design_setting_named_by_registry():
     from dpc.plugin.params import DesignModel
 

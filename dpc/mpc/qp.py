@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from scipy import sparse
@@ -44,6 +45,14 @@ class QPSolution:
     iterations: int
     solve_time_s: float
     z: np.ndarray
+
+
+class Relaxation(NamedTuple):
+    """One constraint that :meth:`AgentQP.least_relaxation` moves."""
+
+    name: str       #: equation, stage and coordinate or facet, with its bound
+    amount: float   #: how far the row (scaled to a unit normal) is let out
+    row: int        #: its index among the inequality rows (b after the equalities)
 
 
 class AgentQP:
@@ -101,15 +110,20 @@ class AgentQP:
         rows: list[sparse.spmatrix] = []
         self._rhs_parts: list[tuple[str, int, np.ndarray, np.ndarray]] = []
 
+        # (equation, stage, rows) of every block of inequality rows, in order:
+        # what least_relaxation names
+        self._blocks: list[tuple[str, int, int]] = []
+
         def add(block: np.ndarray, where: slice, const: np.ndarray, kind: str = "", h: int = 0,
-                gain: np.ndarray | None = None) -> None:
+                gain: np.ndarray | None = None, eq: str = "") -> None:
             M = sparse.lil_matrix((block.shape[0], nz))
             M[:, where] = block
             rows.append(M)
             self._rhs_parts.append((kind, h, const, gain if gain is not None else np.zeros(0)))
+            self._blocks.append((eq, h, block.shape[0]))
 
         Tz, cz = agent.Z.A, agent.Z.b
-        add(-Tz, xs(0), cz, "x", 0, -Tz)  # (4.6): x - xhat_0 in Z
+        add(-Tz, xs(0), cz, "x", 0, -Tz, eq="(4.6) x - xhat(0) in Z")
         # (4.7) and (4.9) are both boxes on xhat_h: one box, their intersection,
         # whose bounds move with the reference (half the rows of two boxes)
         self._E_lo, self._E_hi = agent.E.lower, agent.E.upper
@@ -119,14 +133,16 @@ class AgentQP:
         Ubox = agent.U_hat.as_hpolytope()
         Upoly = agent.U
         for h in range(N):
-            add(box_rows, xs(h), np.zeros(2 * n), "xbox", h)  # (4.7) and (4.9)
+            add(box_rows, xs(h), np.zeros(2 * n), "xbox", h, eq="xbox")  # (4.7) and (4.9)
             if not (free_first_input and h == 0):
-                add(Upoly.A, us(h), Upoly.b, "ut", h, Upoly.A)  # (4.8)
-            add(Ubox.A, us(h), Ubox.b)  # (4.10)
+                add(Upoly.A, us(h), Upoly.b, "ut", h, Upoly.A,
+                    eq="(4.8) uhat - u~ in U")  # (4.8)
+            add(Ubox.A, us(h), Ubox.b, h=h, eq="(4.10) uhat in Uhat")  # (4.10)
         if not terminal:
-            add(agent.X_hat.as_hpolytope().A, xs(N), agent.X_hat.as_hpolytope().b)  # (4.9), h = N
+            add(agent.X_hat.as_hpolytope().A, xs(N), agent.X_hat.as_hpolytope().b, h=N,
+                eq="(4.9) xhat in Xhat")  # (4.9), h = N
         if terminal:
-            add(agent.X_f.A, xs(N), agent.X_f.b)  # (4.11)
+            add(agent.X_f.A, xs(N), agent.X_f.b, h=N, eq="(4.11) xhat in X_f")  # (4.11)
         # fast right-hand side for the standard problem (see rhs)
         self._fast = terminal and not free_first_input
         self._Tz, self._cz = Tz, cz
@@ -263,6 +279,71 @@ class AgentQP:
         for h in range(self.N):
             xs.append(A @ xs[-1] + B @ u_plan[h] + coupling[h])
         return np.concatenate([np.concatenate(xs), np.asarray(u_plan, float).reshape(-1)])
+
+    def least_relaxation(self, x: np.ndarray, x_ref: np.ndarray, u_ref: np.ndarray,
+                         coupling: np.ndarray, state_labels: tuple[str, ...] | None = None,
+                         input_labels: tuple[str, ...] | None = None,
+                         tol: float = 1e-7) -> list[Relaxation]:
+        """Why the step's problem is infeasible: the constraints that the
+        least relaxation making it feasible moves, and by how much, largest
+        first (empty if it is feasible).
+
+        The relaxation is the elastic LP min sum(s) over s >= 0 with the
+        dynamics kept and every inequality row, scaled to a unit normal, let
+        out by s: a box row's amount is in its coordinate's unit, a facet's
+        is the distance beyond it. Solved with HiGHS (scipy's ``linprog``).
+        A row is named by its equation, stage h and coordinate or facet:
+        ``(4.9) xhat(2) in Xhat: vx [mm/s] >= -66.67 by 3.1``.
+        """
+        from scipy.optimize import linprog   # only when a problem has failed
+
+        b = self.rhs(x, x_ref, u_ref, coupling)
+        ne, ni, nz = self.n_eq, self.n_ineq, self.nz
+        G = self._G
+        norms = np.sqrt(np.asarray(G.multiply(G).sum(axis=1)).ravel())
+        norms[norms == 0] = 1.0
+        Gs = sparse.diags(1.0 / norms) @ G
+        bs = b[ne:] / norms
+        A_ub = sparse.hstack([Gs, -sparse.eye(ni)], format="csc")
+        A_eq = sparse.hstack([self._Aeq, sparse.csc_matrix((ne, ni))], format="csc")
+        cost = np.concatenate([np.zeros(nz), np.ones(ni)])
+        res = linprog(cost, A_ub=A_ub, b_ub=bs, A_eq=A_eq, b_eq=b[:ne],
+                      bounds=[(None, None)] * nz + [(0, None)] * ni, method="highs")
+        if res.status != 0:
+            return [Relaxation(f"the elastic LP did not solve ({res.message})", float("nan"), -1)]
+        slack = res.x[nz:]
+        n, m = self.n, self.m
+        states = state_labels or tuple(f"x{k + 1}" for k in range(n))
+        inputs = input_labels or tuple(f"u{k + 1}" for k in range(m))
+        out: list[Relaxation] = []
+        row = 0
+        for eq, h, count in self._blocks:
+            for r in range(count):
+                amount = float(slack[row + r])
+                if amount > tol * max(1.0, abs(bs[row + r])):
+                    out.append(Relaxation(
+                        self._row_name(eq, h, r, b[ne + row + r], states, inputs), amount,
+                        row + r))
+            row += count
+        return sorted(out, key=lambda item: -item.amount)
+
+    def _row_name(self, eq: str, h: int, r: int, bound: float, states: tuple[str, ...],
+                  inputs: tuple[str, ...]) -> str:
+        """Row ``r`` of block ``eq`` at stage ``h``, for least_relaxation."""
+        n = self.n
+        if eq == "xbox":
+            k, upper = r % n, r < n
+            # the box is (4.7)'s x~ + E cut by (4.9)'s Xhat: name the one that binds
+            limit = bound if upper else -bound
+            from_xhat = np.isclose(limit, (self._X_hi if upper else self._X_lo)[k])
+            eq = "(4.9) xhat in Xhat" if from_xhat else "(4.7) xhat - x~ in E"
+            return f"{eq} at h = {h}: {states[k]} {'<=' if upper else '>='} {limit:.4g}"
+        if eq in ("(4.10) uhat in Uhat", "(4.9) xhat in Xhat"):     # boxes: upper rows first
+            labels = inputs if eq.startswith("(4.10)") else states
+            k, upper = r % len(labels), r < len(labels)
+            return (f"{eq} at h = {h}: {labels[k]} {'<=' if upper else '>='} "
+                    f"{bound if upper else -bound:.4g}")
+        return f"{eq} at h = {h}: facet {r + 1}"
 
     def max_violation(self, z: np.ndarray, b: np.ndarray) -> float:
         r = self.A_all @ z - b

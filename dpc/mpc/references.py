@@ -84,8 +84,14 @@ def algorithm_4_1(
         c = coupling_inputs(design, a.index, {j: x_ref[j] for j in a.A_ij})
         sol = qp.solve(xs[a.index], x_ref[a.index], u_ref[a.index], c)
         if not sol.ok:
+            layout = design.model.layout
+            moved = qp.least_relaxation(xs[a.index], x_ref[a.index], u_ref[a.index], c,
+                                        layout.state_labels, layout.input_labels)
+            why = "; ".join(f"{r.name} by {r.amount:.3g}" for r in moved[:3])
             raise DesignError(f"Algorithm 4.1: agent {a.index + 1}'s i-DPC problem is "
-                              f"{sol.status} at N = {N}: x(0) is outside the feasible region")
+                              f"{sol.status} at N = {N}: x(0) is outside the feasible region"
+                              + (f" (the least relaxation that makes it feasible moves "
+                                 f"{why})" if why else ""))
         return sol
 
     for a in design.agents:
