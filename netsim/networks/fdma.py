@@ -41,25 +41,14 @@ class FDMABus(SharedMedium):
         self.shares = dict(zip(self.nodes, (float(s) for s in shares)))
         self._queues = member_queues(name, self.nodes, "nodes")
         self._sending: set[str] = set()
-        # each band's rate, and its frames' airtimes per size when the PHY's timing
-        # depends on the size alone (every frame would otherwise recompute the same)
         self._band_bps = {n: share * self.rate_bps for n, share in self.shares.items()}
-        self._band_airtimes: dict[str, dict[int, float]] | None = \
-            {n: {} for n in self.nodes} if self.phy.size_only() else None
 
     def node_names(self) -> dict[str, Sequence[str]]:
         return {"nodes": self.nodes}
 
     def frame_time_s(self, packet: Packet) -> float:
         """The frame's bits at its sender's share of the rate."""
-        if self._band_airtimes is None:
-            return self.phy.frame_bits(packet) / self._band_bps[packet.src]
-        airtimes = self._band_airtimes[packet.src]
-        duration = airtimes.get(packet.size_bits)
-        if duration is None:
-            duration = airtimes[packet.size_bits] = \
-                self.phy.frame_bits(packet) / self._band_bps[packet.src]
-        return duration
+        return self.phy.timing(packet)[0] / self._band_bps[packet.src]
 
     def transmit(self, packet: Packet) -> None:
         queue = self._queues.get(packet.src)

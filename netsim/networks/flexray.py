@@ -90,8 +90,6 @@ class FlexRayBus(SharedMedium):
         self._dynamic: dict[str, list[tuple[int, int, Packet, int]]] = {
             n: [] for n in set(self.dynamic_schedule)}
         self._dynamic_queued = 0       # frames in those heaps
-        # minislots per frame size, when the PHY's bits depend on the size alone
-        self._minislots: dict[int, int] | None = {} if self.phy.size_only() else None
         self._dynamic_free_s = 0.0     # the end of the minislots of the last dynamic frame
         self._token = 0
         self._planned: tuple[float, int] | None = None    # the pending minislot's (time, k)
@@ -103,19 +101,13 @@ class FlexRayBus(SharedMedium):
     # -- the dynamic segment ----------------------------------------------------------------
     def minislots_of(self, packet: Packet) -> int:
         """Minislots a dynamic frame occupies: ``ceil(bits / minislot_bits)``, at least 1."""
-        return max(1, -(-self.phy.frame_bits(packet) // self.minislot_bits))
+        return max(1, -(-self.phy.timing(packet)[0] // self.minislot_bits))
 
     def _send_dynamic(self, packet: Packet) -> None:
         if packet.src not in self._dynamic:
             raise ConfigurationError(f"network {self.name!r}: node {packet.src!r} owns no "
                                      f"minislot of the dynamic segment")
-        cache = self._minislots
-        if cache is None:
-            minislots = self.minislots_of(packet)
-        else:
-            minislots = cache.get(packet.size_bits)
-            if minislots is None:
-                minislots = cache[packet.size_bits] = self.minislots_of(packet)
+        minislots = self.minislots_of(packet)
         if minislots > len(self.dynamic_schedule):
             raise ConfigurationError(f"network {self.name!r}: a {packet.size_bits}-bit frame "
                                      "never fits the dynamic segment")

@@ -9,7 +9,7 @@ overhead (CAN's 47 bits, bit stuffing) is another PHY, chosen as data.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..core.messages import Packet
 from ..errors import ConfigurationError
@@ -38,7 +38,10 @@ class FramePhy:
     1. ``frame_bits(packet)`` is the number of bits the packet's frame puts on
        the medium, at least ``min_frame_bits``;
     2. ``airtime_s(packet)`` is ``frame_bits(packet) / rate_bps``;
-    3. invalid parameters raise :class:`~netsim.errors.ConfigurationError` on
+    3. :meth:`timing` gives both, kept per ``size_bits`` when
+       :meth:`size_only` (the one place a medium's per-frame timing is
+       memoised: under saturation every frame would recompute the same);
+    4. invalid parameters raise :class:`~netsim.errors.ConfigurationError` on
        construction, naming the network.
 
     Parameters
@@ -60,12 +63,28 @@ class FramePhy:
     overhead_bits: int = 0
     min_frame_bits: int = 0
     propagation_s: float = 0.0
+    #: (bits, airtime) per frame size, when size_only (else None): see timing
+    _by_size: dict[int, tuple[int, float]] | None = field(
+        default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         check_rate(self.network, self.rate_bps)
         check_nonnegative(self.network, "propagation_s", self.propagation_s)
-        for field in ("overhead_bits", "min_frame_bits"):
-            check_nonnegative(self.network, field, getattr(self, field))
+        for name in ("overhead_bits", "min_frame_bits"):
+            check_nonnegative(self.network, name, getattr(self, name))
+        # frozen: the memo is set once here (its contents change, not the field)
+        object.__setattr__(self, "_by_size", {} if self.size_only() else None)
+
+    def timing(self, packet: Packet) -> tuple[int, float]:
+        """``(frame_bits(packet), airtime_s(packet))``, kept per size when the
+        frame's bits depend on its size alone (item 3)."""
+        memo = self._by_size
+        if memo is None:
+            return self.frame_bits(packet), self.airtime_s(packet)
+        both = memo.get(packet.size_bits)
+        if both is None:
+            both = memo[packet.size_bits] = (self.frame_bits(packet), self.airtime_s(packet))
+        return both
 
     def frame_bits(self, packet: Packet) -> int:
         """Bits of the packet's frame on the medium."""

@@ -127,7 +127,6 @@ class ProfinetIO(Network):
         self._next_hop = self._routes()
         self._out: dict[tuple[str, str], _Link] = {}
         self._link_to: dict[str, dict[str, _Link]] = {}     # node -> destination -> link
-        self._airtimes: dict[int, float] = {}       # per frame size (FramePhy: size alone)
         self._longest_s = self.cycle_s - self.nrt_start_s + _EPS_S   # what fits an NRT interval
         self._memory_free = {n: float(switch_memory_bits) for n in self._next_hop}
         self._irt_rows = {(r.src, r.dst, r.port): _IrtState() for r in self.irt}
@@ -251,9 +250,7 @@ class ProfinetIO(Network):
         if link.pending or not link.queue or link.free_s > now + _EPS_S:
             return
         packet = link.queue[0][2]
-        duration = self._airtimes.get(packet.size_bits)
-        if duration is None:
-            duration = self._airtimes[packet.size_bits] = self.phy.airtime_s(packet)
+        duration = self.phy.timing(packet)[1]
         start = self.nrt_start(now, duration)
         sim = self.sim
         if start > now + _EPS_S:

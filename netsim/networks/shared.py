@@ -74,9 +74,6 @@ class SharedMedium(Network):
         super().__init__(sim, name, loss, pre_delay_s, post_delay_s)
         self.active: list[Transmission] = []
         self._ending = False        # in a frame's end, until medium_free returns
-        # airtime per frame size, when the PHY's timing depends on the size alone
-        # (under saturation every frame would otherwise recompute the same division)
-        self._airtimes: dict[int, float] | None = {} if self.phy.size_only() else None
         # the PHY's parameters, as attributes of the network (as before the split)
         self.rate_bps = self.phy.rate_bps
         self.overhead_bits = self.phy.overhead_bits
@@ -114,13 +111,7 @@ class SharedMedium(Network):
 
     def frame_time_s(self, packet: Packet) -> float:
         """Time the packet's frame occupies the medium."""
-        airtimes = self._airtimes
-        if airtimes is None:
-            return self.phy.airtime_s(packet)
-        duration = airtimes.get(packet.size_bits)
-        if duration is None:
-            duration = airtimes[packet.size_bits] = self.phy.airtime_s(packet)
-        return duration
+        return self.phy.timing(packet)[1]
 
     def start_frame(self, packet: Packet, duration_s: float) -> Transmission:
         """Put ``packet``'s frame on the medium now for ``duration_s``."""

@@ -80,11 +80,9 @@ class SwitchedEthernet(Network):
         self.implicit = switches is None
         self.ports: dict[tuple[str, str], Port] = {}
         # each node's uplink, a unicast frame's next port from a switch per destination
-        # (no topology walk a hop), and a frame's (bits, airtime) per size (FramePhy:
-        # the size alone)
+        # (no topology walk a hop)
         self._uplinks: dict[str, Port] = {}
         self._next_ports: dict[str, dict[str, Port]] = {}
-        self._frames: dict[int, tuple[int, float]] = {}
 
     # -- topology ---------------------------------------------------------------------------
     def _build_topology(self, switches: Mapping[str, Sequence[str]]) -> None:
@@ -172,11 +170,7 @@ class SwitchedEthernet(Network):
         return port
 
     def _enqueue(self, port: Port, packet: Packet) -> None:
-        frame = self._frames.get(packet.size_bits)
-        if frame is None:
-            frame = self._frames[packet.size_bits] = (self.phy.frame_bits(packet),
-                                                      self.phy.airtime_s(packet))
-        bits = frame[0]
+        bits = self.phy.timing(packet)[0]
         if port.used_bits + bits > port.limit_bits:
             port.overflows += 1
             self.drop(packet, "switch_overflow")
@@ -190,7 +184,7 @@ class SwitchedEthernet(Network):
         """Put the frame at the head of the idle ``port``'s queue on the wire."""
         port.busy = True
         packet = port.queue[0]
-        duration = self._frames[packet.size_bits][1]       # kept when it was queued
+        duration = self.phy.timing(packet)[1]
         sim = self.sim
         if sim.trace.enabled:
             sim.record("tx_start", self._source, seq=packet.seq, src=port.src,
@@ -201,7 +195,7 @@ class SwitchedEthernet(Network):
     def _arrive(self, port: Port) -> None:
         packet = port.queue.popleft()
         port.busy = False
-        port.used_bits -= self._frames[packet.size_bits][0]
+        port.used_bits -= self.phy.timing(packet)[0]
         if port.queue:
             self._start(port)
         if port.dst in self._neighbours:          # a switch: store, then forward
