@@ -280,3 +280,30 @@ def test_held_ack_timeouts_give_the_trace_of_timeouts_scheduled_at_once(make):
     held, scheduled = radio_run(make, True), radio_run(make, False)
     assert held == scheduled
     assert 0 < held[1][1] < held[1][0]  # some delivered, some not (the ACK paths ran)
+
+
+@pytest.mark.parametrize("make", [
+    # 802.15.4: the ACK ends turnaround (192 us) + (48 + 40) bits / 250 kbit/s = 544 us
+    # after the frame, the sender stops waiting at 400 us
+    lambda sim, pos: ns.networks.ZigBee(sim, "z", pos, ack_timeout_s=400e-6, retry_limit=2),
+    # 802.11b: SIFS (10 us) and the ACK's preamble alone take longer than 20 us
+    lambda sim, pos: WLAN(sim, "w", pos, ack_timeout_s=20e-6, retry_limit=2),
+], ids=["zigbee", "wlan"])
+def test_an_ack_later_than_its_timeout_answers_nothing(make):
+    """A sender that has stopped waiting ignores the ACK that then arrives
+    (it answers an attempt given up on): with every ACK late, each of 5
+    frames on a clean link is sent 1 + retry_limit times, delivered once
+    (duplicates recognised) and dropped at the retry limit. ZigBee crashed
+    here before (the late ACK took the frame being retried off its queue)."""
+    sim = ns.Simulation(seed=1)
+    pos = {"a": (0.0, 0.0), "b": (1.0, 0.0)}
+    net = make(sim, pos)
+    a, b = ns.Node(sim, "a"), ns.Node(sim, "b")
+    box = b.mailbox("in", ns.Fifo, capacity=100)
+    for k in range(5):
+        sim.call_at(0.01 * k, ns.Phase.RELEASE, net.send, a, b, "in", k, 100)
+    sim.run(1.0)
+    assert [p.payload for p in box.take()] == [0, 1, 2, 3, 4]
+    assert len(sim.trace.of_kind("tx_start")) == 5 * (1 + 2)
+    assert [r.data["reason"] for r in sim.trace.of_kind("dropped")] == ["retry_limit"] * 5
+    assert (net.stats.sent, net.stats.delivered, net.stats.dropped) == (5, 5, 5)

@@ -40,6 +40,7 @@ class RadioTx:
     interference_mw: dict[str, float] = field(default_factory=dict)
     deaf: set[str] = field(default_factory=set)
     ack_for: str | None = None  # an ACK: the station it acknowledges
+    ack_attempt: int = 0        # an ACK: the attempt of that station's it answers
 
 
 class _Powered:
@@ -202,11 +203,13 @@ class RadioMedium(Network):
             self.medium_changed()
         return tx
 
-    def begin_ack(self, src: str, bits: int, sender: str) -> RadioTx:
-        """:meth:`begin` an ACK of ``bits`` from ``src`` to ``sender``; if it
-        would end after ``sender``'s held timeout, release that (item 5)."""
+    def begin_ack(self, src: str, bits: int, sender: str, attempt: int) -> RadioTx:
+        """:meth:`begin` an ACK of ``bits`` from ``src`` to ``sender``'s
+        ``attempt`` (a MAC's count of its tries: an ACK that ends after the
+        sender has given up on that attempt answers nothing); if it would end
+        after ``sender``'s held timeout, release that (item 5)."""
         tx = self.begin(src, None, bits)
-        tx.ack_for = sender
+        tx.ack_for, tx.ack_attempt = sender, attempt
         held = self._held.get(sender)
         # its end is pushed at end_s snapped (DELIVER): before a timeout at the same ns
         if held is not None and tx.end_s > held[0] and to_ns(tx.end_s) > to_ns(held[0]):

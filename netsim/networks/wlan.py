@@ -275,7 +275,9 @@ class WLAN(RadioMedium):
     def on_air_end(self, tx: RadioTx) -> None:
         packet = tx.packet
         if packet is None:          # an ACK: if decoded, its data frame's sender is done
-            if tx.ack_for is not None and self.ack_decoded(tx):
+            # (a late ACK, for an attempt its sender has timed out on, answers nothing)
+            if tx.ack_for is not None and tx.ack_attempt == self._st[tx.ack_for].attempt \
+                    and self.ack_decoded(tx):
                 self._done(tx.ack_for)
             return
         src = packet.src
@@ -293,7 +295,7 @@ class WLAN(RadioMedium):
                 self._received.add(packet.seq)
                 self.deliver(packet)
             sim.push_in(self.timing.sifs_s, _DELIVER, self.begin_ack,
-                        (packet.dst, self.timing.ack_bits, src))
+                        (packet.dst, self.timing.ack_bits, src, st.attempt))
             if self._hold_timeouts:     # scheduled only if the ACK is late or lost
                 self.hold_timeout(src, self.ack_timeout_s, self._timeout, src, st.attempt)
                 return
@@ -317,6 +319,7 @@ class WLAN(RadioMedium):
         st = self._st[node]
         if attempt != st.attempt:
             return                      # acknowledged meanwhile
+        st.attempt += 1                 # an ACK still on the air is now late
         st.sending = False
         st.retries += 1
         if st.retries > self.retry_limit:

@@ -116,7 +116,9 @@ class ZigBee(RadioMedium):
     def on_air_end(self, tx: RadioTx) -> None:
         packet = tx.packet
         if packet is None:          # an ACK: if decoded, its data frame's sender is done
-            if tx.ack_for is not None and self.ack_decoded(tx):
+            # (a late ACK, for an attempt its sender has timed out on, answers nothing)
+            if tx.ack_for is not None and tx.ack_attempt == self._attempt[tx.ack_for] \
+                    and self.ack_decoded(tx):
                 self._done(tx.ack_for)
             return
         src = tx.src
@@ -138,17 +140,17 @@ class ZigBee(RadioMedium):
             if packet.seq not in self._received:    # a retry of a frame whose ACK was lost
                 self._received.add(packet.seq)
                 self.deliver(packet)
-            sim.push_in(self.turnaround_s, _DELIVER, self._send_ack, (packet.dst, src))
+            sim.push_in(self.turnaround_s, _DELIVER, self._send_ack, (packet.dst, src, attempt))
             if self._hold_timeouts:         # scheduled only if the ACK is late or lost
                 self.hold_timeout(src, self.ack_timeout_s, self._timeout, src, attempt)
                 return
         sim.push_in(self.ack_timeout_s, _MEDIUM, self._timeout, (src, attempt))
 
-    def _send_ack(self, receiver: str, sender: str) -> None:
+    def _send_ack(self, receiver: str, sender: str, attempt: int) -> None:
         if self.stopped(receiver):
             self.release_timeout(sender)    # no ACK: the timeout will run
         else:
-            self.begin_ack(receiver, self.ack_bits, sender)
+            self.begin_ack(receiver, self.ack_bits, sender, attempt)
 
     def _done(self, node: str) -> None:
         self._queues[node].popleft()
@@ -163,6 +165,7 @@ class ZigBee(RadioMedium):
     def _timeout(self, node: str, attempt: int) -> None:
         if attempt != self._attempt[node]:
             return                          # acknowledged meanwhile
+        self._attempt[node] += 1            # an ACK still on the air is now late
         self._retries[node] += 1
         if self._retries[node] > self.retry_limit:
             self.drop(self._queues[node][0], "retry_limit")
