@@ -35,6 +35,7 @@ LAYERS: dict[str, int] = {
     "netsim.sweeps": 9,
     "netsim.examples": 10,
     "netsim.cli": 11,
+    "netsim.__main__": 11,    # python -m netsim: the command
     "dpc.mpc": 20,
     "dpc.casestudy": 21,
     "dpc.plugin": 22,
