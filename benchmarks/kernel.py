@@ -17,6 +17,11 @@ Both sides run the same number of times, interleaved (bare, netsim, bare,
 setting too. Prints messages (or periods) per wall second and the ratio
 bare/netsim. Targets: netsim with the trace on at most 2x bare SimPy on (a),
 at most 2x on (c).
+
+With the trace on, every record of (a) (five a message: sent, delivered,
+release, start, finish) is kept in memory, as a flat row that becomes a
+``TraceRecord`` when ``sim.trace.records`` is read (``netsim/core/trace.py``).
+That read is not part of the run; (a) prints its cost per record after.
 """
 from __future__ import annotations
 
@@ -54,6 +59,21 @@ def bare_simpy_pingpong(n_messages: int) -> float:
 
 
 def netsim_pingpong(n_messages: int, trace: bool) -> float:
+    return _pingpong(n_messages, trace)[0]
+
+
+def read_records_us(n_messages: int) -> tuple[float, int]:
+    """The ping-pong with the trace on, then its records read once
+    (``sim.trace.records``: the stored rows become ``TraceRecord``
+    objects): microseconds per record of that read (not part of the run's
+    time above), and the number of records."""
+    _, sim = _pingpong(n_messages, True)
+    t0 = time.perf_counter()
+    n = len(sim.trace.records)
+    return 1e6 * (time.perf_counter() - t0) / n, n
+
+
+def _pingpong(n_messages: int, trace: bool) -> tuple[float, ns.Simulation]:
     sim = ns.Simulation(seed=0, trace=trace)
     net = ns.IdealNetwork(sim, "net")
     a, b = ns.Node(sim, "a"), ns.Node(sim, "b")
@@ -73,7 +93,7 @@ def netsim_pingpong(n_messages: int, trace: bool) -> float:
     sim.run()
     wall = time.perf_counter() - t0
     assert count[0] == n_messages, count[0]
-    return n_messages / wall
+    return n_messages / wall, sim
 
 
 def netsim_loop(periods: int, trace: bool) -> float:
@@ -202,6 +222,9 @@ def main() -> None:
     for key, label in (("off", "trace off"), ("on", "trace on ")):
         print(f"(a) ping-pong, netsim ({label})  : {r[key]:12,.0f} messages/s   "
               f"overhead bare/netsim = {bare / r[key]:.2f}x (target <= 2x with the trace on)")
+    read_us, n_records = read_records_us(n)
+    print(f"(a) reading the trace-on run's {n_records:,} records afterwards (sim.trace.records, "
+          f"rows become TraceRecords; not in the times above): {read_us:.2f} us per record")
     loops = interleaved({"off": (netsim_loop, (args.periods, False)),
                          "on": (netsim_loop, (args.periods, True))}, args.repeat)
     for key, label in (("off", "trace off"), ("on", "trace on ")):

@@ -52,6 +52,7 @@ from .clock import Clock
 from .kernel import Phase, Simulation
 from .mailbox import Fifo, Mailbox, Register
 from .scheduling import Scheduler, as_scheduler
+from .trace import FINISH_FIELDS as _FINISH, JOB_CPU_FIELDS as _JOB_CPU, JOB_FIELDS as _JOB
 
 if TYPE_CHECKING:
     from .battery import Battery
@@ -470,8 +471,8 @@ class Node:
                                 trace.record(now, "preempt", run.task.source,
                                              {"job": run.index, "by": best.task.source})
                             if best.started:
-                                trace.record(now, "resume", best.task.source,
-                                             {"job": best.index})
+                                trace.add_row((now, "resume", best.task.source, _JOB,
+                                               best.index))
                         runs[0] = best
                     chosen: list["Job | None"] | tuple["Job", ...] = (best,)
                 else:
@@ -491,9 +492,9 @@ class Node:
                             best.started = True
                             best.start_s = now
                             if tracing:
-                                trace.record(now, "start", task.source,
-                                             {"job": best.index} if single
-                                             else {"job": best.index, "cpu": cpu})
+                                trace.add_row((now, "start", task.source, _JOB, best.index)
+                                              if single else (now, "start", task.source,
+                                                              _JOB_CPU, best.index, cpu))
                             if switch_s > 0 and not task.is_handler:
                                 # switching in: the first segment starts after it
                                 best.segment = -1
@@ -545,11 +546,9 @@ class Node:
                         runs[cpu] = None
                         if tracing:
                             release_s = best.release_s
-                            trace.record(now, "finish", task.source, {
-                                "job": best.index, "response_s": now - release_s,
-                                "release_latency_s": best.ready_s - release_s,
-                                "start_latency_s": best.start_s - release_s,
-                                "exec_s": best.exec_s})
+                            trace.add_row((now, "finish", task.source, _FINISH, best.index,
+                                           now - release_s, best.ready_s - release_s,
+                                           best.start_s - release_s, best.exec_s))
                         if best.held:
                             for monitor in reversed(list(best.held)):
                                 monitor.exit(best)    # a job may not end inside a monitor

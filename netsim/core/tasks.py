@@ -33,6 +33,7 @@ from .exectime import RETURNED, ExecutionTime
 from .jobs import FINISHED, Job, code_result_time
 from .kernel import Phase
 from .segments import Segment, SegmentCode, TaskStats
+from .trace import JOB_FIELDS as _JOB
 
 if TYPE_CHECKING:
     from .node import Node
@@ -200,7 +201,7 @@ class Task:
         job = Job(self, index, node.next_job_seq(), now, message)
         trace = sim.trace
         if trace.enabled:
-            trace.record(now, "release", self.source, {"job": index})
+            trace.add_row((now, "release", self.source, _JOB, index))
         if self.server is not None:
             self.server.arrival(job)   # a TBS sets the job's deadline here
         if job.deadline_abs_s != math.inf:

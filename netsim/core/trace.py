@@ -5,6 +5,7 @@ layer can write them to MCAP without knowing the kernel's classes.
 """
 from __future__ import annotations
 
+import gc
 from operator import attrgetter
 from typing import Any, Iterable, Iterator, Mapping, NamedTuple
 
@@ -49,6 +50,11 @@ def to_ns(time_s: float) -> int:
 
 _INF = float("inf")
 
+# the data fields of the records made on every job (Trace.add_row's rows)
+JOB_FIELDS = ("job",)
+JOB_CPU_FIELDS = ("job", "cpu")
+FINISH_FIELDS = ("job", "response_s", "release_latency_s", "start_latency_s", "exec_s")
+
 
 def on_ns_grid(time_s: float) -> float:
     """``time_s`` rounded to the nanosecond grid of event times (infinite
@@ -66,9 +72,19 @@ class Trace:
 
     Components record through :meth:`Simulation.record
     <netsim.core.kernel.Simulation.record>` (keyword fields, stamped with the
-    current time); the paths taken for every message and job call
-    :meth:`record` itself with the fields as a dict, after testing
-    :attr:`enabled`, so that a disabled trace costs them no dict.
+    current time), or :meth:`record` with the fields as a dict. The paths
+    taken for every message and job test :attr:`enabled` and then call
+    :meth:`add_row` with one flat tuple: ``(time_s, kind, source, fields,
+    *values)``, ``fields`` a constant tuple of the data's keys.
+
+    Records are stored flat: the items of every row follow each other in
+    one list (a record given as a dict is the row ``(time_s, kind, source,
+    None, data)``), and they become :class:`TraceRecord` objects when
+    :attr:`records` is read. While every record is kept and nobody listens,
+    :meth:`add_row` is that list's own ``extend``: a record then costs no
+    Python call, no dict and no object that outlives it (so none for the
+    garbage collector to scan), about a third of what a record costs made
+    at once. Otherwise a row becomes a record at once.
 
     Parameters
     ----------
@@ -81,7 +97,10 @@ class Trace:
     def __init__(self, enabled: bool = True, kinds: Iterable[str] | None = None) -> None:
         self._enabled = bool(enabled)
         self._kinds = None if kinds is None else frozenset(kinds)
-        self.records: list[TraceRecord] = []
+        # the records read so far, then the items of the rows recorded since
+        # (turned into records when read; see the class's docstring)
+        self._records: list[TraceRecord] = []
+        self._flat: list[Any] = []
         self._listeners: list[tuple[Any, frozenset[str] | None]] = []
         # kind -> the listeners that want it, in subscription order (built lazily)
         self._for_kind: dict[str, tuple[Any, ...]] = {}
@@ -93,6 +112,8 @@ class Trace:
         # whether a record is only appended: on, every kind, all kept, nobody listening
         self._plain = (self._enabled and self._kinds is None and self._keep is None
                        and not self._listeners)
+        # then add_row is the flat store's own extend (a C call, no Python frame)
+        self.add_row = self._flat.extend if self._plain else self._add_row
 
     def _set_enabled(self, value: bool) -> None:
         self._enabled = bool(value)
@@ -108,13 +129,48 @@ class Trace:
     kinds = property(attrgetter("_kinds"), _set_kinds,
                      doc="The kinds recorded (a frozenset), or None: all of them.")
 
+    @property
+    def records(self) -> list[TraceRecord]:
+        """The records kept, in order (the list itself: do not modify it)."""
+        flat = self._flat
+        if flat:
+            # one pass over the items: zip(fields, items) takes exactly
+            # len(fields) of them (zip stops at its first exhausted iterable).
+            # The records are acyclic: no collection is needed while they are
+            # made, and one every 700 objects would rescan all made so far.
+            append, items = self._records.append, iter(flat)
+            collecting = gc.isenabled()
+            gc.disable()
+            try:
+                for time_s, kind, source, fields in zip(items, items, items, items):
+                    data = next(items) if fields is None else dict(zip(fields, items))
+                    append(_new_record(TraceRecord, (time_s, kind, source, data)))
+            finally:
+                if collecting:
+                    gc.enable()
+            flat.clear()        # in place: add_row may be its extend
+        return self._records
+
     def record(self, time_s: float, kind: str, source: str, data: dict[str, Any]) -> None:
         """Append a record (if enabled and of a wanted kind); ``data`` becomes
         the record's own dict (not copied)."""
         if self._plain:
-            self.records.append(_new_record(TraceRecord, (time_s, kind, source, data)))
+            self._flat.extend((time_s, kind, source, None, data))
         elif self._enabled and (self._kinds is None or kind in self._kinds):
             self._record(time_s, kind, source, data)
+
+    def add_row(self, row: tuple) -> None:
+        """Append the record ``row = (time_s, kind, source, fields, *values)``:
+        its data is ``dict(zip(fields, values))``. The same as :meth:`record`,
+        for the paths run for every message and job (replaced by the flat
+        store's own ``extend`` while records are only appended)."""
+        self._add_row(row)
+
+    def _add_row(self, row: tuple) -> None:
+        if self._plain:
+            self._flat.extend(row)
+        elif self._enabled and (self._kinds is None or row[1] in self._kinds):
+            self._record(row[0], row[1], row[2], dict(zip(row[3], row[4:])))
 
     def _record(self, time_s: float, kind: str, source: str, data: dict[str, Any]) -> None:
         """:meth:`record` past the kind filter, when records are counted,
@@ -122,14 +178,14 @@ class Trace:
         rec = _new_record(TraceRecord, (time_s, kind, source, data))
         keep = self._keep
         if keep is None:
-            self.records.append(rec)
+            self._flat.extend((time_s, kind, source, None, data))
         else:
             key = (kind, source)
             self._counts[key] = self._counts.get(key, 0) + 1
             if kind in keep:
                 fields = keep[kind]
-                self.records.append(rec if fields is None else _new_record(
-                    TraceRecord, (time_s, kind, source, {f: data[f] for f in fields if f in data})))
+                self._flat.extend((time_s, kind, source, None, data if fields is None
+                                   else {f: data[f] for f in fields if f in data}))
         if self._listeners:
             listeners = self._for_kind.get(kind)
             if listeners is None:
@@ -146,10 +202,11 @@ class Trace:
         self._keep = None if keep is None else {
             k: None if f is None else tuple(f) for k, f in keep.items()}
         if self._keep is not None:
-            for r in self.records:
+            records = self.records
+            for r in records:
                 key = (r.kind, r.source)
                 self._counts[key] = self._counts.get(key, 0) + 1
-            self.records = [r for r in self.records if r.kind in self._keep]
+            records[:] = [r for r in records if r.kind in self._keep]
         self._settle()
 
     def count(self, kind: str, source: str | None = None) -> int:

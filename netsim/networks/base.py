@@ -30,6 +30,9 @@ from .loss import LossModel, as_loss_model
 network_registry: Registry["Network"] = Registry("network")
 # module constants: Phase.X goes through EnumType's attribute hook at every use
 _RELEASE, _DELIVER = Phase.RELEASE, Phase.DELIVER
+# the data fields of the records of every packet (Trace.add_row)
+_SENT = ("seq", "src", "dst", "port", "size_bits", "priority")
+_DELIVERED = ("seq", "src", "dst", "sent_s", "delay_s")
 
 #: The destination of a broadcast: every other node that has the port's mailbox.
 BROADCAST = "*"
@@ -155,9 +158,8 @@ class Network(ABC):
         packet = Packet(seq, self.name, src.name, dst_name, port, payload,
                         size_bits, priority, now)
         if sim.trace.enabled:
-            sim.trace.record(now, "sent", self._source, {
-                "seq": seq, "src": packet.src, "dst": dst_name, "port": port,
-                "size_bits": size_bits, "priority": priority})
+            sim.trace.add_row((now, "sent", self._source, _SENT, seq, packet.src, dst_name,
+                               port, size_bits, priority))
         if not src.alive:
             self.drop(packet, "node_stopped")       # its radio, its interface: off
             return packet
@@ -231,9 +233,8 @@ class Network(ABC):
         delay = now - packet.send_time_s
         self.delays_s.append(delay)         # (also the count of deliveries: stats)
         if sim.trace.enabled:
-            sim.trace.record(now, "delivered", self._source, {
-                "seq": packet.seq, "src": packet.src, "dst": packet.dst,
-                "sent_s": packet.send_time_s, "delay_s": delay})
+            sim.trace.add_row((now, "delivered", self._source, _DELIVERED, packet.seq,
+                               packet.src, packet.dst, packet.send_time_s, delay))
         box = node.mailboxes.get(packet.port)
         (box if box is not None else node.mailbox(packet.port)).post(packet)
 

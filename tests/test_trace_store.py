@@ -1,0 +1,139 @@
+"""The trace's store: rows added on the hot paths (``Trace.add_row``) and
+records given as dicts (``Trace.record``) come out of ``records`` as the same
+``TraceRecord`` objects, in the order they happened, whatever the mode
+(everything kept, a kind filter, listeners, ``retain``)."""
+from __future__ import annotations
+
+import gc
+
+import netsim as ns
+from netsim.core.trace import Trace, TraceRecord
+
+F2 = ("a", "b")
+
+
+def fill(trace: Trace, n: int) -> list[tuple]:
+    """n rounds of a row, a dict record and a one-field row; what each
+    record must read back as (time, kind, source, data)."""
+    want = []
+    for i in range(n):
+        t = i * 0.5
+        trace.add_row((t, "row", "s1", F2, i, f"v{i}"))
+        want.append((t, "row", "s1", {"a": i, "b": f"v{i}"}))
+        trace.record(t, "dict", "s2", {"x": [i, i + 1]})
+        want.append((t, "dict", "s2", {"x": [i, i + 1]}))
+        trace.add_row((t, "one", "s1", ("k",), -i))
+        want.append((t, "one", "s1", {"k": -i}))
+    return want
+
+
+def as_tuples(records) -> list[tuple]:
+    return [(r.time_s, r.kind, r.source, r.data) for r in records]
+
+
+def test_rows_and_dicts_read_back_in_order_and_the_same_objects_twice():
+    trace = Trace()
+    want = fill(trace, 50)
+    got = trace.records
+    assert all(type(r) is TraceRecord for r in got)
+    assert as_tuples(got) == want and len(trace) == 150
+    assert list(got[0].data) == ["a", "b"]            # the fields' order
+    again = trace.records
+    assert again is got and all(a is b for a, b in zip(again, got))
+    # read in the middle, then more: the first ones are kept, the new ones follow
+    more = fill(trace, 3)
+    assert as_tuples(trace.records) == want + more
+    assert trace.count("row") == 53 and trace.count("dict", "s2") == 53
+    assert trace.count("row", "s2") == 0 and trace.sources("one") == ["s1"]
+    assert as_tuples(trace.of_kind("one")) == [w for w in want + more if w[1] == "one"]
+
+
+def test_a_kept_row_leaves_no_object_for_the_garbage_collector():
+    """While everything is kept and nobody listens, a row costs no object
+    that outlives it: the number of objects the GC tracks does not grow with
+    the records (it grows by two per record when each is a TraceRecord of a
+    dict, as ``record`` makes them: checked too, so the count can see it)."""
+    trace = Trace()
+    n = 20_000
+    gc.collect()
+    gc.disable()        # no collection in between: it would untrack tuples of atoms
+    try:
+        before = len(gc.get_objects())
+        for i in range(n):
+            trace.add_row((i * 1e-3, "finish", "node/task", F2, i, i * 2e-3))
+        rows_growth = len(gc.get_objects()) - before
+    finally:
+        gc.enable()
+    assert rows_growth < 100, rows_growth
+    records = trace.records                   # read: now they are records
+    assert len(records) == n and records[-1].data == {"a": n - 1, "b": (n - 1) * 2e-3}
+    gc.collect()
+    before = len(gc.get_objects())
+    sink: list = []
+    for i in range(n):
+        sink.append(TraceRecord(i * 1e-3, "finish", "node/task", {"a": i, "b": [i]}))
+    assert len(gc.get_objects()) - before >= 2 * n
+
+
+def test_the_kind_filter_and_listeners_see_rows_as_records():
+    trace = Trace(kinds={"row", "dict"})
+    heard: list[TraceRecord] = []
+    trace.subscribe(heard.append, kinds={"row"})
+    want = fill(trace, 10)
+    kept = [w for w in want if w[1] in ("row", "dict")]
+    assert as_tuples(trace.records) == kept
+    assert as_tuples(heard) == [w for w in want if w[1] == "row"]
+    assert all(type(r) is TraceRecord for r in heard)
+    # a listener that subscribes after rows were stored plainly: both in order
+    plain = Trace()
+    first = fill(plain, 2)
+    later: list[TraceRecord] = []
+    plain.subscribe(later.append)
+    second = fill(plain, 2)
+    assert as_tuples(plain.records) == first + second
+    assert as_tuples(later) == second
+
+
+def test_retain_trims_rows_and_counts_them():
+    trace = Trace()
+    fill(trace, 4)                     # 12 records kept, then trimmed by retain
+    trace.retain({"row": ["b"], "dict": None})
+    after = fill(trace, 2)
+    recs = trace.records
+    assert [r.kind for r in recs] == ["row", "dict"] * 6
+    # records kept before retain keep their fields; later ones only those named
+    assert recs[0].data == {"a": 0, "b": "v0"} and recs[-1].data == {"x": [1, 2]}
+    assert recs[-2].data == {"b": after[3][3]["b"]}
+    assert trace.count("one") == 6 and trace.count("row", "s1") == 6
+    trace.enabled = False
+    fill(trace, 1)
+    assert len(trace) == 12 and trace.count("one") == 6
+
+
+def test_a_run_reads_the_same_records_as_the_hot_paths_made_them():
+    """A ping-pong over an ideal network: the job and packet records built
+    from rows carry the fields and values a reader expects."""
+    sim = ns.Simulation(seed=0)
+    net = ns.IdealNetwork(sim, "net")
+    a, b = ns.Node(sim, "a"), ns.Node(sim, "b")
+
+    def code(job: ns.Job) -> None:
+        if job.message.payload < 3:
+            net.send(job.node, b if job.node is a else a, "in", job.message.payload + 1, 8)
+
+    a.add_task(ns.EventTask("p", code, triggers=["in"]))
+    b.add_task(ns.EventTask("p", code, triggers=["in"]))
+    sim.call_at(0.0, ns.Phase.RELEASE, net.send, b, a, "in", 0, 8)
+    sim.run()
+    kinds = [r.kind for r in sim.trace.records]
+    assert kinds.count("sent") == 4 and kinds.count("finish") == 4
+    sent = sim.trace.of_kind("sent")[1]
+    assert sent.data == {"seq": 2, "src": "a", "dst": "b", "port": "in", "size_bits": 8,
+                         "priority": 1}
+    delivered = sim.trace.of_kind("delivered")[0]
+    assert delivered.data == {"seq": 1, "src": "b", "dst": "a", "sent_s": 0.0, "delay_s": 0.0}
+    finish = sim.trace.of_kind("finish")[0]
+    assert finish.source == "a/p" and list(finish.data) == [
+        "job", "response_s", "release_latency_s", "start_latency_s", "exec_s"]
+    assert sim.trace.of_kind("release")[2].data == {"job": 1}
+    assert sim.trace.of_kind("start")[3].data == {"job": 1}
