@@ -21,7 +21,8 @@ BENCH = Path(__file__).resolve().parents[1] / "benchmarks"
     ("sweep.py", ["--runs", "4", "--duration", "2"], "speed-up"),
     ("tube_step.py", ["--repeats", "1"], "tube DPC / robust DPC per step"),
     ("networks.py", ["--frames", "50", "--repeat", "1"], "overhead bare/netsim"),
-    ("agents.py", ["--sizes", "2", "3", "--duration", "1", "--repeat", "2", "--min-cpu", "0"], "cost per agent-step at M = 3"),
+    ("agents.py", ["--sizes", "2", "3", "--duration", "1", "--repeat", "2", "--min-cpu", "0"],
+     "cost per agent-step at M = 3"),
 ])
 def test_benchmark_script_runs(script, args, expected):
     out = subprocess.run([sys.executable, str(BENCH / script), *args], capture_output=True,

@@ -163,7 +163,9 @@ class Trace:
         """Append the record ``row = (time_s, kind, source, fields, *values)``:
         its data is ``dict(zip(fields, values))``. The same as :meth:`record`,
         for the paths run for every message and job (replaced by the flat
-        store's own ``extend`` while records are only appended)."""
+        store's own ``extend`` while records are only appended, so nothing
+        checks the row: ``fields`` must be a tuple of strings, and the row
+        must hold exactly one value per field after it)."""
         self._add_row(row)
 
     def _add_row(self, row: tuple) -> None:
@@ -175,7 +177,6 @@ class Trace:
     def _record(self, time_s: float, kind: str, source: str, data: dict[str, Any]) -> None:
         """:meth:`record` past the kind filter, when records are counted,
         trimmed (:meth:`retain`) or listened to."""
-        rec = _new_record(TraceRecord, (time_s, kind, source, data))
         keep = self._keep
         if keep is None:
             self._flat.extend((time_s, kind, source, None, data))
@@ -187,6 +188,7 @@ class Trace:
                 self._flat.extend((time_s, kind, source, None, data if fields is None
                                    else {f: data[f] for f in fields if f in data}))
         if self._listeners:
+            rec = _new_record(TraceRecord, (time_s, kind, source, data))
             listeners = self._for_kind.get(kind)
             if listeners is None:
                 listeners = self._for_kind[kind] = tuple(
