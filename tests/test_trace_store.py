@@ -4,7 +4,9 @@ records given as dicts (``Trace.record``) come out of ``records`` as the same
 (everything kept, a kind filter, listeners, ``retain``)."""
 from __future__ import annotations
 
+import copy
 import gc
+import pickle
 
 import netsim as ns
 from netsim.core.trace import Trace, TraceRecord
@@ -137,3 +139,15 @@ def test_a_run_reads_the_same_records_as_the_hot_paths_made_them():
         "job", "response_s", "release_latency_s", "start_latency_s", "exec_s"]
     assert sim.trace.of_kind("release")[2].data == {"job": 1}
     assert sim.trace.of_kind("start")[3].data == {"job": 1}
+
+
+def test_a_copied_or_unpickled_trace_records_into_its_own_store():
+    """add_row may be bound to the store's own list: a deep copy or an
+    unpickled trace must add to its own, not to the original's."""
+    for make in (lambda: Trace(), lambda: Trace(kinds={"row"})):
+        trace = make()
+        trace.add_row((0.0, "row", "s", F2, 1, 2))
+        for twin in (copy.deepcopy(trace), pickle.loads(pickle.dumps(trace))):
+            twin.add_row((1.0, "row", "s", F2, 3, 4))
+            assert [r.data for r in twin.records] == [{"a": 1, "b": 2}, {"a": 3, "b": 4}]
+        assert [r.data for r in trace.records] == [{"a": 1, "b": 2}]

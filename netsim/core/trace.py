@@ -115,6 +115,16 @@ class Trace:
         # then add_row is the flat store's own extend (a C call, no Python frame)
         self.add_row = self._flat.extend if self._plain else self._add_row
 
+    def __getstate__(self) -> dict[str, Any]:
+        # add_row may be a bound method of _flat: a copy must bind its own copy's
+        state = self.__dict__.copy()
+        del state["add_row"]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._settle()
+
     def _set_enabled(self, value: bool) -> None:
         self._enabled = bool(value)
         self._settle()
