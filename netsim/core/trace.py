@@ -141,7 +141,9 @@ class Trace:
 
     @property
     def records(self) -> list[TraceRecord]:
-        """The records kept, in order (the list itself: do not modify it)."""
+        """The records kept, in order: the trace's own list (do not modify
+        it), brought up to date when this is read, so read it again for the
+        records made since."""
         flat = self._flat
         if flat:
             # one pass over the items: zip(fields, items) takes exactly
