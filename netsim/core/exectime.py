@@ -31,8 +31,14 @@ class ExecutionTime(ABC):
        one (the others get 0 and ignore it);
     3. invalid parameters raise :class:`~netsim.errors.ConfigurationError`
        on construction; a concrete model is registered in
-       :data:`exec_time_registry` under the name files use.
+       :data:`exec_time_registry` under the name files use;
+    4. :attr:`constant_s` is what every ``sample`` returns if that never
+       changes (it draws nothing and ignores ``wall_s``), else None; tasks
+       then take it without the call.
     """
+
+    #: The value of every sample, for a model that always returns the same (item 4).
+    constant_s: float | None = None
 
     @abstractmethod
     def sample(self, rng: np.random.Generator, wall_s: float) -> float:
@@ -55,6 +61,7 @@ class ConstantTime(ExecutionTime):
         if not 0 <= self.time_s < math.inf:     # also refuses NaN
             raise ConfigurationError(f"execution time must be >= 0 and finite, got "
                                      f"{self.time_s} s")
+        object.__setattr__(self, "constant_s", float(self.time_s))   # (frozen)
 
     def sample(self, rng: np.random.Generator, wall_s: float) -> float:
         return self.time_s

@@ -79,6 +79,10 @@ class Job:
         What released it (the packet or item posted), or None.
     data : dict
         Scratch space shared by the job's segments.
+
+    Its task makes it (``Task.release``) and passes its relative deadline and
+    WCET as ``deadline_s`` and ``budget_s``; made otherwise, it reads them
+    from the task.
     """
 
     __slots__ = ("task", "index", "seq", "release_s", "ready_s", "deadline_abs_s", "message",
@@ -88,7 +92,8 @@ class Job:
                  "overran", "held", "fetched", "key")
 
     def __init__(self, task: "Task", index: int, seq: int, release_s: float,
-                 message: Any) -> None:
+                 message: Any, deadline_s: float | None = None,
+                 budget_s: float | None = None) -> None:
         self.task = task
         self.index = index
         self.seq = seq
@@ -96,7 +101,8 @@ class Job:
         self.ready_s = release_s
         # on the nanosecond grid of event times, so that EDF sees deadlines
         # computed in different ways (0.1 + 0.02, 0.105 + 0.015) as equal
-        deadline_s = task.deadline_s
+        if deadline_s is None:      # (the task passes its own: a property call fewer)
+            deadline_s = task.deadline_s
         self.deadline_abs_s = (math.inf if deadline_s == math.inf
                                else on_ns_grid(release_s + deadline_s))
         self.message = message
@@ -113,7 +119,7 @@ class Job:
         self.start_s = math.nan
         self.finish_s = math.nan
         self.missed = False
-        self.budget_s = task.wcet_s
+        self.budget_s = task.wcet_s if budget_s is None else budget_s
         self.exec_s = 0.0
         #: What the job waits on (a wait queue, or "sleep"), or None.
         self.blocked: Any = None

@@ -126,6 +126,9 @@ class Node:
         self._key = self.scheduler.key
         # plain scheduler keys until a handler or a monitor needs ranks
         self._plain = True
+        # whether the ready jobs are kept sorted (_sorted), kept as a flag: it is
+        # read for every job, and changes only when _plain or the servers do
+        self._in_order = True
         self._ready: list["Job"] = []
         # the job on each CPU (None: idle) as the last dispatch left it
         self._runs: list["Job | None"] = [None] * cpus
@@ -153,6 +156,7 @@ class Node:
         self.tasks[task.name] = task
         if task.is_handler:
             self._plain = False
+            self._in_order = self._sorted()
         task.attach(self)
         return task
 
@@ -185,6 +189,16 @@ class Node:
         """Rank jobs with handlers and inherited keys from now on (monitors
         call this; plain scheduler keys are a little faster)."""
         self._plain = False
+        self._in_order = self._sorted()
+
+    def add_server(self, server: "Server") -> None:
+        """Register ``server`` under its name (:class:`~netsim.core.servers.Server`
+        does, on construction)."""
+        if server.name in self.servers:
+            raise ConfigurationError(f"node {self.name!r} already has a server "
+                                     f"{server.name!r}")
+        self.servers[server.name] = server
+        self._in_order = self._sorted()
 
     def mailbox(self, name: str, kind: type[Mailbox] | None = None, *,
                 capacity: int | None = None, drop_stale: bool | None = None) -> Mailbox:
@@ -272,7 +286,7 @@ class Node:
 
     def reschedule(self) -> None:
         """Decide again which job runs (a priority or deadline changed)."""
-        if self._sorted():
+        if self._in_order:
             key = self._key
             for job in self._ready:
                 job.key = key(job)
@@ -286,7 +300,7 @@ class Node:
         return self._plain and not self.servers
 
     def _make_ready(self, job: "Job") -> None:
-        if self._sorted():
+        if self._in_order:
             job.key = self._key(job)
             insort(self._ready, job, key=_KEY)
         else:
@@ -453,7 +467,7 @@ class Node:
                     runs[:] = [None] * len(runs)
                     break
                 # segment code may have added a handler or a server since
-                in_order = self._sorted()
+                in_order = self._in_order
                 pick = self._key if self._plain else self.rank
                 if single:
                     run = runs[0]

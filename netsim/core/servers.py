@@ -65,13 +65,11 @@ class Server(ABC):
     """
 
     def __init__(self, node: "Node", name: str) -> None:
-        if name in node.servers:
-            raise ConfigurationError(f"node {node.name!r} already has a server {name!r}")
         self.node = node
         self.name = name
         self.source = f"{node.name}/{name}"
         self.tasks: list["Task"] = []
-        node.servers[name] = self
+        node.add_server(self)
 
     def attach(self, task: "Task") -> None:
         """Serve ``task`` (``ttAttachCBS``, ``ttAttachTBS``)."""

@@ -198,7 +198,8 @@ class Task:
                 stats.skipped += 1
                 return None
         now = sim.now
-        job = Job(self, index, node.next_job_seq(), now, message)
+        job = Job(self, index, node.next_job_seq(), now, message, self._deadline_s,
+                  self._wcet_s)
         trace = sim.trace
         if trace.enabled:
             trace.add_row((now, "release", self.source, _JOB, index))
@@ -272,7 +273,8 @@ class Task:
         model = seg.exec_time
         if model is RETURNED:
             return code_result_time(result, self.source)
-        return model.sample(self._rng, wall)
+        fixed_s = model.constant_s
+        return fixed_s if fixed_s is not None else model.sample(self._rng, wall)
 
     def job_finished(self, job: Job) -> Job | None:
         """Bookkeeping at a job's end (its node calls this); returns the

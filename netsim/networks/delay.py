@@ -28,8 +28,14 @@ class DelayModel(ABC):
     3. invalid parameters raise :class:`~netsim.errors.ConfigurationError`
        on construction, never at the first draw;
     4. ``least_s`` is a lower bound of every draw (default 0), so that a
-       consumer can refuse a set-up no packet can satisfy.
+       consumer can refuse a set-up no packet can satisfy;
+    5. :attr:`constant_s` is every draw's value if it never changes (the
+       model draws nothing), else None; networks then take it without the
+       call.
     """
+
+    #: The value of every draw, for a model that always gives the same (item 5).
+    constant_s: float | None = None
 
     @abstractmethod
     def sample(self, rng: np.random.Generator) -> float:
@@ -50,6 +56,7 @@ class ConstantDelay(DelayModel):
     def __post_init__(self) -> None:
         if not 0 <= self.delay_s < math.inf:     # also refuses NaN
             raise ConfigurationError(f"delay must be >= 0 and finite, got {self.delay_s} s")
+        object.__setattr__(self, "constant_s", float(self.delay_s))   # (frozen)
 
     def sample(self, rng: np.random.Generator) -> float:
         return self.delay_s

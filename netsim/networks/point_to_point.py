@@ -36,7 +36,12 @@ class DelayNetwork(Network):
         if self.loss is not None and self.is_lost(packet):
             self.drop(packet, "loss")
             return
-        self.sim.call_in(self.delay.sample(self._delay_rng), _DELIVER, self.deliver, packet)
+        delay = self.delay
+        fixed_s = delay.constant_s
+        if fixed_s is not None:         # checked >= 0 and finite on construction
+            self.sim.push_in(fixed_s, _DELIVER, self.deliver, (packet,))
+        else:
+            self.sim.call_in(delay.sample(self._delay_rng), _DELIVER, self.deliver, packet)
 
 
 @network_registry.register("ideal")
