@@ -14,9 +14,12 @@
 
 Both sides run the same number of times, interleaved (bare, netsim, bare,
 ...), and the medians are compared; bare SimPy runs with netsim's GC
-setting too. Prints messages (or periods) per wall second and the ratio
-bare/netsim. Targets: netsim with the trace on at most 2x bare SimPy on (a),
-at most 2x on (c).
+setting too. (a) and (c) are timed in CPU time (``time.process_time``),
+(b) in wall time. (a)'s overhead is the median over rounds of each round's
+bare/netsim (paired: this VM was seen to halve bare SimPy's rate for a
+while, which moved a ratio of medians between 1.2x and 2.2x). Prints
+messages (or periods) per second and the ratio bare/netsim. Targets:
+netsim with the trace on at most 2x bare SimPy on (a), at most 2x on (c).
 
 With the trace on, every record of (a) (five a message: sent, delivered,
 release, start, finish) is kept in memory, as a flat row that becomes a
@@ -28,6 +31,7 @@ from __future__ import annotations
 import argparse
 import gc
 import time
+from typing import Callable
 
 import numpy as np
 import simpy
@@ -35,7 +39,8 @@ import simpy
 import netsim as ns
 
 
-def bare_simpy_pingpong(n_messages: int) -> float:
+def bare_simpy_pingpong(n_messages: int, clock: Callable[[], float] = time.perf_counter
+                        ) -> float:
     env = simpy.Environment()
     box_a, box_b = simpy.Store(env), simpy.Store(env)
     count = [0]
@@ -51,15 +56,16 @@ def bare_simpy_pingpong(n_messages: int) -> float:
     env.process(player(box_a, box_b))
     env.process(player(box_b, box_a))
     box_a.put(0)
-    t0 = time.perf_counter()
+    t0 = clock()
     env.run()
-    wall = time.perf_counter() - t0
+    wall = clock() - t0
     assert count[0] == n_messages
     return n_messages / wall
 
 
-def netsim_pingpong(n_messages: int, trace: bool) -> float:
-    return _pingpong(n_messages, trace)[0]
+def netsim_pingpong(n_messages: int, trace: bool,
+                    clock: Callable[[], float] = time.perf_counter) -> float:
+    return _pingpong(n_messages, trace, clock)[0]
 
 
 def read_records_us(n_messages: int) -> tuple[float, int]:
@@ -73,7 +79,8 @@ def read_records_us(n_messages: int) -> tuple[float, int]:
     return 1e6 * (time.perf_counter() - t0) / n, n
 
 
-def _pingpong(n_messages: int, trace: bool) -> tuple[float, ns.Simulation]:
+def _pingpong(n_messages: int, trace: bool, clock: Callable[[], float] = time.perf_counter
+              ) -> tuple[float, ns.Simulation]:
     sim = ns.Simulation(seed=0, trace=trace)
     net = ns.IdealNetwork(sim, "net")
     a, b = ns.Node(sim, "a"), ns.Node(sim, "b")
@@ -89,9 +96,9 @@ def _pingpong(n_messages: int, trace: bool) -> tuple[float, ns.Simulation]:
     a.add_task(ns.EventTask("player", reply(b), triggers=["in"]))
     b.add_task(ns.EventTask("player", reply(a), triggers=["in"]))
     sim.call_at(0.0, ns.Phase.RELEASE, net.send, b, a, "in", 0)
-    t0 = time.perf_counter()
+    t0 = clock()
     sim.run()
-    wall = time.perf_counter() - t0
+    wall = clock() - t0
     assert count[0] == n_messages, count[0]
     return n_messages / wall, sim
 
@@ -171,11 +178,16 @@ def netsim_fp(n_nodes: int, tasks: list, horizon_s: float) -> tuple[float, int, 
 def interleaved(contenders: dict, repeat: int) -> dict[str, float]:
     """Each contender run ``repeat`` times, in turns (a load change on the
     machine hits them alike); the median rate of each."""
+    return {k: float(np.median(v)) for k, v in interleaved_runs(contenders, repeat).items()}
+
+
+def interleaved_runs(contenders: dict, repeat: int) -> dict[str, list[float]]:
+    """Each contender's rates of ``repeat`` rounds, every contender once per round."""
     rates: dict[str, list[float]] = {k: [] for k in contenders}
     for _ in range(repeat):
         for label, (fn, args) in contenders.items():
             rates[label].append(fn(*args))
-    return {k: float(np.median(v)) for k, v in rates.items()}
+    return rates
 
 
 def pingpong_rate(messages: int = 100_000, repeat: int = 3) -> float:
@@ -194,34 +206,43 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--messages", type=int, default=100_000)
     parser.add_argument("--periods", type=int, default=20_000)
-    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--tasks", type=int, default=1000, help="(c): tasks over 10 nodes")
     parser.add_argument("--horizon", type=float, default=1.0, help="(c): simulated seconds")
     args = parser.parse_args()
     n = args.messages
     print(f"(a) compares the same {n:,} messages of a two-player ping-pong: bare SimPy "
           "(two processes, two Stores) against netsim (two nodes, an ideal network, event "
-          f"tasks); {args.repeat} interleaved repetitions each, medians")
+          f"tasks); CPU time, {args.repeat} rounds of one run each, in turn; rates are "
+          "medians, and the overhead is the median of each round's bare/netsim")
     old = gc.get_threshold()
 
     def bare_same_gc(m: int) -> float:
         # netsim raises the youngest GC threshold while running: bare SimPy gets it too
         gc.set_threshold(50_000, *old[1:])
         try:
-            return bare_simpy_pingpong(m)
+            return bare_simpy_pingpong(m, time.process_time)
         finally:
             gc.set_threshold(*old)
 
-    r = interleaved({"bare": (bare_simpy_pingpong, (n,)), "bare_gc": (bare_same_gc, (n,)),
-                     "off": (netsim_pingpong, (n, False)), "on": (netsim_pingpong, (n, True))},
-                    args.repeat)
+    cpu = time.process_time
+    runs = interleaved_runs({"bare": (bare_simpy_pingpong, (n, cpu)),
+                             "bare_gc": (bare_same_gc, (n,)),
+                             "off": (netsim_pingpong, (n, False, cpu)),
+                             "on": (netsim_pingpong, (n, True, cpu))}, args.repeat)
+    r = {k: float(np.median(v)) for k, v in runs.items()}
+    # paired: a round's runs follow each other within seconds, and a slower
+    # spell of the machine (seen to halve bare SimPy's rate) hits both alike
+    paired = {k: float(np.median([b / x for b, x in zip(runs["bare_gc"], runs[k])]))
+              for k in ("off", "on")}
     print(f"(a) ping-pong, bare SimPy          : {r['bare']:12,.0f} messages/s")
     print(f"(a) ping-pong, bare SimPy, same GC : {r['bare_gc']:12,.0f} messages/s "
           "(the baseline below)")
     bare = r["bare_gc"]
     for key, label in (("off", "trace off"), ("on", "trace on ")):
         print(f"(a) ping-pong, netsim ({label})  : {r[key]:12,.0f} messages/s   "
-              f"overhead bare/netsim = {bare / r[key]:.2f}x (target <= 2x with the trace on)")
+              f"overhead bare/netsim = {paired[key]:.2f}x (target <= 2x with the trace on; "
+              f"ratio of the medians {bare / r[key]:.2f}x)")
     read_us, n_records = read_records_us(n)
     print(f"(a) reading the trace-on run's {n_records:,} records afterwards (sim.trace.records, "
           f"rows become TraceRecords; not in the times above): {read_us:.2f} us per record")
