@@ -233,8 +233,8 @@ def main() -> None:
     r = {k: float(np.median(v)) for k, v in runs.items()}
     # paired: a round's runs follow each other within seconds, and a slower
     # spell of the machine (seen to halve bare SimPy's rate) hits both alike
-    paired = {k: float(np.median([b / x for b, x in zip(runs["bare_gc"], runs[k])]))
-              for k in ("off", "on")}
+    rounds = {k: [b / x for b, x in zip(runs["bare_gc"], runs[k])] for k in ("off", "on")}
+    paired = {k: float(np.median(v)) for k, v in rounds.items()}
     print(f"(a) ping-pong, bare SimPy          : {r['bare']:12,.0f} messages/s")
     print(f"(a) ping-pong, bare SimPy, same GC : {r['bare_gc']:12,.0f} messages/s "
           "(the baseline below)")
@@ -242,7 +242,8 @@ def main() -> None:
     for key, label in (("off", "trace off"), ("on", "trace on ")):
         print(f"(a) ping-pong, netsim ({label})  : {r[key]:12,.0f} messages/s   "
               f"overhead bare/netsim = {paired[key]:.2f}x (target <= 2x with the trace on; "
-              f"ratio of the medians {bare / r[key]:.2f}x)")
+              f"rounds {min(rounds[key]):.2f}-{max(rounds[key]):.2f}x; ratio of the medians "
+              f"{bare / r[key]:.2f}x)")
     read_us, n_records = read_records_us(n)
     print(f"(a) reading the trace-on run's {n_records:,} records afterwards (sim.trace.records, "
           f"rows become TraceRecords; not in the times above): {read_us:.2f} us per record")
