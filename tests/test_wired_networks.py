@@ -483,3 +483,34 @@ def test_slot_starts_equal_a_plan_made_at_send_time(medium):
         assert got == expected
         compared += len(got)
     assert compared == 1200
+
+
+# -- a send made inside a delivery ----------------------------------------------------------
+
+@pytest.mark.parametrize("make", [
+    lambda sim: ns.CANBus(sim, "m", rate_bps=1000, truetime_timing=True),
+    lambda sim: ns.RoundRobinBus(sim, "m", rate_bps=1000, nodes=["a", "b"]),
+    lambda sim: ns.FDMABus(sim, "m", rate_bps=1000, nodes=["a", "b"], shares=[0.5, 0.5]),
+    lambda sim: ns.CSMACDBus(sim, "m", rate_bps=1000, min_frame_bits=100),
+    lambda sim: ns.TDMABus(sim, "m", rate_bps=1000, slot_s=0.25, schedule=["a", "b"]),
+], ids=["can", "round_robin", "fdma", "csma_cd", "tdma"])
+def test_a_send_made_by_a_delivery_waits_for_its_senders_frame(make):
+    """The receiver's event task answers every delivery at once (no execution
+    time: its code runs inside the delivery) with a frame from the same
+    sender, a: a's frames follow each other, one at a time, every one is
+    delivered, and none starts before the one before it has ended."""
+    sim = ns.Simulation(seed=0)
+    bus = make(sim)
+    a, _, rx = ns.Node(sim, "a"), ns.Node(sim, "b"), ns.Node(sim, "rx")
+
+    def echo(job):
+        if job.message.payload < 6:
+            bus.send(a, rx, "in", job.message.payload + 1, 100)
+
+    rx.add_task(ns.EventTask("echo", echo, triggers=["in"]))
+    bus.send(a, rx, "in", 0, 100)
+    bus.send(a, rx, "in", 10, 100)        # a second frame queued behind the first
+    sim.run(20.0)
+    starts = [(r.time_s, r.data["duration_s"]) for r in kinds(sim, "tx_start")]
+    assert len(starts) == 8 == bus.stats.delivered and bus.stats.dropped == 0
+    assert all(s1 >= s0 + d0 - 1e-12 for (s0, d0), (s1, _) in zip(starts, starts[1:]))

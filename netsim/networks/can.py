@@ -177,8 +177,7 @@ class CANBus(SharedMedium):
     def _arbitrate(self) -> None:
         # the queue is not empty: an arbitration is asked for only with a frame
         # queued, and only arbitrations take frames (one at a time: the claim)
-        winner = heappop(self._queue)[2]
-        self.start_frame(winner, self.frame_time_s(winner))
+        self.start_frame(heappop(self._queue)[2])
 
     def medium_free(self) -> None:
         if self._queue:     # the next arbitration, the bus still claimed

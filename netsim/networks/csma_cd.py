@@ -100,8 +100,7 @@ class CSMACDBus(SharedMedium):
             # the scan below, of its one queue
             [(node, queue)] = backlogged.items()
             if self._backoff_until.get(node, _NEVER) <= late:
-                packet = queue[0]
-                self.start_frame(packet, self.frame_time_s(packet))
+                self.start_frame(queue[0])
             return
         # at most one frame is on the medium (two that start together collide and
         # are aborted): its sender is the one node that is sending
@@ -119,8 +118,7 @@ class CSMACDBus(SharedMedium):
         if len(ready) > 1:
             self._collide(ready)
             return
-        packet = self._queues[ready[0]][0]
-        self.start_frame(packet, self.frame_time_s(packet))
+        self.start_frame(self._queues[ready[0]][0])
 
     def _collide(self, nodes: list[str]) -> None:
         self.collisions += 1

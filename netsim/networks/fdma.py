@@ -55,9 +55,12 @@ class FDMABus(SharedMedium):
         if queue is None:
             raise not_a_member(self.name, self._queues, packet)
         queue.append(packet)
-        self._start(packet.src)
+        if packet.src not in self._sending:     # (else its frame's end starts the next)
+            self._start(packet.src)
 
     def _start(self, node: str) -> None:
+        # (sending again: a frame's end delivers first, and a send that delivery
+        # causes may have started the node's next frame already)
         if node not in self._sending and self._queues[node]:
             packet = self._queues[node].popleft()
             self._sending.add(node)

@@ -163,7 +163,7 @@ class FlexRayBus(SharedMedium):
         _, _, packet, minislots = heappop(self._dynamic[self.dynamic_schedule[k]])
         self._dynamic_queued -= 1
         self._dynamic_free_s = self.sim.now + minislots * self.minislot_s
-        self.start_frame(packet, self.frame_time_s(packet))
+        self.start_frame(packet)
 
     # -- the MAC ------------------------------------------------------------------------------
     def is_dynamic(self, packet: Packet) -> bool:

@@ -123,7 +123,7 @@ class RoundRobinBus(SharedMedium):
         packet = self._ring[index].popleft()
         self._sending = True
         self._turn_i = index
-        self.start_frame(packet, self.frame_time_s(packet))
+        self.start_frame(packet)
 
     def medium_free(self) -> None:
         self._sending = False

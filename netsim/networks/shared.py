@@ -113,9 +113,13 @@ class SharedMedium(Network):
         """Time the packet's frame occupies the medium."""
         return self.phy.timing(packet)[1]
 
-    def start_frame(self, packet: Packet, duration_s: float) -> Transmission:
-        """Put ``packet``'s frame on the medium now for ``duration_s``."""
+    def start_frame(self, packet: Packet, duration_s: float | None = None) -> Transmission:
+        """Put ``packet``'s frame on the medium now for ``duration_s`` (by
+        default the PHY's airtime, :meth:`frame_time_s`'s: a MAC that times
+        frames otherwise, FDMA's bands, passes its own)."""
         sim = self.sim
+        if duration_s is None:
+            duration_s = self.phy.timing(packet)[1]
         tx = _new_tx(Transmission, (packet, sim.now, duration_s))
         self.active.append(tx)
         if sim.trace.enabled:      # a record's fields cost a dict even when not kept
