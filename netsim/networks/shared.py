@@ -110,7 +110,9 @@ class SharedMedium(Network):
         return bool(self.active)
 
     def frame_time_s(self, packet: Packet) -> float:
-        """Time the packet's frame occupies the medium."""
+        """Time the packet's frame occupies the medium: the PHY's airtime,
+        which is also :meth:`start_frame`'s default (a MAC that overrides
+        this, FDMA, passes its value to :meth:`start_frame`)."""
         return self.phy.timing(packet)[1]
 
     def start_frame(self, packet: Packet, duration_s: float | None = None) -> Transmission:
