@@ -105,6 +105,9 @@ class Case:
         cpu, steps = 0.0, 0
         while steps == 0 or cpu < min_cpu_s:
             t, n = self.run()
+            if n == 0:      # (more runs would not change that: refuse, not loop)
+                raise SystemExit(f"M = {self.M}: a run of {self.duration_s:g} s makes no "
+                                 "agent-step; give a longer --duration")
             cpu, steps = cpu + t, steps + n
         self.rounds.append(cpu / steps)
 
@@ -141,6 +144,8 @@ def main() -> None:
     parser.add_argument("--min-cpu", type=float, default=0.2,
                         help="runs of an M in one round add up to this CPU time (s)")
     args = parser.parse_args()
+    if not args.duration > 0 or args.repeat < 1 or not args.min_cpu >= 0:
+        parser.error("--duration must be > 0, --repeat >= 1 and --min-cpu >= 0")
     print(f"nominal DPC, {args.graph} of M carts, AGENTS_SETTINGS, {args.duration:g} simulated "
           "s on the discrete carts; CPU time, one BLAS thread; floor: raw DAQP on the same QPs")
     print(f"{'M':>3} {'design s':>9} {'Alg4.1 s':>9} {'N':>3} {'run s/sim-s':>12} "

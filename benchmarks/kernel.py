@@ -210,6 +210,10 @@ def main() -> None:
     parser.add_argument("--tasks", type=int, default=1000, help="(c): tasks over 10 nodes")
     parser.add_argument("--horizon", type=float, default=1.0, help="(c): simulated seconds")
     args = parser.parse_args()
+    if args.repeat < 1 or args.messages < 2 or args.periods < 1 or args.tasks < 10 \
+            or not args.horizon > 0:
+        parser.error("--repeat >= 1, --messages >= 2, --periods >= 1, --tasks >= 10 and "
+                     "--horizon > 0")
     n = args.messages
     print(f"(a) compares the same {n:,} messages of a two-player ping-pong: bare SimPy "
           "(two processes, two Stores) against netsim (two nodes, an ideal network, event "
