@@ -185,6 +185,28 @@ def test_a_tdma_slot_owner_that_is_no_node_is_refused_before_the_run(tmp_path):
     assert not out.exists()
 
 
+def test_an_irt_row_for_a_port_its_receiver_lacks_is_refused_before_the_run(tmp_path):
+    """A misspelt port in a PROFINET IRT row would leave the row unused and
+    its frames on NRT, silently: refused once the mailboxes exist, at the
+    port's line, listing the receiver's mailboxes; the right port runs."""
+    import_plugin(str(TOY))
+    text = (HEAD.replace("10", "1") + "networks:\n  bus: {model: profinet, rate_bps: 1.0e6, "
+            "nrt_bits: 1000,\n     links: [[sensor, controller]],\n     irt_schedule: "
+            "[{port: PORT, src: sensor, dst: controller, start_s: 0, transmission_s: 1.0e-4}]}"
+            "\nsetup:\n  kind: toy_loop\n  sensor_network: bus\n")
+    path = write(tmp_path, text.replace("PORT", "maes"))
+    validate(path)
+    out = tmp_path / "out"
+    with pytest.raises(ExperimentError) as err:
+        run_experiment(path, out, progress=False)
+    expect(err.value.issues, 6, "networks.bus.irt_schedule.0.port",
+           "node 'controller' has no mailbox 'maes'", "its mailboxes: meas")
+    assert not out.exists()
+    run_experiment(write(tmp_path, text.replace("PORT", "meas"), "ok.yaml"), out,
+                   progress=False)
+    assert (out / "metrics.json").exists()
+
+
 # -- vector lengths ---------------------------------------------------------------------------
 
 LENGTHS = {

@@ -43,6 +43,30 @@ BAD = {   # spec, field, words in the message
              "networks.n.standard", "802.11b"),
     "post_delay": ("{model: ideal, post_delay_s: {b: -0.5}}", "networks.n.post_delay_s",
                    ">= 0"),
+    # an IRT row's fields are below the type checks of the file: checked by the model
+    "irt_nan": ("{model: profinet, rate_bps: 1.0e8, nrt_bits: 1000, irt_schedule: [{port: y,"
+                " src: a, dst: b, start_s: .nan, transmission_s: 1.0e-5}]}",
+                "networks.n.irt_schedule", "irt_schedule[0].start_s", "finite", "nan"),
+    "irt_inf": ("{model: profinet, rate_bps: 1.0e8, nrt_bits: 1000, irt_schedule: [{port: y,"
+                " src: a, dst: b, start_s: 0, transmission_s: .inf}]}",
+                "networks.n.irt_schedule", "irt_schedule[0].transmission_s", "inf"),
+    "irt_bool": ("{model: profinet, rate_bps: 1.0e8, nrt_bits: 1000, irt_schedule: [{port: y,"
+                 " src: a, dst: b, start_s: true, transmission_s: 1.0e-5}]}",
+                 "networks.n.irt_schedule", "start_s", "True"),
+    "irt_key": ("{model: profinet, rate_bps: 1.0e8, nrt_bits: 1000, irt_schedule: [{port: y,"
+                " src: a, dst: b, start_s: 0, transmission_s: 1.0e-5, prio: 2}]}",
+                "networks.n.irt_schedule", "irt_schedule[0]", "unknown prio"),
+    "irt_broadcast": ("{model: profinet, rate_bps: 1.0e8, nrt_bits: 1000, irt_schedule:"
+                      " [{port: y, src: a, dst: '*', start_s: 0, transmission_s: 1.0e-5}]}",
+                      "networks.n.irt_schedule", "one receiver"),
+    # CSMA/CD whose every backoff is the floor: colliders collide for ever (a hang
+    # at one instant with a zero window)
+    "csma_cd_exponent_0": ("{model: csma_cd, rate_bps: 1.0e6, min_frame_bits: 512,"
+                           " max_backoff_exponent: 0, collision_window_s: 0}",
+                           "networks.n.max_backoff_exponent", "would collide again forever",
+                           "retry_limit"),
+    "csma_cd_10g": ("{model: csma_cd, rate_bps: 1.0e10, min_frame_bits: 1}",
+                    "networks.n.min_frame_bits", "lie in [2e-06, 2e-06] s"),
     "state_position_key": ("{model: zigbee, positions: {a: [0, 0], b: {plant: carts,"
                            " state: [0, 2], colour: red}}}", "networks.n.positions.b.colour",
                            "Unexpected keyword"),

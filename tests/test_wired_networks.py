@@ -90,6 +90,40 @@ def test_csma_cd_every_frame_is_delivered_or_dropped_at_the_retry_limit(retry_li
     assert all(e0 <= s1 + 1e-12 for (_, e0), (s1, _) in zip(spans, spans[1:]))
 
 
+def test_csma_cd_refuses_a_backoff_that_cannot_separate_colliders():
+    """The backoff waits max(R * unit, 2 * window), R < 2**K, and frames that
+    start together or within the window collide: unless two waits can differ
+    by the window (and by more than 0), colliders start together again and
+    collide for ever (with a zero window, at one instant: the run would
+    hang). Refused unless a retry limit ends it; just inside the bound, the
+    colliders part."""
+    unit = 512 / 1e6
+    with pytest.raises(ns.ConfigurationError, match="collide again forever"):
+        ns.CSMACDBus(ns.Simulation(), "e", rate_bps=1e6, min_frame_bits=512,
+                     max_backoff_exponent=0, collision_window_s=0)
+    # 10 Gbit/s with 1-bit frames: (2**10 - 1) * 0.1 ns = 102.3 ns <= 2 us
+    with pytest.raises(ns.ConfigurationError, match=r"lie in \[2e-06, 2e-06\] s"):
+        ns.CSMACDBus(ns.Simulation(), "e", rate_bps=1e10, min_frame_bits=1)
+    # K = 1: waits 2w and max(unit, 2w), apart by unit - 2w, which must be >= w
+    with pytest.raises(ns.ConfigurationError):
+        ns.CSMACDBus(ns.Simulation(), "e", rate_bps=1e6, min_frame_bits=512,
+                     max_backoff_exponent=1, collision_window_s=unit / 3 * 1.01)
+    for kwargs, delivered, dropped in (
+            # R in {0, 1}: the colliders part with probability 1/2 each round
+            ({"max_backoff_exponent": 1, "collision_window_s": unit / 3 * 0.99}, 2, 0),
+            # every wait the floor, but the limit drops both after 4 collisions
+            ({"max_backoff_exponent": 0, "collision_window_s": 0, "retry_limit": 3}, 0, 2)):
+        sim = ns.Simulation(seed=2)
+        bus = ns.CSMACDBus(sim, "e", rate_bps=1e6, min_frame_bits=512, **kwargs)
+        n = nodes(sim, "a", "b", "rx")
+        at(sim, 0.0, bus, n["a"], "rx", 512)
+        at(sim, 0.0, bus, n["b"], "rx", 512)
+        sim.run(1.0)
+        assert (bus.stats.delivered, bus.stats.dropped) == (delivered, dropped)
+        assert bus.collisions >= 1
+    assert bus.collisions == 4
+
+
 def test_csma_cd_same_seed_same_trace():
     def trace(seed):
         sim = ns.Simulation(seed=seed)

@@ -54,6 +54,22 @@ class CSMACDBus(SharedMedium):
                                      "must be >= 0")
         super().__init__(sim, name, rate_bps, overhead_bits, min_frame_bits, 0.0, loss,
                          pre_delay_s, post_delay_s)
+        unit_s, floor_s = min_frame_bits / self.rate_bps, 2 * collision_window_s
+        # (an exponent past 64 draws from 2**64 values at least: the same here)
+        longest_s = max((2 ** min(max_backoff_exponent, 64) - 1) * unit_s, floor_s)
+        if retry_limit is None and not (longest_s > floor_s
+                                        and longest_s - floor_s >= collision_window_s):
+            # colliders part only if two waits can differ by the window (frames that
+            # start within it collide, and so do frames that start together): else
+            # they collide for ever (with a zero wait, at one instant: a hang)
+            raise ConfigurationError(
+                f"network {name!r}: with max_backoff_exponent {max_backoff_exponent} and "
+                f"min_frame_bits / rate_bps = {unit_s:g} s, the backoffs (max(R * "
+                f"{unit_s:g} s, twice collision_window_s) for R < 2**{max_backoff_exponent}) "
+                f"lie in [{floor_s:g}, {longest_s:g}] s, which holds no two waits more than "
+                f"collision_window_s = {collision_window_s:g} s apart; so senders that "
+                "collide would collide again forever. Raise max_backoff_exponent or "
+                "min_frame_bits, lower collision_window_s, or set a retry_limit")
         self.collision_window_s = collision_window_s
         self.jam_s = jam_bits / self.rate_bps
         self.max_backoff_exponent = max_backoff_exponent

@@ -12,6 +12,7 @@ from typing import Any, Mapping, Sequence
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
+from ..core.node import Node
 from ..errors import ConfigurationError
 from .base import BROADCAST, Network, NodeDelays, network_registry
 from .loss import LossModel
@@ -38,6 +39,42 @@ class IrtSlot:
     dst: str
     start_s: float
     transmission_s: float
+
+
+#: The fields of an IRT row, as files give them.
+IRT_FIELDS = ("port", "src", "dst", "start_s", "transmission_s")
+
+
+def irt_slot(network: str, index: int, row: Mapping[str, Any]) -> IrtSlot:
+    """Row ``index`` of a file's ``irt_schedule`` as an :class:`IrtSlot`, every
+    field checked: names are strings, the receiver one node (no broadcast),
+    times finite numbers >= 0 (a file's ``.nan``, ``.inf`` or ``true`` is
+    refused here, the row's fields being below what the file's type checks
+    see)."""
+    where = f"network {network!r}: irt_schedule[{index}]"
+    if not isinstance(row, Mapping):
+        raise ConfigurationError(f"{where} must be a mapping of {', '.join(IRT_FIELDS)}, "
+                                 f"got {row!r}")
+    missing, unknown = set(IRT_FIELDS) - set(row), set(row) - set(IRT_FIELDS)
+    if missing or unknown:
+        raise ConfigurationError(
+            f"{where}: " + "; ".join(f"{what} {', '.join(sorted(map(str, keys)))}"
+                                     for what, keys in (("missing", missing),
+                                                        ("unknown", unknown)) if keys)
+            + f" (fields: {', '.join(IRT_FIELDS)})")
+    for key in ("port", "src", "dst"):
+        if not isinstance(row[key], str) or not row[key]:
+            raise ConfigurationError(f"{where}.{key} must be a name, got {row[key]!r}")
+    if row["dst"] == BROADCAST:
+        raise ConfigurationError(f"{where}.dst must be one receiver, not a broadcast")
+    for key in ("start_s", "transmission_s"):
+        value = row[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not 0 <= value < math.inf:
+            raise ConfigurationError(f"{where}.{key} must be a finite number >= 0, "
+                                     f"got {value!r}")
+    return IrtSlot(row["port"], row["src"], row["dst"], float(row["start_s"]),
+                   float(row["transmission_s"]))
 
 
 @dataclass(eq=False)
@@ -109,11 +146,7 @@ class ProfinetIO(Network):
                 raise ConfigurationError(f"network {name!r}: {field_} must be >= 0, got {value}")
         super().__init__(sim, name, loss, pre_delay_s, post_delay_s)
         self.rate_bps = self.phy.rate_bps
-        self.irt = [IrtSlot(**dict(row)) for row in irt_schedule]
-        for row in self.irt:
-            if row.start_s < 0 or row.transmission_s < 0 or row.dst == BROADCAST:
-                raise ConfigurationError(f"network {name!r}: an IRT row needs start_s >= 0, "
-                                         f"transmission_s >= 0 and one receiver, got {row}")
+        self.irt = [irt_slot(name, i, row) for i, row in enumerate(irt_schedule)]
         self.sync_s = sync_bits / self.rate_bps
         self.irt_s = max((r.start_s + r.transmission_s for r in self.irt), default=0.0)
         self.nrt_start_s = self.sync_s + self.irt_s
@@ -165,6 +198,19 @@ class ProfinetIO(Network):
     def node_names(self) -> dict[str, Sequence[str]]:
         return {"links": sorted(self._next_hop),
                 "irt_schedule": sorted({n for r in self.irt for n in (r.src, r.dst)})}
+
+    def built_problems(self) -> list[tuple[tuple, str]]:
+        """IRT rows whose receiver has no mailbox of the row's port once the
+        setup is built: no packet would take the row (a misspelt port)."""
+        problems = []
+        for i, row in enumerate(self.irt):
+            node = self.sim.components.get(row.dst)
+            if isinstance(node, Node) and row.port not in node.mailboxes:
+                problems.append((("irt_schedule", i, "port"),
+                                 f"node {row.dst!r} has no mailbox {row.port!r}, so no "
+                                 f"packet takes this row; its mailboxes: "
+                                 f"{', '.join(sorted(node.mailboxes)) or '(none)'}"))
+        return problems
 
     # -- sending ------------------------------------------------------------------------------
     def transmit(self, packet: Packet) -> None:
