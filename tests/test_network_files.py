@@ -67,6 +67,27 @@ BAD = {   # spec, field, words in the message
                            "retry_limit"),
     "csma_cd_10g": ("{model: csma_cd, rate_bps: 1.0e10, min_frame_bits: 1}",
                     "networks.n.min_frame_bits", "lie in [2e-06, 2e-06] s"),
+    # radio timings and sizes that would divide by zero or be clamped to 0 in use
+    "wlan_slot_0": ("{model: wlan, positions: {a: [0, 0]}, slot_s: 0}",
+                    "networks.n.slot_s", "> 0"),
+    "wlan_difs_negative": ("{model: wlan, positions: {a: [0, 0]}, difs_s: -1}",
+                           "networks.n.difs_s", ">= 0"),
+    "wlan_mac_header_negative": ("{model: wlan, positions: {a: [0, 0]},"
+                                 " mac_header_bits: -100000}",
+                                 "networks.n.mac_header_bits", ">= 0"),
+    "zigbee_header_negative": ("{model: zigbee, positions: {a: [0, 0]},"
+                               " phy_header_bits: -1000000}",
+                               "networks.n.phy_header_bits", ">= 0"),
+    "zigbee_threshold_huge": ("{model: zigbee, positions: {a: [0, 0]}, threshold_dbm: 1.0e12}",
+                              "networks.n.threshold_dbm", "within +-1000 dBm"),
+    # a path loss's parameters are checked as a nested component, like a loss model's
+    "path_loss_nan": ("{model: zigbee, positions: {a: [0, 0]}, path_loss: {model: log_distance,"
+                      " reference_loss_db: .nan}}",
+                      "networks.n.path_loss.reference_loss_db", "finite"),
+    "path_loss_bool": ("{model: zigbee, positions: {a: [0, 0]}, path_loss: {model: truetime,"
+                       " exponent: true}}", "networks.n.path_loss.exponent"),
+    "path_loss_typo": ("{model: zigbee, positions: {a: [0, 0]}, path_loss: {model: log_distance,"
+                       " exponnent: 3.0}}", "networks.n.path_loss.exponnent"),
     "state_position_key": ("{model: zigbee, positions: {a: [0, 0], b: {plant: carts,"
                            " state: [0, 2], colour: red}}}", "networks.n.positions.b.colour",
                            "Unexpected keyword"),

@@ -293,8 +293,10 @@ def test_an_ack_later_than_its_timeout_answers_nothing(make):
     """A sender that has stopped waiting ignores the ACK that then arrives
     (it answers an attempt given up on): with every ACK late, each of 5
     frames on a clean link is sent 1 + retry_limit times, delivered once
-    (duplicates recognised) and dropped at the retry limit. ZigBee crashed
-    here before (the late ACK took the frame being retried off its queue)."""
+    (duplicates recognised) and given up at the retry limit, which is traced
+    ``unacknowledged`` and not counted as dropped (the receiver has it: each
+    packet counts once). ZigBee crashed here before (the late ACK took the
+    frame being retried off its queue)."""
     sim = ns.Simulation(seed=1)
     pos = {"a": (0.0, 0.0), "b": (1.0, 0.0)}
     net = make(sim, pos)
@@ -305,5 +307,7 @@ def test_an_ack_later_than_its_timeout_answers_nothing(make):
     sim.run(1.0)
     assert [p.payload for p in box.take()] == [0, 1, 2, 3, 4]
     assert len(sim.trace.of_kind("tx_start")) == 5 * (1 + 2)
-    assert [r.data["reason"] for r in sim.trace.of_kind("dropped")] == ["retry_limit"] * 5
-    assert (net.stats.sent, net.stats.delivered, net.stats.dropped) == (5, 5, 5)
+    assert [r.data["reason"] for r in sim.trace.of_kind("unacknowledged")] == \
+        ["retry_limit"] * 5
+    assert not sim.trace.of_kind("dropped")
+    assert (net.stats.sent, net.stats.delivered, net.stats.dropped) == (5, 5, 0)

@@ -23,6 +23,7 @@ from ..core.node import Node
 from ..errors import ValidationError
 from ..networks.base import Network, network_registry
 from ..networks.loss import loss_registry
+from ..networks.radio import path_loss_registry
 from .components import check_component
 from .fields import NETWORKS
 from .issues import ExperimentError, Issue, field_name, locate, pydantic_issues
@@ -64,7 +65,8 @@ def validate(path: str | Path, overrides: dict[tuple, Any] | None = None,
                 continue      # the file model reports it
             problems, networks[name] = check_component(
                 network_registry, spec, lambda cls, p, name=name: cls(Simulation(), name, **p),
-                base_dir=base_dir, nested={"loss": loss_registry})
+                base_dir=base_dir,
+                nested={"loss": loss_registry, "path_loss": path_loss_registry})
             for loc, msg in problems:
                 issue(("networks", name) + loc, msg)
     exp = None

@@ -7,6 +7,7 @@ from typing import Any, Mapping
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
+from ..core.trace import on_ns_grid
 from ..errors import ConfigurationError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
@@ -140,9 +141,10 @@ class CSMACDBus(SharedMedium):
         self.collisions += 1
         for tx in list(self.active):
             self.abort_frame(tx, "collision")
-        self._jam_until = self.sim.now + self.jam_s
-        if self.jam_s > 0:     # frames queued during the jam go when it ends
-            self.sim.call_in(self.jam_s, _MEDIUM, self._contend)
+        now = self.sim.now
+        self._jam_until = on_ns_grid(now + self.jam_s)      # (as the backoffs, below)
+        if self._jam_until > now:     # frames queued during the jam go when it ends
+            self.sim.call_at(self._jam_until, _MEDIUM, self._contend)
         unit_s = self.min_frame_bits / self.rate_bps
         for node in nodes:
             k = self._collided.get(node, 0) + 1
@@ -162,9 +164,13 @@ class CSMACDBus(SharedMedium):
                 if self.sim.trace.enabled:
                     self.sim.record("backoff", self._source, src=node, seq=packet.seq,
                                     collisions=k, slots=r, wait_s=wait_s)
-            self._backoff_until[node] = self.sim.now + wait_s
-            if wait_s > 0:
-                self.sim.call_in(wait_s, _MEDIUM, self._contend)
+            # the end on the kernel's nanosecond grid, where its contention runs: an
+            # end off the grid, later than that instant, would find the node not
+            # ready there and strand its frame (3 Mbit/s and 512-bit units did)
+            until = on_ns_grid(now + wait_s)
+            self._backoff_until[node] = until = until if until > now else now
+            if until > now:
+                self.sim.call_at(until, _MEDIUM, self._contend)
             else:
                 self._request_contention()
 

@@ -22,6 +22,13 @@ def check_rate(network: str, rate_bps: float) -> None:
                                  f"got {rate_bps}")
 
 
+def check_positive(network: str, field: str, value: float) -> None:
+    """A duration that divides (a slot) must be > 0 and finite (NaN refused)."""
+    if not 0 < value < math.inf:
+        raise ConfigurationError(f"network {network!r}: {field} must be > 0 and finite, "
+                                 f"got {value}")
+
+
 def check_nonnegative(network: str, field: str, value: float) -> None:
     """A count of bits or a duration must be >= 0 and finite (NaN refused)."""
     if not 0 <= value < math.inf:

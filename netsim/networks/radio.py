@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, Mapping
 
 from ..core.registry import Registry
@@ -42,14 +42,23 @@ class PathLoss(ABC):
        under the name files use (``path_loss: {model: <name>, ...}``).
     """
 
-    #: Parameters that must be positive and finite (checked on construction).
+    #: Parameters that must be positive and finite (checked on construction);
+    #: every other number given must be finite (a NaN loss is sensed nowhere
+    #: yet passes the threshold test of a reception).
     positive: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        for name in self.positive:
-            value = getattr(self, name)
-            if not 0 < value < math.inf:
-                raise ConfigurationError(f"{name} must be positive and finite, got {value}")
+        for f in fields(self):  # type: ignore[arg-type]
+            value = getattr(self, f.name)
+            if value is None and f.name not in self.positive:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ConfigurationError(f"{f.name} must be a number, got {value!r}")
+            low = 0.0 if f.name in self.positive else -math.inf
+            if not low < value < math.inf:
+                raise ConfigurationError(
+                    f"{f.name} must be " + ("positive and " if low == 0 else "")
+                    + f"finite, got {value}")
 
     @abstractmethod
     def loss_db(self, distance_m: float) -> float:

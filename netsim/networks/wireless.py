@@ -12,14 +12,17 @@ from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..core.node import Node
 from ..core.trace import to_ns
+from ..errors import ConfigurationError
 from .base import Network, NodeDelays
 from .loss import LossModel
-from .phy import check_rate
+from .phy import check_nonnegative, check_rate
 from .radio import PathLoss, Position, Positions, as_path_loss, dbm_to_mw, \
     frame_success_probability
 
 # names: Phase.X is an enum lookup at every use
 _DELIVER, _MEDIUM = Phase.DELIVER, Phase.MEDIUM
+#: The largest power or threshold accepted, in dBm (either sign): 10**100 mW.
+DBM_LIMIT = 1000.0
 
 
 @dataclass(eq=False, slots=True)
@@ -94,6 +97,14 @@ class RadioMedium(Network):
                  loss: LossModel | Mapping[str, Any] | None = None,
                  pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
         check_rate(name, rate_bps)
+        check_nonnegative(name, "min_frame_bits", min_frame_bits)
+        check_nonnegative(name, "phy_header_s", phy_header_s)
+        for field_, dbm in (("tx_power_dbm", tx_power_dbm), ("threshold_dbm", threshold_dbm),
+                            ("noise_floor_dbm", noise_floor_dbm)):
+            # (in mW, powers of 10**(dBm / 10): far past any radio, a float overflows)
+            if dbm is not None and not -DBM_LIMIT <= dbm <= DBM_LIMIT:
+                raise ConfigurationError(f"network {name!r}: {field_} must be within "
+                                         f"+-{DBM_LIMIT:g} dBm, got {dbm}")
         super().__init__(sim, name, loss, pre_delay_s, post_delay_s)
         self.rate_bps = float(rate_bps)
         self.positions = Positions(name, positions, sim.components)
@@ -119,6 +130,8 @@ class RadioMedium(Network):
         self._radios: dict[str, Node] = {}
         # per station awaiting an ACK, its held ACK timeout (item 5)
         self._held: dict[str, tuple] = {}
+        # the unicast frames delivered so far, by number (deliver_once, give_up)
+        self._delivered_seqs: set[int] = set()
         # the hooks a MAC leaves as they are are not called per frame
         mac = type(self)
         self._tells_busy = mac.on_busy is not RadioMedium.on_busy
@@ -288,6 +301,24 @@ class RadioMedium(Network):
                                       self.coding_threshold)
         return p >= 1.0 or bool(self._rx_rng.random() < p)
 
+    def deliver_once(self, packet: Packet) -> None:
+        """Deliver a unicast frame that its receiver decoded, unless an earlier
+        try of it was delivered (a retry after a lost ACK)."""
+        if packet.seq not in self._delivered_seqs:
+            self._delivered_seqs.add(packet.seq)
+            self.deliver(packet)
+
+    def give_up(self, packet: Packet, reason: str) -> None:
+        """The sender's MAC gives up on ``packet`` (its retry limit): dropped,
+        unless its receiver has it already (only the ACKs were lost), which
+        is traced ``unacknowledged`` and not counted as dropped, so that every
+        packet is counted once, delivered or dropped."""
+        if packet.seq in self._delivered_seqs:
+            self.sim.record("unacknowledged", self._source, seq=packet.seq, src=packet.src,
+                            dst=packet.dst, reason=reason)
+        else:
+            self.drop(packet, reason)
+
     def stopped(self, station: str) -> bool:
         """Whether ``station``'s node has stopped (its battery ran out): its
         radio neither sends nor receives."""
@@ -306,7 +337,7 @@ class RadioMedium(Network):
     def silence(self, station: str, queue: Any) -> None:
         """Drop every frame of a stopped ``station``'s MAC ``queue``."""
         while queue:
-            self.drop(queue.popleft(), "node_stopped")
+            self.give_up(queue.popleft(), "node_stopped")
 
     # -- the MAC's hooks ----------------------------------------------------------------------
     def on_air_end(self, tx: RadioTx) -> None:

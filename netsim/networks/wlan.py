@@ -12,9 +12,14 @@ from ..core.messages import Packet
 from ..errors import ConfigurationError
 from .base import BROADCAST, NodeDelays, network_registry
 from .loss import LossModel
-from .phy import check_nonnegative
+from .phy import check_nonnegative, check_positive
 from .radio import PathLoss, Position
 from .wireless import _DELIVER, _MEDIUM, RadioMedium, RadioTx
+
+
+#: Half the kernel's time grid (and a float's error on it): how far a time
+#: the grid rounds to an instant may lie from it.
+_HALF_NS_S = 0.5e-9 + 1e-12
 
 
 @dataclass(frozen=True)
@@ -101,14 +106,21 @@ class WLAN(RadioMedium):
         if not (0 <= t.cw_min <= t.cw_max and retry_limit >= 0):
             raise ConfigurationError(f"network {name!r}: need 0 <= cw_min <= cw_max and "
                                      "retry_limit >= 0")
+        # backoffs count in slots (a zero slot would divide by zero); the other
+        # times and sizes would be clamped to 0 where they are used: refused instead
+        check_positive(name, "slot_s", t.slot_s)
+        for field_, value in (("sifs_s", t.sifs_s), ("difs_s", t.difs_s),
+                              ("phy_header_s", t.phy_header_s),
+                              ("mac_header_bits", t.mac_header_bits),
+                              ("ack_bits", t.ack_bits)):
+            check_nonnegative(name, field_, value)
         super().__init__(sim, name, t.rate_bps, positions, tx_power_dbm, threshold_dbm,
                          path_loss, noise_floor_dbm, coding_threshold, 0, t.phy_header_s,
                          loss, pre_delay_s, post_delay_s)
         self.ack_s = self.airtime_s(t.ack_bits)
         self.eifs_s = t.sifs_s + self.ack_s + t.difs_s
         self.ack_timeout_s = t.sifs_s + self.ack_s if ack_timeout_s is None else ack_timeout_s
-        for field_, value in (("sifs_s", t.sifs_s), ("ack_timeout_s", self.ack_timeout_s)):
-            check_nonnegative(name, field_, value)
+        check_nonnegative(name, "ack_timeout_s", self.ack_timeout_s)
         self.retry_limit = retry_limit
         # the ACK starts SIFS after its frame: its timeout can be held, unless
         # it comes first (RadioMedium, item 5)
@@ -119,7 +131,6 @@ class WLAN(RadioMedium):
         self._contending: dict[str, _Station] = {}
         self._order = {s: i for i, s in enumerate(self.stations)}
         self._backoff_rng = sim.rng(f"net/{name}/backoff")
-        self._received: set[int] = set()
         self._token = 0
         # the live _fire: (its time, when it was scheduled), or None
         self._pending: tuple[float, float] | None = None
@@ -149,6 +160,8 @@ class WLAN(RadioMedium):
         st = self._st.get(src)
         if st is None:
             st = self._station(src)         # raises the clear error
+        if packet.dst not in self._st and packet.dst != BROADCAST:
+            self._station(packet.dst)       # a receiver without a position: the same
         st.queue.append(packet)
         if st.sending:
             return
@@ -211,7 +224,10 @@ class WLAN(RadioMedium):
         if token != self._token:
             return
         self._pending = None            # this is it, no longer pending
-        limit = self.sim.now + 1e-10
+        # a due time that push_at's nanosecond grid put at now is due (it is within
+        # half a nanosecond): a stricter test would find no starter, schedule the
+        # same instant again and loop there (sub-nanosecond slots did)
+        limit = self.sim.now + _HALF_NS_S
         due_s = self._due_s
         starters = []
         for s, st in self._contending.items():
@@ -291,9 +307,7 @@ class WLAN(RadioMedium):
         st = self._st[src]
         if packet.dst in self._st and self.received(tx, packet.dst) \
                 and not (self.loss is not None and self.is_lost(packet)):
-            if packet.seq not in self._received:    # a retry of a frame whose ACK was lost
-                self._received.add(packet.seq)
-                self.deliver(packet)
+            self.deliver_once(packet)       # (a retry after a lost ACK: not again)
             sim.push_in(self.timing.sifs_s, _DELIVER, self.begin_ack,
                         (packet.dst, self.timing.ack_bits, src, st.attempt))
             if self._hold_timeouts:     # scheduled only if the ACK is late or lost
@@ -323,7 +337,7 @@ class WLAN(RadioMedium):
         st.sending = False
         st.retries += 1
         if st.retries > self.retry_limit:
-            self.drop(st.queue.popleft(), "retry_limit")
+            self.give_up(st.queue.popleft(), "retry_limit")
             st.retries, st.cw = 0, self.timing.cw_min
         else:
             st.cw = min(2 * st.cw + 1, self.timing.cw_max)

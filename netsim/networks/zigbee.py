@@ -51,7 +51,8 @@ class ZigBee(RadioMedium):
                                      "max_csma_backoffs >= 0 and retry_limit >= 0")
         for field, value in (("backoff_period_s", backoff_period_s), ("cca_s", cca_s),
                              ("turnaround_s", turnaround_s),
-                             ("ack_timeout_s", ack_timeout_s)):
+                             ("ack_timeout_s", ack_timeout_s),
+                             ("phy_header_bits", phy_header_bits), ("ack_bits", ack_bits)):
             check_nonnegative(name, field, value)
         super().__init__(sim, name, rate_bps, positions, tx_power_dbm, threshold_dbm,
                          path_loss, noise_floor_dbm, coding_threshold, 0,
@@ -65,7 +66,6 @@ class ZigBee(RadioMedium):
         self.ack_timeout_s, self.retry_limit = ack_timeout_s, retry_limit
         self._retries: dict[str, int] = {s: 0 for s in self.stations}
         self._attempt: dict[str, int] = {s: 0 for s in self.stations}
-        self._received: set[int] = set()
         # the ACK starts turnaround_s after its frame: its timeout can be held,
         # unless it comes first (RadioMedium, item 5)
         self._hold_timeouts = turnaround_s <= ack_timeout_s
@@ -76,8 +76,10 @@ class ZigBee(RadioMedium):
     def transmit(self, packet: Packet) -> None:
         src = packet.src
         queue = self._queues.get(src)
-        if queue is None:
-            raise ConfigurationError(f"network {self.name!r}: node {src!r} has no "
+        if queue is None or (packet.dst not in self._queues and packet.dst != BROADCAST):
+            # (a receiver without one would silently receive nothing)
+            node = src if queue is None else packet.dst
+            raise ConfigurationError(f"network {self.name!r}: node {node!r} has no "
                                      "position")
         queue.append(packet)
         if src not in self._busy:       # (_access: the queue is not empty)
@@ -107,7 +109,7 @@ class ZigBee(RadioMedium):
             return
         nb, be = nb + 1, min(be + 1, self.max_be)
         if nb > self.max_csma_backoffs:
-            self.drop(self._queues[node].popleft(), "channel_access_failure")
+            self.give_up(self._queues[node].popleft(), "channel_access_failure")
             self._busy.discard(node)
             self._access(node)
         else:
@@ -137,9 +139,7 @@ class ZigBee(RadioMedium):
         sim = self.sim
         self._attempt[src] = attempt = self._attempt[src] + 1
         if got:
-            if packet.seq not in self._received:    # a retry of a frame whose ACK was lost
-                self._received.add(packet.seq)
-                self.deliver(packet)
+            self.deliver_once(packet)       # (a retry after a lost ACK: not again)
             sim.push_in(self.turnaround_s, _DELIVER, self._send_ack, (packet.dst, src, attempt))
             if self._hold_timeouts:         # scheduled only if the ACK is late or lost
                 self.hold_timeout(src, self.ack_timeout_s, self._timeout, src, attempt)
@@ -168,7 +168,7 @@ class ZigBee(RadioMedium):
         self._attempt[node] += 1            # an ACK still on the air is now late
         self._retries[node] += 1
         if self._retries[node] > self.retry_limit:
-            self.drop(self._queues[node][0], "retry_limit")
+            self.give_up(self._queues[node][0], "retry_limit")
             self._done(node)
         else:
             self._backoff(node, 0, self.min_be)
