@@ -25,7 +25,7 @@ RATES_BPS = (3e6, 7e6, 1.1e7, 9.6e3 * 7)
 
 
 def _alarm(signum, frame):
-    raise TimeoutError("the medium looped: no frame ended in 20 s of wall time")
+    raise TimeoutError("the medium looped")
 
 
 MEDIA = {
@@ -63,16 +63,21 @@ def test_every_frame_ends_delivered_or_dropped(medium, rate_bps):
     for k in range(20):                              # saturation at t = 0
         for s in senders:
             net.send(s, rx, "in", k, 64)
-    for t in np.sort(rng.uniform(0.0, 0.05, 30)) + 0.3e-9:     # off the grid
+    # off the grid, and early: a frame stranded after the last of them stays so
+    for t in np.sort(rng.uniform(0.0, 0.002, 30)) + 0.3e-9:
         s = senders[int(rng.integers(3))]
         sim.call_at(float(t), ns.Phase.RELEASE, net.send, s, rx, "in", -1, 64)
     old = signal.signal(signal.SIGALRM, _alarm)
     signal.alarm(20)
+    looped = False
     try:
         sim.run(3600.0)
+    except TimeoutError:
+        looped = True       # (failed below: a traceback through the handler confuses pytest)
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
+    assert not looped, f"{medium} looped: no end in 20 s of wall time ({net.stats})"
     stats = net.stats
     assert stats.sent == 90
     assert stats.delivered + stats.dropped == 90, stats
