@@ -207,6 +207,39 @@ def test_an_irt_row_for_a_port_its_receiver_lacks_is_refused_before_the_run(tmp_
     assert (out / "metrics.json").exists()
 
 
+NAMED = {   # a network naming nodes or ports of a built setup: (spec, line, field, words)
+    # each name at its own place: the pair and the end, not an index into a sorted list
+    "profinet_link": ("{model: profinet, rate_bps: 1.0e6, nrt_bits: 1000,\n"
+                      "        links: [[ghost, controller], [sensor, controller]]}", 5,
+                      "networks.bus.links.0.0", "no node 'ghost'"),
+    "switched_member": ("{model: switched_ethernet, rate_bps: 1.0e6,\n"
+                        "        switches: {s1: [sensor, controller, ghost]}}", 5,
+                        "networks.bus.switches.s1.2", "no node 'ghost'"),
+    # a misspelt node in a per-node delay would silently get no delay
+    "pre_delay_node": ("{model: ideal,\n        pre_delay_s: {sensor: 0.01, snesor: 0.02}}", 5,
+                       "networks.bus.pre_delay_s.snesor", "no node 'snesor'"),
+    "post_delay_node": ("{model: can, rate_bps: 1.0e6,\n        post_delay_s: {contoller: 0.01}}",
+                        5, "networks.bus.post_delay_s.contoller", "no node 'contoller'"),
+    # a misspelt port would leave the dynamic segment unused
+    "flexray_port": ("{model: flexray, rate_bps: 1.0e6, slot_bits: 500, schedule: [sensor],\n"
+                     "        dynamic_schedule: [sensor], minislot_bits: 100,"
+                     " dynamic_ports: [maes]}", 5, "networks.bus.dynamic_ports.0",
+                     "no node has a mailbox 'maes'", "mailboxes: meas"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NAMED))
+def test_names_a_network_gives_are_checked_at_their_own_place(tmp_path, case):
+    spec, line, field, *words = NAMED[case]
+    import_plugin(str(TOY))
+    path = write(tmp_path, HEAD + f"networks:\n  bus: {spec}\nsetup:\n"
+                 "  kind: toy_loop\n  sensor_network: bus\n")
+    validate(path)
+    with pytest.raises(ExperimentError) as err:
+        run_experiment(path, tmp_path / "out", progress=False)
+    expect(err.value.issues, line, field, *words)
+
+
 # -- vector lengths ---------------------------------------------------------------------------
 
 LENGTHS = {
@@ -423,6 +456,13 @@ YAMLS = {
                       "duplicate key (first at line 2)"),
     "duplicate_nested_key": (HEAD + CARTS + "  controller: dpc\n  controller: robust_dpc\n", 6,
                              "setup.controller", "duplicate key (first at line 5)"),
+    # YAML 1.1 (PyYAML) reads these otherwise than YAML 1.2: 0240 was a 160 mm start
+    "octal": (HEAD + CARTS + "  x0_deviation: [0, 0, 0, 0, 0240, 0, -0240, 0]\n", 5,
+              "setup.x0_deviation.4", "0240 reads as 160 (octal: a leading zero)"),
+    "octal_seed": ("name: t\nseed: 010\nduration_s: 1\n" + CARTS, 2, "seed",
+                   "010 reads as 8"),
+    "base_60": ("name: t\nduration_s: 1:30\n" + CARTS, 2, "duration_s",
+                "1:30 reads as 90 (base 60: colons)"),
     "unknown_tag": ("name: !foo t\nduration_s: 1\n" + CARTS, 1, "name", "tag !foo"),
     "python_tag": ("name: !!python/name:os.system t\nduration_s: 1\n" + CARTS, 1, "name",
                    "tag !!python/name:os.system is not allowed"),

@@ -456,6 +456,25 @@ def test_profinet_full_switch_memory_drops():
     assert [r.data["reason"] for r in kinds(sim, "dropped")] == ["switch_overflow"]
 
 
+@pytest.mark.parametrize("memory_bits, delivered, dropped", [(0, 0, 3), (10_000, 3, 0)])
+def test_profinet_a_frame_no_longer_than_its_address_is_stored_once(memory_bits, delivered,
+                                                                     dropped):
+    """A 64-bit frame is whole at b when its 114 address bits would be read:
+    it is stored and forwarded, not also cut through. It was both: with no
+    memory, each frame was traced dropped and then delivered."""
+    sim = ns.Simulation()
+    net = profinet(sim, switch_memory_bits=memory_bits)
+    n = nodes(sim, "a", "b", "c")
+    for k in range(3):
+        at(sim, 0.2e-3 + k * 20e-6, net, n["a"], "c", 64)
+    sim.run(1e-3)
+    seqs = [r.data["seq"] for r in kinds(sim, "delivered")]
+    assert len(seqs) == len(set(seqs)) == delivered
+    assert (net.stats.sent, net.stats.delivered, net.stats.dropped) == (3, delivered, dropped)
+    if delivered:      # two store-and-forward hops of 6.4 us, from 200, 220 and 240 us
+        assert delivered_us(sim) == pytest.approx([212.8, 232.8, 252.8])
+
+
 # -- slot starts decided late equal a plan made at send time -------------------------------
 
 def planned_starts_ns(sends, schedule, slot_s, cycle_s):

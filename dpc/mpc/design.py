@@ -427,6 +427,17 @@ def design(model: DistributedModel, settings: DesignSettings) -> Design:
             W = W + noise_parts[a.index]
             a.noise_tube = a.noise_tube_shape
         a.W = W
+        if np.linalg.matrix_rank(W.generators) < W.generators.shape[0]:
+            # (the mRPI's outer bound is built on W's facets: a flat W has none)
+            raise ConfigurationError(
+                f"agent {a.index + 1}'s disturbance set W (its neighbours' coupling "
+                f"through the springs, plus the design's noise) spans "
+                f"{np.linalg.matrix_rank(W.generators)} of its {W.generators.shape[0]} "
+                "state directions, and the tube design needs all: a linearised spring "
+                "pulls along its rest direction only, so springs that all lie along one "
+                "axis couple nothing across it. Rest the agents so that each agent's "
+                "springs are not all parallel (a chain along a diagonal, a grid of 2 "
+                "rows or more), or give design.w_bound noise in every direction")
         # a twin agent's tube (same F_ii and W to 12 digits) is reused once it
         # is proven RPI for this agent's own F_ii and W
         key = ("tube", a.F_ii, W.center, W.generators)

@@ -309,7 +309,14 @@ def kaux_lqr(
         Bii = B[xs[i] : xs[i + 1], us[i] : us[i + 1]]
         Qw = np.diag(q_weights)
         Rw = r_weight * np.eye(Bii.shape[1])
-        X = solve_discrete_are(Aii, Bii, Qw, Rw)
+        try:
+            X = solve_discrete_are(Aii, Bii, Qw, Rw)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            # (a zero weight on a mode on the unit circle, say: no stabilising solution)
+            raise ConfigurationError(
+                f"K_aux by LQR: agent {i + 1}'s Riccati equation (lqr_q = "
+                f"{list(map(float, q_weights))}, lqr_r = {float(r_weight)}) has no "
+                f"stabilising solution ({exc}); weigh every state (lqr_q > 0)") from None
         blocks.append(-np.linalg.solve(Rw + Bii.T @ X @ Bii, Bii.T @ X @ Aii))
     return verify_kaux(A, B, blocks, state_sizes, input_sizes)
 

@@ -19,7 +19,8 @@ from pydantic import (Field, ModelWrapValidatorHandler, ValidationInfo, field_va
                       model_validator)
 
 from netsim import RegistryError
-from netsim.experiments import ExecTimeSpec, Integer, NetworkRef, Real, Strict
+from netsim.plants.noise import GaussianNoise
+from netsim.experiments import ExecTimeSpec, Integer, LogPeriod, NetworkRef, Real, Strict
 
 from ..casestudy.carts import CART_LAYOUT
 from ..casestudy.designs import ROBUST_SETTINGS, THESIS_SETTINGS, tube_settings
@@ -41,6 +42,14 @@ _NOISE = NoiseParams()
 _N_AGENTS = len(_CASE.masses_kg)
 #: An agent's state: p_x, v_x, p_y, v_y.
 _N_STATE = len(CART_LAYOUT.state_labels)
+#: A set's half-width or shape factor: > 0 (a zero flattens the set, and the
+#: design's polytopes then divide by it).
+Positive = Annotated[Real, Field(gt=0)]
+#: A weight of a quadratic cost: >= 0.
+NonNegative = Annotated[Real, Field(ge=0)]
+#: The longest horizon a file may ask for (the thesis's N is 35; the QPs grow
+#: with it, and 1e5 steps made a run that never got to its first step).
+MAX_HORIZON = 1000
 #: The number of agents of the setup section being validated (``graph.agents``),
 #: for the fields nested below it that need one entry per agent (masses,
 #: goals); None while ``graph.agents`` itself is invalid (reported there).
@@ -76,20 +85,20 @@ class DesignModel(Strict):
     kaux: Literal["lmi", "lqr"] = _DESIGN.kaux
     kaux_decay: Real = Field(_DESIGN.kaux_decay, gt=0, le=1)
     kaux_objective: Literal["min_trace", "feasibility"] = _DESIGN.kaux_objective
-    lqr_q: tuple[Real, Real, Real, Real] = _DESIGN.lqr_q
+    lqr_q: tuple[NonNegative, NonNegative, NonNegative, NonNegative] = _DESIGN.lqr_q
     lqr_r: Real = Field(_DESIGN.lqr_r, gt=0)
-    x_max: tuple[Real, Real, Real, Real] = _DESIGN.x_max
-    u_max: tuple[Real, Real] = _DESIGN.u_max
+    x_max: tuple[Positive, Positive, Positive, Positive] = _DESIGN.x_max
+    u_max: tuple[Positive, Positive] = _DESIGN.u_max
     q0: Real = Field(_DESIGN.q0, gt=0)
     r0: Real = Field(_DESIGN.r0, gt=0)
     kappa: Real = Field(_DESIGN.kappa, ge=0)
-    cal_e_shape: tuple[Real, Real, Real, Real] = _DESIGN.cal_e_shape
+    cal_e_shape: tuple[Positive, Positive, Positive, Positive] = _DESIGN.cal_e_shape
     l_margin: Real = Field(_DESIGN.l_margin, ge=0, lt=1)
-    w_bound: tuple[Real, Real] = _DESIGN.w_bound
-    v_bound: tuple[Real, Real] = _DESIGN.v_bound
+    w_bound: tuple[NonNegative, NonNegative] = _DESIGN.w_bound
+    v_bound: tuple[NonNegative, NonNegative] = _DESIGN.v_bound
     template_depth_max: Integer = Field(_DESIGN.template_depth_max, ge=1)
     template_tolerance: Real = Field(_DESIGN.template_tolerance, ge=0)
-    horizon_max: Integer = Field(_DESIGN.horizon_max, ge=1)
+    horizon_max: Integer = Field(_DESIGN.horizon_max, ge=1, le=MAX_HORIZON)
     qp_backend: str = _DESIGN.qp_backend
     """The QP solver, by :data:`dpc.mpc.qp_backends.qp_backend_registry`
     name: ``daqp`` (default) or ``clarabel`` (docs/dpc.md, The QP)."""
@@ -118,7 +127,7 @@ class TubeModel(Strict):
     (``case.noise``: the real ones), its bounds ``design.x_max`` and
     ``design.u_max``."""
 
-    E_half: tuple[Real, Real, Real, Real] = (20.0, 5.0, 20.0, 5.0)
+    E_half: tuple[Positive, Positive, Positive, Positive] = (20.0, 5.0, 20.0, 5.0)
     """Half-widths of E_i, the box of xhat_i - xtilde_i (mm, mm/s)."""
     age_s: Real = Field(0.5, gt=0)
     """Measurements older than this at a control instant are not used."""
@@ -129,7 +138,7 @@ class TubeModel(Strict):
     with L by the room they leave; default the grid
     :data:`dpc.mpc.tube_design.KAUX_DECAY_GRID` (0.9 to 0.99).
     ``design.kaux_decay`` is chapter 4's and 5's, not this."""
-    horizon_max: Integer = Field(150, ge=1, le=1000)
+    horizon_max: Integer = Field(150, ge=1, le=MAX_HORIZON)
     """The longest horizon the initial references may take (the start's
     distance over the tightened velocity sets: about 39 steps from 240 mm,
     95 from 600 mm)."""
@@ -189,8 +198,9 @@ class NoiseModelParams(Strict):
         # the noise models' own checks (covariances symmetric and positive
         # semidefinite, boxes with low <= high), without the costly moment matching
         noise = dataclasses.replace(self.noise_params(), match_moments=False)
-        noise.measurement_noise()
-        noise.process_noise(1)
+        for model in (noise.measurement_noise(), noise.process_noise(1)):
+            if self.match_moments and isinstance(model, GaussianNoise):
+                model.check_matchable()         # what the matching can reach, at once
         return self
 
     def noise_params(self) -> NoiseParams:
@@ -267,8 +277,9 @@ class GraphModel(Strict):
     from 1, as in the logs (``agent1``, ``/robot1/state``)."""
 
     kind: Literal["chain", "ring", "grid", "edges"] = "chain"
-    agents: Integer = Field(_N_AGENTS, ge=1, le=500)
-    """M, the number of agents (carts)."""
+    agents: Integer = Field(_N_AGENTS, ge=2, le=500)
+    """M, the number of agents (carts), 2 at least: an agent alone has no
+    spring, and so no coupling set W for its tube."""
     rows: Integer | None = Field(None, ge=1)
     """The grid's rows (``grid`` only); M / rows columns."""
     edges: list[tuple[Integer, Integer]] | None = None
@@ -397,7 +408,7 @@ class CartsParams(Strict):
     (output-feedback tube DPC, robust at the real noise), or
     ``centralized_mpc``, the baseline of dpc/mpc/centralized.py (one node, the
     whole state, DPC's costs, bounds and terminal sets, no tubes)."""
-    horizon: Integer | None = Field(None, ge=1)
+    horizon: Integer | None = Field(None, ge=1, le=MAX_HORIZON)
     """Centralised MPC's horizon; default Algorithm 4.1's for the same start."""
     plant: str = "discrete"
     """A carts plant registry name: ``discrete`` (the ME-ZOH model (3.12)),
@@ -550,12 +561,23 @@ class ReplicaParams(Strict):
     controller_exec_time: ExecTimeSpec = 0.0
     """As in ``dpc_carts``."""
     predictor: Literal["trapezoid", "euler"] = "trapezoid"
-    record_period_s: Real = Field(0.1, gt=0)
+    record_period_s: LogPeriod = 0.1
     settling_band_mm: Real | None = Field(None, gt=0)
     design: DesignModel = Field(default_factory=lambda: DesignModel.of(ROBUST_SETTINGS))
-    """Default: the robust design of docs/robust-design.md."""
+    """Default: the robust design of docs/robust-design.md; a ``design``
+    mapping in the file changes only the settings it names."""
     tube: TubeModel = Field(default_factory=TubeModel)
     case: PlantModel = Field(default_factory=PlantModel)
+
+    @field_validator("design", mode="before")
+    @classmethod
+    def _over_the_robust_design(cls, value: Any) -> Any:
+        # the settings a file names go over this setup's default, the robust design,
+        # not over DesignModel's own (the thesis's nominal one): ``design:
+        # {qp_backend: daqp}`` switched the replica to chapter 4's design
+        if isinstance(value, dict):
+            return {**DesignModel.of(ROBUST_SETTINGS).model_dump(), **value}
+        return value
 
     @field_validator("controller")
     @classmethod

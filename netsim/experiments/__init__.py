@@ -10,7 +10,7 @@ May import: every layer below (``core``, ``networks``, ``plants``,
 ``blocks``, ``logs``, ``views``) and ``netsim.errors``; never a plug-in.
 """
 from ..errors import SetupError
-from .fields import Integer, NetworkRef, Real
+from .fields import MIN_LOG_PERIOD_S, Integer, LogPeriod, NetworkRef, Real
 from .issues import ExperimentError, Issue, field_name, locate, pydantic_issues
 from .model import ExecTimeSpec, ExperimentFile, Outputs, Strict
 from .plugin import DesignReport, Run, Setup, load_plugins, setup_registry

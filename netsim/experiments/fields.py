@@ -7,6 +7,8 @@ same by them.
   delay never passes a truncation), and YAML's ``true`` is not 1.0.
 - :data:`Integer`: an integer, not a bool (a float without a fractional part,
   such as a sweep range's ``3.0``, is that integer).
+- :data:`LogPeriod`: a period of a run's bookkeeping (recording, flushing),
+  at least :data:`MIN_LOG_PERIOD_S`.
 - :data:`NetworkRef`: the name of a network of the file's ``networks``
   section; :func:`netsim.experiments.validate` passes the names defined
   there in the validation context (:data:`NETWORKS`), so that a typo is an
@@ -22,7 +24,7 @@ import types
 import typing
 from typing import Annotated, Any
 
-from pydantic import AfterValidator, AllowInfNan, BeforeValidator, ValidationInfo
+from pydantic import AfterValidator, AllowInfNan, BeforeValidator, Field, ValidationInfo
 from pydantic_core import PydanticCustomError
 
 #: Key of the validation context that holds the names of the file's networks.
@@ -50,6 +52,14 @@ def _finite(value: Any) -> Any:
 Real = Annotated[float, BeforeValidator(_finite), AllowInfNan(False)]
 #: An integer (not a bool).
 Integer = Annotated[int, BeforeValidator(_not_bool)]
+
+#: The shortest period of a run's own bookkeeping (recording states, flushing
+#: the log), in seconds: finer, a 60 s run makes 6e4 events a field and more
+#: (1e-12 s made a run that never ends).
+MIN_LOG_PERIOD_S = 1e-3
+#: A period of recording or flushing: a :data:`Real` of at least
+#: :data:`MIN_LOG_PERIOD_S`.
+LogPeriod = Annotated[Real, Field(ge=MIN_LOG_PERIOD_S)]
 
 
 def _defined_network(name: str, info: ValidationInfo) -> str:

@@ -10,7 +10,7 @@ from pydantic_core import PydanticCustomError
 
 from ..core.exectime import exec_time_from_spec, exec_time_registry
 from .components import check_component, problems_text
-from .fields import Integer, Real
+from .fields import Integer, LogPeriod, Real
 
 
 class Strict(BaseModel):
@@ -55,7 +55,7 @@ class Outputs(Strict):
 
     mcap: bool = True
     figures: bool = True
-    flush_period_s: Real = Field(1.0, gt=0)
+    flush_period_s: LogPeriod = 1.0
     wall_clock_in_log: bool = False
     """Put the wall-clock fields (QP solve times) into the MCAP itself; by
     default they go to ``run.wallclock.jsonl`` beside it, so that the same seed

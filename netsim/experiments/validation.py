@@ -13,7 +13,7 @@ its :data:`~.fields.NetworkRef` fields must name one of them.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Mapping
 
 import yaml
 from pydantic import ValidationError as PydanticValidationError
@@ -115,9 +115,11 @@ def check_network_nodes(path: str | Path, marks: dict[tuple, Any], sim: Simulati
     issues = []
     for name, net in networks.items():
         for param, names in net.node_names().items():
-            for i, node in enumerate(names):
+            places = names.items() if isinstance(names, Mapping) else enumerate(names)
+            for place, node in places:
                 if node not in nodes:
-                    loc = ("networks", name, param, i)
+                    loc = ("networks", name, param) + (place if isinstance(place, tuple)
+                                                       else (place,))
                     issues.append(Issue(str(path), *locate(marks, loc), field_name(loc),
                                         f"no node {node!r} in this setup; nodes: "
                                         + (", ".join(nodes) or "(none)")))

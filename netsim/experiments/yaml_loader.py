@@ -17,10 +17,14 @@ and the line, never a traceback, a hang or a silent choice. The rules:
 - aliases expand to at most :data:`ALIAS_VALUES` values in all, and an alias
   may not contain itself: a "billion laughs" file is refused at the alias
   that exceeds the budget instead of filling the memory;
-- nesting deeper than Python's recursion allows is refused.
+- nesting deeper than Python's recursion allows is refused;
+- numbers that YAML 1.1 reads otherwise than YAML 1.2 are refused at their
+  line: a leading zero (``0240``, octal 160) and colons (``1:30``, base 60
+  for 90).
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +37,14 @@ ALIAS_VALUES = 10_000
 
 _YAML = "tag:yaml.org,2002:"
 _PLAIN_TAGS = {_YAML + t for t in ("null", "bool", "int", "float", "str", "timestamp")}
+_NUMBER_TAGS = {_YAML + "int", _YAML + "float"}
+#: Numbers that YAML 1.1 (PyYAML) reads otherwise than YAML 1.2 and most
+#: readers do: refused, so that a file means one thing (0240 was 160 mm).
+_YAML11_NUMBERS = (
+    (re.compile(r"^[-+]?0[0-7_]+$"), "octal: a leading zero"),
+    (re.compile(r"^[-+]?[0-9][0-9_]*(:[0-5]?[0-9])+(\.[0-9_]*)?$"), "base 60: colons"),
+)
+_YAML11_FIX = "write the number without a leading zero or colons, or quote it for a text"
 
 
 def load_yaml(path: str | Path) -> tuple[Any, dict[tuple, Location]]:
@@ -157,6 +169,14 @@ class _Builder:
         if node.tag not in _PLAIN_TAGS:
             self.issue(node, f"tag {_tag(node)} is not allowed (plain YAML values only)", field)
             return None
+        if node.tag in _NUMBER_TAGS and node.style is None:
+            for form, meaning in _YAML11_NUMBERS:
+                if form.match(node.value):
+                    read = self.scalars.construct_object(node, deep=True)
+                    self.issue(node, f"{node.value} reads as {read} ({meaning}) in YAML 1.1, "
+                               f"which reads this file, and otherwise in YAML 1.2: "
+                               f"{_YAML11_FIX}", field)
+                    return None
         try:
             return self.scalars.construct_object(node, deep=True)
         except Exception:   # noqa: BLE001 - !!int abc, 2021-13-45: the text does not fit its tag

@@ -191,11 +191,17 @@ class Network(ABC):
         """Ask the loss model whether ``packet`` is lost (one draw per call)."""
         return self.loss is not None and self.loss.lost(self._loss_rng, (packet.src, packet.dst))
 
-    def node_names(self) -> dict[str, Sequence[str]]:
+    def node_names(self) -> dict[str, "Sequence[str] | Mapping[Any, str]"]:
         """Names of nodes this network's parameters give, by parameter (a TDMA
         schedule's slot owners); they must be nodes of the simulation once the
-        loops are built. Default: none."""
-        return {}
+        loops are built. Per parameter, a sequence of names (a name's index is
+        its place in the file) or a mapping from a place below the parameter
+        (a key, or a tuple of keys and indices) to a name. Default: the nodes
+        of the per-node ``pre_delay_s`` and ``post_delay_s`` (a misspelt one
+        would silently get no delay); a subclass adds its own to these."""
+        return {field: {node: node for node in table}
+                for field, (_, table) in (("pre_delay_s", self._pre_s),
+                                          ("post_delay_s", self._post_s)) if table}
 
     def built_problems(self) -> list[tuple[tuple, str]]:
         """Once the setup is built: problems of parameters that name its

@@ -44,7 +44,7 @@ class FDMABus(SharedMedium):
         self._band_bps = {n: share * self.rate_bps for n, share in self.shares.items()}
 
     def node_names(self) -> dict[str, Sequence[str]]:
-        return {"nodes": self.nodes}
+        return {**super().node_names(), "nodes": self.nodes}
 
     def frame_time_s(self, packet: Packet) -> float:
         """The frame's bits at its sender's share of the rate."""

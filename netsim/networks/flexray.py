@@ -9,6 +9,7 @@ from typing import Any, Mapping, Sequence
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
+from ..core.node import Node
 from ..errors import ConfigurationError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
@@ -78,6 +79,7 @@ class FlexRayBus(SharedMedium):
         self.schedule = tuple(schedule)
         self.dynamic_schedule = tuple(dynamic_schedule)
         self.dynamic_ports = frozenset(dynamic_ports)
+        self._dynamic_port_list = list(dynamic_ports)     # (as written: built_problems)
         self._static_owners = frozenset(self.schedule)     # (a set: one test a frame)
         self.slot_s = slot_bits / self.rate_bps
         self.minislot_bits = int(minislot_bits)
@@ -96,7 +98,18 @@ class FlexRayBus(SharedMedium):
         self._order = 0
 
     def node_names(self) -> dict[str, Sequence[str]]:
-        return {"schedule": self.schedule, "dynamic_schedule": self.dynamic_schedule}
+        return {**super().node_names(), "schedule": self.schedule,
+                "dynamic_schedule": self.dynamic_schedule}
+
+    def built_problems(self) -> list[tuple[tuple, str]]:
+        """Ports of ``dynamic_ports`` that no node has a mailbox for once the
+        setup is built: nothing would take the dynamic segment by them (a
+        misspelt port)."""
+        ports = {p for c in self.sim.components.values() if isinstance(c, Node)
+                 for p in c.mailboxes}
+        return [(("dynamic_ports", i), f"no node has a mailbox {port!r}, so no packet goes "
+                 f"in the dynamic segment by it; mailboxes: {', '.join(sorted(ports)) or '(none)'}")
+                for i, port in enumerate(self._dynamic_port_list) if port not in ports]
 
     # -- the dynamic segment ----------------------------------------------------------------
     def minislots_of(self, packet: Packet) -> int:

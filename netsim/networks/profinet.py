@@ -196,8 +196,12 @@ class ProfinetIO(Network):
         return hops
 
     def node_names(self) -> dict[str, Sequence[str]]:
-        return {"links": sorted(self._next_hop),
-                "irt_schedule": sorted({n for r in self.irt for n in (r.src, r.dst)})}
+        # (each name at its own place in the file: links' pairs, the rows' ends)
+        return {**super().node_names(),
+                "links": {(i, j): n for i, pair in enumerate(self.links)
+                          for j, n in enumerate(pair)},
+                "irt_schedule": {(i, end): getattr(r, end) for i, r in enumerate(self.irt)
+                                 for end in ("src", "dst")}}
 
     def built_problems(self) -> list[tuple[tuple, str]]:
         """IRT rows whose receiver has no mailbox of the row's port once the
@@ -310,8 +314,11 @@ class ProfinetIO(Network):
             sim.record("tx_start", self._source, seq=packet.seq, src=node, duration_s=duration)
         # push_in: call_in without its checks, which a PHY's airtime (finite, >= 0) passes
         sim.push_in(duration, _MEDIUM, self._hop_done, (node, hop, packet, link))
-        if hop != packet.dst:
-            sim.push_in(min(self.address_s, duration), _MEDIUM, self._address, (hop, packet))
+        if hop != packet.dst and self.address_s < duration:
+            # (a frame no longer than its address is whole when its address is read:
+            # stored and forwarded by _hop_done, not also cut through, which handled
+            # it twice: dropped for want of memory, then delivered)
+            sim.push_in(self.address_s, _MEDIUM, self._address, (hop, packet))
 
     def _retry(self, node: str, link: _Link) -> None:
         link.pending = False

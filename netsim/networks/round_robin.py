@@ -59,7 +59,7 @@ class RoundRobinBus(SharedMedium):
         self._planned: tuple[float, int] | None = None    # the pending turn's (time, node)
 
     def node_names(self) -> dict[str, Sequence[str]]:
-        return {"nodes": self.nodes}
+        return {**super().node_names(), "nodes": self.nodes}
 
     def transmit(self, packet: Packet) -> None:
         queue = self._queues.get(packet.src)

@@ -76,6 +76,7 @@ class SwitchedEthernet(Network):
         self.port_memory_bits = math.inf if port_memory_bits is None else port_memory_bits
         self._neighbours: dict[str, set[str]] = {}
         self._switch_of: dict[str, str] = {}
+        self._node_places: dict[tuple[str, int], str] = {}
         self._build_topology(switches or {DEFAULT_SWITCH: []})
         self.implicit = switches is None
         self.ports: dict[tuple[str, str], Port] = {}
@@ -90,7 +91,9 @@ class SwitchedEthernet(Network):
         for sw in switches:
             self._neighbours.setdefault(sw, set())
         for sw, around in switches.items():
-            for other in around:
+            for j, other in enumerate(around):
+                if other not in names:
+                    self._node_places[(sw, j)] = other      # (node_names: its place)
                 if other in names:
                     self._neighbours[sw].add(other)
                     self._neighbours[other].add(sw)
@@ -117,7 +120,8 @@ class SwitchedEthernet(Network):
         return hop
 
     def node_names(self) -> dict[str, Sequence[str]]:
-        return {} if self.implicit else {"switches": sorted(self._switch_of)}
+        return {**super().node_names(),
+                **({} if self.implicit else {"switches": self._node_places})}
 
     def switch_of(self, node: str) -> str:
         """The switch ``node`` hangs off."""

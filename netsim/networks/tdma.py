@@ -186,7 +186,7 @@ class TDMABus(SharedMedium):
         self.slots = StaticSlots(self, self.schedule, self.slot_s, self.cycle_s)
 
     def node_names(self) -> dict[str, Sequence[str]]:
-        return {"schedule": self.schedule}
+        return {**super().node_names(), "schedule": self.schedule}
 
     def transmit(self, packet: Packet) -> None:
         self.slots.queue(packet, self.frame_time_s(packet))

@@ -136,7 +136,7 @@ class WLAN(RadioMedium):
         self._pending: tuple[float, float] | None = None
 
     def node_names(self) -> dict[str, Any]:
-        return {"positions": self.stations}
+        return {**super().node_names(), "positions": {s: s for s in self.stations}}
 
     def _station(self, node: str) -> _Station:
         try:

@@ -71,7 +71,7 @@ class ZigBee(RadioMedium):
         self._hold_timeouts = turnaround_s <= ack_timeout_s
 
     def node_names(self) -> dict[str, Any]:
-        return {"positions": self.stations}
+        return {**super().node_names(), "positions": {s: s for s in self.stations}}
 
     def transmit(self, packet: Packet) -> None:
         src = packet.src

@@ -80,7 +80,26 @@ class GaussianNoise(NoiseModel):
         self.target_mean = self.mean.copy()
         self.target_cov = cov.copy()
         if match_moments and (self.low is not None or self.high is not None):
+            self.check_matchable()
             self._match_moments()
+
+    def check_matchable(self) -> None:
+        """Refuse target moments that no noise truncated to the box can have
+        (:class:`~netsim.errors.ConfigurationError`): the truncated family tends
+        to the uniform law on the box as it widens, so no variance past the
+        uniform's, ``(high - low)**2 / 12``, and no mean outside the box can be
+        matched. (The check of ``match_moments``, without its cost.)"""
+        if self.low is None or self.high is None:
+            return
+        for i in range(self.dim):
+            lo, hi = self.low[i], self.high[i]
+            m, var = self.target_mean[i], self.target_cov[i, i]
+            if (var > 0 and not lo < m < hi) or var >= (hi - lo) ** 2 / 12:
+                raise ConfigurationError(
+                    f"noise: component {i} cannot have mean {m:g} and variance {var:g} "
+                    f"inside the box [{lo:g}, {hi:g}]: noise truncated there has its mean "
+                    f"inside and a variance below the uniform law's, (high - low)**2 / 12 "
+                    f"= {(hi - lo) ** 2 / 12:g} (match_moments)")
 
     def _match_moments(self, n: int = 400_000, iterations: int = 30) -> None:
         """Choose the untruncated mean and covariance so that the *truncated*
@@ -105,6 +124,8 @@ class GaussianNoise(NoiseModel):
         z = np.random.default_rng(20210901).standard_normal((n, self.dim))
         mean, cov = self.target_mean.copy(), self.target_cov.copy()
         for it in range(iterations):
+            if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))):
+                break                   # diverged: refused below
             w, v = np.linalg.eigh(cov)
             x = mean + z @ (v * np.sqrt(np.clip(w, 0, None))).T
             ok = np.ones(n, bool)
@@ -120,6 +141,13 @@ class GaussianNoise(NoiseModel):
             if np.max(np.abs(c_err)) < 1e-5 * np.max(np.abs(self.target_cov)) and \
                     np.max(np.abs(m_err)) < 1e-5 * np.sqrt(np.max(np.diag(self.target_cov))):
                 break
+        if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))) \
+                or np.linalg.eigvalsh(cov).min() < 0:
+            # (a target near the uniform law's variance: no Gaussian truncated there has it)
+            raise ConfigurationError(
+                f"noise: no truncated Gaussian in the box [{self.low}, {self.high}] has "
+                f"mean {self.target_mean} and covariance {self.target_cov.tolist()} "
+                "(the moment matching diverged); ask for a smaller covariance or a wider box")
         self.mean = mean
         self.cov = cov
         w, v = np.linalg.eigh(cov)
