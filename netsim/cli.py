@@ -372,7 +372,7 @@ def _example(args: argparse.Namespace) -> int:
     given = {k: v for k, v in (("share", args.share), ("cpu_load", args.cpu_load))
              if v is not None}
     options = example.check_options(given)
-    duration_s = example.duration_s if args.duration is None else args.duration
+    duration_s = example.check_duration(args.duration)
     print(example.run(mode, duration_s, args.seed, **options).summary())
     return EXIT_OK
 

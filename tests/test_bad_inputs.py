@@ -4,6 +4,7 @@ experiment. One test (or one parametrized case) per kind of mistake; the
 property-based counterpart is tests/test_fuzz_inputs.py."""
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -121,6 +122,58 @@ def test_numbers_still_accept_integers_and_integral_floats(tmp_path):
                                     + "  horizon: 7.0\n  case: {masses_kg: [1, 0.2]}\n"))
     assert exp.seed == 2 and exp.duration_s == 5.0 and params.horizon == 7
     assert params.case.masses_kg == (1.0, 0.2)
+
+
+REPLICA = "setup:\n  kind: dpc_replica\n"
+
+#: Values a field's type admitted that hung a run, ended in an internal error
+#: or ran another experiment than the file says: (text, line, field, words).
+BOUNDS = {
+    # hangs: an event every 1e-12 s; a QP of 1.2e6 x 4e5 (3.5 TiB)
+    "flush_period": (HEAD + CARTS + "outputs: {flush_period_s: 1.0e-12}\n", 5,
+                     "outputs.flush_period_s", "greater than or equal to 0.001"),
+    "record_period": (HEAD + REPLICA + "  record_period_s: 1.0e-12\n", 5,
+                      "setup.record_period_s", "greater than or equal to 0.001"),
+    "horizon": (HEAD + CARTS + "  controller: centralized_mpc\n  horizon: 100000\n", 6,
+                "setup.horizon", "less than or equal to 1000"),
+    # internal errors: NaN through the design, the Riccati solver's LinAlgError
+    "cal_e_shape_zero": (HEAD + CARTS + "  design: {cal_e_shape: [0, 40, 100, 40]}\n", 5,
+                         "setup.design.cal_e_shape.0", "greater than 0"),
+    "lqr_q_negative": (HEAD + CARTS + "  design: {kaux: lqr, lqr_q: [1, 1, 1, -1]}\n", 5,
+                       "setup.design.lqr_q.3", "greater than or equal to 0"),
+    # Q = 1000 mm^2 in the +-2 mm box: no truncated Gaussian there has it
+    "noise_unmatchable": (HEAD + CARTS + "  process_noise: true\n  case:\n    noise:\n"
+                          "      Q: [[1000, 0], [0, 1000]]\n", 7, "setup.case.noise",
+                          "variance 1000", "(high - low)**2 / 12 = 1.33333"),
+    # other experiments: negative half-widths and bounds ran as if meant
+    "tube_E_half": (HEAD + CARTS + "  controller: tube_dpc\n  tube: {E_half: [-20, -5, -20, -5]}\n",
+                    6, "setup.tube.E_half.0", "greater than 0"),
+    "x_max": (HEAD + CARTS + "  design: {x_max: [-1000, 80, 1000, 80]}\n", 5,
+              "setup.design.x_max.0", "greater than 0"),
+    "w_bound": (HEAD + CARTS + "  design: {w_bound: [-1, 1]}\n", 5,
+                "setup.design.w_bound.0", "greater than or equal to 0"),
+    "one_agent": (HEAD + CARTS + "  graph: {kind: chain, agents: 1}\n", 5,
+                  "setup.graph.agents", "greater than or equal to 2"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BOUNDS))
+def test_values_that_hung_crashed_or_changed_a_run_are_refused(tmp_path, case):
+    text, line, field, *words = BOUNDS[case]
+    expect(refused(write(tmp_path, text)), line, field, *words)
+
+
+def test_a_design_mapping_on_the_replica_changes_only_what_it_names(tmp_path):
+    """design: {qp_backend: clarabel} switched the replica's robust design
+    (chapter 5) to the thesis's nominal one: v_bound (0.5, 0.5) became
+    (95, 80)."""
+    from dpc.casestudy.designs import ROBUST_SETTINGS
+    _, _, params = validate(write(tmp_path, HEAD + REPLICA
+                                  + "  design: {qp_backend: clarabel}\n"))
+    settings = params.design.settings()
+    assert settings.qp_backend == "clarabel"
+    assert settings == dataclasses.replace(ROBUST_SETTINGS, qp_backend="clarabel")
+    assert settings.robust and settings.v_bound == ROBUST_SETTINGS.v_bound
 
 
 # -- references -------------------------------------------------------------------------------

@@ -158,8 +158,13 @@ def test_examples_are_registered_and_deterministic():
 
 
 def test_cli_runs_an_example_in_a_mode(capsys):
-    assert main(["example", "servo", "--mode", "timer", "--duration", "0.1"]) == 0
-    assert "servo (timer): 17 periods, sample-to-output delay 2.000-2.000 ms" in (
+    # outputs 2 ms after samples every 6 ms: k * 6 + 2 < 500 ms for k = 0 .. 82
+    assert main(["example", "servo", "--mode", "timer", "--duration", "0.5"]) == 0
+    assert "servo (timer): 83 periods, sample-to-output delay 2.000-2.000 ms" in (
         capsys.readouterr().out)
+    # too short to measure (an error 0.3 s into each half period), or never ending
+    for duration in ("0.1", "inf", "1e-9"):
+        assert main(["example", "servo", "--duration", duration]) == 2
+        assert "runs from 0.5 s to 1000 s" in capsys.readouterr().err
     assert main(["example", "threeservos", "--mode", "nope"]) == 2
     assert main(["example", "nope"]) == 2

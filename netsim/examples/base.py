@@ -32,11 +32,17 @@ class Example(ABC):
     4. :meth:`run` builds a fresh simulation for ``mode``, runs it for
        ``duration_s`` with ``seed`` and returns a result whose
        ``summary()`` states what it measured; the same seed gives the same
-       result.
+       result;
+    5. :attr:`min_duration_s` and :attr:`max_duration_s` bound the durations
+       its summary measures (:meth:`check_duration`): shorter, it has nothing
+       to measure yet (a settling value of no samples); longer than the
+       maximum, an example is no longer one (``inf`` never ends).
     """
 
     modes: tuple[str, ...] = ("default",)
     duration_s: float = 1.0
+    min_duration_s: float = 0.5
+    max_duration_s: float = 1000.0
     options: Mapping[str, float] = {}
 
     @abstractmethod
@@ -54,6 +60,17 @@ class Example(ABC):
             raise ns.UsageError(f"example {type(self).registry_name!r} takes no option "  # type: ignore
                                 f"{', '.join(unknown)} (its options: {takes})")
         return {**self.options, **given}
+
+    def check_duration(self, duration_s: float | None) -> float:
+        """``duration_s``, or the default one; one outside
+        [:attr:`min_duration_s`, :attr:`max_duration_s`] is a usage error."""
+        if duration_s is None:
+            return self.duration_s
+        if not self.min_duration_s <= duration_s <= self.max_duration_s:
+            raise ns.UsageError(f"example {type(self).registry_name!r} runs from "  # type: ignore
+                                f"{self.min_duration_s:g} s to {self.max_duration_s:g} s; "
+                                f"not --duration {duration_s:g}")
+        return duration_s
 
     def check_mode(self, mode: str | None) -> str:
         """``mode``, or the default one; an unknown mode is a usage error."""

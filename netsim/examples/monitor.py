@@ -86,6 +86,7 @@ class MonitorExample(Example):
 
     modes = tuple(MODES)
     duration_s = 0.2
+    min_duration_s = 0.05
 
     def run(self, mode: str, duration_s: float, seed: int = 0) -> MonitorResult:
         sim = ns.Simulation(seed=seed)
