@@ -109,12 +109,6 @@ NUMBERS = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(NUMBERS))
-def test_numbers_are_finite_and_not_booleans(tmp_path, case):
-    text, line, field, *words = NUMBERS[case]
-    expect(refused(write(tmp_path, text)), line, field, *words)
-
-
 def test_numbers_still_accept_integers_and_integral_floats(tmp_path):
     """An int where a float belongs is that float; 3.0 where an int belongs
     (a sweep range's values) is 3."""
@@ -157,9 +151,13 @@ BOUNDS = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(BOUNDS))
-def test_values_that_hung_crashed_or_changed_a_run_are_refused(tmp_path, case):
-    text, line, field, *words = BOUNDS[case]
+@pytest.mark.parametrize("case", sorted(NUMBERS) + [f"bound:{c}" for c in sorted(BOUNDS)])
+def test_numbers_are_finite_not_booleans_and_in_their_bounds(tmp_path, case):
+    """NUMBERS: finite, not booleans; BOUNDS: values a field's type
+    admitted that hung a run, ended in an internal error or ran another
+    experiment than the file says."""
+    table, key = (BOUNDS, case[6:]) if case.startswith("bound:") else (NUMBERS, case)
+    text, line, field, *words = table[key]
     expect(refused(write(tmp_path, text)), line, field, *words)
 
 
