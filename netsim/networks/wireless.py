@@ -309,7 +309,8 @@ class RadioMedium(Network):
             self.deliver(packet)
 
     def give_up(self, packet: Packet, reason: str) -> None:
-        """The sender's MAC gives up on ``packet`` (its retry limit): dropped,
+        """The sender's MAC gives up on ``packet`` (its retry limit, a channel
+        access failure, its node stopped): dropped,
         unless its receiver has it already (only the ACKs were lost), which
         is traced ``unacknowledged`` and not counted as dropped, so that every
         packet is counted once, delivered or dropped."""
@@ -335,7 +336,8 @@ class RadioMedium(Network):
         return _ALWAYS_ON
 
     def silence(self, station: str, queue: Any) -> None:
-        """Drop every frame of a stopped ``station``'s MAC ``queue``."""
+        """Give up every frame of a stopped ``station``'s MAC ``queue``
+        (:meth:`give_up`)."""
         while queue:
             self.give_up(queue.popleft(), "node_stopped")
 
