@@ -21,9 +21,9 @@ from .core import (FINISHED, RETURNED, Battery, Clock, ConstantTime, DeadlineMon
                    pip_blocking, processor_demand, remove_timer, response_time_analysis,
                    scheduler_registry, segments_of, unwrap)
 from .core import ConstantBandwidthServer, Server, TotalBandwidthServer, server_registry
-from .errors import (ConfigurationError, LogError, NetsimError, OutputError, RegistryError,
-                     ReportError, SchedulingError, SetupError, SimulationError, SweepError,
-                     UsageError, ValidationError)
+from .errors import (ConfigurationError, LogError, NetsimError, NetworkError, OutputError,
+                     RegistryError, ReportError, SchedulingError, SetupError, SimulationError,
+                     SweepError, UsageError, ValidationError)
 from .networks import (BROADCAST, BernoulliLoss, CANBus, ConstantDelay, ConstantDelayNetwork,
                        CSMACDBus, DelayModel, DelayNetwork, EmpiricalDelay,
                        EmpiricalDelayNetwork, FDMABus, FlexRayBus, GaussianDelay,

@@ -11,6 +11,9 @@ class                     also a                      raised when
 ``ConfigurationError``    ``ValueError``              a component is built with values it cannot
                                                       work with (a negative delay, an empty TDMA
                                                       schedule, a matrix of the wrong shape)
+``NetworkError``          ``ValueError``              a ``ConfigurationError`` of a network's
+                                                      parameter found while it runs (a frame
+                                                      longer than a slot), naming the parameter
 ``RegistryError``         ``KeyError``                a registry has no entry of that name
 ``SchedulingError``       ``ValueError``              an event is scheduled in the past
 ``SimulationError``       ``RuntimeError``            a run cannot go on (an integration failed,
@@ -70,6 +73,18 @@ class ConfigurationError(NetsimError, ValueError):
     """A component was given values it cannot work with."""
 
     exit_status = EXIT_INVALID
+
+
+class NetworkError(ConfigurationError):
+    """A network's parameter that a packet shows to be wrong while the network
+    runs (a frame that fits no slot, a sender that owns none). It names the
+    network and the parameter (:attr:`field`, a place in the network's spec),
+    so that a run from a file reports the parameter's line."""
+
+    def __init__(self, network: str, field: tuple[str | int, ...], message: str) -> None:
+        super().__init__(f"network {network!r}: {message}")
+        self.network = network
+        self.field = field
 
 
 class RegistryError(NetsimError, KeyError):

@@ -271,6 +271,13 @@ NAMED = {   # a network naming nodes or ports of a built setup: (spec, line, fie
                        "networks.bus.pre_delay_s.snesor", "no node 'snesor'"),
     "post_delay_node": ("{model: can, rate_bps: 1.0e6,\n        post_delay_s: {contoller: 0.01}}",
                         5, "networks.bus.post_delay_s.contoller", "no node 'contoller'"),
+    # found by a packet while the network runs (NetworkError): at the parameter's line
+    "tdma_no_slot": ("{model: tdma, rate_bps: 1.0e6, slot_s: 0.01,\n"
+                     "        schedule: [controller]}", 5, "networks.bus.schedule",
+                     "node 'sensor' owns no slot"),
+    "tdma_frame_too_long": ("{model: tdma, rate_bps: 1.0e3, schedule: [sensor],\n"
+                            "        slot_s: 0.001}", 5, "networks.bus.slot_s",
+                            "frame does not fit a 1000.000 us slot"),
     # a misspelt port would leave the dynamic segment unused
     "flexray_port": ("{model: flexray, rate_bps: 1.0e6, slot_bits: 500, schedule: [sensor],\n"
                      "        dynamic_schedule: [sensor], minislot_bits: 100,"

@@ -14,10 +14,12 @@ from typing import Any
 import yaml
 
 from ..core import threads
+from ..errors import NetworkError
 from ..core.kernel import Phase, Simulation
 from ..logs.topics import aliased_topics, default_topic
 from ..logs.writer import McapLogger
 from ..networks.base import make_network
+from .issues import ExperimentError, Issue, field_name, locate
 from .out_dir import check_out_dir, make_out_dir
 from .validation import check_network_nodes, set_path, validate
 from .yaml_loader import load_yaml
@@ -135,6 +137,13 @@ def _run(path: str | Path, out_dir: str | Path, seed: int | None,
         sim.run(exp.duration_s)
     except KeyboardInterrupt:
         interrupted = True
+    except NetworkError as exc:
+        # a network's parameter that a packet showed wrong: at that parameter's line
+        if exc.network not in networks:
+            raise
+        loc = ("networks", exc.network) + exc.field
+        raise ExperimentError([Issue(str(path), *locate(marks, loc), field_name(loc),
+                                     str(exc))]) from None
     finally:
         run_wall = time.perf_counter() - wall0
         if log is not None:

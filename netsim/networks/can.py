@@ -8,7 +8,7 @@ from typing import Any, Callable, Literal, Mapping
 
 from ..core.kernel import Simulation
 from ..core.messages import Packet
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, NetworkError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
 from .phy import FramePhy
@@ -61,18 +61,18 @@ def frame_bits_stream(packet: Packet, extended_id: bool) -> list[int]:
     """The stuffed region of a data frame, SOF to the end of the CRC."""
     data = packet.payload
     if not isinstance(data, (bytes, bytearray, memoryview)):
-        raise ConfigurationError(f"network {packet.network!r}: actual bit stuffing needs a "
-                                 f"bytes payload, got {type(data).__name__}")
+        raise NetworkError(packet.network, ("stuffing",), "actual bit stuffing needs a "
+                           f"bytes payload, got {type(data).__name__}")
     data = bytes(data)
     if len(data) * 8 != packet.size_bits or len(data) > 8:
-        raise ConfigurationError(f"network {packet.network!r}: a CAN payload is 0-8 bytes "
-                                 f"and size_bits is 8 per byte; got {len(data)} bytes and "
-                                 f"{packet.size_bits} bits")
+        raise NetworkError(packet.network, ("stuffing",), "a CAN payload is 0-8 bytes "
+                           f"and size_bits is 8 per byte; got {len(data)} bytes and "
+                           f"{packet.size_bits} bits")
     ident = packet.priority
     id_bits = 29 if extended_id else 11
     if not 0 <= ident < 2 ** id_bits:
-        raise ConfigurationError(f"network {packet.network!r}: identifier (priority) "
-                                 f"{ident} does not fit {id_bits} bits")
+        raise NetworkError(packet.network, ("extended_id",), f"identifier (priority) "
+                           f"{ident} does not fit {id_bits} bits")
     if extended_id:    # base ID, SRR, IDE, extension, RTR, r1, r0
         head = [0] + _bits(ident >> 18, 11) + [1, 1] + _bits(ident & 0x3FFFF, 18) + [0, 0, 0]
     else:              # ID, RTR, IDE, r0

@@ -10,7 +10,7 @@ from typing import Any, Mapping, Sequence
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..core.node import Node
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, NetworkError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
 from .shared import SharedMedium
@@ -118,12 +118,12 @@ class FlexRayBus(SharedMedium):
 
     def _send_dynamic(self, packet: Packet) -> None:
         if packet.src not in self._dynamic:
-            raise ConfigurationError(f"network {self.name!r}: node {packet.src!r} owns no "
-                                     f"minislot of the dynamic segment")
+            raise NetworkError(self.name, ("dynamic_schedule",), f"node {packet.src!r} owns "
+                               "no minislot of the dynamic segment")
         minislots = self.minislots_of(packet)
         if minislots > len(self.dynamic_schedule):
-            raise ConfigurationError(f"network {self.name!r}: a {packet.size_bits}-bit frame "
-                                     "never fits the dynamic segment")
+            raise NetworkError(self.name, ("dynamic_schedule",), f"a {packet.size_bits}-bit "
+                               "frame never fits the dynamic segment")
         self._order += 1
         self._dynamic_queued += 1
         # a heap, smallest (priority, order) at [0]: a saturated sender costs log time

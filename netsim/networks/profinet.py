@@ -13,7 +13,7 @@ from typing import Any, Mapping, Sequence
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..core.node import Node
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, NetworkError
 from .base import BROADCAST, Network, NodeDelays, network_registry
 from .loss import LossModel
 from .phy import FramePhy
@@ -262,8 +262,8 @@ class ProfinetIO(Network):
             try:
                 hop = self._next_hop[node][dst]
             except KeyError:
-                raise ConfigurationError(f"network {self.name!r}: no path from {node!r} to "
-                                         f"{dst!r} over its links") from None
+                raise NetworkError(self.name, ("links",), f"no path from {node!r} to "
+                                   f"{dst!r} over its links") from None
             link = self._out.get((node, hop))
             if link is None:
                 link = self._out[(node, hop)] = _Link(hop=hop)
@@ -281,8 +281,8 @@ class ProfinetIO(Network):
         """The earliest time >= ``earliest_s`` in an NRT interval at which a
         frame of ``duration_s`` ends before its cycle does."""
         if duration_s > self._longest_s:
-            raise ConfigurationError(f"network {self.name!r}: a {duration_s * 1e6:.3f} us "
-                                     "frame never fits the NRT interval")
+            raise NetworkError(self.name, ("nrt_bits",), f"a {duration_s * 1e6:.3f} us "
+                               "frame never fits the NRT interval")
         if self._nrt_window[0] <= earliest_s and \
                 earliest_s + duration_s <= self._nrt_window[1] + _EPS_S:
             return earliest_s       # inside the NRT interval of the last answer, and fits

@@ -7,7 +7,7 @@ from typing import Any, Mapping, Sequence
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, NetworkError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
 from .shared import SharedMedium
@@ -25,10 +25,11 @@ def member_queues(network: str, nodes: Sequence[str], what: str) -> dict[str, de
 
 
 def not_a_member(network: str, queues: dict[str, deque[Packet]],
-                 packet: Packet) -> ConfigurationError:
-    """The error of a packet whose sender has no FIFO in ``queues`` (no member)."""
-    return ConfigurationError(f"network {network!r}: node {packet.src!r} is not one of "
-                              f"its nodes {list(queues)}")
+                 packet: Packet) -> NetworkError:
+    """The error of a packet whose sender has no FIFO in ``queues`` (no member
+    of ``nodes``)."""
+    return NetworkError(network, ("nodes",), f"node {packet.src!r} is not one of its "
+                        f"nodes {list(queues)}")
 
 
 @network_registry.register("round_robin")

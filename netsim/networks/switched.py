@@ -11,7 +11,7 @@ from typing import Any, Mapping, Sequence
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..core.node import Node
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, NetworkError
 from .base import BROADCAST, Network, NodeDelays, network_registry
 from .loss import LossModel
 from .phy import FramePhy, check_nonnegative
@@ -130,8 +130,8 @@ class SwitchedEthernet(Network):
         try:
             return self._switch_of[node]
         except KeyError:
-            raise ConfigurationError(f"network {self.name!r}: node {node!r} is on no "
-                                     "switch") from None
+            raise NetworkError(self.name, ("switches",), f"node {node!r} is on no "
+                               "switch") from None
 
     def _port(self, src: str, dst: str) -> Port:
         port = self.ports.get((src, dst))

@@ -7,7 +7,7 @@ from typing import Any, Mapping, Sequence
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, NetworkError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
 from .shared import SharedMedium
@@ -63,11 +63,11 @@ class StaticSlots:
         medium = self.medium
         queue = self._queues.get(packet.src)
         if queue is None:
-            raise ConfigurationError(f"network {medium.name!r}: node {packet.src!r} owns no "
-                                     f"slot (schedule {list(self.schedule)})")
+            raise NetworkError(medium.name, ("schedule",), f"node {packet.src!r} owns no "
+                               f"slot (schedule {list(self.schedule)})")
         if duration_s > self._longest_s:
-            raise ConfigurationError(f"network {medium.name!r}: a {duration_s * 1e6:.3f} us "
-                                     f"frame does not fit a {self.slot_s * 1e6:.3f} us slot")
+            raise NetworkError(medium.name, ("slot_s",), f"a {duration_s * 1e6:.3f} us "
+                               f"frame does not fit a {self.slot_s * 1e6:.3f} us slot")
         queue.append((packet, duration_s))
         self._queued += 1
         self._dirty = True

@@ -9,7 +9,7 @@ from typing import Any, Literal, Mapping
 
 from ..core.kernel import Simulation
 from ..core.messages import Packet
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, NetworkError
 from .base import BROADCAST, NodeDelays, network_registry
 from .loss import LossModel
 from .phy import check_nonnegative, check_positive
@@ -142,8 +142,8 @@ class WLAN(RadioMedium):
         try:
             return self._st[node]
         except KeyError:
-            raise ConfigurationError(f"network {self.name!r}: node {node!r} has no "
-                                     "position") from None
+            raise NetworkError(self.name, ("positions",), f"node {node!r} has no "
+                               "position") from None
 
     def _track(self, node: str, st: _Station) -> None:
         if st.queue and not st.sending:

@@ -8,7 +8,7 @@ from typing import Any, Mapping
 
 from ..core.kernel import Simulation
 from ..core.messages import Packet
-from ..errors import ConfigurationError
+from ..errors import ConfigurationError, NetworkError
 from .base import BROADCAST, NodeDelays, network_registry
 from .loss import LossModel
 from .phy import check_nonnegative
@@ -79,8 +79,7 @@ class ZigBee(RadioMedium):
         if queue is None or (packet.dst not in self._queues and packet.dst != BROADCAST):
             # (a receiver without one would silently receive nothing)
             node = src if queue is None else packet.dst
-            raise ConfigurationError(f"network {self.name!r}: node {node!r} has no "
-                                     "position")
+            raise NetworkError(self.name, ("positions",), f"node {node!r} has no position")
         queue.append(packet)
         if src not in self._busy:       # (_access: the queue is not empty)
             self._busy.add(src)
