@@ -165,6 +165,18 @@ def test_every_problem_at_once(tmp_path):
     assert issues[4].message == "setup.gain: Input should be greater than 0 (value -1 in toy.yaml)"
 
 
+def test_a_wall_clock_pattern_that_matches_nothing_is_refused(tmp_path):
+    """'max(' matched no metric, silently: the pattern is checked as the
+    metrics are, at its line; a good one loads."""
+    with pytest.raises(ExperimentError) as err:
+        load_sweep(toy_sweep(tmp_path, GRID + "wall_clock_metrics: ['max(', '*.solve_ms']\n"))
+    [issue] = err.value.issues
+    assert (issue.line, issue.field) == (12, "wall_clock_metrics.0")
+    assert "a pattern of metric paths" in issue.message
+    sweep = load_sweep(toy_sweep(tmp_path, GRID + "wall_clock_metrics: ['*.solve_ms']\n"))
+    assert sweep.wall_clock_patterns[-1] == "*.solve_ms"
+
+
 # -- local pool: crashes, timeouts, workers -------------------------------------------------
 def test_a_dying_worker_costs_only_its_run(tmp_path):
     body = """\

@@ -14,7 +14,7 @@ from ..errors import EXIT_USAGE
 from ..experiments import ExperimentError, Issue, load_yaml, locate, parse_override, pydantic_issues
 from .checks import COMMAND_LINE, check_against_experiments
 from .expansion import AddIssue, expand_parameters, make_points, make_runs
-from .patterns import METRIC_RE, NAME_RE, PATH_RE
+from .patterns import METRIC_PATTERN_RE, METRIC_RE, NAME_RE, PATH_RE
 from .plugins import import_plugin
 from .runs import Sweep
 from .spec import SweepFile, VariantSpec
@@ -114,6 +114,12 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None,
             issue(("metrics", i), f"metrics.{i}",
                   f"{m!r}: a metric is a dotted path (* for any levels) or "
                   "max(...), min(...), sum(...), mean(...) of one")
+    for i, m in enumerate(spec.wall_clock_metrics):
+        if not METRIC_PATTERN_RE.match(m):      # (else it matches nothing, silently)
+            issue(("wall_clock_metrics", i), f"wall_clock_metrics.{i}",
+                  f"{m!r}: a pattern of metric paths is dotted names, * for any levels "
+                  "(no aggregate: wall-clock metrics are kept out of the comparisons as "
+                  "they are)")
     imports = []
     for i, entry in enumerate(spec.imports):
         target = str((here / entry).resolve()) if entry.endswith(".py") else entry

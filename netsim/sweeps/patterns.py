@@ -11,6 +11,8 @@ PATH_RE = re.compile(r"^[A-Za-z_]\w*(\.\w+)*$")
 NAME_RE = re.compile(r"^[A-Za-z0-9_]+$")
 #: A metric: a dotted-path pattern, or ``max/min/sum/mean(pattern)``.
 METRIC_RE = re.compile(r"^(?:(max|min|sum|mean)\(([\w.*]+)\)|([\w.*]+))$")
+#: A pattern of metric paths (``*`` for any levels), without an aggregate.
+METRIC_PATTERN_RE = re.compile(r"^[\w*]+(\.[\w*]+)*$")
 
 
 def dotted(path: str) -> tuple:
