@@ -521,6 +521,8 @@ YAMLS = {
                    "010 reads as 8"),
     "base_60": ("name: t\nduration_s: 1:30\n" + CARTS, 2, "duration_s",
                 "1:30 reads as 90 (base 60: colons)"),
+    "yaml11_bool": (HEAD + CARTS + "  measurement_noise: on\n", 5, "setup.measurement_noise",
+                    "on reads as True in YAML 1.1"),
     "unknown_tag": ("name: !foo t\nduration_s: 1\n" + CARTS, 1, "name", "tag !foo"),
     "python_tag": ("name: !!python/name:os.system t\nduration_s: 1\n" + CARTS, 1, "name",
                    "tag !!python/name:os.system is not allowed"),

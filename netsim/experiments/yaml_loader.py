@@ -18,9 +18,9 @@ and the line, never a traceback, a hang or a silent choice. The rules:
   may not contain itself: a "billion laughs" file is refused at the alias
   that exceeds the budget instead of filling the memory;
 - nesting deeper than Python's recursion allows is refused;
-- numbers that YAML 1.1 reads otherwise than YAML 1.2 are refused at their
-  line: a leading zero (``0240``, octal 160) and colons (``1:30``, base 60
-  for 90).
+- values that YAML 1.1 reads otherwise than YAML 1.2 are refused at their
+  line: a leading zero (``0240``, octal 160), colons (``1:30``, base 60
+  for 90), and the booleans ``yes``, ``no``, ``on``, ``off`` (texts in 1.2).
 """
 from __future__ import annotations
 
@@ -168,6 +168,14 @@ class _Builder:
     def scalar(self, node: yaml.ScalarNode, field: str) -> Any:
         if node.tag not in _PLAIN_TAGS:
             self.issue(node, f"tag {_tag(node)} is not allowed (plain YAML values only)", field)
+            return None
+        if node.tag == _YAML + "bool" and node.style is None \
+                and node.value.lower() not in ("true", "false"):
+            # YAML 1.1's yes/no/on/off: strings in YAML 1.2 and most readers
+            self.issue(node, f"{node.value} reads as "
+                       f"{self.scalars.construct_object(node, deep=True)} in YAML 1.1, which "
+                       "reads this file, and as a text in YAML 1.2: write true or false, or "
+                       "quote it for a text", field)
             return None
         if node.tag in _NUMBER_TAGS and node.style is None:
             for form, meaning in _YAML11_NUMBERS:
