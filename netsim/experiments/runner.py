@@ -14,8 +14,8 @@ from typing import Any
 import yaml
 
 from ..core import threads
-from ..errors import NetworkError
 from ..core.kernel import Phase, Simulation
+from ..errors import NetworkError
 from ..logs.topics import aliased_topics, default_topic
 from ..logs.writer import McapLogger
 from ..networks.base import make_network

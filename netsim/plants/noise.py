@@ -141,8 +141,8 @@ class GaussianNoise(NoiseModel):
             if np.max(np.abs(c_err)) < 1e-5 * np.max(np.abs(self.target_cov)) and \
                     np.max(np.abs(m_err)) < 1e-5 * np.sqrt(np.max(np.diag(self.target_cov))):
                 break
-        if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))) \
-                or np.linalg.eigvalsh(cov).min() < 0:
+        if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))) or \
+                np.linalg.eigvalsh(cov).min() < -1e-9 * max(1.0, float(np.max(np.abs(cov)))):
             # (a target near the uniform law's variance: no Gaussian truncated there has it)
             raise ConfigurationError(
                 f"noise: no truncated Gaussian in the box [{self.low}, {self.high}] has "
