@@ -72,3 +72,19 @@ def test_assumption_1_violation_is_reported(model):
     A, B = model
     with pytest.raises(lmi.LMIError, match="Assumption 1 fails"):
         lmi.kaux_lqr(A, B, [4, 4], [2, 2], [0.01, 1.0, 0.01, 1.0], 1.0)
+
+
+def test_a_failed_design_lmi_names_its_step_and_the_models_scaling():
+    """tau = 1e-12 s makes B's entries 1e-37 against A's 1: Clarabel gives up,
+    and the message says which LMI (K_aux, 4.3, its decay) and why, where it
+    said "Clarabel: NumericalError" alone."""
+    from dpc.casestudy.designs import THESIS_SETTINGS
+    from dpc.casestudy.model import carts_model
+    from dpc.casestudy.params import CaseStudy
+    from dpc.mpc.design import design
+    with pytest.raises(lmi.LMIError) as err:
+        design(carts_model(CaseStudy(tau_s=1e-12)), THESIS_SETTINGS)
+    message = str(err.value)
+    assert message.startswith("K_aux by the LMI of 4.3 with rho(F) <= kaux_decay = 0.95: "
+                              "Clarabel: ")
+    assert "a span no solver resolves" in message and "tau_s" in message

@@ -273,6 +273,20 @@ def _check_sizes(model: DistributedModel, st: DesignSettings) -> None:
         raise ConfigurationError(f"design setting lqr_q needs {lay.n_states} entries")
 
 
+def _scaling_note(A: np.ndarray, B: np.ndarray) -> str:
+    """What the model's numbers say when its LMIs fail: the span of A's and B's
+    entries (extreme case values, a control period of 1e-12 s or a spring of
+    1e9, make a span no solver works with)."""
+    entries = np.abs(np.concatenate([A.ravel(), B.ravel()]))
+    entries = entries[entries > 0]
+    lo, hi = float(entries.min()), float(entries.max())
+    note = f" (the model's A and B have entries from {lo:.3g} to {hi:.3g}"
+    if hi / lo > 1e8:
+        return note + ": a span no solver resolves; look at the case's tau_s, masses and " \
+                      "spring)"
+    return note + ")"
+
+
 def design(model: DistributedModel, settings: DesignSettings) -> Design:
     """Compute the DPC design of ``model`` with ``settings``.
 
@@ -299,24 +313,32 @@ def design(model: DistributedModel, settings: DesignSettings) -> Design:
     hoods = local.neighbourhoods(Ab)
     problems: list[str] = []
     notes: list[str] = []
-    if st.kaux == "lmi" and per_agent:
-        kres = local.kaux_agents(A, B, xs, us, hoods, decay=st.kaux_decay,
-                                 objective=st.kaux_objective)
-    elif st.kaux == "lmi":
-        kres = lmi.kaux_lmi(A, B, xs, us, decay=st.kaux_decay, objective=st.kaux_objective)
-    elif st.kaux == "lqr":
-        kres = lmi.kaux_lqr(A, B, xs, us, st.lqr_q or (1.0,) * n, st.lqr_r)
-    else:
+    if st.kaux not in ("lmi", "lqr"):
         raise ConfigurationError(f"kaux must be 'lmi' or 'lqr', got {st.kaux!r}")
-    if per_agent:
-        term, check = local.terminal_agents(kres.F, kres.K_blocks, st.q0, st.r0, xs, us, hoods,
-                                            st.kappa)
-        if check.scale != 1.0:
-            notes.append(f"P0 (4.15): the agents' P_i (each from its neighbourhood) are scaled "
-                         f"by {check.scale:.4g} to meet (4.15) on the whole system")
-    else:
-        term = lmi.terminal_weight(kres.F, kres.K, st.q0 * np.eye(n * M),
-                                   st.r0 * np.eye(m * M), xs, st.kappa)
+    step = (f"K_aux by the LMI of 4.3 with rho(F) <= kaux_decay = {st.kaux_decay}"
+            if st.kaux == "lmi" else "K_aux by LQR")
+    try:
+        if st.kaux == "lmi" and per_agent:
+            kres = local.kaux_agents(A, B, xs, us, hoods, decay=st.kaux_decay,
+                                     objective=st.kaux_objective)
+        elif st.kaux == "lmi":
+            kres = lmi.kaux_lmi(A, B, xs, us, decay=st.kaux_decay,
+                                objective=st.kaux_objective)
+        else:
+            kres = lmi.kaux_lqr(A, B, xs, us, st.lqr_q or (1.0,) * n, st.lqr_r)
+        step = f"P0 by (4.15) with q0 = {st.q0}, r0 = {st.r0}"
+        if per_agent:
+            term, check = local.terminal_agents(kres.F, kres.K_blocks, st.q0, st.r0, xs, us,
+                                                hoods, st.kappa)
+            if check.scale != 1.0:
+                notes.append(f"P0 (4.15): the agents' P_i (each from its neighbourhood) are "
+                             f"scaled by {check.scale:.4g} to meet (4.15) on the whole system")
+        else:
+            term = lmi.terminal_weight(kres.F, kres.K, st.q0 * np.eye(n * M),
+                                       st.r0 * np.eye(m * M), xs, st.kappa)
+    except lmi.LMIError as exc:
+        # "Clarabel: NumericalError" alone names neither the step nor the cause
+        raise lmi.LMIError(f"{step}: {exc}{_scaling_note(A, B)}") from None
     Xi = np.asarray(st.cal_e_shape, float)
     agents: list[AgentDesign] = []
     for i in range(M):
