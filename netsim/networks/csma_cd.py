@@ -167,8 +167,8 @@ class CSMACDBus(SharedMedium):
             # the end on the kernel's nanosecond grid, where its contention runs: an
             # end off the grid, later than that instant, would find the node not
             # ready there and strand its frame (3 Mbit/s and 512-bit units did)
-            until = on_ns_grid(now + wait_s)
-            self._backoff_until[node] = until = until if until > now else now
+            # (now is on the grid and wait_s >= 0: never before now)
+            self._backoff_until[node] = until = on_ns_grid(now + wait_s)
             if until > now:
                 self.sim.call_at(until, _MEDIUM, self._contend)
             else:

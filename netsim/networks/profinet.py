@@ -16,7 +16,7 @@ from ..core.node import Node
 from ..errors import ConfigurationError, NetworkError
 from .base import BROADCAST, Network, NodeDelays, network_registry
 from .loss import LossModel
-from .phy import FramePhy
+from .phy import FramePhy, check_nonnegative
 
 # a module constant: Phase.X goes through EnumType's attribute hook at every use
 _MEDIUM, _DELIVER = Phase.MEDIUM, Phase.DELIVER
@@ -69,10 +69,9 @@ def irt_slot(network: str, index: int, row: Mapping[str, Any]) -> IrtSlot:
         raise ConfigurationError(f"{where}.dst must be one receiver, not a broadcast")
     for key in ("start_s", "transmission_s"):
         value = row[key]
-        if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not 0 <= value < math.inf:
-            raise ConfigurationError(f"{where}.{key} must be a finite number >= 0, "
-                                     f"got {value!r}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigurationError(f"{where}.{key} must be a number, got {value!r}")
+        check_nonnegative(network, f"irt_schedule[{index}].{key}", value)
     return IrtSlot(row["port"], row["src"], row["dst"], float(row["start_s"]),
                    float(row["transmission_s"]))
 

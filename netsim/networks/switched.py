@@ -92,12 +92,12 @@ class SwitchedEthernet(Network):
             self._neighbours.setdefault(sw, set())
         for sw, around in switches.items():
             for j, other in enumerate(around):
-                if other not in names:
-                    self._node_places[(sw, j)] = other      # (node_names: its place)
                 if other in names:
                     self._neighbours[sw].add(other)
                     self._neighbours[other].add(sw)
-                elif self._switch_of.setdefault(other, sw) != sw:
+                    continue
+                self._node_places[(sw, j)] = other          # (node_names: its place)
+                if self._switch_of.setdefault(other, sw) != sw:
                     raise ConfigurationError(f"network {self.name!r}: node {other!r} is on "
                                              f"two switches, {self._switch_of[other]!r} "
                                              f"and {sw!r}")
