@@ -113,7 +113,8 @@ def test_numbers_still_accept_integers_and_integral_floats(tmp_path):
     """An int where a float belongs is that float; 3.0 where an int belongs
     (a sweep range's values) is 3."""
     exp, _, params = validate(write(tmp_path, "name: t\nseed: 2.0\nduration_s: 5\n" + CARTS
-                                    + "  horizon: 7.0\n  case: {masses_kg: [1, 0.2]}\n"))
+                                    + "  controller: centralized_mpc\n  horizon: 7.0\n"
+                                    + "  case: {masses_kg: [1, 0.2]}\n"))
     assert exp.seed == 2 and exp.duration_s == 5.0 and params.horizon == 7
     assert params.case.masses_kg == (1.0, 0.2)
 
@@ -159,6 +160,64 @@ def test_numbers_are_finite_not_booleans_and_in_their_bounds(tmp_path, case):
     table, key = (BOUNDS, case[6:]) if case.startswith("bound:") else (NUMBERS, case)
     text, line, field, *words = table[key]
     expect(refused(write(tmp_path, text)), line, field, *words)
+
+
+#: A controller's field under another controller, which ran as if it were not
+#: there (the runs with and without it gave the same metrics): (the setup's
+#: text, the field's line and name, words of the message, the controller
+#: that reads it, which must accept the same text).
+UNREAD = {
+    "horizon": (CARTS + "  controller: dpc\n  horizon: 7\n", 6, "setup.horizon",
+                ["'dpc' does not read it", "centralized_mpc"], "centralized_mpc"),
+    "offset_carts": (CARTS + "  controller: dpc\n  control_offset_s: 0.07\n", 6,
+                     "setup.control_offset_s", ["each measurement's arrival"], "robust_dpc"),
+    "offset_central": (CARTS + "  controller: centralized_mpc\n  control_offset_s: 0.07\n",
+                       6, "setup.control_offset_s", ["'centralized_mpc'"], "tube_dpc"),
+    "known_start": (CARTS + "  controller: robust_dpc\n  known_start: true\n", 6,
+                    "setup.known_start", ["only tube_dpc's observers"], "tube_dpc"),
+    "tube": (CARTS + "  controller: dpc\n  tube:\n    age_s: 0.2\n", 7, "setup.tube.age_s",
+             ["setup.tube is tube_dpc's design"], "tube_dpc"),
+    "tube_replica": (REPLICA + "  controller: robust_dpc\n  tube: {L: 0.5}\n", 6,
+                     "setup.tube.L", ["'robust_dpc' does not read it"], "tube_dpc"),
+    "design_under_tube": (CARTS + "  controller: tube_dpc\n  design:\n    q0: 2\n"
+                          "    alpha: 0.5\n", 8, "setup.design.alpha",
+                          ["only x_max, u_max, q0, r0, kappa, qp_backend"], "robust_dpc"),
+    "design_under_tube_replica": (REPLICA + "  controller: tube_dpc\n  design: "
+                                  "{cal_e_shape: [1, 1, 1, 1]}\n", 6,
+                                  "setup.design.cal_e_shape", ["tube_dpc's design"], "dpc"),
+    "noise_bounds_nominal": (CARTS + "  controller: robust_dpc\n  design:\n"
+                             "    v_bound: [3, 3]\n", 7, "setup.design.v_bound",
+                             ["design.robust: false", "(5.8)"], None),
+    "measurement_bits": (CARTS + "  measurement_bits: 999\n", 5, "setup.measurement_bits",
+                         ["without a sensor_network"], None),
+    "predictor": (REPLICA + "  controller: dpc\n  predictor: euler\n", 6, "setup.predictor",
+                  ["newest measurement", "(5.2)"], "robust_dpc"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(UNREAD))
+def test_a_field_its_controller_does_not_read_is_refused(tmp_path, case):
+    """Each was accepted and ran as if absent (``horizon: 7`` under dpc, a
+    ``tube`` section under robust DPC, ...); it is refused at its own line,
+    naming who reads it, and the controller that reads it accepts it."""
+    text, line, field, words, reader = UNREAD[case]
+    issues = refused(write(tmp_path, HEAD + text))
+    expect(issues, line, field, *words)
+    assert len(issues) == 1, issues
+    if reader is not None:
+        current = next(ln for ln in text.splitlines() if ln.startswith("  controller: "))
+        validate(write(tmp_path, HEAD + text.replace(current, f"  controller: {reader}"),
+                       "reader.yaml"))
+
+
+def test_a_controllers_own_fields_stay_accepted_where_they_are_read(tmp_path):
+    """The complement of UNREAD: every field there, under the controller that
+    reads it, with a robust design for the noise bounds and a sensor
+    network for the frame size, validates."""
+    validate(write(tmp_path, HEAD + CARTS + "  controller: robust_dpc\n"
+                   "  design: {robust: true, v_bound: [3, 3], w_bound: [1, 1]}\n"))
+    validate(write(tmp_path, HEAD + "networks:\n  uwb: {model: constant, delay_s: 0.1}\n"
+                   + CARTS + "  sensor_network: uwb\n  measurement_bits: 999\n"))
 
 
 def test_a_design_mapping_on_the_replica_changes_only_what_it_names(tmp_path):

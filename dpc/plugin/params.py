@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import contextvars
 import dataclasses
-from typing import Annotated, Any, Callable, Literal
+from typing import Annotated, Any, Callable, ClassVar, Literal
 
 import numpy as np
 from pydantic import (Field, ModelWrapValidatorHandler, ValidationInfo, field_validator,
@@ -142,6 +142,10 @@ class TubeModel(Strict):
     """The longest horizon the initial references may take (the start's
     distance over the tightened velocity sets: about 39 steps from 240 mm,
     95 from 600 mm)."""
+
+    #: The ``design`` settings the tube design reads (:meth:`settings`); the
+    #: others are chapter 4's and 5's.
+    DESIGN_READS: ClassVar[tuple[str, ...]] = ("x_max", "u_max", "q0", "r0", "kappa", "qp_backend")
 
     def settings(self, case: CaseStudy, design: DesignSettings, sample_period_s: float) -> Any:
         st = tube_settings(case, case.tau_s, sample_period_s, E_half=self.E_half,

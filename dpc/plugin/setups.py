@@ -4,6 +4,8 @@ the ``netsim.setups`` entry point names): ``dpc_carts`` (chapter 6) and
 them and is validated by its model (:mod:`dpc.plugin.params`)."""
 from __future__ import annotations
 
+from typing import Any, Mapping
+
 from pydantic import BaseModel
 
 from netsim import Network, Simulation, controller_registry
@@ -22,6 +24,7 @@ from .carts_loop import PEER_NETWORK, SAMPLE_PERIOD_S, carts_loop
 from .params import CartsParams, ReplicaParams
 from .replica_loop import replica_dpc
 from .runs import CartsRun, ReplicaRun
+from .unread import Unread, carts_unread, replica_unread
 
 #: The random stream a run's ``setup.random_start`` draws from.
 RANDOM_START_STREAM = "setup.random_start"
@@ -47,6 +50,11 @@ class CartsSetup(Setup):
         """The report of :meth:`design`, feasible when no set is empty."""
         d = self.design(params)
         return DesignReport(report(d), d.feasible)
+
+    def unread(self, params: CartsParams, given: Mapping[str, Any]  # type: ignore[override]
+               ) -> Unread:
+        """A controller's fields under another (:func:`.unread.carts_unread`)."""
+        return carts_unread(params, given)
 
     def own_networks(self, params: CartsParams) -> set[str]:  # type: ignore[override]
         """The ideal network between the agents, unless the file names one."""
@@ -83,6 +91,11 @@ class ReplicaSetup(CartsSetup):
     """Robust networked DPC (or chapter 4's DPC) on the E-PUCK replica (thesis 7.1, 7.2)."""
 
     Params: type[BaseModel] = ReplicaParams
+
+    def unread(self, params: ReplicaParams, given: Mapping[str, Any]  # type: ignore[override]
+               ) -> Unread:
+        """A controller's fields under another (:func:`.unread.replica_unread`)."""
+        return replica_unread(params, given)
 
     def own_networks(self, params: ReplicaParams) -> set[str]:  # type: ignore[override]
         return {PEER_NETWORK} | ({BLUETOOTH_NETWORK} if params.bluetooth else set()) \

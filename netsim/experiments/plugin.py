@@ -107,7 +107,12 @@ class Setup(ABC):
        entry-point group;
     5. :meth:`own_networks` names the networks ``build`` makes itself (their
        names are components of the simulation, so the file's networks must
-       not take them); default none.
+       not take them); default none;
+    6. :meth:`unread` names the fields a file gives that the run its params
+       make would not read (a controller's option under another
+       controller), each with the reason; validation refuses them at their
+       line, so that no file silently runs another experiment than it
+       reads as; default none.
     """
 
     Params: type[BaseModel]
@@ -123,6 +128,12 @@ class Setup(ABC):
     def own_networks(self, params: BaseModel) -> set[str]:
         """Names of the networks :meth:`build` makes itself (default: none)."""
         return set()
+
+    def unread(self, params: BaseModel, given: Mapping[str, Any]) -> list[tuple[tuple, str]]:
+        """The fields of ``given`` (the ``setup`` section as the file wrote
+        it, without ``kind``; ``params`` its validated model) that the run
+        would not read: each as (its path below ``setup``, why). Default none."""
+        return []
 
 
 setup_registry: Registry[Setup] = Registry("experiment setup", Setup)

@@ -94,6 +94,8 @@ def validate(path: str | Path, overrides: dict[tuple, Any] | None = None,
             except PydanticValidationError as exc:
                 issues += pydantic_issues(file, exc, marks, ("setup",))
             else:
+                for loc, message in plugin.unread(params, body):
+                    issue(("setup",) + loc, message)
                 for name in sorted(plugin.own_networks(params) & set(defined or ())):
                     issue(("networks", name), f"setup {kind!r} builds a network {name!r} "
                           "itself with these settings: rename this one, or name it where "
