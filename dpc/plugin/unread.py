@@ -27,7 +27,7 @@ What reads what follows how the loops are built (:mod:`.carts_loop`,
 """
 from __future__ import annotations
 
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 from ..mpc.agent import RobustDPCAgent, TubeDPCAgent
 from ..mpc.centralized import CentralizedMPC
@@ -44,9 +44,12 @@ def _keys(given: Mapping[str, Any], section: str) -> list[str]:
     return list(value) if isinstance(value, Mapping) else []
 
 
-def _common(controller: str, cls: type, params: CartsParams | ReplicaParams,
-            given: Mapping[str, Any]) -> Unread:
-    """The rules both setups share: the tube's fields and the design's."""
+def _common(params: CartsParams | ReplicaParams, given: Mapping[str, Any],
+            resolve: Callable[[str], type]) -> tuple[str, type, Unread]:
+    """The file's controller, its class (by the setup's ``resolve``), and what
+    the rules both setups share find: the tube's fields and the design's."""
+    controller = params.controller
+    cls = resolve(controller)
     out: Unread = []
     tube = issubclass(cls, TubeDPCAgent)
     if not tube:
@@ -64,14 +67,12 @@ def _common(controller: str, cls: type, params: CartsParams | ReplicaParams,
         out += [(("design", key), "tube_dpc's design does not read it: from design it reads "
                  f"only {', '.join(reads)} (its other choices are setup.tube's)")
                 for key in _keys(given, "design") if key not in reads]
-    return out
+    return controller, cls, out
 
 
 def carts_unread(params: CartsParams, given: Mapping[str, Any]) -> Unread:
     """The fields of a ``dpc_carts`` section that its run would not read."""
-    controller = params.controller
-    cls = carts_controller(controller)
-    out = _common(controller, cls, params, given)
+    controller, cls, out = _common(params, given, carts_controller)
     if "horizon" in given and not issubclass(cls, CentralizedMPC):
         out.append((("horizon",), f"controller {controller!r} does not read it: only "
                     "centralized_mpc takes a horizon (a DPC agent plans over Algorithm "
@@ -88,9 +89,7 @@ def carts_unread(params: CartsParams, given: Mapping[str, Any]) -> Unread:
 
 def replica_unread(params: ReplicaParams, given: Mapping[str, Any]) -> Unread:
     """The fields of a ``dpc_replica`` section that its run would not read."""
-    controller = params.controller
-    cls = replica_controller(controller)
-    out = _common(controller, cls, params, given)
+    controller, cls, out = _common(params, given, replica_controller)
     if "predictor" in given and not issubclass(cls, RobustDPCAgent):
         out.append((("predictor",), f"controller {controller!r} does not read it: it takes "
                     "the newest measurement as the state; the predictor (5.2) is robust_dpc's "
