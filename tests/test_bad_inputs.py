@@ -162,62 +162,117 @@ def test_numbers_are_finite_not_booleans_and_in_their_bounds(tmp_path, case):
     expect(refused(write(tmp_path, text)), line, field, *words)
 
 
-#: A controller's field under another controller, which ran as if it were not
-#: there (the runs with and without it gave the same metrics): (the setup's
-#: text, the field's line and name, words of the message, the controller
-#: that reads it, which must accept the same text).
+#: A field the run would not read (it ran as if absent: its metrics equal the
+#: run's without it, wall times aside), or could not use: (the text after
+#: HEAD, the field's line and name, words of the message, a text where the
+#: field is read, which must validate).
+ZIGBEE = ("networks:\n  uwb:\n    model: zigbee\n    positions:\n"
+          "      agent1: [-1.5, 0.0]\n      agent2: [-1.5, 0.0]\n"
+          "      tag1: {plant: carts, state: [0, 2], scale_m: 0.001}\n"
+          "      tag2: {plant: carts, state: [4, 6], scale_m: 0.001}\n")
+DELAY = "networks:\n  uwb: {model: constant, delay_s: 0.6}\n"
+CAN = "networks:\n  uwb: {model: can, rate_bps: 1000000}\n"
+EDGES = "  graph: {kind: edges, agents: 2, edges: [[1, 2]], positions: [[0, 0], [300, 0]]}\n"
+ONE_GOAL = "  goals:\n    times_s: [0]\n    positions: [[[50, 50], [0, 0]]]\n"
+TWO_GOALS = ("  goals:\n    times_s: [0, 3]\n    positions: [[[50, 50], [0, 0]], "
+             "[[0, 0], [0, 0]]]\n")
 UNREAD = {
     "horizon": (CARTS + "  controller: dpc\n  horizon: 7\n", 6, "setup.horizon",
-                ["'dpc' does not read it", "centralized_mpc"], "centralized_mpc"),
+                ["'dpc' does not read it", "centralized_mpc"],
+                CARTS + "  controller: centralized_mpc\n  horizon: 7\n"),
     "offset_carts": (CARTS + "  controller: dpc\n  control_offset_s: 0.07\n", 6,
-                     "setup.control_offset_s", ["each measurement's arrival"], "robust_dpc"),
+                     "setup.control_offset_s", ["each measurement's arrival"],
+                     CARTS + "  controller: robust_dpc\n  control_offset_s: 0.07\n"),
     "offset_central": (CARTS + "  controller: centralized_mpc\n  control_offset_s: 0.07\n",
-                       6, "setup.control_offset_s", ["'centralized_mpc'"], "tube_dpc"),
+                       6, "setup.control_offset_s", ["'centralized_mpc'"],
+                       CARTS + "  controller: tube_dpc\n  control_offset_s: 0.07\n"),
     "known_start": (CARTS + "  controller: robust_dpc\n  known_start: true\n", 6,
-                    "setup.known_start", ["only tube_dpc's observers"], "tube_dpc"),
+                    "setup.known_start", ["only tube_dpc's observers"],
+                    CARTS + "  controller: tube_dpc\n  known_start: true\n"),
     "tube": (CARTS + "  controller: dpc\n  tube:\n    age_s: 0.2\n", 7, "setup.tube.age_s",
-             ["setup.tube is tube_dpc's design"], "tube_dpc"),
+             ["setup.tube is tube_dpc's design"],
+             CARTS + "  controller: tube_dpc\n  tube:\n    age_s: 0.2\n"),
     "tube_replica": (REPLICA + "  controller: robust_dpc\n  tube: {L: 0.5}\n", 6,
-                     "setup.tube.L", ["'robust_dpc' does not read it"], "tube_dpc"),
+                     "setup.tube.L", ["'robust_dpc' does not read it"],
+                     REPLICA + "  controller: tube_dpc\n  tube: {L: 0.5}\n"),
     "design_under_tube": (CARTS + "  controller: tube_dpc\n  design:\n    q0: 2\n"
                           "    alpha: 0.5\n", 8, "setup.design.alpha",
-                          ["only x_max, u_max, q0, r0, kappa, qp_backend"], "robust_dpc"),
+                          ["only x_max, u_max, q0, r0, kappa, qp_backend"],
+                          CARTS + "  controller: robust_dpc\n  design:\n    q0: 2\n"
+                          "    alpha: 0.5\n"),
     "design_under_tube_replica": (REPLICA + "  controller: tube_dpc\n  design: "
                                   "{cal_e_shape: [1, 1, 1, 1]}\n", 6,
-                                  "setup.design.cal_e_shape", ["tube_dpc's design"], "dpc"),
+                                  "setup.design.cal_e_shape", ["tube_dpc's design"],
+                                  REPLICA + "  controller: dpc\n  design: "
+                                  "{cal_e_shape: [1, 1, 1, 1]}\n"),
     "noise_bounds_nominal": (CARTS + "  controller: robust_dpc\n  design:\n"
                              "    v_bound: [3, 3]\n", 7, "setup.design.v_bound",
-                             ["design.robust: false", "(5.8)"], None),
+                             ["design.robust: false", "(5.8)"],
+                             CARTS + "  controller: robust_dpc\n  design:\n"
+                             "    robust: true\n    v_bound: [3, 3]\n"),
+    "lqr_under_lmi": (CARTS + "  design: {lqr_q: [5, 0, 5, 0]}\n", 5,
+                      "setup.design.lqr_q", ["design.kaux: lmi does not read it"],
+                      CARTS + "  design: {kaux: lqr, lqr_q: [5, 0, 5, 0], lqr_r: 0.1}\n"),
+    "decay_under_lqr": (CARTS + "  design: {kaux: lqr, kaux_objective: feasibility}\n", 5,
+                        "setup.design.kaux_objective", ["it is kaux: lmi's"],
+                        CARTS + "  design: {kaux_objective: feasibility}\n"),
+    "corner_hold": (CARTS + "  case: {noise: {corner_hold: 3}}\n", 5,
+                    "setup.case.noise.corner_hold", ["Gaussian"],
+                    CARTS + "  case: {noise: {corners: true, corner_hold: 3}}\n"),
+    "match_moments": (CARTS + "  case: {noise: {corners: true, match_moments: false}}\n", 5,
+                      "setup.case.noise.match_moments", ["at the corners"],
+                      CARTS + "  case: {noise: {match_moments: false}}\n"),
+    "R_without_v": (CARTS + "  case: {noise: {R: [[3, 0], [0, 3]]}}\n", 5,
+                    "setup.case.noise.R", ["measurement_noise is off"],
+                    CARTS + "  measurement_noise: true\n  case: {noise: {R: [[3, 0], [0, 3]]}}\n"),
+    "w_box_without_w": (REPLICA + "  process_noise: false\n  case: {noise: {w_low: [-1, -1]}}\n",
+                        6, "setup.case.noise.w_low", ["process_noise is off"],
+                        REPLICA + "  controller: tube_dpc\n  process_noise: false\n"
+                        "  case: {noise: {w_low: [-1, -1]}}\n"),
+    "l0_with_edges": (CARTS + EDGES + "  case: {spring: {l0_mm: 300}}\n", 6,
+                      "setup.case.spring.l0_mm", ["graph.positions"],
+                      CARTS + "  case: {spring: {l0_mm: 300}}\n"),
+    "rate_one_waypoint": (CARTS + ONE_GOAL + "    max_rate_mm_s: 5\n", 8,
+                          "setup.goals.max_rate_mm_s", ["no later one to ramp to"],
+                          CARTS + TWO_GOALS + "    max_rate_mm_s: 5\n"),
     "measurement_bits": (CARTS + "  measurement_bits: 999\n", 5, "setup.measurement_bits",
-                         ["without a sensor_network"], None),
+                         ["without a sensor_network"],
+                         CAN + CARTS + "  sensor_network: uwb\n  measurement_bits: 999\n"),
+    "bits_on_a_delay": (DELAY + CARTS + "  sensor_network: uwb\n  measurement_bits: 999\n",
+                        8, "setup.measurement_bits", ["whatever a frame's size"],
+                        CAN + CARTS + "  sensor_network: uwb\n  measurement_bits: 999\n"),
+    "radio_to_itself": (ZIGBEE + CARTS + "  sensor_network: uwb\n", 13,
+                        "setup.sensor_network", ["nothing from a node to itself",
+                                                 "tag_nodes: true"],
+                        ZIGBEE + CARTS + "  sensor_network: uwb\n  tag_nodes: true\n"),
+    "older_than_age": (DELAY + CARTS + "  controller: tube_dpc\n  sensor_network: uwb\n", 8,
+                       "setup.sensor_network", ["0.5 s is not above the least delay",
+                                                "(0.6 s)"],
+                       DELAY.replace("0.6", "0.3") + CARTS + "  controller: tube_dpc\n"
+                       "  sensor_network: uwb\n"),
+    "central_tag_nodes": (CARTS + "  controller: centralized_mpc\n  tag_nodes: true\n", 6,
+                          "setup.tag_nodes", ["centralised baseline"],
+                          CARTS + "  tag_nodes: true\n"),
+    "central_goals": (CARTS + "  controller: centralized_mpc\n" + TWO_GOALS, 6, "setup.goals",
+                      ["path tracking needs"], CARTS + TWO_GOALS),
     "predictor": (REPLICA + "  controller: dpc\n  predictor: euler\n", 6, "setup.predictor",
-                  ["newest measurement", "(5.2)"], "robust_dpc"),
+                  ["newest measurement", "(5.2)"],
+                  REPLICA + "  controller: robust_dpc\n  predictor: euler\n"),
 }
 
 
 @pytest.mark.parametrize("case", sorted(UNREAD))
-def test_a_field_its_controller_does_not_read_is_refused(tmp_path, case):
+def test_a_field_the_run_would_not_read_or_use_is_refused(tmp_path, case):
     """Each was accepted and ran as if absent (``horizon: 7`` under dpc, a
-    ``tube`` section under robust DPC, ...); it is refused at its own line,
-    naming who reads it, and the controller that reads it accepts it."""
-    text, line, field, words, reader = UNREAD[case]
+    ``tube`` section under robust DPC, LQR weights for the LMI's K_aux, ...)
+    or ran without effect (measurements a radio drops, an age bound no
+    measurement meets); it is refused at its own line, saying what reads
+    it, and the same field where it is read validates."""
+    text, line, field, words, accepted = UNREAD[case]
     issues = refused(write(tmp_path, HEAD + text))
     expect(issues, line, field, *words)
     assert len(issues) == 1, issues
-    if reader is not None:
-        current = next(ln for ln in text.splitlines() if ln.startswith("  controller: "))
-        validate(write(tmp_path, HEAD + text.replace(current, f"  controller: {reader}"),
-                       "reader.yaml"))
-
-
-def test_a_controllers_own_fields_stay_accepted_where_they_are_read(tmp_path):
-    """The complement of UNREAD: every field there, under the controller that
-    reads it, with a robust design for the noise bounds and a sensor
-    network for the frame size, validates."""
-    validate(write(tmp_path, HEAD + CARTS + "  controller: robust_dpc\n"
-                   "  design: {robust: true, v_bound: [3, 3], w_bound: [1, 1]}\n"))
-    validate(write(tmp_path, HEAD + "networks:\n  uwb: {model: constant, delay_s: 0.1}\n"
-                   + CARTS + "  sensor_network: uwb\n  measurement_bits: 999\n"))
+    validate(write(tmp_path, HEAD + accepted, "accepted.yaml"))
 
 
 def test_a_design_mapping_on_the_replica_changes_only_what_it_names(tmp_path):
@@ -377,6 +432,10 @@ LENGTHS = {
     "goal_positions_per_agent": (HEAD + CARTS + "  goals:\n    times_s: [0]\n"
                                  "    positions: [[[0, 0]]]\n", 7, "setup.goals.positions",
                                  "per agent (2)", "got 1"),
+    # a first time after 0 ran as 0
+    "goal_first_time": (HEAD + CARTS + "  goals:\n    times_s: [4]\n"
+                        "    positions: [[[0, 0], [0, 0]]]\n", 6, "setup.goals.times_s",
+                        "must begin at 0", "got 4"),
     "goal_times_decrease": (HEAD + CARTS + "  goals:\n    times_s: [10, 0]\n"
                             "    positions: [[[0, 0], [0, 0]], [[0, 0], [0, 0]]]\n", 6,
                             "setup.goals.times_s", "increase"),

@@ -193,7 +193,9 @@ def test_closed_loop_from_240_mm_stays_in_its_tube(seed, corners, hold, plant, t
     m = run_experiment("experiments/thesis/6_4_tube_dpc.yaml", tmp_path / "run", seed=seed,
                        overrides={("outputs", "figures"): False, ("outputs", "mcap"): False,
                                   ("setup", "case", "noise", "corners"): corners,
-                                  ("setup", "case", "noise", "corner_hold"): hold,
+                                  # (a hold is the corners' only: refused with Gaussian draws)
+                                  **({("setup", "case", "noise", "corner_hold"): hold}
+                                     if corners else {}),
                                   ("setup", "plant"): plant},
                        progress=False)
     assert m["qp"]["infeasible"] == 0 and m["qp"]["fallbacks"] == 0
@@ -311,10 +313,15 @@ def test_the_overlay_figure_plots_both_runs(tmp_path):
 
 def test_an_age_bound_no_measurement_can_meet_is_refused(tmp_path):
     """Every delay at or above the observer's age bound would skip every
-    control step (each job without a state): refused before the run, naming
-    the field, the bound and the network's least delay."""
+    control step (each job without a state): refused at validation, at the
+    file's sensor_network, naming the bound and the network's least delay;
+    and by the observer itself where no file is checked (the Python API)."""
     from netsim import ConfigurationError
+    from netsim.experiments import ExperimentError
     from netsim.networks.delay import ConstantDelay, EmpiricalDelay, GaussianDelay
+
+    from dpc.casestudy.carts import CART_LAYOUT
+    from dpc.mpc.state import ObserverState
 
     assert ConstantDelay(0.6).least_s == 0.6
     assert GaussianDelay(0.2, 0.04, min_s=0.05).least_s == 0.05
@@ -323,6 +330,10 @@ def test_an_age_bound_no_measurement_can_meet_is_refused(tmp_path):
     with pytest.raises(ConfigurationError,
                        match=r"setup.tube.age_s: 0.5 s is not above the least delay of "
                              r"network 'uwb' \(0.6 s\)"):
+        ObserverState(CART_LAYOUT, np.zeros(2), 0.1, 0.5, 0.5).check_delay(0.6, "uwb")
+    with pytest.raises(ExperimentError,
+                       match=r"setup.sensor_network: tube.age_s: 0.5 s is not above the least "
+                             r"delay of network 'uwb' \(0.6 s\)"):
         run_experiment("experiments/thesis/6_4_tube_dpc.yaml", tmp_path / "a", seed=0,
                        overrides={**quiet, ("networks", "uwb"): {"model": "constant",
                                                                  "delay_s": 0.6}},

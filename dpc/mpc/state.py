@@ -299,11 +299,9 @@ class ObserverState(DelayCompensation):
         used: a measurement is at least its delay old when it arrives, so
         with every delay at or above the age bound every control step would
         have no state."""
-        if least_delay_s >= self.max_age_s:
-            raise ConfigurationError(
-                f"setup.tube.age_s: {self.max_age_s:g} s is not above the least delay of "
-                f"network {network!r} ({least_delay_s:g} s): no position measurement would "
-                "ever be young enough to use, and every control step would be skipped")
+        problem = too_old_problem(self.max_age_s, least_delay_s, network)
+        if problem is not None:
+            raise ConfigurationError(f"setup.tube.age_s: {problem}")
 
     def reset(self) -> None:
         super().reset()
@@ -347,3 +345,14 @@ class ObserverState(DelayCompensation):
             self.stale_steps += 1
         self._estimate, self._estimate_s = estimate, at_s
         return self.layout.assemble(estimate - self.origin, v_now)
+
+
+def too_old_problem(max_age_s: float, least_delay_s: float, network: str) -> str | None:
+    """Why no measurement over ``network`` would be young enough for an
+    observer whose age bound is ``max_age_s`` (:meth:`ObserverState.check_delay`),
+    or None if some could be."""
+    if least_delay_s < max_age_s:
+        return None
+    return (f"{max_age_s:g} s is not above the least delay of network {network!r} "
+            f"({least_delay_s:g} s): no position measurement would ever be young enough "
+            "to use, and every control step would be skipped")

@@ -79,17 +79,24 @@ def carts_loop(sim: ns.Simulation, design: Design, x0: Any, *,
         return carts_dpc(sim, design, x0, controller=cls, goals=goals,
                          control_offset_s=control_offset_s, known_start=known_start,
                          tag_nodes=tag_nodes, peer_network=peer_network, **common)
-    if goals is not None:
-        raise ns.SetupError("setup.goals: the centralised baseline regulates to the "
-                            "equilibrium; path tracking needs dpc, robust_dpc or tube_dpc")
-    if tag_nodes:
-        raise ns.SetupError("setup.tag_nodes: the centralised baseline measures the whole "
-                            "state on its one node; tag nodes need dpc, robust_dpc or "
-                            "tube_dpc")
-    if peer_network is not None:
-        raise ns.SetupError("setup.peer_network: the centralised baseline is one node and "
-                            "exchanges no references")
+    for field, why in centralized_refusals(goals is not None, tag_nodes,
+                                           peer_network is not None):
+        raise ns.SetupError(f"setup.{field}: {why}")
     return carts_centralized(sim, design, x0, controller=cls, horizon=horizon, **common)
+
+
+def centralized_refusals(goals: bool, tag_nodes: bool, peer_network: bool
+                         ) -> list[tuple[str, str]]:
+    """What the centralised baseline cannot run, as (setup field, why): it
+    regulates to the equilibrium from one node that measures the whole
+    state, so it takes no goals, no tag nodes and no network between agents."""
+    return [(field, why) for field, given, why in (
+        ("goals", goals, "the centralised baseline regulates to the equilibrium; path "
+                         "tracking needs dpc, robust_dpc or tube_dpc"),
+        ("tag_nodes", tag_nodes, "the centralised baseline measures the whole state on its "
+                                 "one node; tag nodes need dpc, robust_dpc or tube_dpc"),
+        ("peer_network", peer_network, "the centralised baseline is one node and exchanges "
+                                       "no references")) if given]
 
 
 def carts_plant(sim: ns.Simulation, design: Design, x0: Any, plant: str = "discrete",

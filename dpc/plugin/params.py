@@ -246,7 +246,8 @@ class GoalsModel(Strict):
     (deviations, mm) from each time on, optionally approached at a bounded speed."""
 
     times_s: list[Real] = Field(min_length=1)
-    """Increasing times, s; the first waypoint holds from the first."""
+    """Increasing times, s, from 0: the first waypoint holds from t = 0 (the
+    agents start towards it), each later one from its time."""
     positions: list[list[tuple[Real, Real]]]
     """One entry per time: the (x, y) goal of each agent."""
     max_rate_mm_s: Real | None = Field(None, gt=0)
@@ -256,6 +257,10 @@ class GoalsModel(Strict):
     def _increasing(cls, times: list[float]) -> list[float]:
         if any(b <= a for a, b in zip(times, times[1:])):
             raise ValueError(f"times must increase, got {times}")
+        if times[0] != 0:
+            # a later first time ran as 0: the first waypoint is the agents' goal from the start
+            raise ValueError(f"the first waypoint holds from t = 0: times_s must begin at 0, "
+                             f"got {times[0]:g}")
         return times
 
     @field_validator("positions")

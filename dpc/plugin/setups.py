@@ -51,10 +51,10 @@ class CartsSetup(Setup):
         d = self.design(params)
         return DesignReport(report(d), d.feasible)
 
-    def unread(self, params: CartsParams, given: Mapping[str, Any]  # type: ignore[override]
-               ) -> Unread:
-        """A controller's fields under another (:func:`.unread.carts_unread`)."""
-        return carts_unread(params, given)
+    def unread(self, params: CartsParams, given: Mapping[str, Any],  # type: ignore[override]
+               networks: Mapping[str, Network]) -> Unread:
+        """What the run would not read or use (:func:`.unread.carts_unread`)."""
+        return carts_unread(params, given, networks)
 
     def own_networks(self, params: CartsParams) -> set[str]:  # type: ignore[override]
         """The ideal network between the agents, unless the file names one."""
@@ -92,10 +92,10 @@ class ReplicaSetup(CartsSetup):
 
     Params: type[BaseModel] = ReplicaParams
 
-    def unread(self, params: ReplicaParams, given: Mapping[str, Any]  # type: ignore[override]
-               ) -> Unread:
-        """A controller's fields under another (:func:`.unread.replica_unread`)."""
-        return replica_unread(params, given)
+    def unread(self, params: ReplicaParams, given: Mapping[str, Any],  # type: ignore[override]
+               networks: Mapping[str, Network]) -> Unread:
+        """What the run would not read or use (:func:`.unread.replica_unread`)."""
+        return replica_unread(params, given, networks)
 
     def own_networks(self, params: ReplicaParams) -> set[str]:  # type: ignore[override]
         return {PEER_NETWORK} | ({BLUETOOTH_NETWORK} if params.bluetooth else set()) \

@@ -110,8 +110,9 @@ class Setup(ABC):
        not take them); default none;
     6. :meth:`unread` names the fields a file gives that the run its params
        make would not read (a controller's option under another
-       controller), each with the reason; validation refuses them at their
-       line, so that no file silently runs another experiment than it
+       controller) or could not use (a network that drops what the setup
+       sends over it), each with the reason; validation refuses them at
+       their line, so that no file silently runs another experiment than it
        reads as; default none.
     """
 
@@ -129,10 +130,14 @@ class Setup(ABC):
         """Names of the networks :meth:`build` makes itself (default: none)."""
         return set()
 
-    def unread(self, params: BaseModel, given: Mapping[str, Any]) -> list[tuple[tuple, str]]:
+    def unread(self, params: BaseModel, given: Mapping[str, Any],
+               networks: Mapping[str, Network]) -> list[tuple[tuple, str]]:
         """The fields of ``given`` (the ``setup`` section as the file wrote
         it, without ``kind``; ``params`` its validated model) that the run
-        would not read: each as (its path below ``setup``, why). Default none."""
+        would not read or could not use, with the file's ``networks`` (by
+        name, each built in a scratch simulation: its class and
+        ``least_delay_s`` are its own): each as (its path below ``setup``,
+        why). Default none."""
         return []
 
 

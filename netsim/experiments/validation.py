@@ -58,13 +58,20 @@ def validate(path: str | Path, overrides: dict[tuple, Any] | None = None,
         except (TypeError, IndexError, KeyError, AttributeError) as exc:
             issue(loc, f"cannot set {field_name(loc)}={value!r} here: {type(exc).__name__}: {exc}")
     networks = data.get("networks")
+    # each network as built once in a scratch simulation, for the setup's checks
+    built: dict[str, Network] = {}
+
+    def build(cls: type, params: dict[str, Any], name: str) -> Network:
+        built[name] = net = cls(Simulation(), name, **params)
+        return net
+
     if isinstance(networks, dict):
         base_dir = Path(file).resolve().parent
         for name, spec in networks.items():
             if not isinstance(spec, dict):
                 continue      # the file model reports it
             problems, networks[name] = check_component(
-                network_registry, spec, lambda cls, p, name=name: cls(Simulation(), name, **p),
+                network_registry, spec, lambda cls, p, name=name: build(cls, p, name),
                 base_dir=base_dir,
                 nested={"loss": loss_registry, "path_loss": path_loss_registry})
             for loc, msg in problems:
@@ -94,7 +101,7 @@ def validate(path: str | Path, overrides: dict[tuple, Any] | None = None,
             except PydanticValidationError as exc:
                 issues += pydantic_issues(file, exc, marks, ("setup",))
             else:
-                for loc, message in plugin.unread(params, body):
+                for loc, message in plugin.unread(params, body, built):
                     issue(("setup",) + loc, message)
                 for name in sorted(plugin.own_networks(params) & set(defined or ())):
                     issue(("networks", name), f"setup {kind!r} builds a network {name!r} "

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, replace
-from typing import Any, Mapping, Sequence, Union
+from typing import Any, ClassVar, Mapping, Sequence, Union
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
@@ -94,6 +94,14 @@ class Network(ABC):
         TrueTime's per-node interface delays: from ``send`` to the medium at
         the sender, and from the medium to the mailbox at the receiver.
     """
+
+    #: Whether a packet's ``size_bits`` can change when it arrives (a medium's
+    #: airtime); false for the delay networks, whose delay is drawn whatever
+    #: the size (the size still drains a battery).
+    times_by_size: ClassVar[bool] = True
+    #: Whether a packet from a node to itself is delivered (false on a radio
+    #: channel: a station does not hear its own frame).
+    carries_to_self: ClassVar[bool] = True
 
     def __init__(self, sim: Simulation, name: str,
                  loss: LossModel | Mapping[str, Any] | None = None,

@@ -21,6 +21,8 @@ _DELIVER = Phase.DELIVER
 class DelayNetwork(Network):
     """Point-to-point network: each packet gets an independent delay."""
 
+    times_by_size = False
+
     def __init__(self, sim: Simulation, name: str, delay: DelayModel,
                  loss: LossModel | Mapping[str, Any] | None = None,
                  pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:

@@ -88,6 +88,8 @@ class RadioMedium(Network):
        ``on_idle``, ``medium_changed``).
     """
 
+    carries_to_self = False
+
     def __init__(self, sim: Simulation, name: str, rate_bps: float,
                  positions: Mapping[str, Position], tx_power_dbm: float = 20.0,
                  threshold_dbm: float = -90.0,
