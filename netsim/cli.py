@@ -21,6 +21,7 @@ import sys
 import tempfile
 import traceback
 from importlib import metadata as importlib_metadata
+from pathlib import Path
 from typing import Any, Callable, Sequence
 
 from .errors import (EXIT_CANNOT_RUN, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_OK,
@@ -137,7 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "interference, quiet")
     ex.add_argument("--duration", type=_number(0.0), default=None,
                     help="simulated seconds (default: the example's own)")
-    ex.add_argument("--seed", type=int, default=0, help="the simulation's seed")
+    ex.add_argument("--seed", type=_count(0), default=0, help="the simulation's seed")
     ex.add_argument("--no-interference", action="store_true",
                     help="servo-can: leave the interfering node out (--mode quiet)")
     ex.add_argument("--share", type=_number(0.0, 1.0, inclusive=True), default=None,
@@ -154,7 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="output folder: new or empty (see --force)")
     ru.add_argument("--force", action="store_true",
                     help="clear --out first if it is not empty")
-    ru.add_argument("--seed", type=int, default=None, help="replace the file's seed")
+    ru.add_argument("--seed", type=_count(0), default=None, help="replace the file's seed")
     ru.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
                     type=_set_text, help=SET_HELP)
     ru.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -315,12 +316,15 @@ def _design(args: argparse.Namespace) -> int:
 
 
 def _replay(args: argparse.Namespace) -> int:
-    from .logs import check_log
+    from .experiments.out_dir import check_out_file
+    from .logs import check_log, wall_clock_file
     from .views.replay import mcap_to_rrd
 
     # The file first: a wrong file is the user's first mistake to hear about,
     # whatever the display.
     info = check_log(args.log)
+    if args.rrd is not None:
+        check_out_file(args.rrd, ".rrd", "--rrd", [args.log, wall_clock_file(args.log)])
     if _no_viewer("netsim replay"):
         return EXIT_USAGE
     if args.rrd is None and _no_display():
@@ -338,9 +342,16 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def _recover(args: argparse.Namespace) -> int:
-    from .logs import check_log, recover_log
+    from .experiments.out_dir import check_out_file
+    from .logs import check_log, records, recover_log, recovered_path, wall_clock_file
 
+    out = args.out if args.out is not None else recovered_path(args.log)
+    # another log is never written over; the copy this command made before is
+    check_out_file(out, ".mcap", "--out", [args.log, wall_clock_file(args.log)],
+                   replace=Path(out).resolve() == recovered_path(args.log).resolve())
     if check_log(args.log).complete:
+        for _ in records(args.log):     # every record readable, or LogError: damaged
+            pass
         print(f"{args.log}: complete (its writer closed it): nothing to recover")
         return EXIT_OK
     out, messages = recover_log(args.log, args.out)
@@ -367,7 +378,9 @@ def _example(args: argparse.Namespace) -> int:
         example = example_registry.get(args.name)()
     except RegistryError as exc:
         raise UsageError(str(exc).strip("'\"")) from None
-    mode = "quiet" if args.no_interference and args.mode is None else args.mode
+    if args.no_interference and args.mode not in (None, "quiet"):
+        raise UsageError(f"--no-interference is --mode quiet: not with --mode {args.mode}")
+    mode = "quiet" if args.no_interference else args.mode
     mode = example.check_mode(mode)
     given = {k: v for k, v in (("share", args.share), ("cpu_load", args.cpu_load))
              if v is not None}

@@ -598,3 +598,28 @@ def test_the_sweep_page_code_block_reads_a_summary(tmp_path, monkeypatch):
     namespace: dict = {}
     exec(compile(blocks[0], "docs/sweep.md", "exec"), namespace)
     assert len(namespace["rows"]) == 2 * 2 * 1     # variants x points x replicates
+
+
+def test_integer_samples_are_the_integers_of_the_range_each_as_likely():
+    """integer: true rounded the draws of [low, high]: [100.2, 100.4] gave 100,
+    outside the range, and the ends of [1, 3] got half the chance of 2. Now
+    each integer in the range has 1/k of the draws (binomial: 3000 draws,
+    1/3 each, standard deviation 25.8; 5 of them allowed), none outside,
+    also on a log scale; a range without an integer is refused."""
+    from collections import Counter
+
+    from pydantic import ValidationError as PydanticValidationError
+
+    from netsim.sweeps.seeds import sample
+    from netsim.sweeps.spec import SampleSpec
+
+    n = 3000
+    for low, high, scale in ((1, 3, "linear"), (0.6, 3.4, "linear"), (1, 3, "log")):
+        spec = SampleSpec(low=low, high=high, n=n, method="uniform", scale=scale, integer=True)
+        values = sample({"x": spec}, 7, n, "uniform")["x"]
+        counts = Counter(values)
+        assert set(counts) == {1, 2, 3}, (low, high, counts)
+        if scale == "linear":
+            assert all(abs(c - n / 3) < 5 * 25.8 for c in counts.values()), counts
+    with pytest.raises(PydanticValidationError, match="holds no integer"):
+        SampleSpec(low=100.2, high=100.4, n=2, integer=True)

@@ -208,7 +208,7 @@ def test_default_metric_failed_runs_and_missing_logs(tmp_path, capsys):
     assert main(["report", str(out), "--runs", named]) == 2
     assert "use it with --rrd" in capsys.readouterr().err
     assert main(["report", str(out), "--rrd", str(tmp_path)]) == 1      # a folder
-    assert "cannot write the sweep view there" in capsys.readouterr().err
+    assert "--rrd (the sweep view) takes a .rrd file" in capsys.readouterr().err
     # nothing to show: every chosen run without a log
     for row in worst.values():
         (out / "runs" / row["run_id"] / "run.mcap").unlink(missing_ok=True)

@@ -1,6 +1,9 @@
 """The rules of an output folder (``--out`` of ``netsim run`` and ``netsim
 sweep``): new or empty, so that old and new files never mix, or cleared on
-request (``--force``), never when that would delete what the command reads."""
+request (``--force``), never when that would delete what the command reads;
+and of an output file (``replay --rrd``, ``recover --out``, ``report
+--rrd``): of its kind's suffix, never one of the command's inputs, in a
+folder that exists."""
 from __future__ import annotations
 
 import os
@@ -74,4 +77,44 @@ def make_out_dir(out: str | Path, clear: bool = False, keep: Iterable[str] = ())
     except OSError as exc:
         raise OutputError(f"{out}: cannot use it as the output folder: "
                           f"{exc.strerror or exc}") from None
+    return out
+
+
+def check_out_file(out: str | Path, suffix: str, option: str,
+                   inputs: Iterable[str | Path] = (), replace: bool = True) -> Path:
+    """Check, before anything is written, that the file ``out`` (given as
+    ``option``) can be written: it ends in ``suffix`` (so that a log or a
+    sweep's records, whose suffixes differ, are never taken for it), is
+    none of ``inputs`` (the files the command reads) and is not a folder,
+    and its folder exists and is writable. An existing file of that kind is
+    replaced: it is an output made before.
+
+    Raises
+    ------
+    OutputError
+        Naming the path and the rule it breaks.
+    """
+    out = Path(out)
+    if out.suffix != suffix:
+        raise OutputError(f"{out}: {option} takes a {suffix} file (a name ending in "
+                          f"{suffix}), so that no other file is written over")
+    for i in inputs:
+        if Path(i).exists() and out.exists() and out.resolve() == Path(i).resolve():
+            raise OutputError(f"{out}: {option} would write over {i}, which this command "
+                              "reads: choose another name")
+    if out.is_dir():
+        raise OutputError(f"{out}: {option} names a folder: give a file name")
+    if out.exists() and not replace:
+        raise OutputError(f"{out}: exists: choose another {option}, or delete it first")
+    folder = out.parent
+    if not folder.is_dir():
+        raise OutputError(f"{out}: {option}'s folder {folder} does not exist")
+    existed = out.exists()
+    try:        # (os.access says yes to root where the file system says no: /proc)
+        with out.open("ab"):
+            pass
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot be written ({exc.strerror or exc})") from None
+    if not existed:
+        out.unlink()
     return out

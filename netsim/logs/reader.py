@@ -83,31 +83,48 @@ def _describe(head: bytes) -> str:
 def records(path: str | Path) -> Iterator[McapRecord]:
     """Every whole record of the file, in file order, chunks opened; on a
     file whose writer was killed, up to the last whole chunk (a non-seeking
-    read that stops at the first incomplete record)."""
-    with Path(path).open("rb") as fh:
-        reader = StreamReader(fh, record_size_limit=None)
+    read that stops at the first incomplete record).
+
+    Raises
+    ------
+    LogError
+        A record that cannot be read before the file's end: the log is
+        damaged there (flipped or zeroed bytes), not cut; what it holds past
+        that point cannot be trusted, so nothing is made of it silently.
+    """
+    path = Path(path)
+    size = path.stat().st_size
+    with path.open("rb") as fh:
+        # (the chunks' CRCs checked: a flipped byte that still decompresses is damage too)
+        reader = StreamReader(fh, validate_crcs=True, record_size_limit=None)
         try:
             yield from reader.records
-        except Exception as exc:   # a truncated tail: stop at the last whole chunk
-            if not _is_truncation(exc):
-                raise
-
-
-def _is_truncation(exc: Exception) -> bool:
-    name = type(exc).__name__
-    return name in ("EndOfFile", "RecordLengthLimitExceeded", "InvalidMagic") or \
-        "end of file" in str(exc).lower() or isinstance(exc, (EOFError, ValueError))
+        except Exception as exc:   # noqa: BLE001 - whatever a torn or damaged record raises
+            # a read that reached the file's end is a torn tail (the writer was
+            # killed): stop at the last whole record; one that failed before it is
+            # damage, whose exception says nothing about truncation
+            if fh.tell() < size:
+                raise LogError(f"{path}: damaged at or before byte {fh.tell()} of {size} "
+                               f"({type(exc).__name__}: {exc}): not a log netsim can "
+                               "read") from None
 
 
 def read_log(path: str | Path) -> Iterator[tuple[str, int, dict[str, Any]]]:
     """(topic, log_time_ns, payload) of every message, in file order; works on
-    a file whose writer was killed (see :func:`records`)."""
+    a file whose writer was killed (see :func:`records`; a message that is
+    not JSON, or on a channel the log never declared, is damage:
+    :class:`LogError`)."""
     topics: dict[int, str] = {}
     for record in records(path):
         if isinstance(record, Channel):
             topics[record.id] = record.topic
         elif isinstance(record, Message):
-            yield topics[record.channel_id], record.log_time, json.loads(record.data)
+            try:
+                yield topics[record.channel_id], record.log_time, json.loads(record.data)
+            except (KeyError, ValueError) as exc:
+                raise LogError(f"{path}: damaged: message {record.sequence} at "
+                               f"{record.log_time} ns cannot be read "
+                               f"({type(exc).__name__}: {exc})") from None
 
 
 def read_metadata(path: str | Path) -> dict[str, str]:

@@ -7,9 +7,12 @@ import os
 from pathlib import Path
 from typing import Any
 
+from ..errors import SweepError
 from .jsonio import json_default
 from .runs import Run
 
+#: The status of a finished run.
+STATUSES = ("ok", "failed")
 #: The fields of an executor's result that a journal entry keeps.
 RESULT_FIELDS = ("status", "error", "attempts", "metrics", "wall_s", "worker", "finished_at",
                  "started_unix_s")
@@ -37,17 +40,30 @@ class Journal:
         self._f: Any = None
 
     def read(self) -> dict[str, dict[str, Any]]:
-        """Finished runs by id (a later line for the same run wins)."""
+        """Finished runs by id (a later line for the same run wins).
+
+        Raises
+        ------
+        SweepError
+            A whole line (newline-terminated: the torn last one is not) that
+            is not a run's entry (a JSON object with a ``run_id`` and a
+            :data:`STATUSES` status): the journal is damaged there, and
+            resuming or reporting around it would count runs differently.
+        """
         if not self.path.exists():
             return {}
         entries = {}
-        for line in self.path.read_bytes().split(b"\n")[:-1]:
+        for n, line in enumerate(self.path.read_bytes().split(b"\n")[:-1], 1):
             try:
                 entry = json.loads(line)
             except ValueError:
-                continue
-            if isinstance(entry, dict) and "run_id" in entry:
-                entries[entry["run_id"]] = entry
+                entry = None
+            if not (isinstance(entry, dict) and isinstance(entry.get("run_id"), str)
+                    and entry.get("status") in STATUSES):
+                raise SweepError(f"{self.path}:{n}: damaged: not a run's entry (a JSON object "
+                                 f"with a run_id and a status, one of {', '.join(STATUSES)}); "
+                                 "delete the line to run that run again on --resume")
+            entries[entry["run_id"]] = entry
         return entries
 
     def open(self) -> None:

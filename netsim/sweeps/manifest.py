@@ -4,6 +4,7 @@ revision, seed, files and fingerprint, one entry per session) and
 (``--resume``)."""
 from __future__ import annotations
 
+import json
 import platform
 import sys
 from importlib import metadata as importlib_metadata
@@ -48,6 +49,22 @@ def new_manifest(sweep: Sweep) -> dict[str, Any]:
             "seeding": "seed of replicate r = SeedSequence(seed, spawn_key=(r,))"
                        ".generate_state(1)[0], shared by every variant and point",
             "sessions": [], "complete": False}
+
+
+def read_manifest(path: Path) -> dict[str, Any]:
+    """The manifest of a sweep folder, or :class:`SweepError` if it is
+    damaged (not a JSON object)."""
+    try:
+        manifest = json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise SweepError(f"{path}: damaged, not JSON ({exc}): --resume cannot tell which "
+                         "sweep this folder holds") from None
+    if not (isinstance(manifest, dict) and isinstance(manifest.get("fingerprint"), str)
+            and isinstance(manifest.get("sessions"), list)):
+        raise SweepError(f"{path}: damaged, not the JSON object a sweep writes (with its "
+                         "fingerprint and sessions): --resume cannot tell which sweep this "
+                         "folder holds")
+    return manifest
 
 
 def check_same_sweep(manifest: dict[str, Any], sweep: Sweep, out: Path) -> None:

@@ -80,12 +80,14 @@ def main(args: Any) -> int:
     are chosen before anything is written, so that a wrong ``--metric`` or
     ``--runs`` costs nothing."""
     run_ids = [r for text in args.runs for r in text.split(",") if r]
+    if args.runs and not run_ids:
+        raise UsageError(f"--runs {' '.join(args.runs)!r} names no run: give RUN_ID[,RUN_ID...]")
     if run_ids and args.rrd is None:
         raise UsageError("--runs names the runs of the sweep view: use it with --rrd")
     plan, rrd = None, None
     if args.rrd is not None:
+        rrd = view_file(args.dir, args.rrd or None)      # (first: never over an input)
         plan = plan_view(load(args.dir), args.metric[0] if args.metric else None, run_ids)
-        rrd = view_file(args.dir, args.rrd or None)
     print(report(args.dir, args.metric or None, args.confidence, plots=not args.no_plots))
     if plan is not None:
         print(write_view(plan, rrd))

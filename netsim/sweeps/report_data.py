@@ -49,13 +49,24 @@ def load(folder: str | Path) -> SweepData:
     summary = folder / "summary.parquet"
     meta = {}
     if (folder / "sweep.yaml").exists():
-        meta = yaml.safe_load((folder / "sweep.yaml").read_text()) or {}
+        try:
+            meta = yaml.safe_load((folder / "sweep.yaml").read_text()) or {}
+        except yaml.YAMLError as exc:
+            raise ReportError(f"{folder / 'sweep.yaml'}: damaged (not YAML: "
+                              f"{str(exc).splitlines()[0]}); the sweep writes it at its start"
+                              ) from None
+        if not isinstance(meta, dict):
+            raise ReportError(f"{folder / 'sweep.yaml'}: damaged (not a mapping)")
     if not summary.exists():
         if not (folder / "journal.jsonl").exists() or not meta:
             raise ReportError(f"{folder}: no summary.parquet (is it a sweep's --out folder?)")
         sweep = load_sweep(folder / "sweep.yaml")
         write_summary(summary, summary_rows(sweep, Journal(folder / "journal.jsonl").read()))
-    rows = pq.read_table(summary).to_pylist()
+    try:
+        rows = pq.read_table(summary).to_pylist()
+    except (OSError, ValueError) as exc:    # (pyarrow's ArrowInvalid is a ValueError)
+        raise ReportError(f"{summary}: damaged, not a Parquet table ({exc}); delete it and "
+                          "`netsim report` writes it again from journal.jsonl") from None
     params = [c[len("param."):] for c in (rows[0] if rows else {}) if c.startswith("param.")]
     variants = list((meta.get("variants") or {}).keys())
     for r in rows:

@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
-from ..errors import LogError, OutputError, ReportError
+from ..errors import LogError, ReportError
+from ..experiments.out_dir import check_out_file, make_out_dir
 from ..logs.reader import check_log
 from ..views.overlay import overlay_to_rrd
 from ..views.prefix import RunTag, path_part
@@ -148,27 +149,21 @@ def plan_view(data: SweepData, metric: str | None = None,
 
 def view_file(folder: str | Path, rrd: str | Path | None = None) -> Path:
     """Where the sweep view goes (``rrd``, default ``DIR/report/sweep.rrd``),
-    checked before anything is done, so that a wrong path costs nothing: its
-    folder is made, and the file opened for writing (and removed again if
-    it was not there: the recording writes it at the end).
+    checked before anything is done, so that a wrong path costs nothing
+    (:func:`~netsim.experiments.out_dir.check_out_file`: a ``.rrd`` name, so
+    that the sweep's own journal or summary is never written over); the
+    default's folder is made.
 
     Raises
     ------
     OutputError
-        The file cannot be written (a folder of that name, no permission).
+        The file cannot be written (not a .rrd name, a folder of that name,
+        no such folder, no permission).
     """
     path = Path(rrd) if rrd else Path(folder) / "report" / DEFAULT_RRD
-    existed = path.exists()
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "ab"):
-            pass
-        if not existed:
-            path.unlink()
-    except OSError as exc:
-        raise OutputError(f"{path}: cannot write the sweep view there: "
-                          f"{exc.strerror or exc}") from None
-    return path
+    if not rrd:
+        make_out_dir(path.parent)
+    return check_out_file(path, ".rrd", "--rrd (the sweep view)")
 
 
 def write_view(plan: ViewPlan, rrd: str | Path | None = None) -> str:

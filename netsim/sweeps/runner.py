@@ -10,7 +10,6 @@ what it holds), ``summary.parquet`` (one row per run) and, with
 """
 from __future__ import annotations
 
-import json
 import os
 import time
 from dataclasses import dataclass
@@ -27,7 +26,7 @@ from .jsonio import write_json
 from .loading import load_sweep
 from .local_pool import LocalPool
 from .lock import LOCK_FILE, hold_lock
-from .manifest import check_same_sweep, new_manifest, write_resolved
+from .manifest import check_same_sweep, new_manifest, read_manifest, write_resolved
 from .progress import RunProgress
 from .runs import Sweep
 from .summary import summary_rows, write_summary
@@ -131,7 +130,7 @@ def run_sweep(file: str | Path, out: str | Path, *, workers: int | None = None,
                              + ("no such folder" if not out.exists() else
                                 "no journal.jsonl or manifest.json")
                              + "): start it without --resume")
-        manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else None
+        manifest = read_manifest(manifest_path) if manifest_path.exists() else None
         if manifest is not None:
             check_same_sweep(manifest, sweep, out)
     elif holds_sweep and not force:

@@ -43,9 +43,20 @@ def sample(samples: dict[str, SampleSpec], seed: int, n: int, method: str
         u = rng.random((n, d))
     out = {}
     for j, (path, s) in enumerate(samples.items()):
+        low, high = float(s.low), float(s.high)
+        if s.integer:
+            # each integer in [low, high] the centre of a cell of width 1, all of them
+            # inside: rounding the draws there gives every one the same chance and
+            # none outside the range (rounding [low, high] gave half a chance to the
+            # ends, and values outside when they were not integers)
+            first, last = s.integers()
+            low, high = first - 0.5, last + 0.5
+            if s.scale == "log":
+                low = max(low, first / 2)       # (> 0: first >= 1 for a log scale)
         if s.scale == "log":
-            col = np.exp(np.log(s.low) + u[:, j] * (np.log(s.high) - np.log(s.low)))
+            col = np.exp(np.log(low) + u[:, j] * (np.log(high) - np.log(low)))
         else:
-            col = s.low + u[:, j] * (s.high - s.low)
-        out[path] = [int(round(x)) for x in col] if s.integer else [float(x) for x in col]
+            col = low + u[:, j] * (high - low)
+        out[path] = [int(min(max(round(x), first), last)) for x in col] if s.integer \
+            else [float(x) for x in col]
     return out

@@ -8,6 +8,8 @@ file is :func:`netsim.sweeps.loading.load_sweep`.
 """
 from __future__ import annotations
 
+import math
+
 from typing import Any, Literal
 
 import numpy as np
@@ -61,7 +63,15 @@ class SampleSpec(Strict):
             raise ValueError("high must be greater than low")
         if self.scale == "log" and self.low <= 0:
             raise ValueError("a log-scale sample needs low > 0")
+        if self.integer and math.ceil(self.low) > math.floor(self.high):
+            # rounding drew 100 from [100.2, 100.4]: every value outside the range
+            raise ValueError(f"integer: true, but [{self.low:g}, {self.high:g}] holds no "
+                             "integer")
         return self
+
+    def integers(self) -> tuple[int, int]:
+        """The least and greatest integer in [low, high] (``integer: true``)."""
+        return math.ceil(self.low), math.floor(self.high)
 
 
 class ParameterSpec(Strict):

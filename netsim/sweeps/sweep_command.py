@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from ..errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, UsageError
 from .loading import load_sweep
 from .runner import run_sweep
 from .runs import Sweep
@@ -41,6 +41,9 @@ def main(args: Any) -> int:
     if not args.dry_run and not args.out:
         print("netsim sweep: error: --out DIR is required (or --dry-run)", file=sys.stderr)
         return EXIT_USAGE
+    if args.retry_failed and not args.resume:
+        raise UsageError("--retry-failed runs a resumed sweep's failed runs again: use it "
+                         "with --resume")
     if args.dry_run:
         print(describe(load_sweep(args.file, args.set, args.replicates)))
         return EXIT_OK

@@ -5,6 +5,7 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ..errors import LogError
 from ..logs.reader import check_log, read_attachments, read_log
 from ..logs.writer import wall_clock_file
 from .converter import ARENA_ATTACHMENT, RerunConverter
@@ -18,11 +19,18 @@ def wall_clock_rows(path: str | Path) -> list[tuple[str, int, dict[str, Any]]]:
     if not side.exists():
         return []
     out = []
-    for line in side.read_text().splitlines():
+    lines = side.read_text().splitlines()
+    for n, line in enumerate(lines, 1):
         try:
             row = json.loads(line)
-        except json.JSONDecodeError:   # a torn last line of a killed run
-            break
+        except json.JSONDecodeError:
+            if n == len(lines):     # the torn last line of a killed run
+                break
+            raise LogError(f"{side}:{n}: not a JSON line: the side file is damaged") from None
+        if not (isinstance(row, dict) and isinstance(row.get("topic"), str)
+                and isinstance(row.get("t_ns"), int)):
+            raise LogError(f"{side}:{n}: not a wall-clock row (an object with a topic and "
+                           "t_ns): the side file is damaged")
         topic, t_ns = row.pop("topic"), row.pop("t_ns")
         out.append((topic, t_ns, row))
     return out
@@ -43,8 +51,13 @@ def converter_of(path: str | Path, run: RunTag | None = None) -> RerunConverter:
     attached = read_attachments(path)
     arena = attached.get(ARENA_ATTACHMENT)
     panels = attached.get(PANELS_ATTACHMENT)
-    return RerunConverter(json.loads(arena) if arena else None,
-                          Layout.from_json(panels) if panels else None, run)
+    try:    # (MCAP's attachments carry a CRC that its reader does not check)
+        return RerunConverter(json.loads(arena) if arena else None,
+                              Layout.from_json(panels) if panels else None, run)
+    except (ValueError, KeyError, TypeError) as exc:
+        raise LogError(f"{path}: damaged: its attached {ARENA_ATTACHMENT} or "
+                       f"{PANELS_ATTACHMENT} cannot be read ({type(exc).__name__}: "
+                       f"{exc})") from None
 
 
 def loaded_converter(path: str | Path, run: RunTag | None = None) -> RerunConverter:
