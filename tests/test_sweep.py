@@ -523,10 +523,32 @@ def test_workers_that_cannot_start_stop_the_sweep(tmp_path, capfd):
                                              f"imports: [{TOY}, {plugin}]"))
     assert main(["sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "2",
                  "--quiet"]) == 3     # the sweep cannot be carried out (was 1)
-    # (the workers' own traceback goes to the fork server's stderr, which
-    # pytest captured in whichever test started it)
-    assert "sweep workers fail to start (worker died with exit code 1)" in capfd.readouterr().err
+    # one line, the traceback in a file (it was printed from every worker)
+    err = capfd.readouterr().err
+    assert f"sweep workers fail to start: importing {plugin} raised ImportError: not in a " \
+           "worker; traceback saved to " in err and "Traceback" not in err
+    saved = Path(err.split("traceback saved to ")[1].split()[0])
+    assert "raise ImportError('not in a worker')" in saved.read_text()
     assert Journal(tmp_path / "out" / "journal.jsonl").read() == {}
+
+
+def test_a_worker_whose_imports_block_stops_the_pool(tmp_path):
+    """A plug-in whose import blocks in the workers hung the sweep for ever
+    (a run's timeout_s starts with the run); a worker not ready
+    ``startup_s`` after it started stops the pool, within a few seconds of
+    that bound (here 3 s, 120 s by default)."""
+    from netsim.sweeps import PoolError
+    from netsim.sweeps.local_pool import LocalPool
+
+    plugin = tmp_path / "blocks.py"
+    plugin.write_text("import multiprocessing, time\n"
+                      "if multiprocessing.parent_process() is not None:\n"
+                      "    time.sleep(3600)\n")
+    pool = LocalPool(1, imports=[str(plugin)], startup_s=3.0)
+    t0 = time.monotonic()
+    with pytest.raises(PoolError, match="not ready 3 s after starting"):
+        pool.run([{"run_id": "never"}], lambda result: None)
+    assert 3.0 <= time.monotonic() - t0 < 30.0
 
 
 def test_workers_run_with_one_blas_thread(tmp_path):
@@ -623,3 +645,14 @@ def test_integer_samples_are_the_integers_of_the_range_each_as_likely():
             assert all(abs(c - n / 3) < 5 * 25.8 for c in counts.values()), counts
     with pytest.raises(PydanticValidationError, match="holds no integer"):
         SampleSpec(low=100.2, high=100.4, n=2, integer=True)
+
+
+def test_a_plugin_that_exits_at_import_is_refused_at_its_line(tmp_path, capsys):
+    """sys.exit(7) in a plug-in's import ended validate and sweep with exit 7
+    and no message; it is the imports entry's problem, at its line."""
+    plugin = tmp_path / "exits.py"
+    plugin.write_text("import sys\nsys.exit(7)\n")
+    path = toy_sweep(tmp_path, GRID)
+    path.write_text(path.read_text().replace(f"imports: [{TOY}]", f"imports: [{plugin}]"))
+    assert main(["validate", str(path)]) == 1
+    assert f"{path}:3:" in (err := capsys.readouterr().err) and "SystemExit: 7" in err

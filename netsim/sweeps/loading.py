@@ -125,7 +125,7 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None,
         target = str((here / entry).resolve()) if entry.endswith(".py") else entry
         try:
             import_plugin(target)
-        except Exception as exc:   # noqa: BLE001 - any import failure is the file's problem
+        except (Exception, SystemExit) as exc:   # noqa: BLE001 - the file's problem, even sys.exit
             issue(("imports", i), f"imports.{i}", f"cannot import {entry}: "
                   f"{type(exc).__name__}: {exc}")
             continue

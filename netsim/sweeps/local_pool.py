@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import os
 import signal
+import tempfile
 import threading
 import time
+import traceback
 from collections import deque
 from typing import Any, Iterable
 
@@ -24,6 +26,11 @@ SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
 #: :func:`execute`, this module (the workers' loop) and the experiment runner.
 FORKSERVER_PRELOAD = ("netsim.sweeps.worker", "netsim.sweeps.local_pool",
                       "netsim.experiments.runner")
+#: How long a worker may take from its start to "ready" (its imports: the
+#: sweep's plug-ins); one that takes longer blocks, as every worker would.
+STARTUP_S = 120.0
+#: The key of a worker's message that its imports failed.
+STARTUP_ERROR = "startup_error"
 
 
 class LocalPool:
@@ -42,12 +49,14 @@ class LocalPool:
     """
 
     def __init__(self, workers: int, retries: int = 1, timeout_s: float | None = None,
-                 imports: Iterable[str] = (), preload: Iterable[str] = ()) -> None:
+                 imports: Iterable[str] = (), preload: Iterable[str] = (),
+                 startup_s: float = STARTUP_S) -> None:
         import multiprocessing as mp
 
         if workers < 1:
             raise ConfigurationError(f"workers must be >= 1, got {workers}")
         self.workers, self.retries, self.timeout_s = workers, retries, timeout_s
+        self.startup_s = startup_s
         self.imports = list(imports)
         self.name = f"local:{workers}"
         self.ctx = mp.get_context("forkserver")
@@ -120,6 +129,11 @@ class LocalPool:
                             if message == "ready":
                                 w.ready, startup_failures = True, 0
                                 continue
+                            if isinstance(message, dict) and STARTUP_ERROR in message:
+                                # a plug-in that fails to import fails in every worker
+                                raise PoolError(f"sweep workers fail to start: "
+                                                f"{message[STARTUP_ERROR]}; traceback saved "
+                                                f"to {_save(message['traceback'])}")
                             task, w.task = w.task, None
                             message["attempts"] = attempts[task["run_id"]]
                             on_result(message)
@@ -130,6 +144,12 @@ class LocalPool:
                             and time.monotonic() - w.started > self.timeout_s:
                         w.proc.kill()
                         lost = f"timed out after {self.timeout_s:g} s"
+                    if lost is None and not w.ready \
+                            and time.monotonic() - w.spawned > self.startup_s:
+                        w.proc.kill()       # its imports block: the same in every worker
+                        raise PoolError(f"sweep workers fail to start: not ready "
+                                        f"{self.startup_s:g} s after starting (a plug-in "
+                                        "of the sweep's imports that blocks when imported?)")
                     if lost is None:
                         continue
                     w.proc.join(5)
@@ -155,6 +175,14 @@ class LocalPool:
             self._lifeline = None
 
 
+def _save(text: str) -> str:
+    """Write a worker's traceback to a file in the temporary folder; its name."""
+    fd, name = tempfile.mkstemp(prefix="netsim-sweep-worker-", suffix=".traceback.txt")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    return name
+
+
 def _exit_reason(code: int | None) -> str:
     if code is None:
         return "worker stopped answering"
@@ -173,6 +201,7 @@ class _Worker:
         self.proc, self.conn = proc, conn
         self.task: dict | None = None
         self.started = 0.0
+        self.spawned = time.monotonic()
         self.ready = False     # it said so after its imports
 
     @classmethod
@@ -215,8 +244,13 @@ def _worker_main(conn: Any, imports: list[str], lifeline: Any) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)    # the parent decides what Ctrl-C means
     threading.Thread(target=_end_with_parent, args=(lifeline,), daemon=True,
                      name="netsim-lifeline").start()
-    for entry in imports:
-        import_plugin(entry)
+    try:
+        for entry in imports:
+            import_plugin(entry)
+    except BaseException as exc:   # noqa: BLE001 - a plug-in's import (even sys.exit): told
+        conn.send({STARTUP_ERROR: f"importing {entry} raised {type(exc).__name__}: {exc}",
+                   "traceback": traceback.format_exc()})
+        return
     conn.send("ready")
     while True:
         try:
