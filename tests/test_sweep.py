@@ -175,6 +175,12 @@ def test_a_wall_clock_pattern_that_matches_nothing_is_refused(tmp_path):
     assert "a pattern of metric paths" in issue.message
     sweep = load_sweep(toy_sweep(tmp_path, GRID + "wall_clock_metrics: ['*.solve_ms']\n"))
     assert sweep.wall_clock_patterns[-1] == "*.solve_ms"
+    # '*' took every metric out of the comparisons: the report had none
+    for pattern in ("'*'", "'*.*'"):
+        with pytest.raises(ExperimentError) as err:
+            load_sweep(toy_sweep(tmp_path, GRID + f"wall_clock_metrics: [{pattern}]\n"))
+        [issue] = err.value.issues
+        assert issue.field == "wall_clock_metrics.0" and "names no metric" in issue.message
 
 
 # -- local pool: crashes, timeouts, workers -------------------------------------------------

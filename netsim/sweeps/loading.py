@@ -120,6 +120,11 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None,
                   f"{m!r}: a pattern of metric paths is dotted names, * for any levels "
                   "(no aggregate: wall-clock metrics are kept out of the comparisons as "
                   "they are)")
+        elif not m.replace("*", "").strip("."):
+            # '*' made every metric a wall-clock one: the report had none to compare
+            issue(("wall_clock_metrics", i), f"wall_clock_metrics.{i}",
+                  f"{m!r} names no metric by name: it would take every metric out of the "
+                  "comparisons")
     imports = []
     for i, entry in enumerate(spec.imports):
         target = str((here / entry).resolve()) if entry.endswith(".py") else entry
