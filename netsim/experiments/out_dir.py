@@ -86,8 +86,9 @@ def check_out_file(out: str | Path, suffix: str, option: str,
     ``option``) can be written: it ends in ``suffix`` (so that a log or a
     sweep's records, whose suffixes differ, are never taken for it), is
     none of ``inputs`` (the files the command reads) and is not a folder,
-    and its folder exists and is writable. An existing file of that kind is
-    replaced: it is an output made before.
+    and its folder exists and the file can be written there. An existing
+    file of that kind is replaced (an output made before) if ``replace``,
+    else refused.
 
     Raises
     ------
