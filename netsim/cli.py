@@ -60,18 +60,12 @@ def _version() -> str:
 def _set_text(text: str) -> str:
     """An argparse type: a ``--set`` that parses (``key.path=value``, the
     value valid YAML); the text itself, which the commands parse again."""
-    import yaml
-
     from .experiments.validation import parse_override
 
     try:
         parse_override(text)
-    except ValidationError as exc:
+    except ValidationError as exc:      # (a value's YAML is read by a file's rules)
         raise argparse.ArgumentTypeError(str(exc)) from None
-    except yaml.YAMLError as exc:
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise argparse.ArgumentTypeError(f"{text!r}: the value is not valid YAML: "
-                                         f"{problem}") from None
     return text
 
 
@@ -244,16 +238,17 @@ def _overrides(file: str, texts: list[str]) -> dict[tuple, Any]:
     a number) is a :class:`UsageError`, before anything runs."""
     import copy
 
-    from .experiments import load_yaml, parse_override, set_path
+    from .experiments import load_yaml, parse_override, parse_overrides, set_path
 
-    overrides = dict(parse_override(t) for t in texts)
+    overrides = parse_overrides(texts)
     if overrides:
         data, _ = load_yaml(file)
-        for text, (loc, value) in zip(texts, overrides.items()):
+        given = {parse_override(t)[0]: t for t in texts}    # each path's last text
+        for loc, value in overrides.items():
             try:
                 set_path(copy.deepcopy(data), loc, value)
             except (IndexError, KeyError, TypeError, AttributeError) as exc:
-                raise UsageError(f"--set {text}: {file} has no such path "
+                raise UsageError(f"--set {given[loc]}: {file} has no such path "
                                  f"({type(exc).__name__}: {exc})") from None
     return overrides
 

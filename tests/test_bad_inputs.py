@@ -472,9 +472,13 @@ def test_an_empirical_network_file_is_relative_to_the_experiment_file(tmp_path, 
 
 
 CSVS = {
-    "nan": ("test,delay_ms\n1,200\n2,nan\n", "data row 3", "not a finite number"),
-    "inf": ("test,delay_ms\n1,inf\n", "data row 2", "not a finite number"),
-    "text": ("test,delay_ms\n1,fast\n", "data row 2", "'fast'"),
+    "nan": ("test,delay_ms\n1,200\n2,nan\n", "line 3", "not a finite number"),
+    "inf": ("test,delay_ms\n1,inf\n", "line 2", "not a finite number"),
+    "text": ("test,delay_ms\n1,fast\n", "line 2", "'fast'"),
+    # the file's own line, comments counted (was "data row 3" for line 5)
+    "commented": ("# a table\ntest,delay_ms\n# ms\n1,200\n2,nan\n", "line 5", "finite"),
+    # DictReader kept the last of the two, silently
+    "twice": ("test,delay_ms,delay_ms\n1,200,300\n", "named 2 times"),
     "negative": ("test,delay_ms\n1,200\n2,-10\n", ">= 0", "value 2 of 2"),
     "no_column": ("test,delay\n1,200\n", "no column 'delay_ms'",),
     "binary": (b"\x89PNG\r\n\x1a\n\xff\xfe", "not a UTF-8 text file"),

@@ -224,3 +224,102 @@ def test_contradictory_or_empty_options_are_usage_errors(argv, words, sweep_dir,
     assert main(argv) == 2
     assert words in capsys.readouterr().err
     assert not (tmp_path / "r").exists() and not (tmp_path / "s").exists()
+
+
+# -- a run's inputs and outputs, --set (a helper's ~260 YAML-structure, path and --set inputs) --
+SHORT = ["--set", "outputs.figures=false", "--set", "duration_s=1", "--quiet"]
+
+
+def _experiment(folder: Path, name: str = "e.yaml", csv: str | None = None) -> Path:
+    text = (ROOT / "experiments/thesis/6_2_dpc_with_delay.yaml").read_text()
+    if csv is not None:     # the UWB delay read from a CSV next to the file
+        text = text.replace("{model: gaussian, mean_s: 0.2062, std_s: 0.0414}",
+                            f"{{model: empirical, file: {csv}, column: delay_ms, "
+                            "scale_s: 0.001}")
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+def test_force_and_live_rrd_never_delete_or_write_over_an_input(tmp_path, capsys):
+    """--force on the folder of a network's CSV deleted it; --force on a
+    folder holding a link to the experiment deleted the link; --live-rrd onto
+    the experiment or the run's own log wrote the stream over it; --live-rrd
+    into a folder or a missing one was exit 4 with a partial log. All exit 1
+    now, before anything is written, every input unchanged."""
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "t.csv").write_text("test,delay_ms\n1,200\n2,210\n")
+    exp = _experiment(tmp_path, csv="data/t.csv")
+    assert main(["run", str(exp), "--out", str(data), "--force", *SHORT]) == 1
+    assert "--force would delete" in capsys.readouterr().err and (data / "t.csv").exists()
+    links = tmp_path / "links"
+    links.mkdir()
+    (links / "link.yaml").symlink_to(exp)
+    assert main(["run", str(links / "link.yaml"), "--out", str(links), "--force", *SHORT]) == 1
+    assert (links / "link.yaml").is_symlink()
+    before = digest(exp)
+    out = tmp_path / "out"
+    for rrd, words in ((exp, "takes a .rrd file"), (out / "run.mcap", "takes a .rrd file"),
+                       (tmp_path, "takes a .rrd file"), (tmp_path / "no" / "x.rrd",
+                                                         "does not exist")):
+        assert main(["run", str(exp), "--out", str(out), "--live", "--live-rrd", str(rrd),
+                     *SHORT]) == 1
+        assert words in capsys.readouterr().err
+        assert not out.exists()
+    assert digest(exp) == before
+    # a .rrd inside the new --out is fine: the folder is made first
+    assert main(["run", str(exp), "--out", str(out), "--live-rrd", str(out / "live.rrd"),
+                 *SHORT]) == 0
+    assert (out / "live.rrd").stat().st_size > 0 and (out / "run.mcap").exists()
+
+
+def test_files_that_are_no_text_are_refused_before_they_are_read(tmp_path, capsys):
+    """/dev/zero was read until the memory ran out, a pipe blocked for ever,
+    a name with a lone surrogate (\\ud800) crashed the printing (exit 4)."""
+    import os
+
+    fifo = tmp_path / "fifo.yaml"
+    os.mkfifo(fifo)
+    for path in ("/dev/zero", str(fifo)):
+        assert main(["validate", path]) == 1
+        assert "not a regular file (a device or a pipe)" in capsys.readouterr().err
+    bad = tmp_path / "s.yaml"
+    bad.write_text('name: "\\ud800"\nduration_s: 1\nsetup: {kind: dpc_carts}\n')
+    assert main(["validate", str(bad)]) == 1
+    assert f"{bad}:1:7: name: not Unicode text: a lone surrogate" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("value, words", [
+    ("0240", "octal"), ("on", "YAML 1.1"), ("!!binary aGVsbG8=", "!!binary"),
+    ("{a: 1, a: 2}", "duplicate key"), ("{<<: {a: 1}}", "merge keys"),
+    ("[" * 2000 + "]" * 2000, "nested too deeply"),
+])
+def test_a_set_value_is_read_by_a_files_rules(value, words, tmp_path, capsys):
+    """--set x0_deviation.4=0240 ran 160 mm, seed=010 seed 8, =on true, a
+    merge key merged; a deeply nested value was a RecursionError traceback.
+    Each is now a usage error (exit 2) with the file loader's message."""
+    exp = _experiment(tmp_path)
+    assert main(["run", str(exp), "--out", str(tmp_path / "o"), "--set",
+                 f"setup.x0_deviation.4={value}"]) == 2
+    err = capsys.readouterr().err
+    assert words in err and "Traceback" not in err
+
+
+def test_a_path_given_again_takes_its_last_value_and_numbers_reach_keys(tmp_path, capsys):
+    """x0_deviation.4=100, x0_deviation=[...240...], x0_deviation.4=50 ran
+    240 (the repeated key kept its first place); a network named "1" could
+    not be reached (the 1 became an index)."""
+    from netsim.experiments import parse_overrides, validate
+
+    exp = _experiment(tmp_path)
+    whole = "[0, 0, 0, 0, 240, 0, -240, 0]"
+    overrides = parse_overrides(["setup.x0_deviation.4=100", f"setup.x0_deviation={whole}",
+                                 "setup.x0_deviation.4=50"])
+    _, _, params = validate(exp, overrides)
+    assert params.x0_deviation[4] == 50
+    named = tmp_path / "n.yaml"
+    named.write_text(exp.read_text().replace("  uwb:", "  \"1\":").replace(
+        "sensor_network: uwb", "sensor_network: \"1\""))
+    exp_, _, _ = validate(named, parse_overrides(["networks.1.mean_s=0.1"]))
+    assert exp_.networks["1"]["mean_s"] == 0.1

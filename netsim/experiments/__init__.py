@@ -14,7 +14,7 @@ from .fields import MIN_LOG_PERIOD_S, Integer, LogPeriod, NetworkRef, Real
 from .issues import ExperimentError, Issue, field_name, locate, pydantic_issues
 from .model import ExecTimeSpec, ExperimentFile, Outputs, Strict
 from .plugin import DesignReport, Run, Setup, load_plugins, setup_registry
-from .validation import parse_override, set_path, validate
+from .validation import parse_override, parse_overrides, set_path, validate
 from .yaml_loader import load_yaml
 
 __all__ = [name for name in dir() if not name.startswith("_")]

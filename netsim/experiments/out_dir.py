@@ -47,7 +47,8 @@ def check_out_dir(out: str | Path, force: bool = False, inputs: Iterable[str | P
     here = out.resolve()
     precious = [Path.cwd(), Path.home(), *(Path(i) for i in inputs)]
     for p in precious:
-        if p.resolve().is_relative_to(here):
+        # a link inside --out is deleted itself, wherever it points: its own place counts
+        if p.resolve().is_relative_to(here) or Path(os.path.abspath(p)).is_relative_to(here):
             raise OutputError(f"{out}: --force would delete {p}: choose another --out")
 
 
@@ -81,14 +82,16 @@ def make_out_dir(out: str | Path, clear: bool = False, keep: Iterable[str] = ())
 
 
 def check_out_file(out: str | Path, suffix: str, option: str,
-                   inputs: Iterable[str | Path] = (), replace: bool = True) -> Path:
+                   inputs: Iterable[str | Path] = (), replace: bool = True,
+                   made: Path | None = None) -> Path:
     """Check, before anything is written, that the file ``out`` (given as
     ``option``) can be written: it ends in ``suffix`` (so that a log or a
     sweep's records, whose suffixes differ, are never taken for it), is
     none of ``inputs`` (the files the command reads) and is not a folder,
     and its folder exists and the file can be written there. An existing
     file of that kind is replaced (an output made before) if ``replace``,
-    else refused.
+    else refused. A file inside ``made``, a folder the command makes before
+    it writes (a run's ``--out``), is checked for its name only.
 
     Raises
     ------
@@ -107,6 +110,8 @@ def check_out_file(out: str | Path, suffix: str, option: str,
         raise OutputError(f"{out}: {option} names a folder: give a file name")
     if out.exists() and not replace:
         raise OutputError(f"{out}: exists: choose another {option}, or delete it first")
+    if made is not None and Path(os.path.abspath(out)).is_relative_to(os.path.abspath(made)):
+        return out
     folder = out.parent
     if not folder.is_dir():
         raise OutputError(f"{out}: {option}'s folder {folder} does not exist")

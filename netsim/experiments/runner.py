@@ -20,8 +20,8 @@ from ..logs.topics import aliased_topics, default_topic
 from ..logs.writer import McapLogger
 from ..networks.base import make_network
 from .issues import ExperimentError, Issue, field_name, locate
-from .out_dir import check_out_dir, make_out_dir
-from .validation import check_network_nodes, set_path, validate
+from .out_dir import check_out_dir, check_out_file, make_out_dir
+from .validation import check_network_nodes, input_files, set_path, validate
 from .yaml_loader import load_yaml
 
 PACKAGES = ("netsim", "numpy", "scipy", "simpy", "clarabel", "daqp", "mcap", "pydantic")
@@ -94,8 +94,12 @@ def _run(path: str | Path, out_dir: str | Path, seed: int | None,
     if seed is not None:
         overrides[("seed",)] = seed
     t_setup = time.perf_counter()
-    check_out_dir(out_dir, force, [path])
     exp, plugin, params = validate(path, overrides)     # raises with every error first
+    # what the run reads, which neither --force nor --live-rrd may write over
+    inputs = [Path(path), *input_files(exp.networks)]
+    check_out_dir(out_dir, force, inputs)
+    if live_rrd is not None:
+        check_out_file(live_rrd, ".rrd", "--live-rrd", inputs, made=Path(out_dir))
     data, marks = load_yaml(path)
     for loc, value in overrides.items():
         set_path(data, loc, value)

@@ -13,9 +13,8 @@ its :data:`~.fields.NetworkRef` fields must name one of them.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
-import yaml
 from pydantic import ValidationError as PydanticValidationError
 
 from ..core.kernel import Simulation
@@ -29,7 +28,7 @@ from .fields import NETWORKS
 from .issues import ExperimentError, Issue, field_name, locate, pydantic_issues
 from .model import ExperimentFile
 from .plugin import Setup, load_plugins, setup_registry
-from .yaml_loader import load_yaml
+from .yaml_loader import load_yaml, load_yaml_text
 
 
 def validate(path: str | Path, overrides: dict[tuple, Any] | None = None,
@@ -112,6 +111,26 @@ def validate(path: str | Path, overrides: dict[tuple, Any] | None = None,
     return exp, plugin, params
 
 
+def input_files(networks: Mapping[str, Any]) -> list[Path]:
+    """The files the validated ``networks`` read (an empirical delay's CSV:
+    every ``file`` parameter, at any depth, resolved by :func:`validate`)."""
+    found: list[Path] = []
+
+    def walk(value: Any) -> None:
+        if isinstance(value, Mapping):
+            for key, v in value.items():
+                if key == "file" and isinstance(v, (str, Path)):
+                    found.append(Path(v))
+                else:
+                    walk(v)
+        elif isinstance(value, list):
+            for v in value:
+                walk(v)
+
+    walk(networks)
+    return found
+
+
 def check_network_nodes(path: str | Path, marks: dict[tuple, Any], sim: Simulation,
                         networks: dict[str, Network]) -> None:
     """Once a setup is built (its nodes exist): every node a network's
@@ -140,17 +159,42 @@ def check_network_nodes(path: str | Path, marks: dict[tuple, Any], sim: Simulati
 
 
 def parse_override(text: str) -> tuple[tuple, Any]:
-    """``key.path=value`` (the value read as YAML) for ``--set``."""
+    """``key.path=value`` for ``--set``, the value read as YAML by a file's
+    rules (:func:`~.yaml_loader.load_yaml_text`: ``0240`` and ``on`` are
+    refused here as in a file, not read as 160 and true)."""
     if "=" not in text:
         raise ValidationError(f"--set needs key.path=value, got {text!r}")
     key, value = text.split("=", 1)
     loc = tuple(int(p) if p.isdigit() else p for p in key.strip().split("."))
-    return loc, yaml.safe_load(value)
+    try:
+        data, _ = load_yaml_text(value, f"--set {key.strip()}")
+    except ExperimentError as exc:
+        raise ValidationError(f"--set {text!r}: the value is not valid YAML here: "
+                              f"{exc.issues[0].message}") from None
+    return loc, None if value.strip() == "" else data
+
+
+def parse_overrides(texts: Iterable[str]) -> dict[tuple, Any]:
+    """Every ``--set`` of ``texts`` (:func:`parse_override`), in the order they
+    take effect: a path given again moves to its last place with its last
+    value, so that applying them in turn is applying the command line in
+    turn (``x.4=100 x=[...] x.4=50`` ends with 50)."""
+    out: dict[tuple, Any] = {}
+    for text in texts:
+        loc, value = parse_override(text)
+        out.pop(loc, None)
+        out[loc] = value
+    return out
 
 
 def set_path(data: Any, loc: tuple, value: Any) -> None:
-    """Set ``data[loc[0]][loc[1]]... = value``, creating mappings on the way."""
+    """Set ``data[loc[0]][loc[1]]... = value``, creating mappings on the way
+    (a number in the path is an index into a list, and a key of a mapping,
+    whose keys are texts: a network named ``1``)."""
     node = data
     for p in loc[:-1]:
-        node = node.setdefault(p, {}) if isinstance(node, dict) else node[p]
-    node[loc[-1]] = value
+        if isinstance(node, dict):
+            node = node.setdefault(str(p), {})
+        else:
+            node = node[p]
+    node[str(loc[-1]) if isinstance(node, dict) else loc[-1]] = value

@@ -5,8 +5,9 @@ Every input file (experiments, sweeps) is read here, and reading is total:
 a file is either data or an :class:`~.issues.ExperimentError` naming the file
 and the line, never a traceback, a hang or a silent choice. The rules:
 
-- the file is UTF-8 text (a binary file is refused, naming the file and
-  where its first bad byte is);
+- the file is a regular file of UTF-8 text (a binary file is refused,
+  naming the file and where its first bad byte is; a device or a pipe is
+  refused before it is read), and no string escapes to a lone surrogate;
 - values are plain YAML: mappings, lists, strings, numbers, booleans, null
   and timestamps. Any other tag (``!foo``, ``!!python/name:os.system``,
   ``!!binary``, ``!!set``) is an error at its line, and so is a merge key
@@ -21,6 +22,8 @@ and the line, never a traceback, a hang or a silent choice. The rules:
 - values that YAML 1.1 reads otherwise than YAML 1.2 are refused at their
   line: a leading zero (``0240``, octal 160), colons (``1:30``, base 60
   for 90), and the booleans ``yes``, ``no``, ``on``, ``off`` (texts in 1.2).
+
+A ``--set`` value is read by the same rules (:func:`load_yaml_text`).
 """
 from __future__ import annotations
 
@@ -59,6 +62,11 @@ def load_yaml(path: str | Path) -> tuple[Any, dict[tuple, Location]]:
     """
     path = Path(path)
     file = str(path)
+    if path.exists() and not path.is_file() and not path.is_dir():
+        # /dev/zero never ends, a pipe without a writer never answers (a folder: the
+        # system's own "Is a directory" below)
+        raise ExperimentError([Issue(file, 1, 1, "(file)", "not a regular file (a device or "
+                                     "a pipe): nothing to read as YAML")])
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -72,6 +80,12 @@ def load_yaml(path: str | Path) -> tuple[Any, dict[tuple, Location]]:
         raise ExperimentError([Issue(file, line, col, "(file)", f"not a UTF-8 text file "
                                      f"(byte 0x{raw[exc.start]:02x} at offset {exc.start})")]
                               ) from None
+    return load_yaml_text(text, file)
+
+
+def load_yaml_text(text: str, file: str) -> tuple[Any, dict[tuple, Location]]:
+    """:func:`load_yaml` of ``text``, by the same rules, its issues located in
+    ``file`` (a ``--set`` value: the option that gave it)."""
     try:
         node = yaml.compose(text, Loader=yaml.SafeLoader)
     except yaml.reader.ReaderError as exc:     # a control character: a binary file
@@ -186,10 +200,19 @@ class _Builder:
                                f"{_YAML11_FIX}", field)
                     return None
         try:
-            return self.scalars.construct_object(node, deep=True)
+            value = self.scalars.construct_object(node, deep=True)
         except Exception:   # noqa: BLE001 - !!int abc, 2021-13-45: the text does not fit its tag
             self.issue(node, f"{node.value!r} is not a valid {_tag(node)}", field)
             return None
+        if isinstance(value, str):
+            try:
+                value.encode("utf-8")
+            except UnicodeEncodeError as exc:   # "\ud800": no text has it (printing it crashed)
+                self.issue(node, f"not Unicode text: a lone surrogate "
+                           f"\\u{ord(value[exc.start]):04x} (an escape of half a character)",
+                           field)
+                return None
+        return value
 
     def mapping(self, node: yaml.MappingNode, path: tuple, site: tuple | None) -> dict:
         out: dict[str, Any] = {}

@@ -133,25 +133,31 @@ def read_csv_column(path: str | Path, column: str) -> list[float]:
     path = Path(path)
     try:
         with path.open(newline="", encoding="utf-8") as fh:
-            lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+            kept = [(n, ln) for n, ln in enumerate(fh, 1)
+                    if ln.strip() and not ln.lstrip().startswith("#")]
     except UnicodeDecodeError as exc:
         raise ConfigurationError(f"{path}: not a UTF-8 text file (byte {exc.start})") from None
+    numbers = [n for n, _ in kept]      # the file's line of each line read
     try:
-        reader = csv.DictReader(lines)
+        reader = csv.DictReader([ln for _, ln in kept])
         if reader.fieldnames is None or column not in reader.fieldnames:
             raise ConfigurationError(f"{path}: no column {column!r}; columns: "
                                      f"{reader.fieldnames}")
+        if reader.fieldnames.count(column) > 1:     # DictReader keeps the last, silently
+            raise ConfigurationError(f"{path}: column {column!r} is named "
+                                     f"{reader.fieldnames.count(column)} times in the header")
         rows = list(reader)
     except csv.Error as exc:      # a NUL byte, an unterminated quote: not a CSV file
         raise ConfigurationError(f"{path}: not a CSV file: {exc}") from None
     values = []
-    for lineno, row in enumerate(rows, start=2):
+    for k, row in enumerate(rows, start=1):
         try:
             value = float(row[column])
         except (TypeError, ValueError):
             value = math.nan
         if not math.isfinite(value):
-            raise ConfigurationError(f"{path}: data row {lineno}: column {column!r} is "
+            line = numbers[k] if k < len(numbers) else numbers[-1]
+            raise ConfigurationError(f"{path}: line {line}: column {column!r} is "
                                      f"not a finite number: {row[column]!r}")
         values.append(value)
     return values

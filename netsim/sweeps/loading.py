@@ -78,7 +78,9 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None,
         except ValueError as exc:
             issues.append(Issue(COMMAND_LINE, 0, 0, "--set", str(exc)))
             continue
-        cli[".".join(str(p) for p in loc)] = value
+        key = ".".join(str(p) for p in loc)
+        cli.pop(key, None)          # given again: its last place, as parse_overrides
+        cli[key] = value
     here = path.resolve().parent
 
     def experiment_file(rel: str, loc: tuple) -> Path | None:
