@@ -262,7 +262,10 @@ def _run(args: argparse.Namespace) -> int:
         print(NO_DISPLAY.format(hint="stream with --connect URL to a viewer elsewhere, or "
                                      "save the stream with --live-rrd FILE"), file=sys.stderr)
         return EXIT_USAGE
-    metrics = run_experiment(args.file, args.out, args.seed, _overrides(args.file, args.set),
+    overrides = _overrides(args.file, args.set)
+    if args.seed is not None and ("seed",) in overrides:    # (the --seed won, silently)
+        raise UsageError("--seed and --set seed= both set the seed: give one")
+    metrics = run_experiment(args.file, args.out, args.seed, overrides,
                              progress=not args.quiet, live=args.live, live_url=args.connect,
                              live_rrd=args.live_rrd, force=args.force)
     run = metrics["run"]

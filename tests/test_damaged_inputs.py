@@ -212,6 +212,9 @@ def test_the_sweep_view_never_writes_over_the_sweeps_records(sweep_dir, tmp_path
      "must be >= 0, got -1"),
     (["sweep", "{sweep}", "--out", "{tmp}/s", "--retry-failed"], "use it with --resume"),
     (["report", "{out}", "--rrd", "--runs", ","], "names no run"),
+    # the --seed won over the --set, silently
+    (["run", "experiments/thesis/6_1_nominal_dpc.yaml", "--seed", "3", "--set", "seed=7",
+      "--out", "{tmp}/r"], "both set the seed"),
 ])
 def test_contradictory_or_empty_options_are_usage_errors(argv, words, sweep_dir, tmp_path,
                                                          capsys, monkeypatch):
