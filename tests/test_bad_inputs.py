@@ -501,6 +501,10 @@ def test_a_missing_network_file_is_refused_with_its_resolved_path(tmp_path):
     path = write(tmp_path, HEAD + "networks:\n  uwb:\n    model: empirical\n"
                  "    file: nowhere.csv\n    column: delay_ms\n" + CARTS)
     expect(refused(path), 6, "networks.uwb.file", f"no such file: {tmp_path / 'nowhere.csv'}")
+    (tmp_path / "data").mkdir()         # a folder was "no such file" too
+    path = write(tmp_path, HEAD + "networks:\n  uwb:\n    model: empirical\n"
+                 "    file: data\n    column: delay_ms\n" + CARTS)
+    expect(refused(path), 6, "networks.uwb.file", f"a folder, not a file: {tmp_path / 'data'}")
 
 
 # -- delay models that cannot loop ------------------------------------------------------------

@@ -132,6 +132,8 @@ def _file(value: Any, base_dir: Path | None) -> tuple[str | None, Any]:
     path = Path(value)
     if base_dir is not None and not path.is_absolute():
         path = (base_dir / path).resolve()
+    if path.is_dir():
+        return f"a folder, not a file: {path}", str(path)
     if not path.is_file():
         return f"no such file: {path}", str(path)
     return None, str(path)
