@@ -167,11 +167,11 @@ def parse_override(text: str) -> tuple[tuple, Any]:
     key, value = text.split("=", 1)
     loc = tuple(int(p) if p.isdigit() else p for p in key.strip().split("."))
     try:
-        data, _ = load_yaml_text(value, f"--set {key.strip()}")
+        data, marks = load_yaml_text(value, f"--set {key.strip()}")
     except ExperimentError as exc:
         raise ValidationError(f"--set {text!r}: the value is not valid YAML here: "
                               f"{exc.issues[0].message}") from None
-    return loc, None if value.strip() == "" else data
+    return loc, data if marks else None     # (no node at all, "" or a comment: null)
 
 
 def parse_overrides(texts: Iterable[str]) -> dict[tuple, Any]:
