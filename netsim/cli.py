@@ -265,7 +265,7 @@ def _run(args: argparse.Namespace) -> int:
     overrides = _overrides(args.file, args.set)
     if args.seed is not None and ("seed",) in overrides:    # (the --seed won, silently)
         raise UsageError("--seed and --set seed= both set the seed: give one")
-    metrics = run_experiment(args.file, args.out, args.seed, overrides,
+    metrics = run_experiment(args.file, args.out, args.seed, overrides, command_line=True,
                              progress=not args.quiet, live=args.live, live_url=args.connect,
                              live_rrd=args.live_rrd, force=args.force)
     run = metrics["run"]
@@ -299,7 +299,7 @@ def _validate(args: argparse.Namespace) -> int:
 def _design(args: argparse.Namespace) -> int:
     from .experiments.validation import validate
 
-    _, plugin, params = validate(args.file, _overrides(args.file, args.set))
+    _, plugin, params = validate(args.file, _overrides(args.file, args.set), command_line=True)
     report = plugin.design_report(params)   # the report belongs to the plug-in
     if report is None:
         print(f"{args.file}: setup {type(plugin).__name__} has no design report",

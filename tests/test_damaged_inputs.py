@@ -326,3 +326,23 @@ def test_a_path_given_again_takes_its_last_value_and_numbers_reach_keys(tmp_path
         "sensor_network: uwb", "sensor_network: \"1\""))
     exp_, _, _ = validate(named, parse_overrides(["networks.1.mean_s=0.1"]))
     assert exp_.networks["1"]["mean_s"] == 0.1
+
+
+def test_a_set_value_its_field_refuses_is_located_on_the_command_line(tmp_path, capsys):
+    """run and design put `--set setup.design.alpha=0` at the file's setup:
+    line (where no alpha is) with exit 1, sweep at the command line with
+    exit 2; all three now say the command line, exit 2. The file's own
+    problems stay at their lines, exit 1."""
+    exp = _experiment(tmp_path)
+    for argv in (["design", str(exp)], ["run", str(exp), "--out", str(tmp_path / "o")]):
+        assert main([*argv, "--set", "setup.design.alpha=0"]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("(command line):0:0: --set setup.design.alpha: Input should be "
+                              "greater than 0"), err
+        assert str(exp) not in err
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(exp.read_text().replace("controller: dpc", "controller: dpc\n  horizon: 7"))
+    line = bad.read_text().splitlines().index("  horizon: 7") + 1
+    assert main(["design", str(bad), "--set", "setup.design.alpha=0.5"]) == 1
+    assert f"{bad}:{line}:3: setup.horizon: controller 'dpc' does not read it" in \
+        capsys.readouterr().err

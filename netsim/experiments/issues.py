@@ -8,6 +8,8 @@ from pydantic import ValidationError as PydanticValidationError
 from ..errors import ValidationError
 
 Location = tuple[int, int]   # 1-based line and column
+#: The "file" of a problem in a value the command line gave (``--set``).
+COMMAND_LINE = "(command line)"
 
 
 @dataclass(frozen=True)
@@ -56,3 +58,20 @@ def pydantic_issues(file: str, exc: PydanticValidationError, marks: dict[tuple, 
             msg = "unknown key"
         issues.append(Issue(file, line, col, field_name(loc), msg))
     return issues
+
+
+def on_the_command_line(issues: list[Issue], paths: list[tuple]) -> list[Issue]:
+    """``issues`` with every one in a value the command line set (a field at
+    or below one of ``paths``, the ``--set`` paths) located there, as
+    ``(command line): --set PATH``: the file's line would be another
+    value's, or its parent's."""
+    names = [field_name(p) for p in paths]
+    out = []
+    for i in issues:
+        name = next((n for n in names if i.field == n or i.field.startswith(n + ".")), None)
+        if name is None:
+            out.append(i)
+        else:
+            message = i.message if i.field == name else f"{i.field}: {i.message}"
+            out.append(Issue(COMMAND_LINE, 0, 0, f"--set {name}", message))
+    return out

@@ -55,7 +55,8 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
                    overrides: dict[tuple, Any] | None = None,
                    progress: bool = True, live: bool = False, live_url: str | None = None,
                    live_rrd: str | Path | None = None, force: bool = False,
-                   blas_threads: int | None = None) -> dict[str, Any]:
+                   blas_threads: int | None = None, command_line: bool = False
+                   ) -> dict[str, Any]:
     """Run an experiment file; writes ``run.mcap``, ``metrics.json`` and
     ``figures/*.png`` into ``out_dir`` and returns the metrics.
 
@@ -72,6 +73,9 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
     once the run has been built (a setup that cannot be built leaves the
     folder as it was).
 
+    ``overrides`` with ``command_line`` are the command line's ``--set``: a
+    problem in their values is located there (:func:`validate`).
+
     Raises
     ------
     ExperimentError
@@ -83,18 +87,20 @@ def run_experiment(path: str | Path, out_dir: str | Path, seed: int | None = Non
     """
     with threads.blas_threads(threads.run_blas_threads() if blas_threads is None
                               else blas_threads):
-        return _run(path, out_dir, seed, overrides, progress, live, live_url, live_rrd, force)
+        return _run(path, out_dir, seed, overrides, progress, live, live_url, live_rrd, force,
+                    command_line)
 
 
 def _run(path: str | Path, out_dir: str | Path, seed: int | None,
          overrides: dict[tuple, Any] | None, progress: bool, live: bool, live_url: str | None,
-         live_rrd: str | Path | None, force: bool) -> dict[str, Any]:
+         live_rrd: str | Path | None, force: bool, command_line: bool) -> dict[str, Any]:
     """:func:`run_experiment`'s body, inside its BLAS limit."""
     overrides = dict(overrides or {})
     if seed is not None:
         overrides[("seed",)] = seed
     t_setup = time.perf_counter()
-    exp, plugin, params = validate(path, overrides)     # raises with every error first
+    # raises with every error first
+    exp, plugin, params = validate(path, overrides, command_line=command_line)
     # what the run reads, which neither --force nor --live-rrd may write over
     inputs = [Path(path), *input_files(exp.networks)]
     check_out_dir(out_dir, force, inputs)

@@ -19,25 +19,29 @@ from pydantic import ValidationError as PydanticValidationError
 
 from ..core.kernel import Simulation
 from ..core.node import Node
-from ..errors import ValidationError
+from ..errors import EXIT_USAGE, ValidationError
 from ..networks.base import Network, network_registry
 from ..networks.loss import loss_registry
 from ..networks.radio import path_loss_registry
 from .components import check_component
 from .fields import NETWORKS
-from .issues import ExperimentError, Issue, field_name, locate, pydantic_issues
+from .issues import (COMMAND_LINE, ExperimentError, Issue, field_name, locate,
+                     on_the_command_line, pydantic_issues)
 from .model import ExperimentFile
 from .plugin import Setup, load_plugins, setup_registry
 from .yaml_loader import load_yaml, load_yaml_text
 
 
 def validate(path: str | Path, overrides: dict[tuple, Any] | None = None,
-             loader: Callable[[str | Path], tuple[Any, dict]] = load_yaml
-             ) -> tuple[ExperimentFile, Setup, Any]:
+             loader: Callable[[str | Path], tuple[Any, dict]] = load_yaml,
+             command_line: bool = False) -> tuple[ExperimentFile, Setup, Any]:
     """Check an experiment file; returns (experiment, setup plug-in, setup params)
     or raises :class:`ExperimentError` with every problem found.
 
-    ``overrides`` (``--set``) apply to the file's data before it is checked.
+    ``overrides`` (``--set``) apply to the file's data before it is checked;
+    with ``command_line`` (they are the command line's), a problem in their
+    values is located on the command line (:func:`~.issues.on_the_command_line`)
+    and the error's exit status is usage (2), as ``netsim sweep`` has it.
     The returned experiment's networks have their file names resolved
     (absolute), so that they can be built from any working directory.
     """
@@ -107,7 +111,12 @@ def validate(path: str | Path, overrides: dict[tuple, Any] | None = None,
                           "itself with these settings: rename this one, or name it where "
                           "the setup takes a network")
     if issues:
-        raise ExperimentError(sorted(issues, key=lambda i: (i.line, i.column)))
+        if command_line and overrides:
+            issues = on_the_command_line(issues, list(overrides))
+        err = ExperimentError(sorted(issues, key=lambda i: (i.file, i.line, i.column)))
+        if any(i.file == COMMAND_LINE for i in issues):
+            err.exit_status = EXIT_USAGE     # a wrong --set: the command line is wrong
+        raise err
     return exp, plugin, params
 
 

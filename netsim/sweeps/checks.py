@@ -11,7 +11,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ..experiments import ExperimentError, Issue, load_yaml, locate, validate
+from ..experiments.issues import COMMAND_LINE, ExperimentError, Issue, locate
+from ..experiments import load_yaml, validate
 from .patterns import dotted
 from .runs import Sweep
 from .spec import VariantSpec
@@ -19,7 +20,6 @@ from .spec import VariantSpec
 #: Distinct values of a parameter validated one by one (more: a spread of them).
 CHECK_VALUES_MAX = 64
 #: The "file" of an issue caused by the command line's ``--set``.
-COMMAND_LINE = "(command line)"
 
 
 def check_against_experiments(sweep: Sweep, marks: dict) -> list[Issue]:
