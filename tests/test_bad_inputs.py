@@ -750,3 +750,9 @@ def test_validate_checks_sweep_files_as_sweeps(tmp_path, capsys):
     bad = write(tmp_path, f"name: s\nbase: {base}\nseed: 1\nreplicates: .inf\n", "sweep.yaml")
     assert main(["validate", str(bad)]) == 1
     assert f"{bad}:4:1: replicates: Input should be a finite number" in capsys.readouterr().err
+
+
+def test_an_empty_key_is_named_as_written(tmp_path):
+    """A key "" was reported as '(top level): unknown key'."""
+    path = write(tmp_path, 'name: t\n"": 1\n' + "duration_s: 1\n" + CARTS)
+    expect(refused(path), 2, '""', "unknown key")

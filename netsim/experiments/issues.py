@@ -44,7 +44,9 @@ def locate(marks: dict[tuple, Location], loc: tuple) -> Location:
 
 def field_name(loc: tuple) -> str:
     """A location as a dotted field name (``networks.uwb.mean_s``)."""
-    return ".".join(str(p) for p in loc) or "(top level)"
+    if not loc:
+        return "(top level)"
+    return ".".join(str(p) if str(p) else '""' for p in loc)   # (a key "" is named so)
 
 
 def pydantic_issues(file: str, exc: PydanticValidationError, marks: dict[tuple, Location],
