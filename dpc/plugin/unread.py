@@ -99,19 +99,19 @@ def _common(params: CartsParams | ReplicaParams, given: Mapping[str, Any],
                  f"only {', '.join(reads)} (its other choices are setup.tube's)")
                 for key in _keys(given, "design") if key not in reads]
     noise = params.case.noise
-    unused = {"corner_hold": not noise.corners, "match_moments": noise.corners}
-    if not tube:    # (tube DPC's design reads the boxes whatever is switched on)
-        for key in ("Q", "w_low", "w_high"):
-            unused[key] = not params.process_noise
-        for key in ("R", "v_low", "v_high"):
-            unused[key] = not measured
-    why = {"corner_hold": "the draws are Gaussian (case.noise.corners: false)",
-           "match_moments": "the draws are at the corners (case.noise.corners: true)",
-           "Q": "process_noise is off", "R": "measurement_noise is off"}
-    for key in _keys(given, "case", "noise"):
-        if unused.get(key):
-            reason = why.get(key) or why["Q" if key.startswith("w") else "R"]
-            out.append((("case", "noise", key), f"not read: {reason}"))
+    # (the noise fields, whether they go unread, and why); tube DPC's design reads
+    # the boxes whatever is switched on
+    rules = [(("corner_hold",), not noise.corners,
+              "the draws are Gaussian (case.noise.corners: false)"),
+             (("match_moments",), noise.corners,
+              "the draws are at the corners (case.noise.corners: true)"),
+             (("Q", "w_low", "w_high"), not tube and not params.process_noise,
+              "process_noise is off"),
+             (("R", "v_low", "v_high"), not tube and not measured, "measurement_noise is off")]
+    given_noise = _keys(given, "case", "noise")
+    out += [(("case", "noise", key), f"not read: {reason}")
+            for keys, unused, reason in rules if unused
+            for key in keys if key in given_noise]
     return controller, cls, out
 
 
