@@ -39,17 +39,18 @@ def record_trace(path: Path, duration_s: float | None) -> tuple[list, list[int]]
     the indexes of the records before which it flushed."""
     records: list[TraceRecord] = []
     flushes: list[int] = []
-    on_record, flush = writer_module.McapLogger._on_record, writer_module.McapLogger.flush
+    on_records, flush = writer_module.McapLogger._on_records, writer_module.McapLogger.flush
 
-    def rec_on_record(self, record):
-        records.append(record)
-        on_record(self, record)
+    def rec_on_records(self, batch):
+        records.extend(batch)
+        on_records(self, batch)
 
     def rec_flush(self):
+        self._trace.drain()      # (flush drains first: the records before it)
         flushes.append(len(records))
         flush(self)
 
-    writer_module.McapLogger._on_record = rec_on_record
+    writer_module.McapLogger._on_records = rec_on_records
     writer_module.McapLogger.flush = rec_flush
     overrides = {("outputs", "figures"): False}
     if duration_s is not None:
@@ -58,18 +59,23 @@ def record_trace(path: Path, duration_s: float | None) -> tuple[list, list[int]]
         with tempfile.TemporaryDirectory() as tmp:
             run_experiment(path, tmp, 0, overrides, progress=False)
     finally:
-        writer_module.McapLogger._on_record = on_record
+        writer_module.McapLogger._on_records = on_records
         writer_module.McapLogger.flush = flush
     return records, flushes
 
 
 class _Sim:
-    """What McapLogger asks of a simulation: a trace to subscribe to and a
-    periodic flush (done here by the replay)."""
+    """What McapLogger asks of a simulation: a trace to subscribe to (and
+    drain: the replay hands the records over itself) and a periodic flush
+    (done here by the replay)."""
 
     class trace:  # noqa: N801
         @staticmethod
-        def subscribe(listener) -> None:
+        def subscribe(listener, kinds=None, batched=False) -> None:
+            pass
+
+        @staticmethod
+        def drain() -> None:
             pass
 
     @staticmethod
@@ -85,13 +91,11 @@ def log_once(records: list, flushes: list[int], out: Path, factory) -> tuple[flo
         t0 = time.process_time()
         logger = writer_module.McapLogger(_Sim(), out, {"seed": "0"}, {"run.yaml": b"x" * 2000})
         at = 0
-        for i in flushes:
-            for r in records[at:i]:
-                logger._on_record(r)
+        for i in flushes:       # the run's drains: one per flush
+            logger._on_records(records[at:i])
             logger.flush()
             at = i
-        for r in records[at:]:
-            logger._on_record(r)
+        logger._on_records(records[at:])
         logger.close()
         spent = time.process_time() - t0
     finally:

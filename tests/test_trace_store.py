@@ -151,3 +151,67 @@ def test_a_copied_or_unpickled_trace_records_into_its_own_store():
             twin.add_row((1.0, "row", "s", F2, 3, 4))
             assert [r.data for r in twin.records] == [{"a": 1, "b": 2}, {"a": 3, "b": 4}]
         assert [r.data for r in trace.records] == [{"a": 1, "b": 2}]
+
+
+def test_a_batched_listener_gets_every_record_once_in_order_in_drains(monkeypatch):
+    """A batched listener (the logger) gets in its drains exactly what a live
+    listener of all kinds gets one by one: every record once, in order,
+    whether the drains come from reads, from the listener itself, or from
+    the staging limit; counts under ``retain`` see every record; a record
+    made by the batched listener itself reaches it in the next drain."""
+    from netsim.core import trace as trace_module
+
+    # a round of fill() stages 6 + 5 + 5 items: 40 are reached at the 8th record
+    monkeypatch.setattr(trace_module, "DRAIN_ITEMS", 40)
+    trace = Trace()
+    trace.retain({"dict": None})
+    live: list[TraceRecord] = []
+    batches: list[list[TraceRecord]] = []
+
+    def batched(records: list[TraceRecord]) -> None:
+        batches.append(records)
+        if len(batches) == 2:         # recording inside a drain: staged for the next one
+            trace.record(99.0, "echo", "b", {"n": 1})
+
+    trace.subscribe(live.append, kinds={"row"})
+    trace.subscribe(batched, batched=True)
+    want = fill(trace, 10)
+    assert [len(b) for b in batches[:2]] == [8, 8]          # the limit drained
+    trace.drain()
+    got = [r for b in batches for r in b]
+    echo = [g for g in got if g.kind == "echo"]
+    assert len(echo) == 1 and echo[0].data == {"n": 1}
+    assert as_tuples(g for g in got if g.kind != "echo") == want
+    assert as_tuples(live) == [w for w in want if w[1] == "row"]
+    # the counts see every record, drained or not yet; only "dict" is kept
+    fill(trace, 1)
+    assert trace.count("row") == 11 and trace.count("one", "s1") == 11
+    assert trace.count("echo") == 1
+    assert [r.kind for r in trace.records] == ["dict"] * 11
+    # a batched listener of some kinds; one that subscribes late gets only what follows
+    picky: list[TraceRecord] = []
+    trace.subscribe(lambda rs: picky.extend(rs), kinds={"one"}, batched=True)
+    after = fill(trace, 2)
+    trace.drain()
+    assert as_tuples(picky) == [w for w in after if w[1] == "one"]
+    assert sum(len(b) for b in batches) == 30 + 1 + 3 + 6
+
+
+def test_a_staging_trace_holds_at_most_its_drain_limit(monkeypatch):
+    """A trace that counts and keeps nothing (a run's, under retain({})) with
+    a live listener stages at most DRAIN_ITEMS items between drains, so its
+    memory stays flat however many records are made; every one is counted."""
+    from netsim.core import trace as trace_module
+
+    monkeypatch.setattr(trace_module, "DRAIN_ITEMS", 100)
+    trace = Trace()
+    trace.retain({})
+    trace.subscribe(lambda r: None, kinds={"dict"})
+    most = 0
+    for i in range(2000):
+        trace.add_row((i, "row", "s1", F2, i, i))
+        trace.record(i, "dict", "s2", {"x": i})
+        most = max(most, len(trace.__dict__["_flat"]))
+    assert 95 <= most < 100 + 6           # a row of 6 items can pass the limit by 5
+    assert trace.count("row") == 2000 and trace.count("dict", "s2") == 2000
+    assert trace.records == []

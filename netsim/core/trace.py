@@ -62,9 +62,17 @@ def on_ns_grid(time_s: float) -> float:
     return round(time_s * 1e9) / 1e9 if time_s != _INF else time_s
 
 
+#: Items (a row's fields and values) staged before a drain is forced: a
+#: trace that keeps or hands on its records in drains holds at most about
+#: this many between two drains (memory stays flat), and a drain's batch
+#: is large enough that its per-record loop, not its calls, is its cost.
+DRAIN_ITEMS = 1 << 16
+
+
 class Trace:
     """An append-only list of :class:`TraceRecord`, and the listeners that
-    get every record as it happens (a logger, a live view).
+    get the records: live ones, as each happens (a live view, a run's
+    collector), and batched ones, in order in :meth:`drain` (a logger).
 
     By default every record stays in :attr:`records`. A run whose records
     stream to a logger keeps in memory only what is read after it
@@ -77,14 +85,20 @@ class Trace:
     :meth:`add_row` with one flat tuple: ``(time_s, kind, source, fields,
     *values)``, ``fields`` a constant tuple of the data's keys.
 
-    Records are stored flat: the items of every row follow each other in
+    Records are staged flat: the items of every row follow each other in
     one list (a record given as a dict is the row ``(time_s, kind, source,
-    None, data)``), and they become :class:`TraceRecord` objects when
-    :attr:`records` is read. While every record is kept and nobody listens,
-    :meth:`add_row` is that list's own ``extend``: a record then costs no
-    Python call, no dict and no object that outlives it (so none for the
-    garbage collector to scan), about a third of what a record costs made
-    at once. Otherwise a row becomes a record at once.
+    None, data)``). :meth:`drain` turns the staged rows into
+    :class:`TraceRecord` objects in one loop: it counts them (under
+    :meth:`retain`), keeps those to keep in :attr:`records`, and hands them
+    to the batched listeners. It runs when :attr:`records` (or a count) is
+    read, when a batched listener asks (a logger, at its flushes), and when
+    :data:`DRAIN_ITEMS` items are staged. Only a record of a kind that a
+    live listener wants becomes a record at once, for that listener.
+
+    While every record is kept and nobody listens, :meth:`add_row` is the
+    staging list's own ``extend``: a record then costs no Python call, no
+    dict and no object that outlives it (so none for the garbage collector
+    to scan) until it is read.
 
     Parameters
     ----------
@@ -97,22 +111,27 @@ class Trace:
     def __init__(self, enabled: bool = True, kinds: Iterable[str] | None = None) -> None:
         self._enabled = bool(enabled)
         self._kinds = None if kinds is None else frozenset(kinds)
-        # the records read so far, then the items of the rows recorded since
-        # (turned into records when read; see the class's docstring)
+        # the records drained so far (those kept), then the items of the rows
+        # recorded since (turned into records by drain)
         self._records: list[TraceRecord] = []
         self._flat: list[Any] = []
         self._listeners: list[tuple[Any, frozenset[str] | None]] = []
-        # kind -> the listeners that want it, in subscription order (built lazily)
+        self._batched: list[tuple[Any, frozenset[str] | None]] = []
+        # kind -> the live listeners that want it, in subscription order (built lazily)
         self._for_kind: dict[str, tuple[Any, ...]] = {}
         self._keep: dict[str, tuple[str, ...] | None] | None = None
         self._counts: dict[tuple[str, str], int] = {}
         self._settle()
 
     def _settle(self) -> None:
-        # whether a record is only appended: on, every kind, all kept, nobody listening
+        # which kinds a live listener wants at once (all of them, or these)
+        self._live_all = any(kinds is None for _, kinds in self._listeners)
+        self._live_kinds = frozenset().union(
+            *(kinds for _, kinds in self._listeners if kinds is not None))
+        # whether a record is only staged: on, every kind, all kept, nobody listening
         self._plain = (self._enabled and self._kinds is None and self._keep is None
-                       and not self._listeners)
-        # then add_row is the flat store's own extend (a C call, no Python frame)
+                       and not self._listeners and not self._batched)
+        # then add_row is the staging list's own extend (a C call, no Python frame)
         self.add_row = self._flat.extend if self._plain else self._add_row
 
     def __getstate__(self) -> dict[str, Any]:
@@ -142,26 +161,52 @@ class Trace:
     @property
     def records(self) -> list[TraceRecord]:
         """The records kept, in order: the trace's own list (do not modify
-        it), brought up to date when this is read, so read it again for the
-        records made since."""
-        flat = self._flat
-        if flat:
-            # one pass over the items: zip(fields, items) takes exactly
-            # len(fields) of them (zip stops at its first exhausted iterable).
-            # The records are acyclic: no collection is needed while they are
-            # made, and one every 700 objects would rescan all made so far.
-            append, items = self._records.append, iter(flat)
-            collecting = gc.isenabled()
-            gc.disable()
-            try:
-                for time_s, kind, source, fields in zip(items, items, items, items):
-                    data = next(items) if fields is None else dict(zip(fields, items))
-                    append(_new_record(TraceRecord, (time_s, kind, source, data)))
-            finally:
-                if collecting:
-                    gc.enable()
-            flat.clear()        # in place: add_row may be its extend
+        it), brought up to date when this is read (:meth:`drain`), so read
+        it again for the records made since."""
+        if self._flat:
+            self.drain()
         return self._records
+
+    def drain(self) -> None:
+        """Turn the rows staged since the last drain into records, in order,
+        in one pass: count them (under :meth:`retain`), keep those to keep in
+        :attr:`records`, then hand them to each batched listener (those of
+        its kinds, as one list). A listener that records meanwhile stages
+        rows for the next drain."""
+        flat = self._flat
+        if not flat:
+            return
+        items = iter(flat.copy())
+        flat.clear()        # in place: add_row may be its extend
+        keep, counts, kept = self._keep, self._counts, self._records.append
+        batch: list[TraceRecord] | None = [] if self._batched else None
+        # The records are acyclic: no collection is needed while they are
+        # made, and one every 700 objects would rescan all made so far.
+        collecting = gc.isenabled()
+        gc.disable()
+        try:
+            # one pass over the items: zip(fields, items) takes exactly
+            # len(fields) of them (zip stops at its first exhausted iterable)
+            for time_s, kind, source, fields in zip(items, items, items, items):
+                data = next(items) if fields is None else dict(zip(fields, items))
+                record = _new_record(TraceRecord, (time_s, kind, source, data))
+                if keep is None:
+                    kept(record)
+                else:
+                    key = (kind, source)
+                    counts[key] = counts.get(key, 0) + 1
+                    if kind in keep:
+                        wanted = keep[kind]
+                        kept(record if wanted is None else _new_record(TraceRecord, (
+                            time_s, kind, source, {f: data[f] for f in wanted if f in data})))
+                if batch is not None:
+                    batch.append(record)
+        finally:
+            if collecting:
+                gc.enable()
+        if batch:
+            for listener, kinds in self._batched:
+                listener(batch if kinds is None else [r for r in batch if r.kind in kinds])
 
     def record(self, time_s: float, kind: str, source: str, data: dict[str, Any]) -> None:
         """Append a record (if enabled and of a wanted kind); ``data`` becomes
@@ -169,54 +214,54 @@ class Trace:
         if self._plain:
             self._flat.extend((time_s, kind, source, None, data))
         elif self._enabled and (self._kinds is None or kind in self._kinds):
-            self._record(time_s, kind, source, data)
+            flat = self._flat
+            flat.extend((time_s, kind, source, None, data))
+            if self._live_all or kind in self._live_kinds:
+                self._tell(time_s, kind, source, data)
+            if len(flat) >= DRAIN_ITEMS:
+                self.drain()
 
     def add_row(self, row: tuple) -> None:
         """Append the record ``row = (time_s, kind, source, fields, *values)``:
         its data is ``dict(zip(fields, values))``. The same as :meth:`record`,
-        for the paths run for every message and job (replaced by the flat
-        store's own ``extend`` while records are only appended, so nothing
+        for the paths run for every message and job (replaced by the staging
+        list's own ``extend`` while records are only staged, so nothing
         checks the row: ``fields`` must be a tuple of strings, and the row
         must hold exactly one value per field after it)."""
         self._add_row(row)
 
     def _add_row(self, row: tuple) -> None:
+        kind = row[1]
         if self._plain:
             self._flat.extend(row)
-        elif self._enabled and (self._kinds is None or row[1] in self._kinds):
-            self._record(row[0], row[1], row[2], dict(zip(row[3], row[4:])))
+        elif self._enabled and (self._kinds is None or kind in self._kinds):
+            flat = self._flat
+            flat.extend(row)
+            if self._live_all or kind in self._live_kinds:
+                self._tell(row[0], kind, row[2], dict(zip(row[3], row[4:])))
+            if len(flat) >= DRAIN_ITEMS:
+                self.drain()
 
-    def _record(self, time_s: float, kind: str, source: str, data: dict[str, Any]) -> None:
-        """:meth:`record` past the kind filter, when records are counted,
-        trimmed (:meth:`retain`) or listened to."""
-        keep = self._keep
-        if keep is None:
-            self._flat.extend((time_s, kind, source, None, data))
-        else:
-            key = (kind, source)
-            self._counts[key] = self._counts.get(key, 0) + 1
-            if kind in keep:
-                fields = keep[kind]
-                self._flat.extend((time_s, kind, source, None, data if fields is None
-                                   else {f: data[f] for f in fields if f in data}))
-        if self._listeners:
-            rec = _new_record(TraceRecord, (time_s, kind, source, data))
-            listeners = self._for_kind.get(kind)
-            if listeners is None:
-                listeners = self._for_kind[kind] = tuple(
-                    f for f, kinds in self._listeners if kinds is None or kind in kinds)
-            for listener in listeners:
-                listener(rec)
+    def _tell(self, time_s: float, kind: str, source: str, data: dict[str, Any]) -> None:
+        """Hand the record just staged to the live listeners of its kind."""
+        record = _new_record(TraceRecord, (time_s, kind, source, data))
+        listeners = self._for_kind.get(kind)
+        if listeners is None:
+            listeners = self._for_kind[kind] = tuple(
+                f for f, kinds in self._listeners if kinds is None or kind in kinds)
+        for listener in listeners:
+            listener(record)
 
     def retain(self, keep: Mapping[str, Iterable[str] | None] | None) -> None:
         """From now on keep in :attr:`records` only the records of the kinds
         in ``keep``, each with only the data fields named (None: all of
         them); every record is still counted (:meth:`count`) and handed whole
         to the listeners. ``keep=None`` keeps everything again."""
+        self.drain()        # what was recorded before is kept as it was asked then
         self._keep = None if keep is None else {
             k: None if f is None else tuple(f) for k, f in keep.items()}
         if self._keep is not None:
-            records = self.records
+            records = self._records
             for r in records:
                 key = (r.kind, r.source)
                 self._counts[key] = self._counts.get(key, 0) + 1
@@ -228,6 +273,7 @@ class Trace:
         if self._keep is None:
             return sum(1 for r in self.records
                        if r.kind == kind and (source is None or r.source == source))
+        self.drain()
         if source is not None:
             return self._counts.get((kind, source), 0)
         return sum(n for (k, _), n in self._counts.items() if k == kind)
@@ -236,13 +282,21 @@ class Trace:
         """The sources that recorded ``kind`` so far, sorted."""
         if self._keep is None:
             return sorted({r.source for r in self.records if r.kind == kind})
+        self.drain()
         return sorted({s for (k, s) in self._counts if k == kind})
 
-    def subscribe(self, listener: Any, kinds: Iterable[str] | None = None) -> None:
-        """Call ``listener(record)`` for every new record (e.g. a live
-        logger), or only for those of ``kinds``; listeners are called in the
-        order they subscribed."""
-        self._listeners.append((listener, None if kinds is None else frozenset(kinds)))
+    def subscribe(self, listener: Any, kinds: Iterable[str] | None = None,
+                  batched: bool = False) -> None:
+        """Hand the records made from now on (or only those of ``kinds``) to
+        ``listener``, in the order listeners subscribed: live,
+        ``listener(record)`` as each record is made (a live view, a
+        collector the run reads); or ``batched``, ``listener(records)`` with
+        a list of them in :meth:`drain`, in order (a logger: no call per
+        record, and the listener can :meth:`drain` whenever it must be up to
+        date, as at a flush)."""
+        self.drain()        # the records made so far are not the new listener's
+        entry = (listener, None if kinds is None else frozenset(kinds))
+        (self._batched if batched else self._listeners).append(entry)
         self._for_kind.clear()
         self._settle()
 

@@ -53,6 +53,9 @@ class ChunkWriter:
         self._messages = 0
         self._start_time = 0
         self._end_time = 0
+        # one compressor for every chunk: zstandard.compress's bytes, without a
+        # new context per chunk
+        self._zstd = zstandard.ZstdCompressor()
 
     def _record(self, record: Any) -> bytes:
         builder = RecordBuilder()
@@ -119,7 +122,7 @@ class ChunkWriter:
         self._start_time = start if self._messages == 0 else min(start, self._start_time)
         self._end_time = max(end, self._end_time)
         self._messages += n
-        compressed = zstandard.compress(data)
+        compressed = self._zstd.compress(data)
         chunk_offset = self._stream.tell()
         record = self._record(Chunk(compression="zstd", data=compressed,
                                     message_start_time=start, message_end_time=end,

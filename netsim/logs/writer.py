@@ -50,7 +50,11 @@ def _schema(name: str) -> bytes:
 
 
 class McapLogger:
-    """Write ``sim``'s trace to an MCAP file as it happens.
+    """Write ``sim``'s trace to an MCAP file as the run goes: the logger is
+    the trace's batched listener (:meth:`~netsim.core.trace.Trace.subscribe`),
+    so it gets the records in drains, at its flushes and whenever the trace
+    drains, in the order they were made; every flush drains first, so a
+    chunk holds every record made before it.
 
     Parameters
     ----------
@@ -104,12 +108,15 @@ class McapLogger:
         self._wall_fields = frozenset(wall_clock_fields)
         self._side = None
         self.messages = 0
-        self.wall_s = 0.0   # wall time spent logging (the cost of the log)
+        # wall time spent logging (the cost of the log): encoding the records,
+        # finishing chunks (compression) and the summary
+        self.wall_s = 0.0
         self.closed = False
         self._writer.add_metadata("run", {k: str(v) for k, v in (metadata or {}).items()})
         for name, data in (attachments or {}).items():
             self._writer.add_attachment(0, 0, name, "application/octet-stream", data)
-        sim.trace.subscribe(self._on_record)
+        self._trace = sim.trace
+        sim.trace.subscribe(self._on_records, batched=True)
         sim.every(flush_period_s, Phase.MONITOR, lambda k: self.flush(), offset_s=flush_period_s)
 
     def _channel(self, topic: str, schema_name: str) -> int:
@@ -123,31 +130,43 @@ class McapLogger:
             self._channels[topic] = ch
         return ch
 
-    def _on_record(self, record: TraceRecord) -> None:
+    def _on_records(self, records: list[TraceRecord]) -> None:
+        """Log a drain's records, in order (the trace's batched listener: one
+        call per drain, not per record)."""
         t0 = perf_counter()
-        time_s, kind, source, data = record
-        if self._jobs is not None and kind in JOB_KINDS:
-            self._job_event(record)
-        elif not self.closed:
-            if kind == "kill" and self._jobs is not None:
+        if self.closed:
+            return
+        jobs, routes, wall_fields = self._jobs, self._routes, self._wall_fields
+        add_message, dumps, seq = self._writer.add_message, orjson.dumps, self._seq
+        n = 0           # messages of records that are not a job's
+        for record in records:
+            time_s, kind, source, data = record
+            if jobs is not None and kind in JOB_KINDS:
+                self._seq = seq
+                self._job_event(record)
+                seq = self._seq
+                continue
+            if kind == "kill" and jobs is not None:
                 # a killed job never finishes: forget it, and log the kill itself
-                self._jobs.pop((source, data["job"]), None)
-            route = self._routes.get((source, kind)) if self._routes is not None else None
+                jobs.pop((source, data["job"]), None)
+            route = routes.get((source, kind)) if routes is not None else None
             if route is None:
                 topic = self._topic_for(record)
                 schema = ("netsim.TaskEvent" if kind in TASK_KINDS else
                           "netsim.PacketEvent" if kind in PACKET_KINDS else f"netsim.{kind}")
                 route = (self._channel(topic, schema), topic)
-                if self._routes is not None:
-                    self._routes[(source, kind)] = route
-            if not self._wall_fields.isdisjoint(data):
+                if routes is not None:
+                    routes[(source, kind)] = route
+            if not wall_fields.isdisjoint(data):
                 data = self._wall_clock(route[1], record)
             t = int(round(time_s * 1e9))   # to_ns
-            self._writer.add_message(route[0], t, orjson.dumps(
-                {"t_s": time_s, "kind": kind, **data}, default=_json_default,
-                option=orjson.OPT_SERIALIZE_NUMPY), t, self._seq)
-            self._seq += 1
-            self.messages += 1
+            add_message(route[0], t, dumps({"t_s": time_s, "kind": kind, **data},
+                                           default=_json_default,
+                                           option=orjson.OPT_SERIALIZE_NUMPY), t, seq)
+            seq += 1
+            n += 1
+        self.messages += n
+        self._seq = seq
         self.wall_s += perf_counter() - t0
 
     def _wall_clock(self, topic: str, record: TraceRecord) -> dict[str, Any]:
@@ -188,7 +207,7 @@ class McapLogger:
             job["migrations"] += 1
         elif kind == "finish":
             del self._jobs[key]
-            self.write(job.pop("topic"), time_s, {
+            self._write(job.pop("topic"), time_s, {
                 "t_s": time_s, "kind": "job", "job": key[1], **job,
                 "finish_s": time_s, "response_s": data["response_s"],
                 # TrueTime's task logs (release and start latency, execution time)
@@ -197,7 +216,13 @@ class McapLogger:
 
     def write(self, topic: str, time_s: float, payload: dict[str, Any],
               schema: str = "netsim.Series") -> None:
-        """Log one message on ``topic`` at simulated time ``time_s``."""
+        """Log one message on ``topic`` at simulated time ``time_s``, after
+        the trace's records made before it (a drain first: they reach the
+        logger in drains)."""
+        self._trace.drain()
+        self._write(topic, time_s, payload, schema)
+
+    def _write(self, topic: str, time_s: float, payload: dict[str, Any], schema: str) -> None:
         if self.closed:
             return
         t = int(round(time_s * 1e9))   # to_ns
@@ -207,17 +232,25 @@ class McapLogger:
         self.messages += 1
 
     def flush(self) -> None:
-        """Finish the current chunk and write it out."""
+        """Log the trace's records made so far (a drain), then finish the
+        current chunk and write it out."""
         if not self.closed:
+            self._trace.drain()
+            t0 = perf_counter()
             self._writer.flush()
             if self._side is not None:
                 self._side.flush()
+            self.wall_s += perf_counter() - t0
 
     def close(self) -> None:
-        """Write the summary and close the file (safe to call twice)."""
+        """Log the trace's records made so far, then write the summary and
+        close the file (safe to call twice)."""
         if not self.closed:
+            self._trace.drain()
+            t0 = perf_counter()
             self._writer.finish()
             self._stream.close()
             if self._side is not None:
                 self._side.close()
             self.closed = True
+            self.wall_s += perf_counter() - t0
