@@ -221,21 +221,20 @@ class Network(ABC):
     def transmit(self, packet: Packet) -> None:
         """Carry ``packet``: schedule its delivery or drop it (item 3 above)."""
 
-    def deliver(self, packet: Packet) -> None:
+    def deliver(self, packet: Packet, post_delayed: bool = False) -> None:
         """The medium hands ``packet`` over now: to its destination (or, a
         broadcast, to a copy for every receiver), each after its receiver's
-        post-processing delay."""
-        if packet.dst == BROADCAST:
-            for receiver in self.broadcast_receivers(packet):
-                self.deliver(replace(packet, dst=receiver))
-            return
-        if self._any_post and (post_s := self.post_delay_s(packet.dst)) > 0:
-            self.sim.push_in(post_s, _DELIVER, self.post, (packet,))
-        else:
-            self.post(packet)
-
-    def post(self, packet: Packet) -> None:
-        """Post ``packet`` into its destination mailbox (now), traced ``delivered``."""
+        post-processing delay, when :meth:`post` puts it in the mailbox.
+        (``post_delayed``: that delay is over; the body of :meth:`post`, here
+        so that a packet delivered with no delay costs one Python call.)"""
+        if not post_delayed:
+            if packet.dst == BROADCAST:
+                for receiver in self.broadcast_receivers(packet):
+                    self.deliver(replace(packet, dst=receiver))
+                return
+            if self._any_post and (post_s := self.post_delay_s(packet.dst)) > 0:
+                self.sim.push_in(post_s, _DELIVER, self.deliver, (packet, True))
+                return
         sim = self.sim
         node = sim.components[packet.dst]
         if not node.alive:
@@ -251,6 +250,11 @@ class Network(ABC):
                                packet.src, packet.dst, packet.send_time_s, delay))
         box = node.mailboxes.get(packet.port)
         (box if box is not None else node.mailbox(packet.port)).post(packet)
+
+    def post(self, packet: Packet) -> None:
+        """Post ``packet`` into its destination mailbox (now), traced
+        ``delivered``: its post-processing delay is over."""
+        self.deliver(packet, True)
 
     def drop(self, packet: Packet, reason: str) -> None:
         """``packet`` is lost for ``reason`` (traced ``dropped``)."""

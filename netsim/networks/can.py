@@ -3,7 +3,6 @@ its PHY: the frame format's overhead and bit stuffing."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from heapq import heappop, heappush
 from typing import Any, Callable, Literal, Mapping
 
 from ..core.kernel import Simulation
@@ -12,6 +11,7 @@ from ..errors import ConfigurationError, NetworkError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
 from .phy import FramePhy
+from .queues import PriorityFifo
 from .shared import SharedMedium
 
 #: Bits of a data frame that bit stuffing applies to, without the data field:
@@ -161,15 +161,15 @@ class CANBus(SharedMedium):
                      propagation_s, stuffing, extended_id)
         super().__init__(sim, name, rate_bps, loss=loss, pre_delay_s=pre_delay_s,
                          post_delay_s=post_delay_s, phy=phy)
-        self._queue: list[tuple[int, int, Packet]] = []
+        self._queue = PriorityFifo()      # (priority, seq, packet)
         # the bus is claimed from an arbitration's request until the end of its
         # winner's frame (so one flag, not "pending" and "busy"): a frame queued
         # meanwhile waits for the arbitration the frame's end asks for
         self._claimed = False
 
     def transmit(self, packet: Packet) -> None:
-        # a heap: arbitration takes the smallest (priority, seq) in log time under load
-        heappush(self._queue, (packet.priority, packet.seq, packet))
+        # arbitration takes the smallest (priority, seq)
+        self._queue.push((packet.priority, packet.seq, packet))
         if not self._claimed:
             self._claimed = True
             self.in_medium_phase(self._arbitrate)
@@ -177,10 +177,10 @@ class CANBus(SharedMedium):
     def _arbitrate(self) -> None:
         # the queue is not empty: an arbitration is asked for only with a frame
         # queued, and only arbitrations take frames (one at a time: the claim)
-        self.start_frame(heappop(self._queue)[2])
+        self.start_frame(self._queue.pop()[2])
 
     def medium_free(self) -> None:
-        if self._queue:     # the next arbitration, the bus still claimed
+        if self._queue.size:     # the next arbitration, the bus still claimed
             self.in_medium_phase(self._arbitrate)
         else:
             self._claimed = False

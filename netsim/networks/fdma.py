@@ -48,7 +48,10 @@ class FDMABus(SharedMedium):
 
     def frame_time_s(self, packet: Packet) -> float:
         """The frame's bits at its sender's share of the rate."""
-        return self.phy.timing(packet)[0] / self._band_bps[packet.src]
+        by_size = self._by_size
+        bits = (by_size[packet.size_bits] if by_size is not None
+                else self.phy.timing(packet))[0]
+        return bits / self._band_bps[packet.src]
 
     def transmit(self, packet: Packet) -> None:
         queue = self._queues.get(packet.src)

@@ -4,7 +4,6 @@ time), all sized in bits at the data rate."""
 from __future__ import annotations
 
 import math
-from heapq import heappop, heappush
 from typing import Any, Mapping, Sequence
 
 from ..core.kernel import Phase, Simulation
@@ -13,6 +12,7 @@ from ..core.node import Node
 from ..errors import ConfigurationError, NetworkError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
+from .queues import PriorityFifo
 from .shared import SharedMedium
 from .tdma import StaticSlots
 
@@ -88,10 +88,10 @@ class FlexRayBus(SharedMedium):
         self.dynamic_s = len(self.dynamic_schedule) * self.minislot_s
         self.cycle_s = self.static_s + self.dynamic_s + idle_bits / self.rate_bps
         self.static = StaticSlots(self, self.schedule, self.slot_s, self.cycle_s)
-        # per owner, a heap of (priority, order, packet, its minislots)
-        self._dynamic: dict[str, list[tuple[int, int, Packet, int]]] = {
-            n: [] for n in set(self.dynamic_schedule)}
-        self._dynamic_queued = 0       # frames in those heaps
+        # per owner, its queue of (priority, order, packet, its minislots)
+        self._dynamic: dict[str, PriorityFifo] = {
+            n: PriorityFifo() for n in set(self.dynamic_schedule)}
+        self._dynamic_queued = 0       # frames in those queues
         self._dynamic_free_s = 0.0     # the end of the minislots of the last dynamic frame
         self._token = 0
         self._planned: tuple[float, int] | None = None    # the pending minislot's (time, k)
@@ -126,11 +126,11 @@ class FlexRayBus(SharedMedium):
                                "frame never fits the dynamic segment")
         self._order += 1
         self._dynamic_queued += 1
-        # a heap, smallest (priority, order) at [0]: a saturated sender costs log time
+        # smallest (priority, order) first
         queue = self._dynamic[packet.src]
         entry = (packet.priority, self._order, packet, minislots)
-        heappush(queue, entry)
-        if queue[0] is entry:      # a new head: the next minislot to use may move
+        queue.push(entry)
+        if queue.head() is entry:      # a new head: the next minislot to use may move
             self._plan()
 
     def _plan(self) -> None:
@@ -165,7 +165,7 @@ class FlexRayBus(SharedMedium):
             k0 = 0 if earliest <= seg else math.ceil((earliest - seg) / minislot_s - 1e-9)
             for k in range(k0, n):
                 queue = dynamic[schedule[k]]
-                if queue and queue[0][3] <= n - k:
+                if queue.size and queue.head()[3] <= n - k:
                     return seg + k * minislot_s, k
             cycle += 1
 
@@ -173,7 +173,7 @@ class FlexRayBus(SharedMedium):
         if token != self._token:
             return
         self._planned = None
-        _, _, packet, minislots = heappop(self._dynamic[self.dynamic_schedule[k]])
+        _, _, packet, minislots = self._dynamic[self.dynamic_schedule[k]].pop()
         self._dynamic_queued -= 1
         self._dynamic_free_s = self.sim.now + minislots * self.minislot_s
         self.start_frame(packet)

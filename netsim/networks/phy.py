@@ -70,8 +70,10 @@ class FramePhy:
     overhead_bits: int = 0
     min_frame_bits: int = 0
     propagation_s: float = 0.0
-    #: (bits, airtime) per frame size, when size_only (else None): see timing
-    _by_size: dict[int, tuple[int, float]] | None = field(
+    #: ``size_bits -> (frame bits, airtime)``, filled on first use, when
+    #: :meth:`size_only` (else None): item 3's memo, which a medium may index
+    #: itself (a dict lookup where :meth:`timing` is a Python call)
+    by_size: "dict[int, tuple[int, float]] | None" = field(
         default=None, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -80,18 +82,15 @@ class FramePhy:
         for name in ("overhead_bits", "min_frame_bits"):
             check_nonnegative(self.network, name, getattr(self, name))
         # frozen: the memo is set once here (its contents change, not the field)
-        object.__setattr__(self, "_by_size", {} if self.size_only() else None)
+        object.__setattr__(self, "by_size", _SizeMemo(self) if self.size_only() else None)
 
     def timing(self, packet: Packet) -> tuple[int, float]:
         """``(frame_bits(packet), airtime_s(packet))``, kept per size when the
         frame's bits depend on its size alone (item 3)."""
-        memo = self._by_size
+        memo = self.by_size
         if memo is None:
             return self.frame_bits(packet), self.airtime_s(packet)
-        both = memo.get(packet.size_bits)
-        if both is None:
-            both = memo[packet.size_bits] = (self.frame_bits(packet), self.airtime_s(packet))
-        return both
+        return memo[packet.size_bits]
 
     def frame_bits(self, packet: Packet) -> int:
         """Bits of the packet's frame on the medium."""
@@ -106,3 +105,28 @@ class FramePhy:
         medium may keep its airtime per size); a subclass that overrides
         :meth:`frame_bits` must say so itself."""
         return type(self).frame_bits is FramePhy.frame_bits
+
+
+class _Sized:
+    """A stand-in packet of ``size_bits`` alone: all that a size-only PHY's
+    ``frame_bits`` reads (:meth:`FramePhy.size_only`)."""
+
+    __slots__ = ("size_bits",)
+
+    def __init__(self, size_bits: int) -> None:
+        self.size_bits = size_bits
+
+
+class _SizeMemo(dict):
+    """:attr:`FramePhy.by_size`: a size's timing is computed by the PHY on
+    its first lookup and kept (a hit is a C-level dict lookup)."""
+
+    def __init__(self, phy: FramePhy) -> None:
+        super().__init__()
+        self._phy = phy
+
+    def __missing__(self, size_bits: int) -> tuple[int, float]:
+        sized = _Sized(size_bits)
+        both = self[size_bits] = (self._phy.frame_bits(sized),    # type: ignore[arg-type]
+                                  self._phy.airtime_s(sized))      # type: ignore[arg-type]
+        return both

@@ -7,7 +7,6 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field, replace
-from heapq import heappop, heappush
 from typing import Any, Mapping, Sequence
 
 from ..core.kernel import Phase, Simulation
@@ -16,6 +15,7 @@ from ..core.node import Node
 from ..errors import ConfigurationError, NetworkError
 from .base import BROADCAST, Network, NodeDelays, network_registry
 from .loss import LossModel
+from .queues import PriorityFifo
 from .phy import FramePhy, check_nonnegative
 
 # a module constant: Phase.X goes through EnumType's attribute hook at every use
@@ -80,7 +80,7 @@ def irt_slot(network: str, index: int, row: Mapping[str, Any]) -> IrtSlot:
 class _Link:
     """A node's output port towards a neighbour: a queue and when it is free."""
 
-    queue: list[tuple[int, int, Packet]] = field(default_factory=list)   # a heap
+    queue: PriorityFifo = field(default_factory=PriorityFifo)   # (priority, arrival, packet)
     free_s: float = 0.0
     pending: bool = False       # a try is scheduled
     hop: str = ""               # the neighbour it leads to
@@ -139,6 +139,8 @@ class ProfinetIO(Network):
                  loss: LossModel | Mapping[str, Any] | None = None,
                  pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
         self.phy = FramePhy(name, float(rate_bps), 0, min_frame_bits)
+        # a plain FramePhy times by size alone: its memo is indexed directly
+        self._by_size: dict[int, tuple[int, float]] = self.phy.by_size  # type: ignore[assignment]
         for field_, value in (("sync_bits", sync_bits), ("nrt_bits", nrt_bits),
                               ("switch_memory_bits", switch_memory_bits)):
             if not value >= 0:
@@ -272,8 +274,8 @@ class ProfinetIO(Network):
     def _enqueue(self, node: str, packet: Packet) -> None:
         link = self._link(node, packet.dst)
         self._order += 1
-        # a heap, smallest (priority, arrival) at [0]: a long queue costs log time
-        heappush(link.queue, (packet.priority, self._order, packet))
+        # smallest (priority, arrival) first
+        link.queue.push((packet.priority, self._order, packet))
         self._try(node, link)
 
     def nrt_start(self, earliest_s: float, duration_s: float) -> float:
@@ -296,17 +298,17 @@ class ProfinetIO(Network):
 
     def _try(self, node: str, link: _Link) -> None:
         now = self.sim.now
-        if link.pending or not link.queue or link.free_s > now + _EPS_S:
+        if link.pending or not link.queue.size or link.free_s > now + _EPS_S:
             return
-        packet = link.queue[0][2]
-        duration = self.phy.timing(packet)[1]
+        packet = link.queue.head()[2]
+        duration = self._by_size[packet.size_bits][1]
         start = self.nrt_start(now, duration)
         sim = self.sim
         if start > now + _EPS_S:
             link.pending = True
             sim.call_at(start, _MEDIUM, self._retry, node, link)
             return
-        heappop(link.queue)
+        link.queue.pop()
         link.free_s = now + duration
         hop = link.hop
         if sim.trace.enabled:
@@ -326,7 +328,7 @@ class ProfinetIO(Network):
     def _address(self, node: str, packet: Packet) -> None:
         """The destination bits have reached ``node``: cut through if it is free."""
         link = self._link(node, packet.dst)
-        if not link.queue and link.free_s <= self.sim.now + _EPS_S and not link.pending:
+        if not link.queue.size and link.free_s <= self.sim.now + _EPS_S and not link.pending:
             self._cut.add((node, id(packet)))
             self._enqueue(node, packet)
 

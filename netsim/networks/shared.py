@@ -73,6 +73,8 @@ class SharedMedium(Network):
                                    propagation_s)
         super().__init__(sim, name, loss, pre_delay_s, post_delay_s)
         self.active: list[Transmission] = []
+        self._by_size = self.phy.by_size          # (timing per size, or None)
+        self._plain_end = type(self).end_frame is SharedMedium.end_frame
         self._ending = False        # in a frame's end, until medium_free returns
         # the PHY's parameters, as attributes of the network (as before the split)
         self.rate_bps = self.phy.rate_bps
@@ -113,22 +115,31 @@ class SharedMedium(Network):
         """Time the packet's frame occupies the medium: the PHY's airtime,
         which is also :meth:`start_frame`'s default (a MAC that overrides
         this, FDMA, passes its value to :meth:`start_frame`)."""
-        return self.phy.timing(packet)[1]
+        by_size = self._by_size
+        return (by_size[packet.size_bits] if by_size is not None
+                else self.phy.timing(packet))[1]
 
     def start_frame(self, packet: Packet, duration_s: float | None = None) -> Transmission:
         """Put ``packet``'s frame on the medium now for ``duration_s`` (by
         default the PHY's airtime, :meth:`frame_time_s`'s: a MAC that times
         frames otherwise, FDMA's bands, passes its own)."""
         sim = self.sim
-        if duration_s is None:
-            duration_s = self.phy.timing(packet)[1]
+        if duration_s is None:      # (frame_time_s's lookup, inline: once a frame)
+            by_size = self._by_size
+            duration_s = (by_size[packet.size_bits] if by_size is not None
+                          else self.phy.timing(packet))[1]
         tx = _new_tx(Transmission, (packet, sim.now, duration_s))
         self.active.append(tx)
         if sim.trace.enabled:      # a record's fields cost a dict even when not kept
             sim.record("tx_start", self._source, seq=packet.seq, src=packet.src,
                        duration_s=duration_s)
-        # (the PHY's airtime: >= 0 and finite, so no call_in check)
-        sim.push_in(duration_s, _DELIVER, self._frame_done, (tx,))
+        # (the PHY's airtime: >= 0 and finite, so no call_in check). A MAC that
+        # keeps end_frame as it is gets it as the frame's end event itself
+        # (one call a frame less); one that overrides it, through _frame_done
+        if self._plain_end:
+            sim.push_in(duration_s, _DELIVER, self.end_frame, (packet, tx))
+        else:
+            sim.push_in(duration_s, _DELIVER, self._frame_done, (tx,))
         return tx
 
     def abort_frame(self, tx: Transmission, reason: str) -> None:
@@ -145,8 +156,16 @@ class SharedMedium(Network):
             return
         self.end_frame(tx.packet)
 
-    def end_frame(self, packet: Packet) -> None:
-        """The frame's last bit has left: loss, delivery, then the MAC's turn."""
+    def end_frame(self, packet: Packet, tx: Transmission | None = None) -> None:
+        """The frame's last bit has left: loss, delivery, then the MAC's turn.
+        (``tx``: the frame's transmission, still to be taken off the medium,
+        where this is the frame's end event itself; nothing happens if it is
+        no longer on it, aborted. A MAC's override is called without it.)"""
+        if tx is not None:
+            try:
+                self.active.remove(tx)
+            except ValueError:      # aborted: no longer on the medium
+                return
         sim = self.sim
         if sim.trace.enabled:
             sim.record("tx_end", self._source, seq=packet.seq, src=packet.src)

@@ -68,6 +68,8 @@ class SwitchedEthernet(Network):
                  loss: LossModel | Mapping[str, Any] | None = None,
                  pre_delay_s: NodeDelays = 0.0, post_delay_s: NodeDelays = 0.0) -> None:
         self.phy = FramePhy(name, float(rate_bps), overhead_bits, min_frame_bits)
+        # a plain FramePhy times by size alone: its memo is indexed directly
+        self._by_size: dict[int, tuple[int, float]] = self.phy.by_size  # type: ignore[assignment]
         check_nonnegative(name, "switch_delay_s", switch_delay_s)
         if port_memory_bits is not None:
             check_nonnegative(name, "port_memory_bits", port_memory_bits)
@@ -174,7 +176,7 @@ class SwitchedEthernet(Network):
         return port
 
     def _enqueue(self, port: Port, packet: Packet) -> None:
-        bits = self.phy.timing(packet)[0]
+        bits = self._by_size[packet.size_bits][0]
         if port.used_bits + bits > port.limit_bits:
             port.overflows += 1
             self.drop(packet, "switch_overflow")
@@ -188,7 +190,7 @@ class SwitchedEthernet(Network):
         """Put the frame at the head of the idle ``port``'s queue on the wire."""
         port.busy = True
         packet = port.queue[0]
-        duration = self.phy.timing(packet)[1]
+        duration = self._by_size[packet.size_bits][1]
         sim = self.sim
         if sim.trace.enabled:
             sim.record("tx_start", self._source, seq=packet.seq, src=port.src,
@@ -199,7 +201,7 @@ class SwitchedEthernet(Network):
     def _arrive(self, port: Port) -> None:
         packet = port.queue.popleft()
         port.busy = False
-        port.used_bits -= self.phy.timing(packet)[0]
+        port.used_bits -= self._by_size[packet.size_bits][0]
         if port.queue:
             self._start(port)
         if port.dst in self._neighbours:          # a switch: store, then forward

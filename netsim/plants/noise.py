@@ -156,8 +156,9 @@ class GaussianNoise(NoiseModel):
         cache.store(disk_key, _MATCHED[key])
 
     def _inside(self, x: np.ndarray) -> bool:
-        return ((self.low is None or bool(np.all(x >= self.low)))
-                and (self.high is None or bool(np.all(x <= self.high))))
+        # (the arrays' own all(): np.all's Python wrapper costs more than the test)
+        return ((self.low is None or bool((x >= self.low).all()))
+                and (self.high is None or bool((x <= self.high).all())))
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         for _ in range(100_000):

@@ -1,0 +1,65 @@
+"""The MACs' priority queue (netsim/networks/queues.py) gives heapq's order
+on the same entries: checked on random pushes and pops, with orders that
+mostly count up and sometimes come late (a frame held by a pre-processing
+delay), and on a CAN bus whose senders' pre-processing delays make frames
+reach arbitration out of their send order."""
+from __future__ import annotations
+
+import heapq
+
+import numpy as np
+
+import netsim as ns
+from netsim.networks.queues import PriorityFifo
+
+
+def test_pops_come_in_heapq_order():
+    rng = np.random.default_rng(5)
+    late_pushes = pops = 0
+    for trial in range(200):
+        fifo, heap = PriorityFifo(), []
+        order = 0
+        for _ in range(int(rng.integers(1, 80))):
+            if heap and rng.random() < 0.4:
+                assert fifo.head() == heap[0]
+                assert fifo.pop() == heapq.heappop(heap)
+                pops += 1
+            else:
+                order += 1
+                late = rng.random() < 0.2 and order > 5
+                o = order - int(rng.integers(1, 5)) + 0.5 if late else order
+                late_pushes += late
+                entry = (int(rng.integers(0, 4)), o, f"x{trial}.{order}")
+                fifo.push(entry)
+                heapq.heappush(heap, entry)
+            assert len(fifo) == fifo.size == len(heap)
+        while heap:
+            assert fifo.pop() == heapq.heappop(heap)
+            pops += 1
+        assert fifo.size == 0
+    assert late_pushes > 500 and pops > 5000      # both paths were taken, many times
+
+
+def test_can_arbitrates_by_priority_then_send_order_after_pre_delays():
+    """n0 sends first but waits 3 frame times in its pre-processing delay;
+    n1's frames arrive meanwhile. Among equal priorities the smaller
+    sequence number (the earlier send) wins; a smaller priority wins first."""
+    sim = ns.Simulation(seed=0, trace=False)
+    bus = ns.CANBus(sim, "bus", 1e6, truetime_timing=True,
+                    pre_delay_s={"n0": 300e-6, "n1": 0.0})
+    n0, n1, rx = ns.Node(sim, "n0"), ns.Node(sim, "n1"), ns.Node(sim, "rx")
+    box = rx.mailbox("in", ns.Fifo, capacity=100)
+    sent = []
+    for k in range(4):                       # seq 1..4 from n0, priority 5
+        sent.append(bus.send(n0, rx, "in", ("n0", k), 100, priority=5))
+    for k in range(6):                       # seq 5..10 from n1, priority 5 then 4
+        sent.append(bus.send(n1, rx, "in", ("n1", k), 100, priority=5 if k < 3 else 4))
+    sim.run()
+    got = [p.payload for p in box.take()]
+    # at 0 only n1's six are queued: (4, 8), (4, 9), (4, 10) go first, one
+    # 100-us frame each; at 300 us n0's four (5, 1..4) join n1's (5, 5..7),
+    # pushed after them with smaller sequence numbers (the queue's late
+    # path), and win, in send order; then n1's three
+    assert got == [("n1", 3), ("n1", 4), ("n1", 5), ("n0", 0), ("n0", 1), ("n0", 2),
+                   ("n0", 3), ("n1", 0), ("n1", 1), ("n1", 2)]
+    assert [round(p.arrival_s * 1e6) for p in sent[:4]] == [400, 500, 600, 700]
