@@ -106,7 +106,11 @@ class RerunConverter:
         self._series: dict[str, tuple[list[int], list[list[float]]]] = defaultdict(
             lambda: ([], []))
         self._width: dict[str, int] = {}
-        self._names: dict[tuple[str, str], dict[str, str]] = {}   # (topic, kind) -> entities
+        # (topic, kind) -> field -> (its entity, the entity's width, its series'
+        # times and rows, where PlotDeriver wants its rows or None)
+        self._names: dict[tuple[str, str], dict[str, tuple]] = {}
+        self._rows_first: int | None = None     # the instants of the rows (PlotDeriver.saw)
+        self._rows_last = 0
         self._events: list[tuple[int, str]] = []
         self._by_topic: dict[str, list[tuple[str, dict[str, Any]]]] = defaultdict(list)
         self._items: dict[str, tuple[list[int], list[Any]]] = defaultdict(lambda: ([], []))
@@ -146,16 +150,22 @@ class RerunConverter:
         if names is None:
             names = self._names[(topic, kind)] = {}
         for field, values in _numeric_fields(payload).items():
-            entity = names.get(field)
-            if entity is None:
-                entity = names[field] = _entity(topic, kind, field)
-            width = self._width.setdefault(entity, len(values))
+            route = names.get(field)
+            if route is None:
+                entity = _entity(topic, kind, field)
+                route = names[field] = (entity, self._width.setdefault(entity, len(values)),
+                                        *self._series[entity], self.plots.sink(entity))
+            entity, width, times, rows, plot = route
             if width != len(values):
                 continue
-            times, rows = self._series[entity]
             times.append(t_ns)
             rows.append(values)
-            self.plots.row(entity, t_ns, values)
+            if self._rows_first is None:
+                self._rows_first = t_ns
+            if t_ns > self._rows_last:
+                self._rows_last = t_ns
+            if plot is not None:
+                plot(entity, t_ns, values)
         for role, spec in self._by_topic.get(topic, ()):
             value = payload.get(spec["field"])
             if value is None:
@@ -208,6 +218,8 @@ class RerunConverter:
             self._events.clear()
         if self.arena:
             self._send_arena(rec, index, final)
+        if self._rows_first is not None:
+            self.plots.saw(self._rows_first, self._rows_last)
         self.plots.send(rec, index)
         self.rows.update(self.plots.rows)
         self.plots.rows.clear()

@@ -55,6 +55,7 @@ class PlotDeriver:
         self._curves: list[_Curve] = []
         self._first_ns: int | None = None
         self._last_ns = 0
+        self._levels_sent: set[str] = set()     # levels whose static data is sent
         minus = {s.minus for p in self._panels.values() for s in p.series if s.minus}
         for m in minus:
             self._held[m] = []
@@ -79,11 +80,26 @@ class PlotDeriver:
                     self._minus_of[series.minus].append(curve)
         return out
 
-    def row(self, entity: str, t_ns: int, values: list[float]) -> None:
-        """One row of a raw entity."""
+    def sink(self, entity: str) -> Callable[[str, int, list[float]], None] | None:
+        """Where a raw entity's rows go: :meth:`row`, or None when no curve
+        reads the entity and no difference waits on it (its rows change
+        nothing here; the instants seen come from :meth:`saw`)."""
+        curves = self._bound.get(entity)
+        if curves is None:
+            curves = self._bound[entity] = self._bind(entity)
+        return self.row if curves or entity in self._held else None
+
+    def saw(self, first_ns: int, last_ns: int) -> None:
+        """Raw rows were seen from ``first_ns`` to ``last_ns``: the span the
+        levels are drawn over (from the first instant seen to the last)."""
         if self._first_ns is None:
-            self._first_ns = t_ns
-        self._last_ns = max(self._last_ns, t_ns)
+            self._first_ns = first_ns
+        if last_ns > self._last_ns:
+            self._last_ns = last_ns
+
+    def row(self, entity: str, t_ns: int, values: list[float]) -> None:
+        """One row of a raw entity (its instant counts for :meth:`saw` too)."""
+        self.saw(t_ns, t_ns)
         held = self._held.get(entity)
         if held is not None:
             held.append((t_ns, values))
@@ -170,8 +186,10 @@ class PlotDeriver:
             values += [v, v]
         if not times:
             return
-        rec.log(path, rr.SeriesLines(names=[level.label], colors=[COLORS[level.color]],
-                                     widths=[1.0]), static=True)
-        rec.log(path, rr.AnyValues(unit=panel.unit, source="level", field=""), static=True)
+        if path not in self._levels_sent:       # static: once (it is redrawn, they are not)
+            rec.log(path, rr.SeriesLines(names=[level.label], colors=[COLORS[level.color]],
+                                         widths=[1.0]), static=True)
+            rec.log(path, rr.AnyValues(unit=panel.unit, source="level", field=""), static=True)
+            self._levels_sent.add(path)
         rec.send_columns(path, indexes=index(times),
                          columns=rr.Scalars.columns(scalars=np.asarray(values, float)))

@@ -14,9 +14,11 @@ from .panels import Layout
 class LiveView:
     """Stream a running simulation to a Rerun viewer.
 
-    Trace records are buffered as they happen and converted and sent at most
-    every ``period_wall_s`` of wall time (checked every ``check_period_s`` of
-    simulated time), so the viewer's cost stays a small share of the run.
+    Trace records are buffered (the view is the trace's batched listener:
+    it gets them in the trace's drains, and drains before each send) and
+    converted and sent at most every ``period_wall_s`` of wall time (checked
+    every ``check_period_s`` of simulated time), so the viewer's cost stays a
+    small share of the run.
 
     Parameters
     ----------
@@ -58,7 +60,8 @@ class LiveView:
         self._topic_for = topic_for
         self._last = time.perf_counter()
         self._blueprint_sent = False
-        sim.trace.subscribe(self._pending.append)
+        self._trace = sim.trace
+        sim.trace.subscribe(self._pending.extend, batched=True)
         sim.every(check_period_s, Phase.MONITOR, self._check, offset_s=check_period_s)
 
     def _check(self, k: int) -> None:
@@ -68,6 +71,7 @@ class LiveView:
     def send(self, final: bool = False) -> None:
         """Convert and send what is buffered."""
         t0 = time.perf_counter()
+        self._trace.drain()         # the records made since the last drain
         records, self._pending[:] = list(self._pending), []
         topic_for, conv = self._topic_for, self.converter
         for r in records:
