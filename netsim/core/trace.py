@@ -176,10 +176,14 @@ class Trace:
         flat = self._flat
         if not flat:
             return
-        items = iter(flat.copy())
-        flat.clear()        # in place: add_row may be its extend
-        keep, counts, kept = self._keep, self._counts, self._records.append
         batch: list[TraceRecord] | None = [] if self._batched else None
+        if batch is not None:
+            # a batched listener may record: into the list emptied here
+            items = iter(flat.copy())
+            flat.clear()        # in place: add_row may be its extend
+        else:
+            items = iter(flat)  # (nobody is called: read in place, cleared after)
+        keep, counts, kept = self._keep, self._counts, self._records.append
         # The records are acyclic: no collection is needed while they are
         # made, and one every 700 objects would rescan all made so far.
         collecting = gc.isenabled()
@@ -204,6 +208,8 @@ class Trace:
         finally:
             if collecting:
                 gc.enable()
+            if batch is None:
+                flat.clear()
         if batch:
             for listener, kinds in self._batched:
                 listener(batch if kinds is None else [r for r in batch if r.kind in kinds])
