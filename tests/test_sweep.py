@@ -662,3 +662,22 @@ def test_a_plugin_that_exits_at_import_is_refused_at_its_line(tmp_path, capsys):
     path.write_text(path.read_text().replace(f"imports: [{TOY}]", f"imports: [{plugin}]"))
     assert main(["validate", str(path)]) == 1
     assert f"{path}:3:" in (err := capsys.readouterr().err) and "SystemExit: 7" in err
+
+
+def test_a_confidence_next_to_one_gives_a_finite_interval_and_no_warning():
+    """At a level 1.1e-16 below 1, (1 + level) / 2 is 1.0 in floating point and
+    its quantile infinite (an interval of [-inf, inf], and NaN with a
+    RuntimeWarning for identical values). The tail's own probability keeps
+    it finite: with two values the t law has one degree of freedom, the
+    Cauchy law, whose upper quantile at p is cot(pi p) exactly."""
+    import warnings
+
+    level = 0.9999999999999999
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        mean, lo, hi = t_interval([1.0, 2.0], level)
+        assert t_interval([3.0, 3.0, 3.0], level) == (3.0, 3.0, 3.0)
+    q = 1 / math.tan(math.pi * (1 - level) / 2)        # 5.7e15
+    sd = math.sqrt(0.5)
+    assert mean == 1.5 and math.isclose(hi - mean, q * sd / math.sqrt(2), rel_tol=1e-9)
+    assert math.isclose(mean - lo, hi - mean, rel_tol=1e-12) and math.isfinite(lo)

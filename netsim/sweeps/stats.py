@@ -20,7 +20,12 @@ def t_interval(values: Sequence[float], level: float = 0.95) -> tuple[float, flo
     mean = float(x.mean())
     if x.size < 2:
         return mean, math.nan, math.nan
-    half = float(stats.t.ppf((1 + level) / 2, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size))
+    sd = float(x.std(ddof=1))
+    if sd == 0.0:       # identical values: no spread, whatever the level
+        return mean, mean, mean
+    # the upper tail's quantile from its own small probability: (1 + level) / 2
+    # rounds to 1 (an infinite quantile) for a level within 1e-16 of 1
+    half = float(stats.t.isf((1 - level) / 2, x.size - 1)) * sd / math.sqrt(x.size)
     return mean, mean - half, mean + half
 
 
