@@ -215,3 +215,79 @@ def test_a_staging_trace_holds_at_most_its_drain_limit(monkeypatch):
     assert 95 <= most < 100 + 6           # a row of 6 items can pass the limit by 5
     assert trace.count("row") == 2000 and trace.count("dict", "s2") == 2000
     assert trace.records == []
+
+
+def test_random_interleavings_of_records_drains_reads_and_subscriptions(monkeypatch):
+    """200 random programs of rows, dict records, reads, drains, counts,
+    subscriptions (live and batched, with and without kinds) and retains,
+    with drains forced every few records, checked against a plain model:
+    every listener gets exactly the records made after it subscribed, of
+    its kinds, in order; the kept records are what the retains in force
+    said (a record is kept, with the fields named, if its kind was kept when
+    it was made and by every retain since); every record is counted, kept
+    or not, even after a retain(None)."""
+    import random
+
+    from netsim.core import trace as trace_module
+
+    kinds = ("a", "b", "c")
+    ops = 0
+    for program in range(200):
+        rnd = random.Random(program)
+        monkeypatch.setattr(trace_module, "DRAIN_ITEMS", rnd.choice((8, 20, 1 << 16)))
+        trace = Trace()
+        made: list[tuple] = []                 # every record, in order
+        kept: list[tuple] = []                 # the model of trace.records
+        keep = None
+        listeners: list[tuple[list, frozenset | None, int]] = []
+
+        def made_one(record: tuple) -> None:
+            made.append(record)
+            if keep is None:
+                kept.append(record)
+            elif record[1] in keep:
+                fields = keep[record[1]]
+                kept.append(record if fields is None else
+                            record[:3] + ({f: record[3][f] for f in fields if f in record[3]},))
+
+        for _ in range(rnd.randint(5, 60)):
+            ops += 1
+            op = rnd.random()
+            k = rnd.choice(kinds)
+            n = len(made)
+            if op < 0.35:
+                trace.add_row((float(n), k, "s1", F2, n, k))
+                made_one((float(n), k, "s1", {"a": n, "b": k}))
+            elif op < 0.6:
+                trace.record(float(n), k, "s2", {"x": n})
+                made_one((float(n), k, "s2", {"x": n}))
+            elif op < 0.7:
+                got: list = []
+                want = frozenset(rnd.sample(kinds, rnd.randint(1, 2))) if rnd.random() < 0.5 \
+                    else None
+                batched = rnd.random() < 0.5
+                trace.subscribe((lambda rs, got=got: got.extend(rs)) if batched else got.append,
+                                want, batched=batched)
+                listeners.append((got, want, n))
+            elif op < 0.78:
+                new = rnd.choice((None, {}, {"a": None}, {"b": ["b"]}))
+                trace.retain(new)
+                keep = None if new is None else {
+                    kk: None if f is None else tuple(f) for kk, f in new.items()}
+                if keep is not None:
+                    kept[:] = [r for r in kept if r[1] in keep]
+            elif op < 0.88:
+                trace.drain()
+            elif op < 0.94:
+                assert as_tuples(trace.records) == kept
+            else:
+                assert trace.count(k) == sum(1 for m in made if m[1] == k)
+                assert trace.count(k, "s2") == sum(1 for m in made if m[1] == k and m[2] == "s2")
+        trace.drain()
+        for got, want, since in listeners:
+            assert as_tuples(got) == [m for m in made[since:] if want is None or m[1] in want]
+        assert as_tuples(trace.records) == kept
+        for k in kinds:
+            assert trace.count(k) == sum(1 for m in made if m[1] == k)
+            assert trace.sources(k) == sorted({m[2] for m in made if m[1] == k})
+    assert ops > 5000

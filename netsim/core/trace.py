@@ -120,6 +120,9 @@ class Trace:
         # kind -> the live listeners that want it, in subscription order (built lazily)
         self._for_kind: dict[str, tuple[Any, ...]] = {}
         self._keep: dict[str, tuple[str, ...] | None] | None = None
+        # records per (kind, source), kept from the first retain on: from then
+        # on the kept records no longer say how many were made
+        self._counting = False
         self._counts: dict[tuple[str, str], int] = {}
         self._settle()
 
@@ -184,6 +187,7 @@ class Trace:
         else:
             items = iter(flat)  # (nobody is called: read in place, cleared after)
         keep, counts, kept = self._keep, self._counts, self._records.append
+        counting = self._counting
         # The records are acyclic: no collection is needed while they are
         # made, and one every 700 objects would rescan all made so far.
         collecting = gc.isenabled()
@@ -194,11 +198,12 @@ class Trace:
             for time_s, kind, source, fields in zip(items, items, items, items):
                 data = next(items) if fields is None else dict(zip(fields, items))
                 record = _new_record(TraceRecord, (time_s, kind, source, data))
+                if counting:
+                    key = (kind, source)
+                    counts[key] = counts.get(key, 0) + 1
                 if keep is None:
                     kept(record)
                 else:
-                    key = (kind, source)
-                    counts[key] = counts.get(key, 0) + 1
                     if kind in keep:
                         wanted = keep[kind]
                         kept(record if wanted is None else _new_record(TraceRecord, (
@@ -262,21 +267,24 @@ class Trace:
         """From now on keep in :attr:`records` only the records of the kinds
         in ``keep``, each with only the data fields named (None: all of
         them); every record is still counted (:meth:`count`) and handed whole
-        to the listeners. ``keep=None`` keeps everything again."""
+        to the listeners. ``keep=None`` keeps everything again (what was
+        trimmed stays trimmed, and counted)."""
         self.drain()        # what was recorded before is kept as it was asked then
         self._keep = None if keep is None else {
             k: None if f is None else tuple(f) for k, f in keep.items()}
         if self._keep is not None:
             records = self._records
-            for r in records:
-                key = (r.kind, r.source)
-                self._counts[key] = self._counts.get(key, 0) + 1
+            if not self._counting:      # from now on the records do not say: count them
+                self._counting = True
+                for r in records:
+                    key = (r.kind, r.source)
+                    self._counts[key] = self._counts.get(key, 0) + 1
             records[:] = [r for r in records if r.kind in self._keep]
         self._settle()
 
     def count(self, kind: str, source: str | None = None) -> int:
         """Records of ``kind`` (from ``source``, or any) so far, kept or not."""
-        if self._keep is None:
+        if not self._counting:
             return sum(1 for r in self.records
                        if r.kind == kind and (source is None or r.source == source))
         self.drain()
@@ -286,7 +294,7 @@ class Trace:
 
     def sources(self, kind: str) -> list[str]:
         """The sources that recorded ``kind`` so far, sorted."""
-        if self._keep is None:
+        if not self._counting:
             return sorted({r.source for r in self.records if r.kind == kind})
         self.drain()
         return sorted({s for (k, s) in self._counts if k == kind})
