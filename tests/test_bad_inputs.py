@@ -661,6 +661,15 @@ YAMLS = {
     "bad_timestamp": ("name: 2021-13-45\nduration_s: 1\n" + CARTS, 1, "name",
                       "not a valid !!timestamp"),
     "bad_int": (HEAD + CARTS + "  horizon: !!int ten\n", 5, "setup.horizon", "not a valid !!int"),
+    # a key or an item given by an alias is where the alias is written (line 5), not
+    # at its anchor (line 1), where the value it repeats is
+    "alias_key": ("name: &k bogus_key\nduration_s: 10\n" + CARTS + "  *k : 3\n", 5,
+                  "setup.bogus_key", "unknown key"),
+    "alias_duplicate_key": ("name: &k duration_s\nduration_s: 10\n" + CARTS
+                            + "*k : 20\n", 5, "duration_s", "duplicate key (first at line 2)"),
+    "alias_item": ("name: &t text\nduration_s: 10\nx: &n 1\n" + CARTS
+                   + "  x0_deviation: [0, 0, 0, 0, *n, 0, -240, *t]\n", 6,
+                   "setup.x0_deviation.7", "number"),
 }
 
 

@@ -24,6 +24,11 @@ and the line, never a traceback, a hang or a silent choice. The rules:
   for 90), and the booleans ``yes``, ``no``, ``on``, ``off`` (texts in 1.2).
 
 A ``--set`` value is read by the same rules (:func:`load_yaml_text`).
+
+A key or an item given by an alias (``*name``) is located where the alias is
+written, not at its anchor: the loader keeps each alias's position
+(:class:`_AliasMarks`) and the builder counts each node's uses in document
+order.
 """
 from __future__ import annotations
 
@@ -86,8 +91,10 @@ def load_yaml(path: str | Path) -> tuple[Any, dict[tuple, Location]]:
 def load_yaml_text(text: str, file: str) -> tuple[Any, dict[tuple, Location]]:
     """:func:`load_yaml` of ``text``, by the same rules, its issues located in
     ``file`` (a ``--set`` value: the option that gave it)."""
+    loader = None
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
+        loader = _AliasMarks(text)      # (its reader refuses a control character already)
+        node = loader.get_single_node()
     except yaml.reader.ReaderError as exc:     # a control character: a binary file
         line = text.count("\n", 0, exc.position) + 1
         raise ExperimentError([Issue(file, line, 1, "(file)", "not a YAML text file: "
@@ -101,11 +108,15 @@ def load_yaml_text(text: str, file: str) -> tuple[Any, dict[tuple, Location]]:
         raise ExperimentError([issue]) from None
     except RecursionError:
         raise ExperimentError([Issue(file, 1, 1, "(syntax)", "nested too deeply")]) from None
+    finally:
+        if loader is not None:
+            loader.dispose()
     marks: dict[tuple, Location] = {}
     if node is None:
         return {}, marks
     marks[()] = _mark(node)
-    builder = _Builder(file, marks)
+    assert loader is not None
+    builder = _Builder(file, marks, loader.alias_marks)
     try:
         data = builder.value(node, (), None)
     except _Abort:
@@ -121,6 +132,24 @@ def _mark(node: yaml.Node) -> Location:
     return node.start_mark.line + 1, node.start_mark.column + 1
 
 
+class _AliasMarks(yaml.SafeLoader):
+    """The safe loader's composer, keeping where each alias is written: an
+    alias composes to its anchor's node itself, whose mark is the anchor's."""
+
+    def __init__(self, text: str) -> None:
+        super().__init__(text)
+        #: id(node) -> the (line, column) of each alias of it, in document order
+        self.alias_marks: dict[int, list[Location]] = {}
+
+    def compose_node(self, parent: yaml.Node | None, index: Any) -> yaml.Node:
+        if self.check_event(yaml.AliasEvent):
+            mark = self.peek_event().start_mark
+            node = super().compose_node(parent, index)
+            self.alias_marks.setdefault(id(node), []).append((mark.line + 1, mark.column + 1))
+            return node
+        return super().compose_node(parent, index)
+
+
 def _tag(node: yaml.Node) -> str:
     """A tag as written (``!!python/name:os.system``, ``!foo``)."""
     return "!!" + node.tag.removeprefix(_YAML) if node.tag.startswith(_YAML) else node.tag
@@ -134,18 +163,33 @@ class _Builder:
     """Builds the data of a composed document, recording the marks and the
     issues of the rules above."""
 
-    def __init__(self, file: str, marks: dict[tuple, Location]) -> None:
+    def __init__(self, file: str, marks: dict[tuple, Location],
+                 alias_marks: dict[int, list[Location]] | None = None) -> None:
         self.file = file
         self.marks = marks
+        self.alias_marks = alias_marks or {}
+        self.uses: dict[int, int] = {}     # node -> its uses met so far, in document order
         self.issues: list[Issue] = []
         self.seen: set[int] = set()        # nodes built once: meeting one again is an alias
         self.open: set[int] = set()        # nodes being built: meeting one is a recursive alias
         self.expanded = 0
         self.scalars = yaml.SafeLoader("")
 
-    def issue(self, node: yaml.Node, message: str, field: str = "(syntax)") -> None:
-        line, col = _mark(node)
+    def issue(self, node: yaml.Node, message: str, field: str = "(syntax)",
+              at: Location | None = None) -> None:
+        line, col = at or _mark(node)
         self.issues.append(Issue(self.file, line, col, field, message))
+
+    def where(self, node: yaml.Node, site: tuple | None) -> Location:
+        """Where this use of ``node`` is written: its own mark the first time
+        the document has it, then its aliases' in turn. Inside an alias's
+        expansion (``site``) nothing is written again: the node's own mark."""
+        aliases = self.alias_marks.get(id(node))
+        if site is not None or not aliases:
+            return _mark(node)
+        k = self.uses.get(id(node), 0)
+        self.uses[id(node)] = k + 1
+        return _mark(node) if k == 0 else aliases[min(k - 1, len(aliases) - 1)]
 
     def value(self, node: yaml.Node, path: tuple, site: tuple | None) -> Any:
         """The data of ``node`` at ``path``; ``site`` is the path where the alias
@@ -221,23 +265,26 @@ class _Builder:
             if not isinstance(key_node, yaml.ScalarNode) or key_node.tag not in _PLAIN_TAGS:
                 what = ("merge keys (<<) are not expanded; write the keys out"
                         if key_node.tag == _YAML + "merge" else "a key must be a plain scalar")
-                self.issue(key_node, what, field_name(path))
+                self.issue(key_node, what, field_name(path), self.where(key_node, site))
+                self.where(value_node, site)        # (uses in document order: the value's)
                 continue
             key = key_node.value
-            here = _mark(key_node)
+            here = self.where(key_node, site)
             if key in first:
                 self.issue(key_node, f"duplicate key (first at line {first[key][0]})",
-                           field_name(path + (key,)))
+                           field_name(path + (key,)), here)
+                self.where(value_node, site)        # (a use of the value, unread)
                 continue
             first[key] = here
             self.marks.setdefault(path + (key,), here)
+            self.where(value_node, site)
             out[key] = self.value(value_node, path + (key,), site)
         return out
 
     def sequence(self, node: yaml.SequenceNode, path: tuple, site: tuple | None) -> list:
         items = []
         for i, item in enumerate(node.value):
-            self.marks.setdefault(path + (i,), _mark(item))
+            self.marks.setdefault(path + (i,), self.where(item, site))
             # an alias item's own mark is its anchor's: the list is where it is used
             used = site or (path if id(item) in self.seen else None)
             items.append(self.value(item, path + (i,), used))
