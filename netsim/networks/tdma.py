@@ -184,12 +184,18 @@ class TDMABus(SharedMedium):
         self.schedule = tuple(schedule)
         self.cycle_s = len(self.schedule) * self.slot_s
         self.slots = StaticSlots(self, self.schedule, self.slot_s, self.cycle_s)
+        # a frame's end asks the slots for the next frame: their plan is the
+        # hook itself (one call a frame fewer than a method that calls it)
+        self.medium_free = self.slots.plan       # type: ignore[method-assign]
 
     def node_names(self) -> dict[str, Sequence[str]]:
         return {**super().node_names(), "schedule": self.schedule}
 
     def transmit(self, packet: Packet) -> None:
-        self.slots.queue(packet, self.frame_time_s(packet))
+        by_size = self._by_size     # (frame_time_s's lookup, inline: once a frame)
+        self.slots.queue(packet, by_size[packet.size_bits][1] if by_size is not None
+                         else self.frame_time_s(packet))
 
     def medium_free(self) -> None:
+        """The slots' plan (bound as this hook on construction)."""
         self.slots.plan()
