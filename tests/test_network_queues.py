@@ -63,3 +63,25 @@ def test_can_arbitrates_by_priority_then_send_order_after_pre_delays():
     assert got == [("n1", 3), ("n1", 4), ("n1", 5), ("n0", 0), ("n0", 1), ("n0", 2),
                    ("n0", 3), ("n1", 0), ("n1", 1), ("n1", 2)]
     assert [round(p.arrival_s * 1e6) for p in sent[:4]] == [400, 500, 600, 700]
+
+
+def test_a_tdma_subclass_keeps_its_own_medium_free_hook():
+    """TDMABus binds its slots' plan as the medium_free hook (a call fewer a
+    frame); a subclass that overrides the hook must still have it called."""
+    calls = []
+
+    class Counting(ns.TDMABus):
+        def medium_free(self) -> None:
+            calls.append(self.sim.now)
+            super().medium_free()
+
+    sim = ns.Simulation(seed=0, trace=False)
+    bus = Counting(sim, "bus", 1e6, slot_s=1e-3, schedule=["a"])
+    a, rx = ns.Node(sim, "a"), ns.Node(sim, "rx")
+    box = rx.mailbox("in", ns.Fifo, capacity=10)
+    for k in range(3):
+        bus.send(a, rx, "in", k, 100)
+    sim.run()
+    assert [p.payload for p in box.take()] == [0, 1, 2] and len(calls) == 3
+    plain = ns.TDMABus(sim, "bus2", 1e6, slot_s=1e-3, schedule=["a"])
+    assert plain.medium_free == plain.slots.plan and bus.medium_free != bus.slots.plan

@@ -185,8 +185,10 @@ class TDMABus(SharedMedium):
         self.cycle_s = len(self.schedule) * self.slot_s
         self.slots = StaticSlots(self, self.schedule, self.slot_s, self.cycle_s)
         # a frame's end asks the slots for the next frame: their plan is the
-        # hook itself (one call a frame fewer than a method that calls it)
-        self.medium_free = self.slots.plan       # type: ignore[method-assign]
+        # hook itself (one call a frame fewer than a method that calls it),
+        # unless a subclass has a hook of its own
+        if type(self).medium_free is TDMABus.medium_free:
+            self.medium_free = self.slots.plan       # type: ignore[method-assign]
 
     def node_names(self) -> dict[str, Sequence[str]]:
         return {**super().node_names(), "schedule": self.schedule}
