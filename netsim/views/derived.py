@@ -98,8 +98,7 @@ class PlotDeriver:
             self._last_ns = last_ns
 
     def row(self, entity: str, t_ns: int, values: list[float]) -> None:
-        """One row of a raw entity (its instant counts for :meth:`saw` too)."""
-        self.saw(t_ns, t_ns)
+        """One row of a raw entity (the span of the rows is told by :meth:`saw`)."""
         held = self._held.get(entity)
         if held is not None:
             held.append((t_ns, values))
