@@ -85,6 +85,10 @@ class CSMACDBus(SharedMedium):
         self._backoff_until: dict[str, float] = {}
         self._jam_until = -math.inf
         self._contention_pending = False
+        # the node whose frame is on the medium (at most one frame is: two that
+        # start together collide and are aborted), for medium_free to take it off
+        # its queue when it ends; None while the medium is idle or after an abort
+        self._sending: str | None = None
 
     def transmit(self, packet: Packet) -> None:
         src = packet.src
@@ -94,17 +98,15 @@ class CSMACDBus(SharedMedium):
         queue.append(packet)
         if len(queue) == 1:
             self._backlogged[src] = queue
-        self._request_contention()
+        if not self._contention_pending:    # (_request_contention, inline: once a frame)
+            self._contention_pending = True
+            self.in_medium_phase(self._contend)
 
     def _request_contention(self) -> None:
         """Contend in this instant's ``MEDIUM`` phase (once, however many ask)."""
         if not self._contention_pending:
             self._contention_pending = True
             self.in_medium_phase(self._contend)
-
-    #: A frame's end is a request to contend (the hook is the request itself:
-    #: one call fewer a frame).
-    medium_free = _request_contention
 
     def _contend(self) -> None:
         self._contention_pending = False
@@ -117,6 +119,7 @@ class CSMACDBus(SharedMedium):
             # the scan below, of its one queue
             [(node, queue)] = backlogged.items()
             if self._backoff_until.get(node, _NEVER) <= late:
+                self._sending = node
                 self.start_frame(queue[0])
             return
         # at most one frame is on the medium (two that start together collide and
@@ -135,12 +138,14 @@ class CSMACDBus(SharedMedium):
         if len(ready) > 1:
             self._collide(ready)
             return
-        self.start_frame(self._queues[ready[0]][0])
+        self._sending = node = ready[0]
+        self.start_frame(self._queues[node][0])
 
     def _collide(self, nodes: list[str]) -> None:
         self.collisions += 1
         for tx in list(self.active):
             self.abort_frame(tx, "collision")
+        self._sending = None
         now = self.sim.now
         self._jam_until = on_ns_grid(now + self.jam_s)      # (as the backoffs, below)
         if self._jam_until > now:     # frames queued during the jam go when it ends
@@ -174,11 +179,17 @@ class CSMACDBus(SharedMedium):
             else:
                 self._request_contention()
 
-    def end_frame(self, packet: Packet) -> None:
-        src = packet.src
+    def medium_free(self) -> None:
+        """A frame has ended (delivered or lost; not aborted): its sender is
+        done with it, and the nodes contend again. (The channel's own frame
+        end is the end event, not an override of it: two calls fewer a frame.)"""
+        src = self._sending
+        self._sending = None
         queue = self._queues[src]
         queue.popleft()
         if not queue:
             del self._backlogged[src]
         self._collided[src] = 0
-        SharedMedium.end_frame(self, packet)     # (super() would build an object a frame)
+        if not self._contention_pending:    # (_request_contention, inline)
+            self._contention_pending = True
+            self.in_medium_phase(self._contend)
