@@ -52,11 +52,15 @@ class EventQueue:
     ----------
     env : simpy.Environment
         The environment itself, for SimPy processes that share the run.
+    heap : list
+        The scheduled entries (item 1), a heap: ``heap[0]`` is the next one,
+        its time first. Read only: what :meth:`alone_now` reads, for a
+        caller that asks it once a frame and cannot afford the call.
     """
 
     def __init__(self) -> None:
         self.env = simpy.Environment(initial_time=0.0)   # float time from the start
-        self._heap = self.env._queue        # item 1 of the module docstring
+        self._heap = self.heap = self.env._queue        # item 1 of the module docstring
         self._eids = self.env._eid
         self._held = 0                      # entries of hold_in not yet committed or cancelled
 

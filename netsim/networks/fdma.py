@@ -67,7 +67,10 @@ class FDMABus(SharedMedium):
         if node not in self._sending and self._queues[node]:
             packet = self._queues[node].popleft()
             self._sending.add(node)
-            self.start_frame(packet, self.frame_time_s(packet))
+            by_size = self._by_size     # (frame_time_s, inline: once a frame)
+            bits = (by_size[packet.size_bits] if by_size is not None
+                    else self.phy.timing(packet))[0]
+            self.start_frame(packet, bits / self._band_bps[node])
 
     def end_frame(self, packet: Packet) -> None:
         self._sending.discard(packet.src)

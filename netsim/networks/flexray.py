@@ -120,7 +120,9 @@ class FlexRayBus(SharedMedium):
         if packet.src not in self._dynamic:
             raise NetworkError(self.name, ("dynamic_schedule",), f"node {packet.src!r} owns "
                                "no minislot of the dynamic segment")
-        minislots = self.minislots_of(packet)
+        by_size = self._by_size     # (minislots_of, inline: once a frame)
+        minislots = max(1, -(-(by_size[packet.size_bits] if by_size is not None
+                               else self.phy.timing(packet))[0] // self.minislot_bits))
         if minislots > len(self.dynamic_schedule):
             raise NetworkError(self.name, ("dynamic_schedule",), f"a {packet.size_bits}-bit "
                                "frame never fits the dynamic segment")
@@ -184,10 +186,13 @@ class FlexRayBus(SharedMedium):
         return packet.port in self.dynamic_ports or packet.src not in self._static_owners
 
     def transmit(self, packet: Packet) -> None:
-        if self.is_dynamic(packet):
+        # (is_dynamic and frame_time_s, inline: once a frame)
+        if packet.port in self.dynamic_ports or packet.src not in self._static_owners:
             self._send_dynamic(packet)
         else:
-            self.static.queue(packet, self.frame_time_s(packet))
+            by_size = self._by_size
+            self.static.queue(packet, by_size[packet.size_bits][1] if by_size is not None
+                              else self.frame_time_s(packet))
 
     def medium_free(self) -> None:
         # the next frame is planned when the medium frees: the one after it may

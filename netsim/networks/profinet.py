@@ -272,11 +272,17 @@ class ProfinetIO(Network):
         return link
 
     def _enqueue(self, node: str, packet: Packet) -> None:
-        link = self._link(node, packet.dst)
+        links = self._link_to.get(node)     # (_link's look-up, inline: once a hop)
+        link = links.get(packet.dst) if links is not None else None
+        if link is None:
+            link = self._link(node, packet.dst)
         self._order += 1
         # smallest (priority, arrival) first
         link.queue.push((packet.priority, self._order, packet))
-        self._try(node, link)
+        # (_try's first test, here: a link that is sending or waits takes the
+        # frame at its next try, and a saturating sender's frames find it so)
+        if not link.pending and link.free_s <= self.sim.now + _EPS_S:
+            self._try(node, link)
 
     def nrt_start(self, earliest_s: float, duration_s: float) -> float:
         """The earliest time >= ``earliest_s`` in an NRT interval at which a
@@ -302,7 +308,11 @@ class ProfinetIO(Network):
             return
         packet = link.queue.head()[2]
         duration = self._by_size[packet.size_bits][1]
-        start = self.nrt_start(now, duration)
+        window = self._nrt_window       # (nrt_start's first answer, inline: once a hop)
+        if window[0] <= now and now + duration <= window[1] + _EPS_S:
+            start = now
+        else:
+            start = self.nrt_start(now, duration)
         sim = self.sim
         if start > now + _EPS_S:
             link.pending = True
@@ -336,8 +346,11 @@ class ProfinetIO(Network):
         if self._held:          # (no call a hop while no node stores a frame)
             self._release(node, packet)
         self._try(node, link)
-        if hop == packet.dst:
-            self._arrive(packet)
+        if hop == packet.dst:           # (_arrive, inline: once a frame)
+            if self.loss is not None and self.is_lost(packet):
+                self.drop(packet, "loss")
+            else:
+                self.deliver(packet)
         elif (hop, id(packet)) in self._cut:
             self._cut.discard((hop, id(packet)))   # it is already on its way from ``hop``
         elif self._memory_free[hop] >= self.phy.frame_bits(packet):

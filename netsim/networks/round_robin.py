@@ -115,7 +115,9 @@ class RoundRobinBus(SharedMedium):
             return              # the pending turn stays
         self._planned = (time_s, index)
         self._token += 1
-        self.sim.call_at(time_s, _MEDIUM, self._turn, self._token, index)
+        # (a turn's time is finite and not before now, push_at clamps a rounding
+        # below it: call_at's checks, and a call, spared once a frame)
+        self.sim.push_at(time_s, _MEDIUM, self._turn, (self._token, index))
 
     def _turn(self, token: int, index: int) -> None:
         if token != self._token or self._sending:

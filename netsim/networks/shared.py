@@ -75,6 +75,9 @@ class SharedMedium(Network):
         self.active: list[Transmission] = []
         self._by_size = self.phy.by_size          # (timing per size, or None)
         self._plain_end = type(self).end_frame is SharedMedium.end_frame
+        # a MAC that leaves the hook as it is (FDMA: each band goes on by itself)
+        # is not called at every frame's end
+        self._tells_free = type(self).medium_free is not SharedMedium.medium_free
         self._ending = False        # in a frame's end, until medium_free returns
         # the PHY's parameters, as attributes of the network (as before the split)
         self.rate_bps = self.phy.rate_bps
@@ -92,16 +95,20 @@ class SharedMedium(Network):
         is deciding then, one kernel event fewer per frame under load.
         Anywhere else (a ``send``, which more sends may follow) it is an event.
         """
-        if self._ending and self.sim.alone_now():    # decide_now, inline: once per frame
+        sim = self.sim
+        # (decide_now and sim.alone_now, inline: once a frame)
+        if self._ending and (not (heap := sim.heap) or heap[0][0] > sim.now):
             self._ending = False
             fn(*args)
         else:
-            self.sim.push(self.sim.now, _MEDIUM, fn, args)
+            sim.push(sim.now, _MEDIUM, fn, args)
 
     def decide_now(self) -> bool:
         """Whether what this instant's ``MEDIUM`` phase would decide may be
         decided now (:meth:`in_medium_phase`); true once per frame end."""
-        if self._ending and self.sim.alone_now():
+        sim = self.sim
+        # (sim.alone_now, inline: once a frame)
+        if self._ending and (not (heap := sim.heap) or heap[0][0] > sim.now):
             self._ending = False    # once: what follows waits for its phase
             return True
         return False
@@ -175,11 +182,12 @@ class SharedMedium(Network):
             sim.call_in(self.propagation_s, _DELIVER, self.deliver, packet)
         else:
             self.deliver(packet)
-        self._ending = True
-        try:
-            self.medium_free()
-        finally:
-            self._ending = False
+        if self._tells_free:
+            self._ending = True
+            try:
+                self.medium_free()
+            finally:
+                self._ending = False
 
     def medium_free(self) -> None:
         """Hook: a frame has ended."""
