@@ -165,6 +165,10 @@ class WLAN(RadioMedium):
         st.queue.append(packet)
         if st.sending:
             return
+        if len(st.queue) > 1:
+            # contending already, with a backoff that a frame more does not change:
+            # its due time, and so the schedule, are as they were
+            return
         self._contending[src] = st
         now = self.sim.now
         busy = self._senses[src] > 0
@@ -228,11 +232,14 @@ class WLAN(RadioMedium):
         # half a nanosecond): a stricter test would find no starter, schedule the
         # same instant again and loop there (sub-nanosecond slots did)
         limit = self.sim.now + _HALF_NS_S
-        due_s = self._due_s
+        senses, slot_s = self._senses, self.timing.slot_s
         starters = []
         for s, st in self._contending.items():
-            t = due_s(s, st)
-            if t is not None and t <= limit:
+            # (_due_s, inline: this loop runs for every frame)
+            if st.sending or st.counter is None or not st.queue or senses[s] \
+                    or st.resume_s == math.inf:
+                continue
+            if st.resume_s + st.counter * slot_s <= limit:
                 starters.append(s)
         if len(starters) > 1:           # in the network's station order
             starters.sort(key=self._order.__getitem__)
