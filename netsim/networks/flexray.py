@@ -114,15 +114,16 @@ class FlexRayBus(SharedMedium):
     # -- the dynamic segment ----------------------------------------------------------------
     def minislots_of(self, packet: Packet) -> int:
         """Minislots a dynamic frame occupies: ``ceil(bits / minislot_bits)``, at least 1."""
-        return max(1, -(-self.phy.timing(packet)[0] // self.minislot_bits))
+        by_size = self._by_size     # (the PHY's memo indexed: no call to timing)
+        bits = (by_size[packet.size_bits] if by_size is not None
+                else self.phy.timing(packet))[0]
+        return max(1, -(-bits // self.minislot_bits))
 
     def _send_dynamic(self, packet: Packet) -> None:
         if packet.src not in self._dynamic:
             raise NetworkError(self.name, ("dynamic_schedule",), f"node {packet.src!r} owns "
                                "no minislot of the dynamic segment")
-        by_size = self._by_size     # (minislots_of, inline: once a frame)
-        minislots = max(1, -(-(by_size[packet.size_bits] if by_size is not None
-                               else self.phy.timing(packet))[0] // self.minislot_bits))
+        minislots = self.minislots_of(packet)
         if minislots > len(self.dynamic_schedule):
             raise NetworkError(self.name, ("dynamic_schedule",), f"a {packet.size_bits}-bit "
                                "frame never fits the dynamic segment")
@@ -186,11 +187,10 @@ class FlexRayBus(SharedMedium):
         return packet.port in self.dynamic_ports or packet.src not in self._static_owners
 
     def transmit(self, packet: Packet) -> None:
-        # (is_dynamic and frame_time_s, inline: once a frame)
-        if packet.port in self.dynamic_ports or packet.src not in self._static_owners:
+        if self.is_dynamic(packet):     # (a hook: a subclass may route otherwise)
             self._send_dynamic(packet)
         else:
-            by_size = self._by_size
+            by_size = self._by_size     # (frame_time_s's lookup, inline: once a frame)
             self.static.queue(packet, by_size[packet.size_bits][1] if by_size is not None
                               else self.frame_time_s(packet))
 
