@@ -85,3 +85,54 @@ def test_a_tdma_subclass_keeps_its_own_medium_free_hook():
     assert [p.payload for p in box.take()] == [0, 1, 2] and len(calls) == 3
     plain = ns.TDMABus(sim, "bus2", 1e6, slot_s=1e-3, schedule=["a"])
     assert plain.medium_free == plain.slots.plan and bus.medium_free != bus.slots.plan
+
+
+def test_profinet_and_flexray_subclasses_keep_their_hooks():
+    """PROFINET's links reuse nrt_start's last answer without a call, and
+    FlexRay's transmit indexes the PHY's memo, but a subclass's own
+    nrt_start, is_dynamic and minislots_of are still asked at every frame."""
+    asked: list[str] = []
+
+    class Pn(ns.ProfinetIO):
+        def nrt_start(self, earliest_s: float, duration_s: float) -> float:
+            asked.append("nrt_start")
+            return super().nrt_start(earliest_s, duration_s)
+
+    # 1 Mbit/s: 100-bit frames take 100 us; the cycle is 100 us of sync, then a
+    # 1000-us NRT interval. Three frames sent at 0: the first try (at 0) is
+    # answered 100 us and retried then; frame 1 starts at 100 us, 2 at 200, 3 at
+    # 300 (each in the frame before it's end), so nrt_start is asked 4 times
+    sim = ns.Simulation(seed=0, trace=False)
+    pn = Pn(sim, "pn", 1e6, sync_bits=100, nrt_bits=1000, links=[["a", "rx"]])
+    a, rx = ns.Node(sim, "a"), ns.Node(sim, "rx")
+    box = rx.mailbox("in", ns.Fifo, capacity=10)
+    for k in range(3):
+        pn.send(a, rx, "in", k, 100)
+    sim.run()
+    assert [round(p.arrival_s * 1e6) for p in box.take()] == [200, 300, 400]
+    assert asked == ["nrt_start"] * 4
+
+    asked.clear()
+
+    class Fr(ns.FlexRayBus):
+        def is_dynamic(self, packet) -> bool:
+            asked.append("is_dynamic")
+            return True             # every frame in the dynamic segment
+
+        def minislots_of(self, packet) -> int:
+            asked.append("minislots_of")
+            return super().minislots_of(packet)
+
+    sim = ns.Simulation(seed=0, trace=False)
+    fr = Fr(sim, "fr", 1e6, slot_bits=100, schedule=["a"], dynamic_schedule=["a"] * 4,
+            minislot_bits=50, idle_bits=100)
+    a, rx = ns.Node(sim, "a"), ns.Node(sim, "rx")
+    box = rx.mailbox("in", ns.Fifo, capacity=10)
+    for k in range(2):
+        fr.send(a, rx, "in", k, 100)
+    sim.run()
+    # a owns the static slot, yet both frames went dynamic: the static slot
+    # (0-100 us) stays empty, and a 100-bit frame takes two 50-bit minislots
+    # from 100 us: frame 0 ends at 200 us, frame 1 at 300 us
+    assert [round(p.arrival_s * 1e6) for p in box.take()] == [200, 300]
+    assert asked == ["is_dynamic", "minislots_of"] * 2

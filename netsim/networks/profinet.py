@@ -153,6 +153,8 @@ class ProfinetIO(Network):
         self.nrt_start_s = self.sync_s + self.irt_s
         # (start, end) of the NRT interval nrt_start last answered in
         self._nrt_window = (math.inf, -math.inf)
+        # _try reuses that answer itself only where nrt_start is this class's own
+        self._own_nrt_start = type(self).nrt_start is ProfinetIO.nrt_start
         self.cycle_s = self.nrt_start_s + nrt_bits / self.rate_bps
         if self.cycle_s <= 0:
             raise ConfigurationError(f"network {name!r}: the cycle must be longer than 0")
@@ -309,7 +311,7 @@ class ProfinetIO(Network):
         packet = link.queue.head()[2]
         duration = self._by_size[packet.size_bits][1]
         window = self._nrt_window       # (nrt_start's first answer, inline: once a hop)
-        if window[0] <= now and now + duration <= window[1] + _EPS_S:
+        if self._own_nrt_start and window[0] <= now and now + duration <= window[1] + _EPS_S:
             start = now
         else:
             start = self.nrt_start(now, duration)
