@@ -70,6 +70,8 @@ class Mailbox:
         self._newest_sent_s: dict[str, float] = {}
         self.accepted = 0
         self.rejected_stale = 0
+        #: The stale packets rejected, by the network that carried them.
+        self.stale_by_network: dict[str, int] = {}
 
     def subscribe(self, task: "Task") -> None:
         """Release ``task`` (with the item as ``job.message``) on every accepted post."""
@@ -81,8 +83,11 @@ class Mailbox:
             newest = self._newest_sent_s.get(item.src)
             if newest is not None and item.send_time_s < newest:
                 self.rejected_stale += 1
+                by = self.stale_by_network
+                by[item.network] = by.get(item.network, 0) + 1
                 self.sim.record("stale", self.source, seq=item.seq, src=item.src,
-                           sent_s=item.send_time_s, newest_sent_s=newest)
+                                network=item.network, sent_s=item.send_time_s,
+                                newest_sent_s=newest)
                 return False
             self._newest_sent_s[item.src] = item.send_time_s
         self._keep(item)

@@ -9,6 +9,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from ..core.node import Node
 from ..core.trace import Trace, TraceRecord
 from ..networks.base import Network
 
@@ -123,13 +124,17 @@ def bound_exceedance(values: np.ndarray, bound: np.ndarray | float) -> dict[str,
 
 
 def packet_stats(records: Iterable[TraceRecord], network: str | None = None) -> dict[str, float]:
-    """Sent, delivered, dropped, stale counts and delay statistics (ms)."""
+    """Sent, delivered, dropped, stale counts and delay statistics (ms), of
+    ``network`` or of all. Stale: its packets that a receiver's mailbox
+    rejected as older than one it had (recorded by the mailbox, with the
+    network's name)."""
     src = None if network is None else f"net/{network}"
     sent = delivered = dropped = stale = 0
     delays = []
     for r in records:
-        if r.kind == "stale":
-            stale += 1
+        if r.kind == "stale":       # (recorded by the receiver's mailbox, naming the network)
+            if network is None or r.data.get("network") == network:
+                stale += 1
             continue
         if src is not None and r.source != src:
             continue
@@ -148,8 +153,12 @@ def network_packet_stats(trace: Trace, network: Network) -> dict[str, float]:
     network's own delays, so a trace that keeps no packet records
     (:meth:`~netsim.core.trace.Trace.retain`) gives the same numbers."""
     src = f"net/{network.name}"
+    # a stale packet is rejected by its receiver's mailbox, which counts it by network
+    stale = sum(box.stale_by_network.get(network.name, 0)
+                for c in network.sim.components.values() if isinstance(c, Node)
+                for box in c.mailboxes.values())
     return _packet_stats(trace.count("sent", src), trace.count("delivered", src),
-                         trace.count("dropped", src), trace.count("stale"), network.delays_s)
+                         trace.count("dropped", src), stale, network.delays_s)
 
 
 def _packet_stats(sent: int, delivered: int, dropped: int, stale: int,
