@@ -159,6 +159,23 @@ def test_a_listener_gets_only_its_kinds_in_subscription_order():
                    ("sample", "sample")]
 
 
+def _two_networks_into_b(keep_stale: bool):
+    """a sends every 50 ms to b's ports in1 (ideal network) and in2 (Gaussian
+    200 +- 100 ms), registers that reject stale packets; run 52 s."""
+    sim = ns.Simulation(seed=3)
+    if not keep_stale:
+        sim.trace.retain({"sent": None, "delivered": None})     # no stale records kept
+    ideal = ns.IdealNetwork(sim, "ideal")
+    gauss = ns.GaussianDelayNetwork(sim, "gauss", mean_s=0.2, std_s=0.1)
+    a, b = ns.Node(sim, "a"), ns.Node(sim, "b")
+    b.mailbox("in1", ns.Register, drop_stale=True)
+    b.mailbox("in2", ns.Register, drop_stale=True)
+    sim.every(0.05, ns.Phase.RELEASE, lambda k: (ideal.send(a, b, "in1", k),
+                                                 gauss.send(a, b, "in2", k)), until_s=49.99)
+    sim.run(52)
+    return sim, ideal, gauss, b
+
+
 def test_stale_packets_are_counted_per_network():
     """Node a sends to two ports of b, each a register that rejects stale
     packets: over an ideal network (in order: never stale) and over a
@@ -168,31 +185,14 @@ def test_stale_packets_are_counted_per_network():
     packets of all of them: the ideal one showed the Gaussian one's.) The
     counts come from the mailboxes, so a trace that keeps no stale record
     gives the same."""
-    sim = ns.Simulation(seed=3)
-    sim.trace.retain({"sent": None, "delivered": None})     # no stale records kept
-    ideal = ns.IdealNetwork(sim, "ideal")
-    gauss = ns.GaussianDelayNetwork(sim, "gauss", mean_s=0.2, std_s=0.1)
-    a, b = ns.Node(sim, "a"), ns.Node(sim, "b")
-    b.mailbox("in1", ns.Register, drop_stale=True)
-    b.mailbox("in2", ns.Register, drop_stale=True)
-    sim.every(0.05, ns.Phase.RELEASE, lambda k: (ideal.send(a, b, "in1", k),
-                                                 gauss.send(a, b, "in2", k)), until_s=49.99)
-    sim.run(52)
+    sim, ideal, gauss, b = _two_networks_into_b(keep_stale=False)
     rejected = b.mailbox("in2").rejected_stale
     assert b.mailbox("in1").rejected_stale == 0 and rejected > 100     # 1000 sent
     assert sim.trace.count("stale") == rejected
     assert metrics.network_packet_stats(sim.trace, ideal)["stale"] == 0
     assert metrics.network_packet_stats(sim.trace, gauss)["stale"] == rejected
     # from records (a trace that keeps them), by the network each names
-    sim2 = ns.Simulation(seed=3)
-    ideal2, gauss2 = ns.IdealNetwork(sim2, "ideal"), ns.GaussianDelayNetwork(
-        sim2, "gauss", mean_s=0.2, std_s=0.1)
-    a2, b2 = ns.Node(sim2, "a"), ns.Node(sim2, "b")
-    b2.mailbox("in1", ns.Register, drop_stale=True)
-    b2.mailbox("in2", ns.Register, drop_stale=True)
-    sim2.every(0.05, ns.Phase.RELEASE, lambda k: (ideal2.send(a2, b2, "in1", k),
-                                                  gauss2.send(a2, b2, "in2", k)), until_s=49.99)
-    sim2.run(52)
-    assert metrics.packet_stats(sim2.trace, "ideal")["stale"] == 0
-    assert metrics.packet_stats(sim2.trace, "gauss")["stale"] == rejected
-    assert metrics.packet_stats(sim2.trace)["stale"] == rejected
+    sim, *_ = _two_networks_into_b(keep_stale=True)
+    assert metrics.packet_stats(sim.trace, "ideal")["stale"] == 0
+    assert metrics.packet_stats(sim.trace, "gauss")["stale"] == rejected
+    assert metrics.packet_stats(sim.trace)["stale"] == rejected
