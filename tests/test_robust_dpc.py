@@ -1,6 +1,7 @@
 """Robust networked DPC (chapter 5) on the E-PUCK replica with the thesis's
 delays and noise, with the design of docs/robust-design.md."""
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -60,3 +61,33 @@ def test_delay_compensation_predicts_from_the_sample_time():
     x = dc.state(0.43 - 0.03, inputs)        # control instant 0.4 s (released at 0.43 s)
     # from 0.1 s to 0.4 s: trapezoid of 10, 20, 30, 40 mm/s -> 0.1 * (15 + 25 + 35) = 7.5 mm
     assert x == pytest.approx([107.5, 40.0, 50.0 - 1.5, -5.0])
+    assert dc.sample_s == 0.1       # what the state holds: the position sampled at 0.1 s
+
+
+def test_every_step_reports_the_age_of_what_it_planned_from(tmp_path):
+    """Robust DPC has no age bound, so its ``stale_steps`` is None (it was 0
+    by construction, even when it planned from measurements seconds old);
+    ``measurement_age`` sees the age whatever the source. With every UWB
+    measurement 0.3 s late (sampled every 0.1 s on the control grid), the
+    newest one at each control instant is exactly 0.3 s old; with 90 % of
+    them lost, steps plan from older ones (up to seconds)."""
+    from netsim.experiments.runner import run_experiment
+
+    base = Path(__file__).resolve().parents[1] / "experiments/thesis/6_4_robust_dpc.yaml"
+    common = {("duration_s",): 20.0, ("outputs", "figures"): False}
+    late = run_experiment(base, tmp_path / "late", overrides={
+        **common, ("networks", "uwb"): {"model": "constant", "delay_s": 0.3}}, progress=False)
+    lossy = run_experiment(base, tmp_path / "lossy", overrides={
+        **common, ("networks", "uwb"): {"model": "gaussian", "mean_s": 0.2062, "std_s": 0.0414,
+                                        "loss": {"model": "bernoulli", "p": 0.9}}},
+        progress=False)
+    for metrics in (late, lossy):
+        for agent in metrics["agents"].values():
+            assert agent["stale_steps"] is None
+    for agent in late["agents"].values():
+        age = agent["measurement_age"]
+        assert age["count"] == agent["steps"] > 90       # 20 s at 0.2 s, less start-up
+        assert age["median_ms"] == pytest.approx(300.0) and age["max_ms"] == pytest.approx(300.0)
+    worst = max(a["measurement_age"]["max_ms"] for a in lossy["agents"].values())
+    # (1 s old after about 8 samples lost in a row: 0.9**8 = 43 % at each of ~200 samples)
+    assert worst >= 1000.0

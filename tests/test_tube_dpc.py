@@ -25,6 +25,31 @@ def design() -> td.TubeDesign:
     return td.design(carts_model(CASE), tube_settings(CASE, TAU, 0.1))
 
 
+
+def test_the_comparison_table_measures_coverage_against_the_real_noise(design):
+    """"covers the real noise" compares a design's boxes with the thesis's
+    measured V (3.3) and W (3.6), not with the file's noise, which a variant
+    may shrink (it then compared the design's box with itself: "yes, 100 %"
+    for a +-60 mm box). Shares: +-60 mm holds (120 / 185) (120 / 155) = 50.2 %
+    of V = [-95, 90] x [-75, 80] mm; +-0.5 mm holds 1 / (185 * 155) = 0.0035 %;
+    a w bound of 1 mm holds (2 / 4)^2 = 25 % of W = [-2, 2]^2."""
+    from types import SimpleNamespace
+
+    from dpc.plugin.comparison import _design_cell
+
+    assert _design_cell(design)[1] == "yes, 100 %"
+
+    def robust(v: float, w: float) -> SimpleNamespace:
+        return SimpleNamespace(settings=SimpleNamespace(robust=True, v_bound=(v, v),
+                                                        w_bound=(w, w)))
+
+    assert _design_cell(robust(60.0, 2.0)) == ("[-60, -60]..[60, 60] mm",
+                                               "no: v 50 % of its box")
+    assert _design_cell(robust(0.5, 1.0))[1] == "no: v 0.0035 % of its box, w 25 % of its box"
+    assert _design_cell(robust(95.0, 2.0))[1] == "yes, 100 %"
+    assert _design_cell(SimpleNamespace(settings=SimpleNamespace(robust=False))) == (
+        "none (nominal)", "no")
+
 def test_the_design_covers_the_real_noise_boxes_and_is_feasible(design):
     st = design.tube
     nz = CASE.noise

@@ -53,6 +53,9 @@ class AgentStats:
     no_state: int = 0
     reasons: dict[str, int] = field(default_factory=dict)
     solve_times_s: list[float] = field(default_factory=list)
+    #: Per step, the age of the newest position measurement its state holds
+    #: (the control instant less that measurement's sample time, s).
+    ages_s: list[float] = field(default_factory=list)
 
 
 @controller_registry.register("dpc")
@@ -209,6 +212,7 @@ class DPCAgent(Controller):
         if x is None:
             self.stats.no_state += 1
             return None
+        self.stats.ages_s.append(t_c - self.state_source.sample_s)
         a, N, k = self.agent, self.N, self.k
         window = self.neighbours.window(k, N)
         c = coupling_inputs(self.design, self.index, window)
@@ -217,6 +221,7 @@ class DPCAgent(Controller):
                             None if u_goal is None else u_goal[:N])
         self.stats.solve_times_s.append(sol.solve_time_s)
         fallback = False
+        status = sol.status
         if not sol.ok:
             self.stats.qp_failures += 1
             self.stats.reasons[sol.status] = self.stats.reasons.get(sol.status, 0) + 1
@@ -228,7 +233,8 @@ class DPCAgent(Controller):
         self._record(
             "qp",
             step=k,
-            status=sol.status if not fallback else f"{sol.status}->candidate",
+            # (a fallback: the QP's own status, then what replaced its plan)
+            status=status if not fallback else f"{status}->{sol.status}",
             iterations=sol.iterations,
             solve_time_s=sol.solve_time_s,
             cost=sol.cost,

@@ -72,16 +72,27 @@ class StateSource(ABC):
        as a deviation from the agent's equilibrium, or None while it cannot
        tell (no position yet, a velocity sample missing): the agent then
        sends nothing this job. It runs in zero simulated time and never reads
-       a mailbox.
+       a mailbox;
+    5. with every state it returns, :attr:`sample_s` is the sample time of
+       the newest position measurement in it (the known start's 0.0 for an
+       estimate that has none yet), so that the age of what each step
+       planned from is known whatever the source: ``at_s - sample_s``
+       (the agent keeps it, ``AgentStats.ages_s``).
     """
 
     #: The port that releases an event-triggered agent (item 1).
     measurement_port: str = "meas"
     #: Whether the state is for the control instant of a periodic job (item 2).
     clocked: bool = False
-    #: Jobs whose state could not use a fresh enough measurement (a source
-    #: with an age bound counts them; others have none).
+    #: The age bound of the design: a measurement older than this at a
+    #: control instant is not used (None: the source has none).
+    max_age_s: float | None = None
+    #: Jobs whose state could not use a measurement younger than
+    #: :attr:`max_age_s` (a source with an age bound counts them).
     stale_steps: int = 0
+    #: The sample time of the newest position measurement in the last state
+    #: returned (item 5); None before the first.
+    sample_s: float | None = None
     #: Whether the source begins from the known x(0), so that the agent
     #: computes before its first measurement (:attr:`netsim.Controller.knows_start`).
     knows_start: bool = False
@@ -116,7 +127,10 @@ class MeasuredState(StateSource):
 
     def state(self, at_s: float, inputs: Inputs) -> np.ndarray | None:
         measurement = inputs.measurement()
-        return None if measurement is None else np.asarray(measurement.value, float)
+        if measurement is None:
+            return None
+        self.sample_s = measurement.sample_time_s
+        return np.asarray(measurement.value, float)
 
 
 class _PositionsAndVelocities(StateSource):
@@ -158,6 +172,7 @@ class NewestState(_PositionsAndVelocities):
         self._vel = _newer(inputs.newest(self.velocity_port), self._vel)
         if self._pos is None or self._vel is None:
             return None
+        self.sample_s = self._pos.sample_time_s
         return self.layout.assemble(self._deviation(self._pos),
                                     np.asarray(self._vel.value, float))
 
@@ -216,6 +231,7 @@ class DelayCompensation(_PositionsAndVelocities):
         p = self._predicted(meas, at_s)
         if v_now is None or p is None:
             return None
+        self.sample_s = meas.sample_time_s
         return self.layout.assemble(p - self.origin, v_now)
 
     def _velocity_at(self, t_s: float) -> np.ndarray | None:
@@ -307,6 +323,10 @@ class ObserverState(DelayCompensation):
         super().reset()
         self._estimate: np.ndarray | None = None
         self._estimate_s = 0.0
+        # the sample time of the newest measurement in the estimate (the known
+        # start counts as one at 0.0: what an estimate from it alone is that old)
+        self._newest_used_s = 0.0
+        self.sample_s = None
         if self.start is not None:
             # x(0) known: the estimate starts there, with the velocity sample at t = 0
             pos, vel = list(self.layout.positions), list(self.layout.velocities)
@@ -331,6 +351,7 @@ class ObserverState(DelayCompensation):
             if first is None:
                 return None
             self._estimate, self._estimate_s = first, at_s
+            self.sample_s = self._newest_used_s = meas.sample_time_s
             return self.layout.assemble(first - self.origin, v_now)
         moved = self._displacement(self._estimate_s, at_s)
         if moved is None:
@@ -341,9 +362,11 @@ class ObserverState(DelayCompensation):
             if y is None:
                 return None
             estimate = estimate + self.gain * (y - estimate)
+            self._newest_used_s = meas.sample_time_s
         else:
             self.stale_steps += 1
         self._estimate, self._estimate_s = estimate, at_s
+        self.sample_s = self._newest_used_s
         return self.layout.assemble(estimate - self.origin, v_now)
 
 

@@ -26,24 +26,52 @@ from netsim.experiments.metrics import settled_all
 from netsim.sweeps import load, load_sweep
 from netsim.sweeps.patterns import dotted
 
+from ..casestudy.params import NoiseParams
 from ..mpc.design import Design
 from ..mpc.tube_design import TubeDesign
 
 
-def _design_cell(design: Design, real_v: tuple[np.ndarray, np.ndarray]) -> tuple[str, str]:
-    """(the design's v box, whether it covers the real one)."""
-    lo, hi = real_v
+def _design_boxes(design: Design) -> tuple[tuple[np.ndarray, np.ndarray],
+                                              tuple[np.ndarray, np.ndarray]] | None:
+    """The v and w boxes a robust design's guarantee covers, ((lo, hi), (lo, hi)), or
+    None (a nominal design covers none)."""
     if isinstance(design, TubeDesign) and design.tube is not None:
-        dlo, dhi = np.asarray(design.tube.v_low), np.asarray(design.tube.v_high)
-    elif design.settings.robust:
-        b = np.asarray(design.settings.v_bound, float)
-        dlo, dhi = -b, b
-    else:
+        t = design.tube
+        return ((np.asarray(t.v_low, float), np.asarray(t.v_high, float)),
+                (np.asarray(t.w_low, float), np.asarray(t.w_high, float)))
+    if design.settings.robust:
+        v, w = (np.asarray(b, float) for b in (design.settings.v_bound, design.settings.w_bound))
+        return (-v, v), (-w, w)
+    return None
+
+
+def _share(box: tuple[np.ndarray, np.ndarray], real: tuple[np.ndarray, np.ndarray]) -> float:
+    """The share of the ``real`` box's volume inside ``box``."""
+    (dlo, dhi), (lo, hi) = box, real
+    return float(np.prod(np.clip((np.minimum(dhi, hi) - np.maximum(dlo, lo)) / (hi - lo),
+                                 0, 1)))
+
+
+def _design_cell(design: Design) -> tuple[str, str]:
+    """(the design's v box, whether its boxes cover the real noise's).
+
+    The real noise is the thesis's measured one: v in the box V of (3.3)
+    and w in W of (3.6) (:class:`~dpc.casestudy.params.NoiseParams`'
+    defaults), not the file's ``setup.case.noise``, which a variant may
+    shrink (and the simulated draws with it): a design that covers a shrunk
+    box does not cover the real noise, though its runs may never see more."""
+    boxes = _design_boxes(design)
+    if boxes is None:
         return "none (nominal)", "no"
-    box = f"[{', '.join(f'{v:g}' for v in dlo)}]..[{', '.join(f'{v:g}' for v in dhi)}] mm"
-    covers = bool(np.all(dlo <= lo) and np.all(dhi >= hi))
-    share = np.prod(np.clip((np.minimum(dhi, hi) - np.maximum(dlo, lo)) / (hi - lo), 0, 1))
-    return box, ("yes, 100 %" if covers else f"no: {100 * share:.2g} % of the box")
+    real = NoiseParams()
+    (vlo, vhi), _ = boxes
+    text = f"[{', '.join(f'{v:g}' for v in vlo)}]..[{', '.join(f'{v:g}' for v in vhi)}] mm"
+    shares = {name: _share(box, (np.asarray(lo, float), np.asarray(hi, float)))
+              for name, box, lo, hi in (("v", boxes[0], real.v_low, real.v_high),
+                                        ("w", boxes[1], real.w_low, real.w_high))}
+    short = [f"{name} {100 * share:.2g} % of its box" for name, share in shares.items()
+             if share < 1]
+    return text, ("yes, 100 %" if not short else "no: " + ", ".join(short))
 
 
 def _start(params: Any, design: Any) -> np.ndarray:
@@ -57,7 +85,7 @@ def _start(params: Any, design: Any) -> np.ndarray:
 
 
 def variant_designs(sweep_file: Path) -> dict[str, dict[str, Any]]:
-    """Per variant: its design's coverage of the real v box, its state
+    """Per variant: its design's coverage of the real noise (:func:`_design_cell`), its state
     (feasible or the first problem) and the horizon from the start."""
     sweep = load_sweep(sweep_file)
     out: dict[str, dict[str, Any]] = {}
@@ -66,8 +94,7 @@ def variant_designs(sweep_file: Path) -> dict[str, dict[str, Any]]:
             continue
         _, plugin, params = validate(run.experiment, {dotted(k): v for k, v in run.overrides})
         design = plugin.design(params)   # type: ignore[attr-defined]
-        nz = params.case.noise
-        box, covers = _design_cell(design, (np.asarray(nz.v_low), np.asarray(nz.v_high)))
+        box, covers = _design_cell(design)
         cell: dict[str, Any] = {"v_box": box, "covers": covers,
                                 "design": "feasible" if design.feasible else
                                 f"empty: {design.problems[0]}"}

@@ -103,7 +103,12 @@ def run_metrics(sim: Simulation, series: Series,
             entry.update(_step_counts(agent.stats, sim, agent.source, fallbacks))
             entry["missing_references"] = agent.neighbours.missing
             entry["references"] = agent.neighbours.counts()
-            entry["stale_steps"] = agent.state_source.stale_steps
+            source = agent.state_source
+            # what each step planned from, whatever the source (item 5 of
+            # StateSource): a source without an age bound has no stale steps
+            # to count, and says so (None), rather than 0 by construction
+            entry["measurement_age"] = m.timing_stats(agent.stats.ages_s)
+            entry["stale_steps"] = None if source.max_age_s is None else source.stale_steps
         entry["tube"] = tubes[i]
         entry["violations"] = _violations(x[:, model.state_slice(i)], applied[i], layout,
                                           st.x_max, st.u_max)
