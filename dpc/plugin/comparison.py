@@ -148,6 +148,17 @@ def _settling(rows: list[dict[str, Any]]) -> str:
     return text + (f" ({never} never)" if never else "")
 
 
+def _stale(rows: list[dict[str, Any]]) -> str:
+    """The steps whose state had no measurement within the design's age bound
+    (``agents.<a>.stale_steps``), over the runs: steps the guarantee does not
+    cover, so a tube column of 0 exits says nothing of them; "-" where the
+    controllers have no age bound (the metric is null)."""
+    vals = [v for r in rows for k, v in r.items()
+            if k.startswith("metric.agents.") and k.count(".") == 3
+            and k.endswith(".stale_steps") and v is not None and not math.isnan(v)]
+    return str(int(sum(vals))) if vals else "-"
+
+
 def _fmt(v: float, digits: int = 1) -> str:
     return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{digits}f}"
 
@@ -160,7 +171,8 @@ def table(folder: Path, sweep_file: Path | None = None) -> str:
     header = ["row", "design's v box", "covers the real noise", "design", "N from start",
               "runs ok / all", "infeasible QPs", "skipped steps (start-up)", "fallback steps",
               "worst |v| mm/s", "worst |F| mN", "worst |p| mm", "samples over limits",
-              "steps outside tube", "tube used (max)", "settling s (median)",
+              "steps outside tube", "stale steps (not covered)", "tube used (max)",
+              "settling s (median)",
               "error after 20 s: RMS / max mm", "QP ms (median)"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for variant, info in designs.items():
@@ -195,6 +207,7 @@ def table(folder: Path, sweep_file: Path | None = None) -> str:
             _fmt(np.nanmax(_maxcols(ok, "violations.position.worst_mm"))),
             f"{int(over)}",
             f"{int(exits)} of {int(steps)} ({100 * exits / steps:.2f} %)" if steps else "-",
+            _stale(ok),
             _fmt(np.nanmax(_maxcols(ok, "tube.used")), 2),
             _settling(ok),
             f"{_fmt(float(np.nanmedian(rms)))} / {_fmt(float(np.nanmax(mx)))}",
