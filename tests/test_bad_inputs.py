@@ -754,7 +754,8 @@ def test_validate_checks_sweep_files_as_sweeps(tmp_path, capsys):
     report the sweep's keys as unknown experiment fields)."""
     good = ROOT / "experiments" / "sweeps" / "robust_stress.yaml"
     assert main(["validate", str(good)]) == 0
-    assert "ok (sweep 'tube DPC stress runs', 600 runs)" in capsys.readouterr().out
+    # 5 variants x 200 replicates
+    assert "ok (sweep 'tube DPC stress runs', 1000 runs)" in capsys.readouterr().out
     base = ROOT / "experiments" / "thesis" / "6_1_nominal_dpc.yaml"
     bad = write(tmp_path, f"name: s\nbase: {base}\nseed: 1\nreplicates: .inf\n", "sweep.yaml")
     assert main(["validate", str(bad)]) == 1
