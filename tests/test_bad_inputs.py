@@ -67,6 +67,9 @@ def write(tmp_path: Path, text: str | bytes, name: str = "bad.yaml") -> Path:
 NUMBERS = {
     "infinite_duration": ("name: t\nduration_s: .inf\n" + CARTS, 2, "duration_s", "finite"),
     "nan_duration": ("name: t\nduration_s: .nan\n" + CARTS, 2, "duration_s", "finite"),
+    # 1e10 s validated, then ran for ever; past 2**22 s the ns grid is not exact
+    "endless_duration": ("name: t\nduration_s: 1.0e+10\n" + CARTS, 2, "duration_s",
+                         "at most 4194304 s", "nanosecond grid"),
     "bool_duration": ("name: t\nduration_s: true\n" + CARTS, 2, "duration_s", "boolean"),
     "bool_seed": ("name: t\nseed: true\nduration_s: 1\n" + CARTS, 2, "seed", "boolean"),
     "nan_constant_delay": (HEAD + "networks:\n  n:\n    model: constant\n    delay_s: .nan\n"

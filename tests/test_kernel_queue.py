@@ -80,3 +80,20 @@ def test_push_at_snaps_as_call_at():
     sim.call_at(3 * 0.2, ns.Phase.PLANT, lambda: times.setdefault("call_at", sim.now))
     sim.run()
     assert times["push_at"] == times["call_at"] == 0.6
+
+
+def test_a_run_longer_than_the_nanosecond_grid_holds_is_refused():
+    """Below 2**22 s a float's spacing is 2**(21 - 52) = 2**-31 s = 0.47 ns at
+    most, under half a nanosecond, so snapping to the grid is exact; at 2**22 s
+    it is 2**-30 s = 0.93 ns. A run past it is refused rather than run with
+    instants that no longer meet."""
+    import math
+
+    from netsim.core.kernel import LONGEST_RUN_S
+    assert LONGEST_RUN_S == 2 ** 22
+    assert math.ulp(math.nextafter(LONGEST_RUN_S, 0)) == 2 ** -31 < 0.5e-9
+    assert math.ulp(LONGEST_RUN_S) == 2 ** -30
+    sim = ns.Simulation(seed=0, trace=False)
+    with pytest.raises(ns.SchedulingError, match="longest run"):
+        sim.run(1e10)
+    sim.run(LONGEST_RUN_S)          # the limit itself runs (nothing scheduled)

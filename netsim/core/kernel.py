@@ -48,6 +48,14 @@ from .simpy_adapter import EventQueue
 from .trace import Trace, to_ns
 
 
+#: The longest run, in simulated seconds: 2**22 s (48.5 days). Below it a
+#: float's spacing is at most 2**-31 s (0.47 ns), under half a nanosecond, so
+#: every instant of the nanosecond grid has its own float and snapping to the
+#: grid is exact; from it on the spacing is 0.93 ns and more, events meant for
+#: one instant may not fall on it, and the phase order at an instant fails.
+LONGEST_RUN_S = float(2 ** 22)
+
+
 class Phase(IntEnum):
     """Order of kernel events that fall on the same instant (lower runs first)."""
 
@@ -175,6 +183,10 @@ class Simulation(EventQueue):
         long-lived objects (trace records) that the default threshold would
         rescan over and over. The previous thresholds are restored after.
         """
+        if until_s is not None and until_s > LONGEST_RUN_S:
+            raise SchedulingError(f"cannot run until {until_s:g} s: the longest run is "
+                                  f"{LONGEST_RUN_S:g} s (2**22 s, 48.5 days), where the "
+                                  "nanosecond grid of event times still holds")
         thresholds = gc.get_threshold()
         gc.set_threshold(max(thresholds[0], 50_000), *thresholds[1:])
         try:

@@ -9,6 +9,7 @@ from pydantic import ValidationError as PydanticValidationError
 from pydantic_core import PydanticCustomError
 
 from ..core.exectime import exec_time_from_spec, exec_time_registry
+from ..core.kernel import LONGEST_RUN_S
 from .components import check_component, problems_text
 from .fields import Integer, LogPeriod, Real
 
@@ -50,6 +51,18 @@ def _spec_error(message: str) -> PydanticCustomError:
 ExecTimeSpec = Annotated[Any, AfterValidator(_check_exec_time)]
 
 
+def _check_duration(seconds: float) -> float:
+    if seconds > LONGEST_RUN_S:
+        raise _spec_error(f"at most {LONGEST_RUN_S:.0f} s (2**22 s, 48.5 days): past it a "
+                          "float's spacing nears a nanosecond, and event times no longer "
+                          f"snap to the kernel's nanosecond grid exactly; got {seconds:g}")
+    return seconds
+
+
+#: A run's duration: positive, at most :data:`~netsim.core.kernel.LONGEST_RUN_S`.
+Duration = Annotated[Real, Field(gt=0), AfterValidator(_check_duration)]
+
+
 class Outputs(Strict):
     """What a run writes."""
 
@@ -67,7 +80,9 @@ class ExperimentFile(Strict):
 
     name: str
     seed: Integer = Field(0, ge=0)
-    duration_s: Real = Field(gt=0)
+    duration_s: Duration
+    """Simulated seconds, at most :data:`~netsim.core.kernel.LONGEST_RUN_S`
+    (2**22 s, 48.5 days: the nanosecond grid of event times holds up to there)."""
     networks: dict[str, dict[str, Any]] = Field(default_factory=dict)
     setup: dict[str, Any]
     outputs: Outputs = Field(default_factory=Outputs)
