@@ -126,6 +126,10 @@ REPLICA = "setup:\n  kind: dpc_replica\n"
 
 #: Values a field's type admitted that hung a run, ended in an internal error
 #: or ran another experiment than the file says: (text, line, field, words).
+ZIGBEE = ("networks:\n  uwb:\n    model: zigbee\n    positions:\n"
+          "      agent1: [-1.5, 0.0]\n      agent2: [-1.5, 0.0]\n"
+          "      tag1: {plant: carts, state: [0, 2], scale_m: 0.001}\n"
+          "      tag2: {plant: carts, state: [4, 6], scale_m: 0.001}\n")
 BOUNDS = {
     # hangs: an event every 1e-12 s; a QP of 1.2e6 x 4e5 (3.5 TiB)
     "flush_period": (HEAD + CARTS + "outputs: {flush_period_s: 1.0e-12}\n", 5,
@@ -152,6 +156,13 @@ BOUNDS = {
                 "setup.design.w_bound.0", "greater than or equal to 0"),
     "one_agent": (HEAD + CARTS + "  graph: {kind: chain, agents: 1}\n", 5,
                   "setup.graph.agents", "greater than or equal to 2"),
+    # found by an audit on 2026-12-24, each an internal error at run time:
+    # 2**1000 is no 64-bit integer, and 10**(peak dBm / 10) overflowed (the peak:
+    # 0 dBm less 10 * 10000 * log10(1e-9 m, the nearest distance) = 900000 dBm)
+    "backoff_exponent": (HEAD + ZIGBEE + "    max_be: 1000\n" + CARTS, 11,
+                         "networks.uwb.max_be", "at most 62", "64-bit"),
+    "path_loss_gain": (HEAD + ZIGBEE + "    path_loss: {model: truetime, exponent: 10000}\n"
+                       + CARTS, 11, "networks.uwb.path_loss", "900000 dBm", "exponent"),
 }
 
 
@@ -169,10 +180,6 @@ def test_numbers_are_finite_not_booleans_and_in_their_bounds(tmp_path, case):
 #: run's without it, wall times aside), or could not use: (the text after
 #: HEAD, the field's line and name, words of the message, a text where the
 #: field is read, which must validate).
-ZIGBEE = ("networks:\n  uwb:\n    model: zigbee\n    positions:\n"
-          "      agent1: [-1.5, 0.0]\n      agent2: [-1.5, 0.0]\n"
-          "      tag1: {plant: carts, state: [0, 2], scale_m: 0.001}\n"
-          "      tag2: {plant: carts, state: [4, 6], scale_m: 0.001}\n")
 DELAY = "networks:\n  uwb: {model: constant, delay_s: 0.6}\n"
 CAN = "networks:\n  uwb: {model: can, rate_bps: 1000000}\n"
 EDGES = "  graph: {kind: edges, agents: 2, edges: [[1, 2]], positions: [[0, 0], [300, 0]]}\n"

@@ -3,6 +3,8 @@ noise boxes, its tube checked independently of how it is computed, and the
 closed loop from the thesis's start with Gaussian and box-corner noise."""
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.linalg import block_diag
@@ -370,3 +372,24 @@ def test_an_age_bound_no_measurement_can_meet_is_refused(tmp_path):
                                   ("setup", "tube", "age_s"): 0.8, ("duration_s",): 4.0},
                        progress=False)
     assert m["qp"]["steps"] > 0
+
+
+def test_a_waypoint_past_the_goal_paths_horizon_is_refused_at_once(tmp_path):
+    """The goal path was extended step by step to the last waypoint before
+    its horizon (20000 s) was checked: a waypoint at 1e9 s (seconds for
+    milliseconds, say) never finished setting up, and one at 1e5 s failed
+    after 84 s saying the path had "not come to rest"."""
+    import re
+    import time
+
+    from netsim import ConfigurationError
+
+    base = Path(__file__).resolve().parents[1] / "experiments/thesis/6_5_robust_path_tracking.yaml"
+    for last_s in (1.0e9, 1.0e5):
+        t0 = time.perf_counter()
+        with pytest.raises(ConfigurationError, match=re.escape(
+                f"setup.goals.times_s: the last waypoint, at {last_s:g} s, is past the 20000 s")):
+            run_experiment(base, tmp_path / f"{last_s:g}", overrides={
+                ("duration_s",): 5.0, ("outputs", "figures"): False,
+                ("setup", "goals", "times_s"): [0, 25, 50, 75, last_s]}, progress=False)
+        assert time.perf_counter() - t0 < 60

@@ -318,6 +318,11 @@ def goal_path(d: TubeDesign, waypoints: Waypoints, max_steps: int = 100_000) -> 
     path = GoalPath(d.model, waypoints, K)
     tau = d.model.tau_s
     k_end = int(math.ceil(waypoints.times_s[-1] / tau))
+    if k_end > max_steps:
+        # (computing the path step by step to a waypoint at 1e12 s never ended)
+        raise ConfigurationError(f"setup.goals.times_s: the last waypoint, at "
+                                 f"{waypoints.times_s[-1]:g} s, is past the "
+                                 f"{max_steps * tau:.0f} s the goal path is computed for")
     final, _ = path.equilibrium(max_steps)
     while True:
         x_eq, _ = path.equilibrium(k_end)

@@ -56,6 +56,9 @@ from .trace import Trace, to_ns
 LONGEST_RUN_S = float(2 ** 22)
 
 
+_INF = float("inf")
+
+
 class Phase(IntEnum):
     """Order of kernel events that fall on the same instant (lower runs first)."""
 
@@ -129,11 +132,12 @@ class Simulation(EventQueue):
         the nanosecond grid) in ``phase``."""
         if delay_s < 0.0:
             raise SchedulingError(f"negative delay {delay_s} s")
-        try:
-            self.push_in(delay_s, phase, fn, args)
-        except (OverflowError, ValueError):     # inf, NaN: no nanosecond is that time
+        # inf, NaN, or past the grid (push_in would put it at infinity, never
+        # due: what a network's own absurd delay gets; a caller here is told)
+        if not (self.now + delay_s) * 1e9 < _INF:
             raise SchedulingError(f"cannot schedule {delay_s} s after {self.now} s: not a "
-                                  "time the simulation can represent") from None
+                                  "time the simulation can represent")
+        self.push_in(delay_s, phase, fn, args)
 
     def every(self, period_s: float, phase: Phase, fn: Callable[[int], Any],
               offset_s: float = 0.0, until_s: float = float("inf")) -> None:

@@ -32,6 +32,7 @@ If a SimPy release changes any of them, this module is the only one to update.
 """
 from __future__ import annotations
 
+import math
 from heapq import heappop, heappush
 from operator import attrgetter
 from typing import Any, Callable
@@ -43,6 +44,12 @@ from simpy.events import URGENT, Event
 from ..errors import SchedulingError
 
 __all__ = ["EventQueue"]
+
+
+#: Where an event goes whose time is too late for the nanosecond grid
+#: (``time * 1e9`` is infinite: past 1.8e299 s): after every event of any run
+#: (the longest is ``LONGEST_RUN_S``, 2**22 s), where a delay that long belongs.
+_NEVER = math.inf
 
 
 class EventQueue:
@@ -79,7 +86,10 @@ class EventQueue:
         nanosecond grid (no earlier than now): the body of
         ``Simulation.call_in``, here so that an event costs one Python call."""
         now = self.env._now
-        t = round((now + delay) * 1e9) / 1e9
+        try:
+            t = round((now + delay) * 1e9) / 1e9
+        except OverflowError:       # past 1.8e299 s: no run reaches it (_NEVER)
+            t = _NEVER
         heappush(self._heap, (t if t > now else now, priority, next(self._eids), fn, args))
 
     def push_at(self, time: float, priority: int, fn: Callable[..., Any], args: tuple) -> None:
@@ -87,7 +97,10 @@ class EventQueue:
         than now): ``Simulation.call_at`` without its checks, for a caller
         whose ``time`` is finite and not in the past by construction."""
         now = self.env._now
-        t = round(time * 1e9) / 1e9
+        try:
+            t = round(time * 1e9) / 1e9
+        except OverflowError:
+            t = _NEVER
         heappush(self._heap, (t if t > now else now, priority, next(self._eids), fn, args))
 
     def hold_in(self, delay: float, priority: int, fn: Callable[..., Any],
@@ -106,7 +119,10 @@ class EventQueue:
         does not look at it (by the contract, the event that will commit or
         cancel it is queued at or before its time, or running)."""
         now = self.env._now
-        t = round((now + delay) * 1e9) / 1e9
+        try:
+            t = round((now + delay) * 1e9) / 1e9
+        except OverflowError:
+            t = _NEVER
         self._held += 1
         return (t if t > now else now, priority, next(self._eids), fn, args)
 

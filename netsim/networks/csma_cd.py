@@ -11,7 +11,7 @@ from ..core.trace import on_ns_grid
 from ..errors import ConfigurationError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
-from .phy import check_nonnegative
+from .phy import check_backoff_exponent, check_nonnegative
 from .shared import SharedMedium
 
 # a module constant: Phase.X goes through EnumType's attribute hook at every use
@@ -50,14 +50,14 @@ class CSMACDBus(SharedMedium):
                                      f"CSMA/CD (the backoff unit), got {min_frame_bits}")
         check_nonnegative(name, "collision_window_s", collision_window_s)
         check_nonnegative(name, "jam_bits", jam_bits)
+        check_backoff_exponent(name, "max_backoff_exponent", max_backoff_exponent)
         if max_backoff_exponent < 0 or (retry_limit is not None and retry_limit < 0):
             raise ConfigurationError(f"network {name!r}: max_backoff_exponent and retry_limit "
                                      "must be >= 0")
         super().__init__(sim, name, rate_bps, overhead_bits, min_frame_bits, 0.0, loss,
                          pre_delay_s, post_delay_s)
         unit_s, floor_s = min_frame_bits / self.rate_bps, 2 * collision_window_s
-        # (an exponent past 64 draws from 2**64 values at least: the same here)
-        longest_s = max((2 ** min(max_backoff_exponent, 64) - 1) * unit_s, floor_s)
+        longest_s = max((2 ** max_backoff_exponent - 1) * unit_s, floor_s)
         if retry_limit is None and not (longest_s > floor_s
                                         and longest_s - floor_s >= collision_window_s):
             # colliders part only if two waits can differ by the window (frames that

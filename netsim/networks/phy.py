@@ -36,6 +36,20 @@ def check_nonnegative(network: str, field: str, value: float) -> None:
                                  f"got {value}")
 
 
+#: The largest backoff exponent k: a MAC draws its backoff from 0 .. 2**k - 1
+#: as a 64-bit integer (802.15.4's macMaxBE is at most 8, Ethernet's 10).
+MAX_BACKOFF_EXPONENT = 62
+
+
+def check_backoff_exponent(network: str, field: str, value: int) -> None:
+    """A backoff exponent (or a window of 2**k - 1 slots) within
+    :data:`MAX_BACKOFF_EXPONENT`."""
+    if value > MAX_BACKOFF_EXPONENT:
+        raise ConfigurationError(f"network {network!r}: {field} must be at most "
+                                 f"{MAX_BACKOFF_EXPONENT} (backoffs are drawn from 0 .. "
+                                 f"2**{field} - 1 as 64-bit integers), got {value}")
+
+
 @dataclass(frozen=True)
 class FramePhy:
     """Frame timing on a wired medium.

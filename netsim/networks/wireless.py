@@ -114,6 +114,16 @@ class RadioMedium(Network):
         self.tx_power_dbm = tx_power_dbm
         self.threshold_mw = dbm_to_mw(threshold_dbm)
         self.path_loss = as_path_loss(path_loss)
+        # the strongest a frame can arrive: at distance 0 (path loss is
+        # non-decreasing in distance), where a power law's loss is negative
+        peak_dbm = tx_power_dbm - self.path_loss.loss_db(0.0)
+        if not peak_dbm <= DBM_LIMIT:
+            raise ConfigurationError(
+                f"network {name!r}: path_loss: a frame sent at {tx_power_dbm:g} dBm would "
+                f"arrive at up to {peak_dbm:g} dBm (a path loss of "
+                f"{tx_power_dbm - peak_dbm:g} dB at distance 0), past the {DBM_LIMIT:g} dBm "
+                "a power may be: "
+                "lower the exponent, or raise reference_loss_db")
         self.noise_mw = 0.0 if noise_floor_dbm is None else dbm_to_mw(noise_floor_dbm)
         self.coding_threshold = coding_threshold
         self.min_frame_bits = min_frame_bits

@@ -12,7 +12,7 @@ from ..core.messages import Packet
 from ..errors import ConfigurationError, NetworkError
 from .base import BROADCAST, NodeDelays, network_registry
 from .loss import LossModel
-from .phy import check_nonnegative, check_positive
+from .phy import MAX_BACKOFF_EXPONENT, check_nonnegative, check_positive
 from .radio import PathLoss, Position
 from .wireless import _DELIVER, _MEDIUM, RadioMedium, RadioTx
 
@@ -103,6 +103,10 @@ class WLAN(RadioMedium):
                      mac_header_bits=mac_header_bits, ack_bits=ack_bits)
         self.timing = t = replace(DCF_STANDARDS[standard],
                                   **{k: v for k, v in given.items() if v is not None})
+        if t.cw_max > 2 ** MAX_BACKOFF_EXPONENT - 1:
+            raise ConfigurationError(f"network {name!r}: cw_max must be at most "
+                                     f"2**{MAX_BACKOFF_EXPONENT} - 1 (backoffs are drawn from "
+                                     f"0 .. cw as 64-bit integers), got {t.cw_max}")
         if not (0 <= t.cw_min <= t.cw_max and retry_limit >= 0):
             raise ConfigurationError(f"network {name!r}: need 0 <= cw_min <= cw_max and "
                                      "retry_limit >= 0")

@@ -11,7 +11,7 @@ from ..core.messages import Packet
 from ..errors import ConfigurationError, NetworkError
 from .base import BROADCAST, NodeDelays, network_registry
 from .loss import LossModel
-from .phy import check_nonnegative
+from .phy import check_backoff_exponent, check_nonnegative
 from .radio import PathLoss, Position
 from .wireless import _DELIVER, _MEDIUM, RadioMedium, RadioTx
 
@@ -49,6 +49,7 @@ class ZigBee(RadioMedium):
         if not 0 <= min_be <= max_be or max_csma_backoffs < 0 or retry_limit < 0:
             raise ConfigurationError(f"network {name!r}: need 0 <= min_be <= max_be, "
                                      "max_csma_backoffs >= 0 and retry_limit >= 0")
+        check_backoff_exponent(name, "max_be", max_be)
         for field, value in (("backoff_period_s", backoff_period_s), ("cca_s", cca_s),
                              ("turnaround_s", turnaround_s),
                              ("ack_timeout_s", ack_timeout_s),
