@@ -752,6 +752,12 @@ def test_every_netsim_error_here_is_also_the_builtin_callers_expect():
     # before anything is expanded
     (1, "(top level)", "replicates: 1000\nparameters:\n  setup.control_offset_s:\n"
      "    range: {start: 0, stop: 0.1, num: 2000}\n", ("2000000 runs", "1000000")),
+    # a parameter inside another: the whole list set after its element undid it, and
+    # the summary listed element values no run had (an audit, 2026-12-24)
+    (6, "parameters.setup.x0_deviation",
+     "parameters:\n  setup.x0_deviation.4: {values: [100, 200]}\n"
+     "  setup.x0_deviation: {values: [[0, 0, 0, 0, 240, 0, -240, 0]]}\n",
+     ("overlaps parameters.setup.x0_deviation.4", "overwrite")),
 ])
 def test_sweep_numbers_are_finite_and_bounded(tmp_path, line, field, text, words):
     base = ROOT / "experiments" / "thesis" / "6_1_nominal_dpc.yaml"

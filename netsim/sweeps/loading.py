@@ -107,6 +107,7 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None,
         [("variants", n, "set", k) for n, v in spec.variants.items() if v for k in v.set]
     for loc in sets_seen + [("parameters", k) for k in spec.parameters]:
         _check_path_syntax(loc, issue)
+    _check_parameter_overlap(list(spec.parameters), issue)
     for k in cli:
         if not PATH_RE.match(k) or k.split(".")[0] == "seed":
             issues.append(Issue(COMMAND_LINE, 0, 0, f"--set {k}",
@@ -150,6 +151,19 @@ def load_sweep(path: str | Path, overrides: list[str] | None = None,
         raise err
     sweep.runs = make_runs(sweep)
     return sweep
+
+
+def _check_parameter_overlap(keys: list[str], issue: AddIssue) -> None:
+    """Two parameters must not set the same value: one path inside the other
+    (``setup.x0_deviation`` and ``setup.x0_deviation.4``) let whichever was
+    applied last win, and the summary recorded values that no run had."""
+    for i, key in enumerate(keys):
+        for other in keys[:i]:
+            inner, outer = (key, other) if len(key) > len(other) else (other, key)
+            if inner.startswith(outer + "."):
+                issue(("parameters", key), f"parameters.{key}",
+                      f"overlaps parameters.{other}: {inner} is part of {outer}, so one "
+                      "would overwrite the other in every run; vary one of them")
 
 
 def _check_path_syntax(loc: tuple, issue: AddIssue) -> None:
