@@ -161,6 +161,10 @@ BOUNDS = {
     # 0 dBm less 10 * 10000 * log10(1e-9 m, the nearest distance) = 900000 dBm)
     "backoff_exponent": (HEAD + ZIGBEE + "    max_be: 1000\n" + CARTS, 11,
                          "networks.uwb.max_be", "at most 62", "64-bit"),
+    # an offset of a period or more: 60 s in a 60-s run validated and ran open loop
+    "control_offset": (HEAD + CARTS + "  controller: robust_dpc\n  control_offset_s: 0.2\n",
+                       6, "setup.control_offset_s", "below the control period",
+                       "tau_s = 0.2 s"),
     "path_loss_gain": (HEAD + ZIGBEE + "    path_loss: {model: truetime, exponent: 10000}\n"
                        + CARTS, 11, "networks.uwb.path_loss", "900000 dBm", "exponent"),
 }

@@ -11,6 +11,7 @@ Split, the shared validators would be imported back and forth."""
 from __future__ import annotations
 
 import contextvars
+import math
 import dataclasses
 from typing import Annotated, Any, Callable, ClassVar, Literal
 
@@ -64,6 +65,32 @@ def _agents_in(data: Any) -> int | None:
         return _N_AGENTS
     n = graph.get("agents", _N_AGENTS) if isinstance(graph, dict) else None
     return n if isinstance(n, int) and not isinstance(n, bool) and n >= 1 else None
+
+
+#: The control period ``case.tau_s`` of the setup being validated (None if
+#: invalid), for ``control_offset_s`` (set by the setups' wrap validators).
+_TAU: contextvars.ContextVar[float | None] = contextvars.ContextVar("tau", default=None)
+
+
+def _tau_in(data: Any) -> float | None:
+    """``case.tau_s`` of a raw setup section (default the case study's), None if invalid."""
+    case = data.get("case") if isinstance(data, dict) else None
+    tau = case.get("tau_s", _CASE.tau_s) if isinstance(case, dict) else \
+        (_CASE.tau_s if case is None else None)
+    return float(tau) if isinstance(tau, (int, float)) and not isinstance(tau, bool) \
+        and 0 < tau < math.inf else None
+
+
+def _offset_within_period(offset_s: float) -> float:
+    """A periodic agent is released at k tau + ``control_offset_s`` and plans
+    from its state at k tau: an offset of a period or more (60 s, in a 60-s
+    run, validated and ran open loop: no job ever ran) is refused."""
+    tau = _TAU.get()
+    if tau is not None and not offset_s < tau:
+        raise ValueError(f"must be below the control period case.tau_s = {tau:g} s (an agent "
+                         f"released at k tau + offset plans from its state at k tau), got "
+                         f"{offset_s:g}")
+    return offset_s
 
 
 def _registered(resolve: Callable[[str], object], name: str) -> str:
@@ -479,11 +506,17 @@ class CartsParams(Strict):
                    ) -> "CartsParams":
         """The fields below ``graph`` that hold one entry per agent (masses,
         goals) check their length against ``graph.agents`` (:data:`_AGENTS`)."""
-        token = _AGENTS.set(_agents_in(data))
+        token, tau = _AGENTS.set(_agents_in(data)), _TAU.set(_tau_in(data))
         try:
             return handler(data)
         finally:
             _AGENTS.reset(token)
+            _TAU.reset(tau)
+
+    @field_validator("control_offset_s")
+    @classmethod
+    def _offset(cls, offset_s: float) -> float:
+        return _offset_within_period(offset_s)
 
     @field_validator("x0_deviation")
     @classmethod
@@ -577,6 +610,22 @@ class ReplicaParams(Strict):
     mapping in the file changes only the settings it names."""
     tube: TubeModel = Field(default_factory=TubeModel)
     case: PlantModel = Field(default_factory=PlantModel)
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _with_tau(cls, data: Any, handler: ModelWrapValidatorHandler["ReplicaParams"]
+                  ) -> "ReplicaParams":
+        """``control_offset_s`` checks against ``case.tau_s`` (:data:`_TAU`)."""
+        token = _TAU.set(_tau_in(data))
+        try:
+            return handler(data)
+        finally:
+            _TAU.reset(token)
+
+    @field_validator("control_offset_s")
+    @classmethod
+    def _offset(cls, offset_s: float) -> float:
+        return _offset_within_period(offset_s)
 
     @field_validator("design", mode="before")
     @classmethod
