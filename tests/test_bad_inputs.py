@@ -136,8 +136,9 @@ BOUNDS = {
                      "outputs.flush_period_s", "greater than or equal to 0.001"),
     "record_period": (HEAD + REPLICA + "  record_period_s: 1.0e-12\n", 5,
                       "setup.record_period_s", "greater than or equal to 0.001"),
+    # (centralised MPC at N = 1000 had not set up after 10 minutes, at 5.1 GB)
     "horizon": (HEAD + CARTS + "  controller: centralized_mpc\n  horizon: 100000\n", 6,
-                "setup.horizon", "less than or equal to 1000"),
+                "setup.horizon", "less than or equal to 400"),
     # internal errors: NaN through the design, the Riccati solver's LinAlgError
     "cal_e_shape_zero": (HEAD + CARTS + "  design: {cal_e_shape: [0, 40, 100, 40]}\n", 5,
                          "setup.design.cal_e_shape.0", "greater than 0"),

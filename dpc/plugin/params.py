@@ -51,6 +51,11 @@ NonNegative = Annotated[Real, Field(ge=0)]
 #: The longest horizon a file may ask for (the thesis's N is 35; the QPs grow
 #: with it, and 1e5 steps made a run that never got to its first step).
 MAX_HORIZON = 1000
+#: The longest horizon of centralised MPC, whose one QP holds the whole team's
+#: horizon: its set-up grows about as N**3 in time and N**2 in memory (on a
+#: 2-core machine, 2026-12-24: N = 250 in 6 s and 0.47 GB, N = 400 in 29 s
+#: and 0.92 GB; N = 1000 had not started after 10 minutes, at 5.1 GB).
+MAX_CENTRAL_HORIZON = 400
 #: The number of agents of the setup section being validated (``graph.agents``),
 #: for the fields nested below it that need one entry per agent (masses,
 #: goals); None while ``graph.agents`` itself is invalid (reported there).
@@ -444,8 +449,9 @@ class CartsParams(Strict):
     (output-feedback tube DPC, robust at the real noise), or
     ``centralized_mpc``, the baseline of dpc/mpc/centralized.py (one node, the
     whole state, DPC's costs, bounds and terminal sets, no tubes)."""
-    horizon: Integer | None = Field(None, ge=1, le=MAX_HORIZON)
-    """Centralised MPC's horizon; default Algorithm 4.1's for the same start."""
+    horizon: Integer | None = Field(None, ge=1, le=MAX_CENTRAL_HORIZON)
+    """Centralised MPC's horizon, at most :data:`MAX_CENTRAL_HORIZON`; default
+    Algorithm 4.1's for the same start."""
     plant: str = "discrete"
     """A carts plant registry name: ``discrete`` (the ME-ZOH model (3.12)),
     ``continuous`` (the linearised ODE (3.9)) or ``nonlinear`` (the springs
