@@ -166,6 +166,15 @@ BOUNDS = {
     "control_offset": (HEAD + CARTS + "  controller: robust_dpc\n  control_offset_s: 0.2\n",
                        6, "setup.control_offset_s", "below the control period",
                        "tau_s = 0.2 s"),
+    # times past the longest run: 1e300 s overflowed the grid (a traceback, or an
+    # unlocated "cannot schedule" at run time)
+    "delay_past_the_longest_run": (HEAD + "networks:\n  uwb: {model: constant, delay_s: 1.0e+300}\n"
+                                   + CARTS, 4, "networks.uwb.delay_s", "at most 4194304 s"),
+    "gaussian_past_the_longest_run": (HEAD + "networks:\n  uwb: {model: gaussian, mean_s: "
+                                      "1.0e+300, std_s: 1}\n" + CARTS, 4,
+                                      "networks.uwb.mean_s", "at most 4194304 s"),
+    "exec_time_past_the_longest_run": (HEAD + CARTS + "  controller_exec_time: 1.0e+300\n", 5,
+                                       "setup.controller_exec_time", "at most 4194304 s"),
     "path_loss_gain": (HEAD + ZIGBEE + "    path_loss: {model: truetime, exponent: 10000}\n"
                        + CARTS, 11, "networks.uwb.path_loss", "900000 dBm", "exponent"),
 }

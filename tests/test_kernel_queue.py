@@ -100,19 +100,21 @@ def test_a_run_longer_than_the_nanosecond_grid_holds_is_refused():
 
 
 def test_a_delay_past_the_grid_is_never_due_not_an_overflow():
-    """A delay of 1e300 s: (now + delay) * 1e9 is infinite, and rounding it to
-    the nanosecond grid raised OverflowError, an internal error of the run
-    (a constant delay, a pre- or post-processing delay, a 1e-300 bit/s CAN
-    bus). Such an event is never due: it waits at infinity, after every run."""
+    """A frame of 64 bits at 1e-300 bit/s lasts 6.4e301 s: (now + delay) * 1e9
+    is infinite, and rounding it to the nanosecond grid raised OverflowError,
+    an internal error of the run. Such an event is never due: it waits at
+    infinity, after every run. (A delay parameter that long is refused where
+    it is given: past the longest run, 2**22 s.)"""
     sim = ns.Simulation(seed=0)
-    slow = ns.ConstantDelayNetwork(sim, "slow", 1e300)
-    late = ns.IdealNetwork(sim, "late", post_delay_s=1e300)
     can = ns.CANBus(sim, "can", rate_bps=1e-300)
     a, b = ns.Node(sim, "a"), ns.Node(sim, "b")
-    boxes = [b.mailbox(p, ns.Fifo) for p in ("p1", "p2", "p3")]
-    for net, port in ((slow, "p1"), (late, "p2"), (can, "p3")):
-        sim.call_at(0.1, ns.Phase.RELEASE, net.send, a, b, port, 1, 64)
+    box = b.mailbox("p", ns.Fifo)
+    sim.call_at(0.1, ns.Phase.RELEASE, can.send, a, b, "p", 1, 64)
+    sim.push_in(1e300, ns.Phase.DELIVER, print, ("never",))
     sim.run(10.0)
-    assert [len(box) for box in boxes] == [0, 0, 0]
-    assert [n.stats.sent for n in (slow, late, can)] == [1, 1, 1]
-    assert sim.queued() == 3 and all(e[0] == float("inf") for e in sim.heap)
+    assert len(box) == 0 and can.stats.sent == 1
+    assert sim.queued() == 2 and all(e[0] == float("inf") for e in sim.heap)
+    with pytest.raises(ns.ConfigurationError, match="at most 4194304 s"):
+        ns.ConstantDelayNetwork(sim, "slow", 1e300)
+    with pytest.raises(ns.ConfigurationError, match="at most 4194304 s"):
+        ns.IdealNetwork(sim, "late", post_delay_s=1e300)

@@ -27,6 +27,8 @@ from typing import Annotated, Any
 from pydantic import AfterValidator, AllowInfNan, BeforeValidator, Field, ValidationInfo
 from pydantic_core import PydanticCustomError
 
+from ..core.kernel import LONGEST_RUN_S
+
 #: Key of the validation context that holds the names of the file's networks.
 NETWORKS = "networks"
 
@@ -58,8 +60,8 @@ Integer = Annotated[int, BeforeValidator(_not_bool)]
 #: (1e-12 s made a run that never ends).
 MIN_LOG_PERIOD_S = 1e-3
 #: A period of recording or flushing: a :data:`Real` of at least
-#: :data:`MIN_LOG_PERIOD_S`.
-LogPeriod = Annotated[Real, Field(ge=MIN_LOG_PERIOD_S)]
+#: :data:`MIN_LOG_PERIOD_S`, and at most the longest run (``LONGEST_RUN_S``).
+LogPeriod = Annotated[Real, Field(ge=MIN_LOG_PERIOD_S, le=LONGEST_RUN_S)]
 
 
 def _defined_network(name: str, info: ValidationInfo) -> str:

@@ -32,6 +32,9 @@ def _check_exec_time(spec: Any) -> Any:
         return checked
     try:
         seconds = _SECONDS.validate_python(spec)
+        if seconds > LONGEST_RUN_S:     # (1e300 s: no time of the kernel's grid)
+            raise ValueError(f"at most {LONGEST_RUN_S:.0f} s (2**22 s, the longest run), "
+                             f"got {seconds:g}")
         exec_time_from_spec(seconds)
     except PydanticValidationError as exc:
         raise _spec_error(exc.errors()[0]["msg"] + " (seconds, or {model: <name>, ...} of "

@@ -15,12 +15,11 @@ media such as CAN and TDMA) and register under a name in
 """
 from __future__ import annotations
 
-import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, replace
 from typing import Any, ClassVar, Mapping, Sequence, Union
 
-from ..core.kernel import Phase, Simulation
+from ..core.kernel import LONGEST_RUN_S, Phase, Simulation
 from ..core.messages import Packet
 from ..core.node import Node
 from ..core.registry import Registry
@@ -47,10 +46,11 @@ def node_delay_table(network: str, field: str, value: NodeDelays) -> tuple[float
     table = dict(value) if isinstance(value, Mapping) else {}
     default = 0.0 if isinstance(value, Mapping) else float(value)
     for key, v in [("", default)] + list(table.items()):
-        if not 0 <= v < math.inf:
+        if not 0 <= v <= LONGEST_RUN_S:
             where = f"[{key!r}]" if key else ""
             raise ConfigurationError(f"network {network!r}: {field}{where} must be >= 0 and "
-                                     f"finite, got {v}")
+                                     f"at most {LONGEST_RUN_S:.0f} s (2**22 s, the longest "
+                                     f"run), got {v}")
     return default, {k: float(v) for k, v in table.items()}
 
 

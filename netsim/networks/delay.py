@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.draws import check_truncated_normal, truncated_normal
+from ..core.kernel import LONGEST_RUN_S
 from ..errors import ConfigurationError
 
 
@@ -54,8 +55,9 @@ class ConstantDelay(DelayModel):
     delay_s: float = 0.0
 
     def __post_init__(self) -> None:
-        if not 0 <= self.delay_s < math.inf:     # also refuses NaN
-            raise ConfigurationError(f"delay must be >= 0 and finite, got {self.delay_s} s")
+        if not 0 <= self.delay_s <= LONGEST_RUN_S:     # also refuses NaN
+            raise ConfigurationError(f"delay must be >= 0 and at most {LONGEST_RUN_S:.0f} s "
+                                     f"(2**22 s, the longest run), got {self.delay_s} s")
         object.__setattr__(self, "constant_s", float(self.delay_s))   # (frozen)
 
     def sample(self, rng: np.random.Generator) -> float:
@@ -82,6 +84,10 @@ class GaussianDelay(DelayModel):
 
     def __post_init__(self) -> None:
         check_truncated_normal(self.mean_s, self.std_s, self.min_s)
+        for name, value in (("mean_s", self.mean_s), ("std_s", self.std_s)):
+            if value > LONGEST_RUN_S:   # (past 1e299 s a draw is no time of the grid)
+                raise ConfigurationError(f"{name} must be at most {LONGEST_RUN_S:.0f} s "
+                                         f"(2**22 s, the longest run), got {value} s")
 
     def sample(self, rng: np.random.Generator) -> float:
         return truncated_normal(rng, self.mean_s, self.std_s, self.min_s)
@@ -100,9 +106,11 @@ class EmpiricalDelay(DelayModel):
     def __post_init__(self) -> None:
         if len(self.values_s) == 0:
             raise ConfigurationError("an empirical delay needs at least one value")
-        bad = next((i for i, v in enumerate(self.values_s) if not 0 <= v < math.inf), None)
+        bad = next((i for i, v in enumerate(self.values_s) if not 0 <= v <= LONGEST_RUN_S),
+                   None)
         if bad is not None:
-            raise ConfigurationError(f"values_s: measured delays must be >= 0 and finite; "
+            raise ConfigurationError(f"values_s: measured delays must be >= 0 and at most "
+                                     f"{LONGEST_RUN_S:.0f} s (the longest run); "
                                      f"value {bad + 1} of {len(self.values_s)} is "
                                      f"{self.values_s[bad]}")
         object.__setattr__(self, "_array", np.asarray(self.values_s, dtype=float))

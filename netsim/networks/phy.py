@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..core.messages import Packet
+from ..core.kernel import LONGEST_RUN_S
 from ..errors import ConfigurationError
 
 
@@ -34,6 +35,16 @@ def check_nonnegative(network: str, field: str, value: float) -> None:
     if not 0 <= value < math.inf:
         raise ConfigurationError(f"network {network!r}: {field} must be >= 0 and finite, "
                                  f"got {value}")
+
+
+def check_delay(network: str, field: str, value: float) -> None:
+    """A delay must be >= 0 and at most the longest run (NaN refused): a
+    longer one is past every run's end, and past 1e299 s no nanosecond of
+    the kernel's grid is its time."""
+    if not 0 <= value <= LONGEST_RUN_S:
+        raise ConfigurationError(f"network {network!r}: {field} must be >= 0 and at most "
+                                 f"{LONGEST_RUN_S:.0f} s (2**22 s, the longest run), got "
+                                 f"{value}")
 
 
 #: The largest backoff exponent k: a MAC draws its backoff from 0 .. 2**k - 1
@@ -92,7 +103,7 @@ class FramePhy:
 
     def __post_init__(self) -> None:
         check_rate(self.network, self.rate_bps)
-        check_nonnegative(self.network, "propagation_s", self.propagation_s)
+        check_delay(self.network, "propagation_s", self.propagation_s)
         for name in ("overhead_bits", "min_frame_bits"):
             check_nonnegative(self.network, name, getattr(self, name))
         # frozen: the memo is set once here (its contents change, not the field)

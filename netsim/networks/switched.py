@@ -14,7 +14,7 @@ from ..core.node import Node
 from ..errors import ConfigurationError, NetworkError
 from .base import BROADCAST, Network, NodeDelays, network_registry
 from .loss import LossModel
-from .phy import FramePhy, check_nonnegative
+from .phy import FramePhy, check_delay, check_nonnegative
 
 # a module constant: Phase.X goes through EnumType's attribute hook at every use
 _DELIVER = Phase.DELIVER
@@ -70,7 +70,7 @@ class SwitchedEthernet(Network):
         self.phy = FramePhy(name, float(rate_bps), overhead_bits, min_frame_bits)
         # a plain FramePhy times by size alone: its memo is indexed directly
         self._by_size: dict[int, tuple[int, float]] = self.phy.by_size  # type: ignore[assignment]
-        check_nonnegative(name, "switch_delay_s", switch_delay_s)
+        check_delay(name, "switch_delay_s", switch_delay_s)
         if port_memory_bits is not None:
             check_nonnegative(name, "port_memory_bits", port_memory_bits)
         super().__init__(sim, name, loss, pre_delay_s, post_delay_s)
