@@ -13,7 +13,7 @@ import pytest
 import netsim as ns
 from netsim.cli import main
 from netsim.core.draws import MAX_TRIES
-from netsim.errors import NetsimError, SchedulingError, SimulationError
+from netsim.errors import ConfigurationError, NetsimError, SchedulingError, SimulationError
 from netsim.experiments import ExperimentError, load_yaml, validate
 from netsim.experiments.runner import run_experiment
 from netsim.networks.delay import GaussianDelay
@@ -796,3 +796,15 @@ def test_an_empty_key_is_named_as_written(tmp_path):
     """A key "" was reported as '(top level): unknown key'."""
     path = write(tmp_path, 'name: t\n"": 1\n' + "duration_s: 1\n" + CARTS)
     expect(refused(path), 2, '""', "unknown key")
+
+
+def test_a_flat_disturbance_set_is_named_as_w():
+    """cal_e_shape of 1e-9 mm leaves W (the neighbours' coupling over their
+    calE) flat to the facet search's tolerance; the message said so, but of a
+    zonotope in general: it now says W, and how flat (2 of 4 directions)."""
+    from dpc.mpc import sets, tubes
+
+    flat = sets.Zonotope(np.zeros(4), np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0]]))
+    with pytest.raises(ConfigurationError, match=r"^W has an empty interior \(the zonotope "
+                       r"is flat: its generators span 2 of its 4 dimensions\)$"):
+        tubes.minimal_rpi(0.5 * np.eye(4), flat, 0.1)

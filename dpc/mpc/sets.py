@@ -364,8 +364,10 @@ def zonotope_facet_normals(Z: Zonotope, tol: float = 1e-10) -> np.ndarray:
     n, m = G.shape
     if n == 1:
         return np.array([[1.0], [-1.0]])
-    if np.linalg.matrix_rank(G) < n:
-        raise ConfigurationError("zonotope is not full-dimensional (W has an empty interior)")
+    rank = int(np.linalg.matrix_rank(G))
+    if rank < n:
+        raise ConfigurationError(f"the zonotope is flat: its generators span {rank} of its "
+                                 f"{n} dimensions")
     normals = []
     for idx in combinations(range(m), n - 1):
         sub = G[:, idx]

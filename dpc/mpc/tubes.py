@@ -56,7 +56,10 @@ def minimal_rpi(
     rho = np.max(np.abs(np.linalg.eigvals(F)))
     if rho >= 1:
         raise ConfigurationError(f"F is not Schur (spectral radius {rho:.6f})")
-    normals = sets.zonotope_facet_normals(Wz)
+    try:
+        normals = sets.zonotope_facet_normals(Wz)
+    except ConfigurationError as exc:
+        raise ConfigurationError(f"W has an empty interior ({exc})") from None
     h_w = Wz.support(normals)
     if np.any(h_w <= 1e-12):
         raise ConfigurationError("W does not contain the origin in its interior")
