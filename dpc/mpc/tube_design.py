@@ -26,6 +26,10 @@ The applied input is u = uhat + K (xbar - xhat) (5.7), xbar the observer's
 estimate (:class:`dpc.mpc.state.ObserverState`). So x - xhat stays in S at
 every step for every disturbance in the design's boxes, and the true state in
 X, the input in U.
+
+Why this module is long: the design is one computation (settings, the error
+tube, the tightened sets, the initial references and the goal path checked
+against them), and each step reports its own infeasibility with the reason.
 """
 from __future__ import annotations
 
