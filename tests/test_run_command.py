@@ -2,6 +2,8 @@
 import json
 from pathlib import Path
 
+import pytest
+
 from netsim.cli import main
 from netsim.logs import read_log, read_metadata
 from procs import ENV
@@ -80,16 +82,30 @@ def test_ctrl_c_stops_cleanly_with_the_log_finished(tmp_path):
     from mcap.reader import make_reader
 
     out = tmp_path / "interrupted"
-    proc = subprocess.Popen([sys.executable, "-m", "netsim.cli", "run",
-                             str(THESIS / "6_2_dpc_with_delay.yaml"), "--out", str(out),
-                             "--quiet", "--set", "duration_s=100000"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
-    deadline = time.time() + 120
-    log = out / "run.mcap"
-    while time.time() < deadline and (not log.exists() or log.stat().st_size < 100_000):
-        time.sleep(0.1)
-    proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=120)
+    # the child's output goes to files, not pipes nobody reads while it runs (a
+    # child that writes more than a pipe holds would block there), and they say
+    # what it was doing if it does not stop
+    err_path = tmp_path / "stderr.txt"
+    with err_path.open("w") as err_file:
+        proc = subprocess.Popen([sys.executable, "-m", "netsim.cli", "run",
+                                 str(THESIS / "6_2_dpc_with_delay.yaml"), "--out", str(out),
+                                 "--quiet", "--set", "duration_s=100000"],
+                                stdout=subprocess.DEVNULL, stderr=err_file, text=True, env=ENV)
+        deadline = time.time() + 120
+        log = out / "run.mcap"
+        while time.time() < deadline and (not log.exists() or log.stat().st_size < 100_000):
+            time.sleep(0.1)
+        waited = time.time() - (deadline - 120)
+        log_bytes = log.stat().st_size if log.exists() else None
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=120)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+            pytest.fail(f"no exit 120 s after SIGINT (sent after {waited:.1f} s, log "
+                        f"{log_bytes} bytes); stderr: {err_path.read_text()[-2000:]}")
+    stderr = err_path.read_text()
     assert proc.returncode == 130, stderr
     with log.open("rb") as fh:
         summary = make_reader(fh).get_summary()      # a finished file has its summary
