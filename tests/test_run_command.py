@@ -87,10 +87,18 @@ def test_ctrl_c_stops_cleanly_with_the_log_finished(tmp_path):
     # what it was doing if it does not stop
     err_path = tmp_path / "stderr.txt"
     with err_path.open("w") as err_file:
-        proc = subprocess.Popen([sys.executable, "-m", "netsim.cli", "run",
-                                 str(THESIS / "6_2_dpc_with_delay.yaml"), "--out", str(out),
-                                 "--quiet", "--set", "duration_s=100000"],
-                                stdout=subprocess.DEVNULL, stderr=err_file, text=True, env=ENV)
+        # the child starts with Python's own Ctrl-C handler: a process that
+        # inherits SIGINT ignored keeps it ignored (as a shell's background job
+        # should), and in the clean-clone CI this test's parent, a pytest worker,
+        # had it so: the SIGINT sent 1.5 s into the run, with 156 kB logged, went
+        # unheard for 120 s (twice), while the test passes alone and under load
+        argv = ["netsim", "run", str(THESIS / "6_2_dpc_with_delay.yaml"), "--out", str(out),
+                "--quiet", "--set", "duration_s=100000"]
+        child = ("import runpy, signal, sys; "
+                 "signal.signal(signal.SIGINT, signal.default_int_handler); "
+                 f"sys.argv = {argv!r}; runpy.run_module('netsim.cli', run_name='__main__')")
+        proc = subprocess.Popen([sys.executable, "-c", child], stdout=subprocess.DEVNULL,
+                                stderr=err_file, text=True, env=ENV)
         deadline = time.time() + 120
         log = out / "run.mcap"
         while time.time() < deadline and (not log.exists() or log.stat().st_size < 100_000):
