@@ -69,9 +69,13 @@ class Mailbox:
         self._subscribers: list["Task"] = []
         self._newest_sent_s: dict[str, float] = {}
         self.accepted = 0
-        self.rejected_stale = 0
         #: The stale packets rejected, by the network that carried them.
         self.stale_by_network: dict[str, int] = {}
+
+    @property
+    def rejected_stale(self) -> int:
+        """Stale packets rejected, from every network."""
+        return sum(self.stale_by_network.values())
 
     def subscribe(self, task: "Task") -> None:
         """Release ``task`` (with the item as ``job.message``) on every accepted post."""
@@ -82,7 +86,6 @@ class Mailbox:
         if self.drop_stale and isinstance(item, Packet):
             newest = self._newest_sent_s.get(item.src)
             if newest is not None and item.send_time_s < newest:
-                self.rejected_stale += 1
                 by = self.stale_by_network
                 by[item.network] = by.get(item.network, 0) + 1
                 self.sim.record("stale", self.source, seq=item.seq, src=item.src,
