@@ -133,8 +133,10 @@ class Simulation(EventQueue):
         if delay_s < 0.0:
             raise SchedulingError(f"negative delay {delay_s} s")
         # inf, NaN, or past the grid (push_in would put it at infinity, never
-        # due: what a network's own absurd delay gets; a caller here is told)
-        if not (self.now + delay_s) * 1e9 < _INF:
+        # due: what a network's own absurd delay gets; a caller here is told).
+        # (the delay alone decides, one product: a run ends by LONGEST_RUN_S, and
+        # past it push_in puts an overflowing now + delay at infinity anyway)
+        if not delay_s * 1e9 < _INF:
             raise SchedulingError(f"cannot schedule {delay_s} s after {self.now} s: not a "
                                   "time the simulation can represent")
         self.push_in(delay_s, phase, fn, args)
