@@ -808,3 +808,64 @@ def test_a_flat_disturbance_set_is_named_as_w():
     with pytest.raises(ConfigurationError, match=r"^W has an empty interior \(the zonotope "
                        r"is flat: its generators span 2 of its 4 dimensions\)$"):
         tubes.minimal_rpi(0.5 * np.eye(4), flat, 0.1)
+
+
+E61 = str(ROOT / "experiments/thesis/6_1_nominal_dpc.yaml")
+CHAIN5 = str(ROOT / "experiments/agents/chain_5.yaml")
+#: Valid files whose design cannot be built (the validate-against-run audit
+#: found each ending with exit 1, "invalid input", but without a line, or
+#: with an internal error from ``netsim design``): (file, --set, the words
+#: of the reason). Each is a design that cannot be carried out: exit 3.
+UNBUILDABLE = {
+    # calE of 1e-12 mm: W's generators (|A_ij| 1e-12 at most) are all below
+    # the 1e-10 the facet enumeration resolves
+    "tiny_cal_e": (E61, "setup.design.cal_e_shape=[1e-12, 1e-12, 1e-12, 1e-12]",
+                   ["agents 1, 2:", "too small for the set computations",
+                    "span 0 of its 4 state directions", "design.cal_e_shape"]),
+    # a spring of 1e300 N/m: e^{A tau} overflows (it said "DPC here assumes B_ij = 0")
+    "huge_spring": (E61, "setup.case.spring.k_el=1e300",
+                    ["not finite numbers", "A 64 of 64", "B 32 of 32", "overflow"]),
+    # five carts in one row: every spring along x, so W has no y extent (2 of 4)
+    "one_row_grid": (CHAIN5, "setup.graph={kind: grid, agents: 5, rows: 1}",
+                     ["agents 1, 2, 3, 4, 5:", "spans 2 of its 4 state directions",
+                      "grid of 2 rows or more"]),
+}
+
+
+@pytest.mark.parametrize("case", sorted(UNBUILDABLE))
+def test_a_design_that_cannot_be_built_stops_with_exit_3_and_its_reason(tmp_path, capsys,
+                                                                         case):
+    """``run`` and ``design`` both stop with exit 3 (EXIT_CANNOT_RUN), the
+    file named, the reason given, no traceback; ``design`` prints its report
+    (an agent without a tube says so) before the verdict."""
+    file, override, words = UNBUILDABLE[case]
+    with no_hang(120):
+        assert main(["run", file, "--out", str(tmp_path / "out"), "--quiet",
+                     "--set", "duration_s=1", "--set", override]) == 3
+    err = capsys.readouterr().err
+    assert err.startswith(f"{file}: cannot run: "), err
+    for w in words:
+        assert w in err, (w, err)
+    assert "Traceback" not in err and "internal error" not in err
+    assert not (tmp_path / "out").exists()      # nothing written
+    with no_hang(120):
+        assert main(["design", file, "--set", override]) == 3
+    out, err = capsys.readouterr()
+    assert "internal error" not in err and "Traceback" not in err, err
+    if case != "huge_spring":                   # (no model: no report)
+        assert "INFEASIBLE:" in out and "no tube: its design stopped" in out, out
+
+
+def test_a_start_too_far_for_the_elastic_lp_says_how_far_is_unknown(tmp_path, capsys):
+    """x(0) 1e12 mm out: HiGHS does not solve the elastic LP that measures how
+    far outside the feasible region it is. The message said "moves the
+    elastic LP did not solve (...) by nan"; it now says the amount is
+    unknown, and why."""
+    with no_hang(120):
+        assert main(["run", E61, "--out", str(tmp_path / "out"), "--quiet", "--set",
+                     "setup.x0_deviation=[0, 0, 0, 0, 1e12, 0, -1e12, 0]"]) == 3
+    err = capsys.readouterr().err
+    assert "x(0) is outside the feasible region; how far could not be computed: the " \
+           "elastic LP (HiGHS) did not solve" in err, err
+    assert "the state's largest entry is 1e+12" in err
+    assert "nan" not in err and "moves" not in err, err

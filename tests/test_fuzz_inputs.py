@@ -8,7 +8,8 @@ tags, aliases, bad bytes), must
     file and a line;
 (b) where they validate, run for 1 s (``--set duration_s=1``, in process)
     to the end or raise a :class:`~netsim.errors.NetsimError` with a
-    message: never another exception, never a hang.
+    message: never another exception, never a hang; an error that would end
+    the command with exit 1 (invalid input) is located (file and line).
 
 The examples are derandomized (the same ones every run) and bounded so that
 the file runs in about a minute.
@@ -27,7 +28,7 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from netsim.errors import NetsimError
+from netsim.errors import EXIT_INVALID, NetsimError
 from netsim.experiments import ExperimentError, load_yaml, validate
 from netsim.experiments.runner import run_experiment
 from netsim.sweeps.loading import load_sweep
@@ -273,6 +274,9 @@ def runs(path: Path, out: Path) -> None:
             run_experiment(path, out, overrides={("duration_s",): 1.0}, progress=False)
     except NetsimError as exc:
         assert str(exc).strip(), f"{type(exc).__name__} without a message"
+        # exit 1 says "your input is invalid": then it must say where (file:line)
+        assert exc.exit_status != EXIT_INVALID or isinstance(exc, ExperimentError), \
+            f"exit 1 without a line: {type(exc).__name__}: {exc}"
         COUNTS["refused_at_run"] += 1
         return
     COUNTS["ran"] += 1

@@ -437,6 +437,7 @@ def design(model: DistributedModel, settings: DesignSettings) -> Design:
         a.cal_e = sets.Box.symmetric(l[a.index] * Xi)
     xbox = sets.Box.symmetric(st.x_max)
     ubox = sets.Box.symmetric(st.u_max)
+    flat: dict[str, list[int]] = {}     # why W is flat -> the agents it is so for
     for a in agents:
         coupling = sets.box_hull(
             sum(
@@ -449,17 +450,11 @@ def design(model: DistributedModel, settings: DesignSettings) -> Design:
             W = W + noise_parts[a.index]
             a.noise_tube = a.noise_tube_shape
         a.W = W
-        if np.linalg.matrix_rank(W.generators) < W.generators.shape[0]:
+        why = _flat_disturbance(W, Xi)
+        if why is not None:
             # (the mRPI's outer bound is built on W's facets: a flat W has none)
-            raise ConfigurationError(
-                f"agent {a.index + 1}'s disturbance set W (its neighbours' coupling "
-                f"through the springs, plus the design's noise) spans "
-                f"{np.linalg.matrix_rank(W.generators)} of its {W.generators.shape[0]} "
-                "state directions, and the tube design needs all: a linearised spring "
-                "pulls along its rest direction only, so springs that all lie along one "
-                "axis couple nothing across it. Rest the agents so that each agent's "
-                "springs are not all parallel (a chain along a diagonal, a grid of 2 "
-                "rows or more), or give design.w_bound noise in every direction")
+            flat.setdefault(why, []).append(a.index + 1)
+            continue
         # a twin agent's tube (same F_ii and W to 12 digits) is reused once it
         # is proven RPI for this agent's own F_ii and W
         key = ("tube", a.F_ii, W.center, W.generators)
@@ -499,6 +494,8 @@ def design(model: DistributedModel, settings: DesignSettings) -> Design:
         margin = a.Z.subset_margin(a.cal_e.as_hpolytope())
         if margin <= 0:
             problems.append(f"{name}: Z is not inside calE (margin {margin:.3g})")
+    problems += [f"agent{'s' if len(who) > 1 else ''} {', '.join(map(str, who))}: {why}"
+                 for why, who in flat.items()]
     # terminal sets: the largest common lambda <= 1 with lambda Z_i in Xhat_i
     # and K_i lambda Z_i in Uhat_i
     lam = 1.0
@@ -512,13 +509,42 @@ def design(model: DistributedModel, settings: DesignSettings) -> Design:
             with np.errstate(divide="ignore"):
                 ratios = np.where(h > 0, poly.b / h, np.inf)
             lam = min(lam, float(np.min(ratios)))
-    if lam <= 0:
+    if lam <= 0 and not flat:     # (agents without a tube are reported above)
         problems.append(
             f"terminal sets: no positive scaling of Z fits in Xhat and Uhat (lambda = {lam:.3g})"
         )
     for a in agents:
         a.X_f = a.Z.scaled(lam) if lam > 0 and a.Z is not None else None
     return Design(st, model, kres, term, l, M_P, agents, lam, problems, notes)
+
+
+def _flat_disturbance(W: sets.Zonotope, Xi: np.ndarray) -> str | None:
+    """Why an agent's disturbance set W has an empty interior, or None if
+    it has none: the tube design (the mRPI set's outer bound, 4.4) is built
+    on W's facets. Either W is flat (springs that all lie along one axis
+    couple nothing across it), or it is too small for the set computations
+    to resolve (generators below :data:`sets.GENERATOR_TOL`)."""
+    n = W.generators.shape[0]
+    shape = f"{n} state directions"
+    if W.generators.size == 0 or np.linalg.matrix_rank(W.generators) < n:
+        rank = int(np.linalg.matrix_rank(W.generators)) if W.generators.size else 0
+        return (f"the disturbance set W (the neighbours' coupling through the "
+                f"springs, plus the design's noise) spans {rank} of its {shape}, and the "
+                "tube design needs all: a linearised spring pulls along its rest direction "
+                "only, so springs that all lie along one axis couple nothing across it. Rest "
+                "the agents so that each agent's springs are not all parallel (a chain along "
+                "a diagonal, a grid of 2 rows or more), or give design.w_bound noise in every "
+                "direction")
+    G = sets.resolved_generators(W)
+    rank = int(np.linalg.matrix_rank(G)) if G.size else 0
+    if rank < n:
+        biggest = float(np.max(np.linalg.norm(W.generators, axis=0)))
+        return (f"the disturbance set W is too small for the set "
+                f"computations: its generators longer than {sets.GENERATOR_TOL:g} span "
+                f"{rank} of its {shape} (the longest is {biggest:.3g}). W scales with "
+                f"design.cal_e_shape ({Xi.tolist()}) and the design's noise "
+                "(design.w_bound, design.v_bound): make them larger")
+    return None
 
 
 def _memo(memo: dict[bytes, Any], key: tuple, compute: Callable[[], Any]) -> Any:

@@ -9,6 +9,8 @@ from typing import Sequence
 import numpy as np
 from scipy.linalg import expm
 
+from netsim import SetupError
+
 from .model import AgentLayout, DistributedModel, partition
 
 
@@ -60,5 +62,16 @@ def me_zoh_model(A_cont: np.ndarray, B_cont: np.ndarray, layout: AgentLayout, n_
     continuous-time model (3.9) is (A_cont, B_cont), discretised by
     :func:`me_zoh` with period ``tau_s``."""
     xs, us = (layout.n_states,) * n_agents, (layout.n_inputs,) * n_agents
-    A, B = me_zoh(A_cont, B_cont, xs, us, tau_s)
+    with np.errstate(all="ignore"):     # (an overflow is reported below, with its cause)
+        A, B = me_zoh(A_cont, B_cont, xs, us, tau_s)
+    bad = [f"{name} {int(np.sum(~np.isfinite(X)))} of {X.size}" for name, X in
+           (("A_cont", A_cont), ("B_cont", B_cont), ("A", A), ("B", B))
+           if not np.all(np.isfinite(X))]
+    if bad:
+        finite = np.abs(np.concatenate([A_cont[np.isfinite(A_cont)], B_cont[np.isfinite(B_cont)]]))
+        raise SetupError(
+            f"the discrete model (mixed Euler-ZOH, 3.11) with tau_s = {tau_s:g} s has entries "
+            f"that are not finite numbers ({', '.join(bad)}; the continuous model's finite "
+            f"entries reach {float(np.max(finite, initial=0.0)):.3g}): the case's tau_s, "
+            "masses and spring overflow floating point")
     return DistributedModel(A, B, xs, us, tau_s, layout, A_cont, B_cont)

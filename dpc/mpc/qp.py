@@ -51,7 +51,7 @@ class Relaxation(NamedTuple):
     """One constraint that :meth:`AgentQP.least_relaxation` moves."""
 
     name: str       #: equation, stage and coordinate or facet, with its bound
-    amount: float   #: how far the row (scaled to a unit normal) is let out
+    amount: float   #: how far the row (scaled to a unit normal) is let out; NaN: unknown
     row: int        #: its index among the inequality rows (b after the equalities)
 
 
@@ -310,7 +310,11 @@ class AgentQP:
         res = linprog(cost, A_ub=A_ub, b_ub=bs, A_eq=A_eq, b_eq=b[:ne],
                       bounds=[(None, None)] * nz + [(0, None)] * ni, method="highs")
         if res.status != 0:
-            return [Relaxation(f"the elastic LP did not solve ({res.message})", float("nan"), -1)]
+            # (no amount: the name is the whole story)
+            return [Relaxation(f"how far could not be computed: the elastic LP (HiGHS) did not "
+                               f"solve, status {res.status}: {res.message.strip()}; the state's "
+                               f"largest entry is {float(np.max(np.abs(x))):.3g}",
+                               float("nan"), -1)]
         slack = res.x[nz:]
         n, m = self.n, self.m
         states = state_labels or tuple(f"x{k + 1}" for k in range(n))

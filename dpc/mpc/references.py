@@ -5,6 +5,7 @@ neighbours (4.4)."""
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -87,11 +88,14 @@ def algorithm_4_1(
             layout = design.model.layout
             moved = qp.least_relaxation(xs[a.index], x_ref[a.index], u_ref[a.index], c,
                                         layout.state_labels, layout.input_labels)
-            why = "; ".join(f"{r.name} by {r.amount:.3g}" for r in moved[:3])
+            why = "; ".join(f"{r.name} by {r.amount:.3g}" for r in moved[:3]
+                            if not math.isnan(r.amount))
+            unknown = [r.name for r in moved if math.isnan(r.amount)]
             raise DesignError(f"Algorithm 4.1: agent {a.index + 1}'s i-DPC problem is "
                               f"{sol.status} at N = {N}: x(0) is outside the feasible region"
                               + (f" (the least relaxation that makes it feasible moves "
-                                 f"{why})" if why else ""))
+                                 f"{why})" if why else "")
+                              + "".join(f"; {u}" for u in unknown))
         return sol
 
     for a in design.agents:

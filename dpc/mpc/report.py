@@ -66,6 +66,9 @@ def report(d: Design) -> str:
     unit = lay.input_unit
     for a in d.agents:
         lines.append(f"agent {a.index + 1}: K = {np.round(a.K, 4).tolist()}")
+        if a.mrpi is None or a.Z is None:     # its tube design failed (a problem above)
+            lines.append("  no tube: its design stopped at a problem listed above")
+            continue
         lines.append(
             f"  Rakovic: alpha = {a.mrpi.alpha}, s = {a.mrpi.s}, epsilon = {a.mrpi.epsilon:.3g}; "
             f"Z template: {a.Z.A.shape[0]} facets"

@@ -354,17 +354,28 @@ def block_diagonal(polys: Sequence[HPolytope]) -> tuple[np.ndarray, np.ndarray]:
     return block_diag(*[p.A for p in polys]), np.concatenate([p.b for p in polys])
 
 
-def zonotope_facet_normals(Z: Zonotope, tol: float = 1e-10) -> np.ndarray:
+#: Generators shorter than this are taken as zero by the facet enumeration
+#: (:func:`zonotope_facet_normals`) and so by every tube computation built on it.
+GENERATOR_TOL = 1e-10
+
+
+def resolved_generators(Z: Zonotope, tol: float = GENERATOR_TOL) -> np.ndarray:
+    """``Z``'s generators longer than ``tol``: the ones the facet enumeration
+    sees (a zonotope whose generators are all shorter is a point to it)."""
+    return Z.generators[:, np.linalg.norm(Z.generators, axis=0) > tol]
+
+
+def zonotope_facet_normals(Z: Zonotope, tol: float = GENERATOR_TOL) -> np.ndarray:
     """Facet normals of a full-dimensional zonotope (both signs): normals to
     every (n-1)-subset of generators that spans a hyperplane. Only for small
     zonotopes (a box, a sum of a few boxes)."""
     from itertools import combinations
 
-    G = Z.generators[:, np.linalg.norm(Z.generators, axis=0) > tol]
+    G = resolved_generators(Z, tol)
     n, m = G.shape
     if n == 1:
         return np.array([[1.0], [-1.0]])
-    rank = int(np.linalg.matrix_rank(G))
+    rank = int(np.linalg.matrix_rank(G)) if m else 0
     if rank < n:
         raise ConfigurationError(f"the zonotope is flat: its generators span {rank} of its "
                                  f"{n} dimensions")
