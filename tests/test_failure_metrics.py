@@ -117,6 +117,38 @@ def test_each_design_claims_its_own_tube_on_the_true_state():
     assert b - Z.b == pytest.approx(expected, abs=1e-9)
     assert np.any(expected > 0)
     assert NoTube().claimed_tube(0) is None and isinstance(NoTube(), ClaimsTube)
+    # the prediction error: D itself on the positions, |x - xbar| <= |w| + |v| per axis
+    assert nominal.claimed_estimate_error(1) is None and NoTube().claimed_estimate_error(0) is None
+    A, b = robust.claimed_estimate_error(1)
+    assert np.array_equal(A, [[1, 0], [0, 1], [-1, 0], [0, -1]])
+    assert b == pytest.approx(np.concatenate([w + v, w + v]), abs=1e-12)
+
+
+def test_robust_dpc_at_the_real_noise_plans_from_predictions_outside_its_claimed_d():
+    """6.4's robust DPC claims x - xbar in D = W (+) -V with its design's
+    boxes, |w| <= 2, |v| <= 0.5 mm: |x - xbar| <= 2.5 mm per axis. The UWB
+    noise it meets has standard deviations sqrt(845) = 29.1 mm (x) and
+    sqrt(566) = 23.8 mm (y): even alone, v_x is within +-2.5 mm with
+    probability 2 Phi(2.5 / 29.1) - 1 = 6.9 %, so at least 93 % of the
+    predictions should be outside D, whatever w and the predictor add (they
+    are independent of v and symmetric). The estimate metric sees it at
+    every plan, while the tube check (Z (+) D, hundreds of mm) sees none."""
+    from scipy.stats import norm
+    sim, run = build("6_4_robust_dpc.yaml")
+    m = run.metrics()
+    inside_x = 2 * norm.cdf(2.5 / math.sqrt(845.0)) - 1
+    assert inside_x == pytest.approx(0.0685, abs=5e-4)
+    for i, agent in enumerate(run.agents):
+        a = m["agents"][f"agent{i + 1}"]
+        est = a["estimate_error"]
+        assert est["claimed"] and est["checked"] == a["steps"] == len(plans(sim, agent.source))
+        assert est["unchecked"] == 0 and a["steps"] >= 290
+        # a binomial lower tail: 4 standard deviations below (1 - 6.9 %) of the steps
+        n = est["checked"]
+        floor = n * (1 - inside_x) - 4 * math.sqrt(n * inside_x * (1 - inside_x))
+        assert est["exits"] >= floor, (est["exits"], floor)
+        assert est["worst_mm"] > 2.5 and est["used"] > 2.0
+        assert a["tube"]["exits"] == 0        # the loose claim that hides it
 
 
 def test_dpc_with_noise_it_was_not_designed_for_leaves_its_tube_at_every_counted_step():

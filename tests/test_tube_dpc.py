@@ -235,6 +235,10 @@ def test_closed_loop_from_240_mm_stays_in_its_tube(seed, corners, hold, plant, t
         assert 1 <= a["no_state"] <= 3
         assert a["tube"]["checked"] == a["steps"] and a["tube"]["unchecked"] == 0
         assert a["tube"]["exits"] == 0, name
+        # the observer's estimate at every step, within the error set the design claims
+        est = a["estimate_error"]
+        assert est["claimed"] and est["checked"] == a["steps"] and est["unchecked"] == 0
+        assert est["exits"] == 0 and 0 < est["used"] <= 1, (name, est)
         assert a["stale_steps"] == 0        # every step had a measurement under 0.5 s old
         for k in ("position", "velocity", "force"):
             assert a["violations"][k]["count"] == 0

@@ -225,6 +225,20 @@ class Design:
             b = b + np.asarray(a.noise_tube.support(A))
         return A, b
 
+    def claimed_estimate_error(self, i: int) -> tuple[np.ndarray, np.ndarray] | None:
+        """Where chapter 5's robust DPC claims the error of its prediction
+        x̄ lies: P^T (x - x̄) in D = W (+) -A_ep V (5.6), with the design's
+        boxes |w| <= w_bound, |v| <= v_bound, as (A, b) on the positions
+        (:meth:`dpc.mpc.claims.ClaimsTube.claimed_estimate_error`). None for
+        chapter 4's DPC (it plans from the measurement itself) and for an
+        agent without a tube."""
+        a = self.agents[i]
+        if not self.settings.robust or a.noise_tube is None:
+            return None
+        P = self.model.layout.position_select()
+        A = sets.box_directions(P.shape[1])
+        return A, np.asarray(a.noise_tube.support(A @ P.T), float)
+
     def require_feasible(self) -> None:
         """Raise :class:`DesignError` listing the problems (never run silently)."""
         if self.problems:

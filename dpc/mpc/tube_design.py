@@ -158,6 +158,14 @@ class TubeDesign(Design):
         n = t.S_low.size
         return np.vstack([np.eye(n), -np.eye(n)]), np.concatenate([t.S_high, -t.S_low])
 
+    def claimed_estimate_error(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """(A, b) with A e <= b: the box on agent i's position-estimation
+        error e = P^T x - phat that the error system reaches (the ``e``
+        rows of its tube; :mod:`dpc.mpc.error_tube`)."""
+        t = self.tubes[i]
+        p = t.e_low.size
+        return np.vstack([np.eye(p), -np.eye(p)]), np.concatenate([t.e_high, -t.e_low])
+
 
 def _agent_rows(es: ErrorSystem, model: DistributedModel, K: np.ndarray,
                 P: np.ndarray) -> tuple[np.ndarray, list[tuple[slice, slice, slice]]]:

@@ -1,7 +1,8 @@
 """What a run's metrics and figures read of its trace, collected as the
 records happen, in flat arrays (8 bytes a number, against about 70 for a
 record kept whole): the robots' states and inputs, the actuators' inputs,
-each plan's instant and nominal state, each QP's fallback flag. With it the
+each plan's instant, nominal state and the state it planned from, each
+QP's fallback flag. With it the
 trace keeps no record in memory (``Run.trace_needs``), so memory stays flat
 however long a run is."""
 from __future__ import annotations
@@ -13,8 +14,10 @@ import numpy as np
 
 from netsim.core.trace import TraceRecord
 
-#: A plan as the metrics read it: (state_time_s, x_hat), None where absent.
-Plan = tuple[float | None, np.ndarray | None]
+#: A plan as the metrics read it: (state_time_s, x_hat, x), None where
+#: absent: the instant of the state the plan started from, its nominal state
+#: x̂ and that state x (a measurement, a prediction or an estimate).
+Plan = tuple[float | None, np.ndarray | None, np.ndarray | None]
 
 
 class RunRecords:
@@ -34,8 +37,9 @@ class RunRecords:
         self.actuated: dict[str, array] = {}
         #: source -> each ``qp`` record's fallback flag (0 or 1)
         self.fallbacks: dict[str, bytearray] = {}
-        # source -> (state_time_s or NaN, x_hat flat, 1 where the record had x_hat)
-        self._plans: dict[str, tuple[array, array, bytearray]] = {}
+        # source -> (state_time_s or NaN, x_hat flat, each x_hat's length (0:
+        # none), x flat, each x's length)
+        self._plans: dict[str, tuple[array, array, bytearray, array, bytearray]] = {}
 
     #: The record kinds :meth:`on_record` reads (``subscribe(on_record, KINDS)``).
     KINDS = frozenset({"state", "actuate", "qp", "plan"})
@@ -55,23 +59,31 @@ class RunRecords:
             self.fallbacks.setdefault(r.source, bytearray()).append(
                 1 if r.data.get("fallback") else 0)
         elif kind == "plan":
-            t, x = r.data.get("state_time_s"), r.data.get("x_hat")
-            cols = self._plans.setdefault(r.source, (array("d"), array("d"), bytearray()))
+            data = r.data
+            t = data.get("state_time_s")
+            cols = self._plans.get(r.source)
+            if cols is None:
+                cols = self._plans[r.source] = (array("d"), array("d"), bytearray(),
+                                                array("d"), bytearray())
             cols[0].append(float("nan") if t is None else t)
-            cols[2].append(0 if x is None else len(x))
-            if x is not None:
-                cols[1].extend(x)
+            for at, name in ((1, "x_hat"), (3, "x")):
+                x = data.get(name)
+                cols[at + 1].append(0 if x is None else len(x))
+                if x is not None:
+                    cols[at].extend(x)
 
     def plans(self) -> dict[str, list[Plan]]:
         """Every source's plans, in order."""
         out = {}
-        for source, (t, x, width) in self._plans.items():
+        for source, (t, x_hat, w_hat, x, w_x) in self._plans.items():
             plans: list[Plan] = []
-            at = 0
-            for ti, w in zip(t, width):
-                plans.append((None if ti != ti else ti, None if not w else
-                              np.asarray(x[at:at + w], float)))
-                at += w
+            at_hat = at_x = 0
+            for ti, wh, wx in zip(t, w_hat, w_x):
+                plans.append((None if ti != ti else ti,
+                              None if not wh else np.asarray(x_hat[at_hat:at_hat + wh], float),
+                              None if not wx else np.asarray(x[at_x:at_x + wx], float)))
+                at_hat += wh
+                at_x += wx
             out[source] = plans
         return out
 
@@ -88,9 +100,10 @@ def trace_plans(records: Iterable[TraceRecord]) -> dict[str, list[Plan]]:
     out: dict[str, list[Plan]] = {}
     for r in records:
         if r.kind == "plan":
-            x = r.data.get("x_hat")
+            x_hat, x = r.data.get("x_hat"), r.data.get("x")
             out.setdefault(r.source, []).append(
-                (r.data.get("state_time_s"), None if x is None else np.asarray(x, float)))
+                (r.data.get("state_time_s"), None if x_hat is None else np.asarray(x_hat, float),
+                 None if x is None else np.asarray(x, float)))
     return out
 
 

@@ -171,7 +171,8 @@ def table(folder: Path, sweep_file: Path | None = None) -> str:
     header = ["row", "design's v box", "covers the real noise", "design", "N from start",
               "runs ok / all", "infeasible QPs", "skipped steps (start-up)", "fallback steps",
               "worst |v| mm/s", "worst |F| mN", "worst |p| mm", "samples over limits",
-              "steps outside tube", "stale steps (not covered)", "tube used (max)",
+              "steps outside tube", "estimates outside their claim",
+              "stale steps (not covered)", "tube used (max)",
               "settling s (median)",
               "error after 20 s: RMS / max mm", "QP ms (median)"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
@@ -191,6 +192,9 @@ def table(folder: Path, sweep_file: Path | None = None) -> str:
 
         steps = float(np.nansum(_cols(ok, "tube.checked")))
         exits = float(np.nansum(_cols(ok, "tube.exits")))
+        # (chapter 4's DPC claims nothing of the state it plans from: none checked)
+        est_checked = float(np.nansum(_cols(ok, "estimate_error.checked")))
+        est_exits = float(np.nansum(_cols(ok, "estimate_error.exits")))
         over = float(np.nansum(_cols(ok, "violations.velocity.count"))
                      + np.nansum(_cols(ok, "violations.force.count"))
                      + np.nansum(_cols(ok, "violations.position.count")))
@@ -207,6 +211,8 @@ def table(folder: Path, sweep_file: Path | None = None) -> str:
             _fmt(np.nanmax(_maxcols(ok, "violations.position.worst_mm"))),
             f"{int(over)}",
             f"{int(exits)} of {int(steps)} ({100 * exits / steps:.2f} %)" if steps else "-",
+            f"{int(est_exits)} of {int(est_checked)} ({100 * est_exits / est_checked:.2f} %)"
+            if est_checked else "-",
             _stale(ok),
             _fmt(np.nanmax(_maxcols(ok, "tube.used")), 2),
             _settling(ok),

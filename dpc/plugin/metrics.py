@@ -7,7 +7,7 @@ infeasible QPs and fallbacks, per agent and in total; packets; the
 waypoints of path tracking. docs/cli.md defines every field."""
 from __future__ import annotations
 
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -81,8 +81,9 @@ def run_metrics(sim: Simulation, series: Series,
     truth = truth if truth is not None else series_truth(series, model)
     if applied is None:
         applied = [u[:, model.input_slice(i)] for i in range(n_agents)]
-    tubes = tube_checks(plans, truth, design if claims is None else claims, agents, n_agents,
-                        layout)
+    claims = design if claims is None else claims
+    tubes = tube_checks(plans, truth, claims, agents, n_agents, layout)
+    estimates = estimate_checks(plans, truth, claims, agents, n_agents, layout)
     out: dict[str, Any] = {"settling_band_mm": band_mm, "agents": {}}
     for i in range(n_agents):
         s = model.state_slice(i).start
@@ -110,6 +111,7 @@ def run_metrics(sim: Simulation, series: Series,
             entry["measurement_age"] = m.timing_stats(agent.stats.ages_s)
             entry["stale_steps"] = None if source.max_age_s is None else source.stale_steps
         entry["tube"] = tubes[i]
+        entry["estimate_error"] = estimates[i]
         entry["violations"] = _violations(x[:, model.state_slice(i)], applied[i], layout,
                                           st.x_max, st.u_max)
         entry["steady"] = steady_error(t, x[:, [s + k for k in layout.positions]])
@@ -243,38 +245,75 @@ def tube_checks(plans: Mapping[str, Sequence[Plan]], truth: TruthAt, claims: Cla
     above 1 outside) and ``used_by_axis`` (per state axis k, the largest
     |e_k| over the tube's half-extent on e_k's side, h(±e_k)).
     """
-    names = _labels(layout, range(layout.n_states))
-    out = []
-    for i in range(n_agents):
-        tube = claims.claimed_tube(i)
-        entry: dict[str, Any] = {"claimed": tube is not None, "checked": 0, "unchecked": 0,
-                                 "exits": 0, "worst_mm": 0.0, "used": 0.0,
-                                 "used_by_axis": {k: 0.0 for k in names}}
-        out.append(entry)
-        if tube is None:
+    return [_claim_check(claims.claimed_tube(i), _errors(plans, truth, agents, i, 1, None),
+                         _labels(layout, range(layout.n_states)))
+            for i in range(n_agents)]
+
+
+def estimate_checks(plans: Mapping[str, Sequence[Plan]], truth: TruthAt, claims: ClaimsTube,
+                    agents: Sequence[Any], n_agents: int, layout: AgentLayout
+                    ) -> list[dict[str, Any]]:
+    """The error of the position estimate each plan started from, against
+    the bound its design claims for it, at every plan of every agent.
+
+    For each plan (``plans[source]``: the state ``x`` the controller planned
+    from, at t = ``state_time_s``), e = P^T (x_true(t) - x) is tested
+    against ``claims.claimed_estimate_error(i)``: D = P(W ⊕ -A_ep V) for
+    chapter 5's robust DPC (5.6), the observer's error set for the
+    output-feedback tube design, none for chapter 4's DPC (it takes its
+    measurement as the state). The fields are those of :func:`tube_checks`,
+    on the position axes (``worst_mm`` in mm).
+    """
+    pos = list(layout.positions)
+    return [_claim_check(claims.claimed_estimate_error(i),
+                         _errors(plans, truth, agents, i, 2, pos), _labels(layout, pos))
+            for i in range(n_agents)]
+
+
+def _errors(plans: Mapping[str, Sequence[Plan]], truth: TruthAt, agents: Sequence[Any], i: int,
+            field: int, axes: list[int] | None) -> Iterator[np.ndarray | None]:
+    """x_true(t) - (the plan's ``field``: 1 x̂, 2 x) on ``axes`` (None: all)
+    at every plan of agent i's controller; None for a plan without that
+    state or without a true state at its instant."""
+    source = getattr(agents[i], "source", None) if i < len(agents) else None
+    for plan in plans.get(source, []) if source else []:
+        t_s, x = plan[0], plan[field]
+        states = truth(t_s) if t_s is not None else None
+        if states is None or x is None:
+            yield None
             continue
-        A, b = np.asarray(tube[0], float), np.asarray(tube[1], float)
-        norms = np.linalg.norm(A, axis=1)
-        box = sets.box_directions(layout.n_states)   # +e_k then -e_k
-        extent = np.asarray(sets.HPolytope(A, b).support(box), float)
-        source = getattr(agents[i], "source", None) if i < len(agents) else None
-        for t_s, x_hat in plans.get(source, []) if source else []:
-            states = truth(t_s) if t_s is not None else None
-            if states is None or x_hat is None:
-                entry["unchecked"] += 1
-                continue
-            e = np.asarray(states[i], float) - np.asarray(x_hat, float)
-            entry["checked"] += 1
-            gap = float(np.max((A @ e - b) / norms))
-            if gap > EXIT_TOLERANCE:
-                entry["exits"] += 1
-                entry["worst_mm"] = max(entry["worst_mm"], gap)
-            entry["used"] = max(entry["used"], float(np.max(A @ e / b)))
-            side = np.where(e >= 0, extent[:layout.n_states], extent[layout.n_states:])
-            for k, name in enumerate(names):
-                entry["used_by_axis"][name] = max(entry["used_by_axis"][name],
-                                                  float(abs(e[k]) / side[k]))
-    return out
+        e = np.asarray(states[i], float) - np.asarray(x, float)
+        yield e if axes is None else e[axes]
+
+
+def _claim_check(claim: tuple[np.ndarray, np.ndarray] | None,
+                 errors: Iterable[np.ndarray | None], names: list[str]) -> dict[str, Any]:
+    """``errors`` (None: could not be checked) against the claimed set
+    {e : A e <= b}: the fields of :func:`tube_checks`."""
+    entry: dict[str, Any] = {"claimed": claim is not None, "checked": 0, "unchecked": 0,
+                             "exits": 0, "worst_mm": 0.0, "used": 0.0,
+                             "used_by_axis": {k: 0.0 for k in names}}
+    if claim is None:
+        return entry
+    n = len(names)
+    A, b = np.asarray(claim[0], float), np.asarray(claim[1], float)
+    norms = np.linalg.norm(A, axis=1)
+    extent = np.asarray(sets.HPolytope(A, b).support(sets.box_directions(n)), float)
+    for e in errors:
+        if e is None:
+            entry["unchecked"] += 1
+            continue
+        entry["checked"] += 1
+        gap = float(np.max((A @ e - b) / norms))
+        if gap > EXIT_TOLERANCE:
+            entry["exits"] += 1
+            entry["worst_mm"] = max(entry["worst_mm"], gap)
+        entry["used"] = max(entry["used"], float(np.max(A @ e / b)))
+        side = np.where(e >= 0, extent[:n], extent[n:])
+        for k, name in enumerate(names):
+            entry["used_by_axis"][name] = max(entry["used_by_axis"][name],
+                                              float(abs(e[k]) / side[k]))
+    return entry
 
 
 def waypoint_metrics(series: Series, goals: Waypoints, n_agents: int) -> list[dict[str, Any]]:
