@@ -96,8 +96,9 @@ def _error_matrices(design: td.TubeDesign):
 
 def test_the_tube_holds_for_vertex_sequences_simulated_independently(design):
     """Containment, checked by simulation: random vertex disturbances, from
-    the start set's vertices, for 400 steps; every state inside S and every
-    feedback K (s - P e) inside Z^u."""
+    the start set's vertices, for 400 steps; every state inside S, every
+    feedback K (s - P e) inside Z^u and every estimation error e inside the
+    box the design claims for it."""
     Phi, G, lo, hi, P = _error_matrices(design)
     model = design.model
     n = model.A.shape[0]
@@ -113,20 +114,30 @@ def test_the_tube_holds_for_vertex_sequences_simulated_independently(design):
     S_hi = np.concatenate([t.S_high for t in design.tubes])
     u_lo = np.concatenate([t.u_low for t in design.tubes])
     u_hi = np.concatenate([t.u_high for t in design.tubes])
+    # the estimation error's box, as the metrics read it (claimed_estimate_error)
+    claims = [design.claimed_estimate_error(i) for i in range(len(design.tubes))]
+    for (A, b), t in zip(claims, design.tubes):
+        assert np.array_equal(A, [[1, 0], [0, 1], [-1, 0], [0, -1]])
+        assert np.array_equal(b, np.concatenate([t.e_high, -t.e_low]))
+    E_hi = np.concatenate([b[:2] for _, b in claims])
+    E_lo = np.concatenate([-b[2:] for _, b in claims])
     xi = np.zeros((runs, Phi.shape[0]))
     xi[:, n:] = np.where(rng.random((runs, e_lo.size)) < 0.5, e_lo, e_hi)
-    checked, worst = 0, 0.0
+    checked, worst, worst_e = 0, 0.0, 0.0
     for _ in range(steps):
         s, e = xi[:, :n], xi[:, n:]
         u = (s - e @ P.T) @ K.T
         assert np.all(s <= S_hi + 1e-6) and np.all(s >= S_lo - 1e-6)
         assert np.all(u <= u_hi + 1e-6) and np.all(u >= u_lo - 1e-6)
+        assert np.all(e <= E_hi + 1e-6) and np.all(e >= E_lo - 1e-6)
+        worst_e = max(worst_e, float(np.max(np.maximum(e / E_hi, e / E_lo))))
         worst = max(worst, float(np.max(np.abs(s[:, 1]) / S_hi[1])))
         checked += runs
         d = np.where(rng.random((runs, lo.size)) < 0.5, lo, hi)
         xi = xi @ Phi.T + d @ G.T
     assert checked == runs * steps == 120_000
     assert 0.3 < worst <= 1.0      # random vertices use a good part of the tube, never more
+    assert 0.3 < worst_e <= 1.0 + 1e-6     # and of the estimation error's box
 
 
 def test_the_tube_is_tight_in_its_own_directions(design):
