@@ -8,6 +8,10 @@ difference of an H-polytope by any set is exact by support functions:
 {x : A x <= b} - S = {x : A x <= b - h_S(A)}. Containment of any set in an
 H-polytope is exact the same way. No H-representation of a large zonotope is
 ever built.
+
+Why this module is long: it is one concept, the sets and the operations
+between them (sums, maps, differences, containment, facets); split by kind
+of set, each part would need the others for its operations.
 """
 
 from __future__ import annotations

@@ -19,5 +19,6 @@ metrics:
   - sum(agents.*.axes.*.iae_mm_s)
   - sum(agents.*.qp_infeasible)
   - sum(agents.*.tube.exits)
+  - sum(agents.*.estimate_error.exits)
   - max_violation.position_mm
   - max_violation.force_mN

@@ -30,6 +30,8 @@ metrics:
   - qp.no_state
   - sum(agents.*.tube.exits)
   - sum(agents.*.tube.checked)
+  - sum(agents.*.estimate_error.exits)
+  - sum(agents.*.estimate_error.checked)
   - max(agents.*.tube.used)
   - max(agents.*.violations.velocity.worst_mm_s)
   - max(agents.*.violations.force.worst_mN)

@@ -36,6 +36,7 @@ metrics:
   - qp.infeasible
   - qp.fallbacks
   - sum(agents.*.tube.exits)
+  - sum(agents.*.estimate_error.exits)
   - max(agents.*.tube.used)
   - max(agents.*.violations.velocity.worst_mm_s)
   - max(agents.*.violations.force.worst_mN)
