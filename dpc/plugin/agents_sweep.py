@@ -6,7 +6,8 @@ from a finished sweep of ``experiments/sweeps/agents_*.yaml``:
 One column per variant, one row per metric, over its runs: a count is given
 as its total, the runs where it is not zero and its largest value in one run
 ("0 (runs > 0: 0; worst 0)"); QP infeasibility and fallbacks, tube exits
-summed over the agents (and the checks made), the bounds' worst violations,
+summed over the agents (and the checks made), estimates outside the error
+bound their design claims (where it claims one), the bounds' worst violations,
 the final formation error (the largest position deviation of any agent from
 20 s on), the settling time, the updates the agents' links dropped and the
 reference steps the agents extrapolated, the largest start coordinate.
@@ -58,6 +59,14 @@ def column(rows: list[dict[str, Any]]) -> dict[str, str]:
     out["tube checks / unchecked"] = (f"{int(np.nansum(_cols(ok, 'tube.checked')))} / "
                                       f"{int(np.nansum(_cols(ok, 'tube.unchecked')))}")
     out["tube used, worst"] = f"{np.nanmax(_maxcols(ok, 'tube.used')):.4f}"
+    est_checked = float(np.nansum(_cols(ok, "estimate_error.checked")))
+    if est_checked:         # (a design that claims a bound on its estimates' error)
+        out["estimates outside their claim (sum over agents)"] = \
+            _count(_cols(ok, "estimate_error.exits"))
+        out["estimate checks / unchecked"] = (
+            f"{int(est_checked)} / {int(np.nansum(_cols(ok, 'estimate_error.unchecked')))}")
+        out["estimate error box used, worst"] = \
+            f"{np.nanmax(_maxcols(ok, 'estimate_error.used')):.4f}"
     for name, unit in (("position_mm", "mm"), ("velocity_mm_s", "mm/s"), ("force_mN", "mN")):
         v = _metric(ok, f"metric.max_violation.{name}")
         out[f"{name.split('_')[0]} bound exceeded"] = \

@@ -2,9 +2,10 @@
 summary's columns), made to see failure: settling, overshoot (on every axis,
 one that starts at its goal included) and IAE per agent and axis; the true
 state checked against the tube its controller's design claims, at every
-plan; violations of the state and input bounds; steps without a state,
-infeasible QPs and fallbacks, per agent and in total; packets; the
-waypoints of path tracking. docs/cli.md defines every field."""
+plan, and the state each plan started from against the error bound the
+design claims for it; violations of the state and input bounds; steps
+without a state, infeasible QPs and fallbacks, per agent and in total;
+packets; the waypoints of path tracking. docs/cli.md defines every field."""
 from __future__ import annotations
 
 from typing import Any, Callable, Iterable, Iterator, Mapping, Sequence
