@@ -856,16 +856,41 @@ def test_a_design_that_cannot_be_built_stops_with_exit_3_and_its_reason(tmp_path
         assert "INFEASIBLE:" in out and "no tube: its design stopped" in out, out
 
 
-def test_a_start_too_far_for_the_elastic_lp_says_how_far_is_unknown(tmp_path, capsys):
-    """x(0) 1e12 mm out: HiGHS does not solve the elastic LP that measures how
-    far outside the feasible region it is. The message said "moves the
-    elastic LP did not solve (...) by nan"; it now says the amount is
-    unknown, and why."""
-    with no_hang(120):
-        assert main(["run", E61, "--out", str(tmp_path / "out"), "--quiet", "--set",
-                     "setup.x0_deviation=[0, 0, 0, 0, 1e12, 0, -1e12, 0]"]) == 3
-    err = capsys.readouterr().err
+def test_a_start_outside_the_state_bounds_is_named(tmp_path, capsys):
+    """x(0) 1e12 mm or 1e300 mm/s out: the first QP of Algorithm 4.1 was
+    infeasible with a garbled reason (1e12), or "solved" numerically and the
+    references then "had not reached the terminal sets within N = 100"
+    (1e300, in a velocity). Both now name the coordinate and its bound."""
+    for x0, words in (("[0, 0, 0, 0, 1e12, 0, -1e12, 0]",
+                       "agent 2's x [mm] is 1e+12, beyond its bound 1000 by 1e+12"),
+                      ("[0, 0, 0, 0, 0, 1e300, 0, 0]",
+                       "agent 2's vx [mm/s] is 1e+300, beyond its bound 80 by 1e+300"),
+                      ("[0, 0, 0, 0, 240, 0, -240, 81]",     # (just over: 80 mm/s)
+                       "agent 2's vy [mm/s] is 81, beyond its bound 80 by 1")):
+        with no_hang(120):
+            assert main(["run", E61, "--out", str(tmp_path / "out"), "--quiet", "--set",
+                         f"setup.x0_deviation={x0}"]) == 3
+        err = capsys.readouterr().err
+        assert err == (f"{E61}: cannot run: Algorithm 4.1: x(0) is outside the state bounds X "
+                       f"(design.x_max): {words}\n"), err
+
+
+def test_an_elastic_lp_highs_cannot_solve_says_how_far_is_unknown(monkeypatch):
+    """Where HiGHS does not solve the elastic LP that measures how far
+    outside the feasible region x(0) is (a start of 1e12 mm, past the bounds
+    check), the message said "moves the elastic LP did not solve (...) by
+    nan"; it now says the amount is unknown, and why."""
+    from dpc.casestudy.designs import THESIS_SETTINGS
+    from dpc.casestudy.model import carts_model
+    from dpc.mpc import references
+    from dpc.mpc.design import DesignError, cached_design
+
+    d = cached_design(carts_model(), THESIS_SETTINGS)
+    monkeypatch.setattr(references, "start_outside_bounds", lambda *_: None)
+    with pytest.raises(DesignError) as info:
+        references.algorithm_4_1(d, np.array([0, 0, 0, 0, 1e12, 0, -1e12, 0.0]))
+    msg = str(info.value)
     assert "x(0) is outside the feasible region; how far could not be computed: the " \
-           "elastic LP (HiGHS) did not solve" in err, err
-    assert "the state's largest entry is 1e+12" in err
-    assert "nan" not in err and "moves" not in err, err
+           "elastic LP (HiGHS) did not solve" in msg, msg
+    assert "the state's largest entry is 1e+12" in msg
+    assert "nan" not in msg and "moves" not in msg, msg

@@ -561,6 +561,29 @@ def _flat_disturbance(W: sets.Zonotope, Xi: np.ndarray) -> str | None:
     return None
 
 
+def start_outside_bounds(d: Design, x0: np.ndarray) -> str | None:
+    """Why x(0) cannot start a run of design ``d``, or None: a coordinate of
+    some agent outside the state bounds X (``x_max``), where no plan can
+    start (a QP given such a start may even "solve" it numerically, with
+    numbers too large to mean anything). The worst coordinate is named."""
+    x0 = np.asarray(x0, float)
+    bound = np.asarray(d.settings.x_max, float)
+    labels = d.model.layout.state_labels
+    worst: tuple[float, int, int] | None = None
+    for i in range(d.model.n_agents):
+        x = x0[d.model.state_slice(i)]
+        excess = np.where(np.isfinite(x), np.abs(x) - bound, np.inf)
+        k = int(np.argmax(excess))
+        if excess[k] > 0 and (worst is None or excess[k] > worst[0]):
+            worst = (float(excess[k]), i, k)
+    if worst is None:
+        return None
+    excess, i, k = worst
+    return (f"x(0) is outside the state bounds X (design.x_max): agent {i + 1}'s "
+            f"{labels[k]} is {x0[d.model.state_slice(i)][k]:.4g}, beyond its bound "
+            f"{bound[k]:g} by {excess:.4g}")
+
+
 def _memo(memo: dict[bytes, Any], key: tuple, compute: Callable[[], Any]) -> Any:
     """``compute()`` once per design for bit-equal inputs."""
     k = b"|".join(np.ascontiguousarray(p, float).tobytes() if isinstance(p, np.ndarray)

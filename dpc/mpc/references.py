@@ -13,7 +13,7 @@ import numpy as np
 
 from netsim.core import cache
 
-from .design import AgentDesign, Design, DesignError
+from .design import AgentDesign, Design, DesignError, start_outside_bounds
 from .qp import AgentQP, QPSolution
 
 
@@ -71,6 +71,8 @@ def algorithm_4_1(
     beyond ``horizon_max``.
     """
     design.require_feasible()
+    if (why := start_outside_bounds(design, x0)) is not None:
+        raise DesignError(f"Algorithm 4.1: {why}")
     horizon_max = horizon_max or design.settings.horizon_max
     M = len(design.agents)
     xs = [np.asarray(x0, float)[design.model.state_slice(i)] for i in range(M)]

@@ -43,7 +43,7 @@ from scipy.linalg import block_diag, solve_discrete_are
 from . import lmi, sets
 from netsim import ConfigurationError
 
-from .design import AgentDesign, Design, DesignError, DesignSettings
+from .design import AgentDesign, Design, DesignError, DesignSettings, start_outside_bounds
 from .error_tube import ErrorSystem, NoiseBoxes
 from .model import DistributedModel
 from .paths import GoalPath, Waypoints
@@ -379,6 +379,8 @@ def initial_references(d: TubeDesign, x0: np.ndarray,
     """
     d.require_feasible()
     x0 = np.asarray(x0, float)
+    if (why := start_outside_bounds(d, x0)) is not None:
+        raise DesignError(f"tube DPC: {why}")
     c = centralized_agent(d)
 
     def solve(N: int):
