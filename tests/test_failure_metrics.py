@@ -347,3 +347,21 @@ def test_a_run_interrupted_between_two_robots_records_still_has_its_series():
     assert len(t_cut) == len(t) - 1 and x_cut.shape == (len(t) - 1, x.shape[1])
     assert np.array_equal(x_cut, x[:-1]) and len(u_cut) == len(t) - 1
     assert run.metrics()["agents"]["agent2"]["steps"] > 0
+
+
+def test_run_records_keep_every_plan_state_whatever_its_length():
+    """A centralised plan's x is the whole state (4 M entries: 400 for 100
+    carts); the lengths were kept in a bytearray, which holds 255 at most.
+    Each plan comes back with its instant, x_hat and x as recorded, None
+    where the record had none."""
+    from dpc.plugin.collect import RunRecords
+    from netsim.core.trace import TraceRecord
+
+    rec = RunRecords([])
+    big = [float(k) for k in range(400)]
+    rec.on_record(TraceRecord(0.2, "plan", "mpc", {"state_time_s": 0.2, "x": big}))
+    rec.on_record(TraceRecord(0.4, "plan", "mpc", {"state_time_s": None, "x_hat": [1.0, 2.0],
+                                                   "x": [3.0]}))
+    (t0, hat0, x0), (t1, hat1, x1) = rec.plans()["mpc"]
+    assert t0 == 0.2 and hat0 is None and x0.tolist() == big
+    assert t1 is None and hat1.tolist() == [1.0, 2.0] and x1.tolist() == [3.0]

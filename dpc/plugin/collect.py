@@ -2,9 +2,8 @@
 records happen, in flat arrays (8 bytes a number, against about 70 for a
 record kept whole): the robots' states and inputs, the actuators' inputs,
 each plan's instant, nominal state and the state it planned from, each
-QP's fallback flag. With it the
-trace keeps no record in memory (``Run.trace_needs``), so memory stays flat
-however long a run is."""
+QP's fallback flag. With it the trace keeps no record in memory
+(``Run.trace_needs``), so memory stays flat however long a run is."""
 from __future__ import annotations
 
 from array import array
@@ -38,8 +37,9 @@ class RunRecords:
         #: source -> each ``qp`` record's fallback flag (0 or 1)
         self.fallbacks: dict[str, bytearray] = {}
         # source -> (state_time_s or NaN, x_hat flat, each x_hat's length (0:
-        # none), x flat, each x's length)
-        self._plans: dict[str, tuple[array, array, bytearray, array, bytearray]] = {}
+        # none), x flat, each x's length; a centralised plan's x is the whole
+        # state, so a length can pass 255)
+        self._plans: dict[str, tuple[array, array, array, array, array]] = {}
 
     #: The record kinds :meth:`on_record` reads (``subscribe(on_record, KINDS)``).
     KINDS = frozenset({"state", "actuate", "qp", "plan"})
@@ -63,8 +63,8 @@ class RunRecords:
             t = data.get("state_time_s")
             cols = self._plans.get(r.source)
             if cols is None:
-                cols = self._plans[r.source] = (array("d"), array("d"), bytearray(),
-                                                array("d"), bytearray())
+                cols = self._plans[r.source] = (array("d"), array("d"), array("I"),
+                                                array("d"), array("I"))
             cols[0].append(float("nan") if t is None else t)
             for at, name in ((1, "x_hat"), (3, "x")):
                 x = data.get(name)
