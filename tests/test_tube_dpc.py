@@ -205,6 +205,27 @@ def test_the_observer_drops_measurements_older_than_its_age_bound():
     assert x[0] == pytest.approx(108.0)
 
 
+def test_a_known_start_is_a_measurement_at_0_for_the_stale_count():
+    """With x(0) known, the estimate starts there, as from a measurement
+    sampled at 0.0 without noise: the steps before the first measurement
+    arrives are within the age bound while they are at most max_age_s after
+    0 (the replica's stale steps were these, 500 in 200 runs of each row of
+    replica_tube.yaml), and stale after it."""
+    layout = carts_model(CASE).layout
+    obs = ObserverState(layout, [0.0, 0.0], 0.1, gain=0.5, max_age_s=0.5,
+                        start=np.zeros(layout.n_states))
+
+    def inputs(vel):
+        return ns.Inputs({"meas": (), "vel": tuple(vel)}, "meas")
+
+    v = [ns.Measurement(np.array([0.0, 0.0]), 0.1 * k, "t", k) for k in range(8)]
+    for at_s, seen in ((0.03, 1), (0.23, 3), (0.43, 5)):     # 0.03 .. 0.43 s after x(0)
+        assert obs.state(at_s, inputs(v[:seen])) is not None
+    assert obs.stale_steps == 0
+    assert obs.state(0.63, inputs(v[:7])) is not None    # 0.63 s after x(0): too old
+    assert obs.stale_steps == 1
+
+
 def test_initial_references_take_the_shortest_horizon(design):
     x0 = np.asarray(THESIS_X0_DEVIATION, float)
     init = TubeDPCAgent.references(design, x0)

@@ -279,11 +279,12 @@ class ObserverState(DelayCompensation):
     A measurement older than ``max_age_s`` at the control instant is not used
     (the error set covers the w of ``ceil(max_age_s / tau)`` steps): the
     estimate then runs on the known velocities alone, and the step is counted
-    in :attr:`stale_steps`. The first estimate is the known start x(0)
-    (``start``, the state Algorithm 4.1's references and xhat(0) start from,
-    so that estimate, nominal and references agree at k = 0 and every agent
-    acts from its first control instant on), or without it the first usable
-    measurement predicted to now.
+    in :attr:`stale_steps` unless the known start is itself that young (it
+    counts as a measurement sampled at 0.0, without noise). The first
+    estimate is the known start x(0) (``start``, the state Algorithm 4.1's
+    references and xhat(0) start from, so that estimate, nominal and
+    references agree at k = 0 and every agent acts from its first control
+    instant on), or without it the first usable measurement predicted to now.
 
     Parameters
     ----------
@@ -363,7 +364,9 @@ class ObserverState(DelayCompensation):
                 return None
             estimate = estimate + self.gain * (y - estimate)
             self._newest_used_s = meas.sample_time_s
-        else:
+        elif at_s - self._newest_used_s > self.max_age_s + 1e-9:
+            # (no measurement young enough, nor the known start: it counts as
+            # one sampled at 0.0, so the steps before the first arrives are not stale)
             self.stale_steps += 1
         self._estimate, self._estimate_s = estimate, at_s
         self.sample_s = self._newest_used_s
