@@ -540,8 +540,8 @@ def _flat_disturbance(W: sets.Zonotope, Xi: np.ndarray) -> str | None:
     to resolve (generators below :data:`sets.GENERATOR_TOL`)."""
     n = W.generators.shape[0]
     shape = f"{n} state directions"
-    if W.generators.size == 0 or np.linalg.matrix_rank(W.generators) < n:
-        rank = int(np.linalg.matrix_rank(W.generators)) if W.generators.size else 0
+    rank = int(np.linalg.matrix_rank(W.generators)) if W.generators.size else 0
+    if rank < n:
         return (f"the disturbance set W (the neighbours' coupling through the "
                 f"springs, plus the design's noise) spans {rank} of its {shape}, and the "
                 "tube design needs all: a linearised spring pulls along its rest direction "
