@@ -95,10 +95,11 @@ class Mailbox:
             self._newest_sent_s[item.src] = item.send_time_s
         self._keep(item)
         self.accepted += 1
-        payload = item.payload if isinstance(item, Packet) else item
-        if isinstance(payload, Measurement) and (sim := self.sim).trace.enabled:
+        if (sim := self.sim).trace.enabled and isinstance(
+                payload := item.payload if isinstance(item, Packet) else item, Measurement):
             # one record per received measurement, on the sensor's topic, with the
-            # three instants a delay study needs: sampled, sent, arrived
+            # three instants a delay study needs: sampled, sent, arrived (the trace
+            # first: with it off, as under a benchmark's load, two checks fewer)
             sent = item.send_time_s if isinstance(item, Packet) else payload.sample_time_s
             now = sim.now
             sim.trace.record(now, "meas", payload.sensor, {

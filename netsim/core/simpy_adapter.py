@@ -16,9 +16,11 @@ speed, and nowhere else in netsim does:
    number now and pushes the entry later (:meth:`EventQueue.commit`), or
    never (:meth:`EventQueue.cancel`): an entry pushed late with an early
    number sorts exactly where it would have sorted if pushed at once;
-2. :attr:`EventQueue.now` reads the environment's ``_now`` attribute (the
-   public ``Environment.now`` is a property around it, and every event of a
-   run reads the time several times);
+2. :attr:`EventQueue.now` is a plain attribute that :meth:`EventQueue.run`
+   sets with the environment's ``_now`` at every event (the public
+   ``Environment.now`` is a property around ``_now``, and every event of a
+   run reads the time several times: a property costs about 65 ns a read on
+   CPython 3.11, an attribute about 11);
 3. :meth:`EventQueue.run` is ``Environment.run`` and ``Environment.step``
    as one loop over that heap: a call is made; a SimPy event gets the same
    callbacks in the same order and the same crash on an undefused failure
@@ -34,7 +36,6 @@ from __future__ import annotations
 
 import math
 from heapq import heappop, heappush
-from operator import attrgetter
 from typing import Any, Callable
 
 import simpy
@@ -63,6 +64,8 @@ class EventQueue:
         The scheduled entries (item 1), a heap: ``heap[0]`` is the next one,
         its time first. Read only: what :meth:`alone_now` reads, for a
         caller that asks it once a frame and cannot afford the call.
+    now : float
+        Simulated time in seconds (item 2). Read only.
     """
 
     def __init__(self) -> None:
@@ -70,6 +73,8 @@ class EventQueue:
         self._heap = self.heap = self.env._queue        # item 1 of the module docstring
         self._eids = self.env._eid
         self._held = 0                      # entries of hold_in not yet committed or cancelled
+        # the environment's _now, which run sets at every event (item 2)
+        self.now: float = self.env._now
 
     def push(self, time: float, priority: int, fn: Callable[..., Any], args: tuple) -> None:
         """Schedule ``fn(*args)`` at the absolute time ``time`` (>= now) at
@@ -150,11 +155,6 @@ class EventQueue:
         heap = self._heap
         return not heap or heap[0][0] > self.env._now
 
-    #: Simulated time in seconds. A C-level getter of ``env._now``: read
-    #: several times per event, a Python-level property would cost ~5 % of a
-    #: message's time.
-    now = property(attrgetter("env._now"), doc="Simulated time in seconds.")
-
     def run(self, until_s: float | None) -> None:
         """Process events strictly before ``until_s`` (all if None), as
         ``Environment.run(until=until_s)`` would (item 3 of the module
@@ -174,7 +174,7 @@ class EventQueue:
         try:
             while heap:
                 item = heappop(heap)
-                env._now = item[0]
+                self.now = env._now = item[0]
                 if len(item) == 5:          # a netsim call (item 1)
                     item[3](*item[4])
                     continue

@@ -190,6 +190,16 @@ class CSMACDBus(SharedMedium):
         if not queue:
             del self._backlogged[src]
         self._collided[src] = 0
-        if not self._contention_pending:    # (_request_contention, inline)
-            self._contention_pending = True
-            self.in_medium_phase(self._contend)
+        if self._contention_pending:
+            return
+        if queue and len(self._backlogged) == 1 and not self.active and self.decide_now() \
+                and self._backoff_until.get(src, _NEVER) <= (now := self.sim.now) + 1e-12 \
+                and now >= self._jam_until - 1e-12:
+            # its sender has more and no one else has any (one saturating sender):
+            # _contend's decision, taken now (decide_now: nothing else happens at
+            # this instant), without the two calls that would get there
+            self._sending = src
+            self.start_frame(queue[0])
+            return
+        self._contention_pending = True     # (_request_contention, inline)
+        self.in_medium_phase(self._contend)
