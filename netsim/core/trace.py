@@ -6,7 +6,6 @@ layer can write them to MCAP without knowing the kernel's classes.
 from __future__ import annotations
 
 import gc
-from operator import attrgetter
 from typing import Any, Iterable, Iterator, Mapping, NamedTuple
 
 
@@ -106,11 +105,18 @@ class Trace:
         Record anything at all; a disabled trace costs one attribute test.
     kinds : iterable of str, optional
         Record only these kinds (all when omitted).
+
+    Attributes
+    ----------
+    enabled : bool
+    kinds : frozenset of str or None
+        As given (``kinds`` as a frozenset, None: all); either may be set,
+        and takes effect at once.
     """
 
     def __init__(self, enabled: bool = True, kinds: Iterable[str] | None = None) -> None:
-        self._enabled = bool(enabled)
-        self._kinds = None if kinds is None else frozenset(kinds)
+        self.enabled = bool(enabled)
+        self.kinds = None if kinds is None else frozenset(kinds)
         # the records drained so far (those kept), then the items of the rows
         # recorded since (turned into records by drain)
         self._records: list[TraceRecord] = []
@@ -132,7 +138,7 @@ class Trace:
         self._live_kinds = frozenset().union(
             *(kinds for _, kinds in self._listeners if kinds is not None))
         # whether a record is only staged: on, every kind, all kept, nobody listening
-        self._plain = (self._enabled and self._kinds is None and self._keep is None
+        self._plain = (self.enabled and self.kinds is None and self._keep is None
                        and not self._listeners and not self._batched)
         # then add_row is the staging list's own extend (a C call, no Python frame)
         self.add_row = self._flat.extend if self._plain else self._add_row
@@ -147,19 +153,18 @@ class Trace:
         self.__dict__.update(state)
         self._settle()
 
-    def _set_enabled(self, value: bool) -> None:
-        self._enabled = bool(value)
-        self._settle()
-
-    def _set_kinds(self, kinds: Iterable[str] | None) -> None:
-        self._kinds = None if kinds is None else frozenset(kinds)
-        self._settle()
-
-    # C-level getters: enabled is tested on every message and job
-    enabled = property(attrgetter("_enabled"), _set_enabled,
-                       doc="Record anything at all.")
-    kinds = property(attrgetter("_kinds"), _set_kinds,
-                     doc="The kinds recorded (a frozenset), or None: all of them.")
+    def __setattr__(self, name: str, value: Any) -> None:
+        # enabled and kinds are plain attributes: enabled is read on every message
+        # and job, and a property costs ~65 ns a read on CPython 3.11 (an
+        # attribute ~11); so setting either, rare, is where they are checked
+        # and the paths that depend on them settled
+        if name == "enabled":
+            value = bool(value)
+        elif name == "kinds":
+            value = None if value is None else frozenset(value)
+        object.__setattr__(self, name, value)
+        if (name == "enabled" or name == "kinds") and "_batched" in self.__dict__:
+            self._settle()
 
     @property
     def records(self) -> list[TraceRecord]:
@@ -224,7 +229,7 @@ class Trace:
         the record's own dict (not copied)."""
         if self._plain:
             self._flat.extend((time_s, kind, source, None, data))
-        elif self._enabled and (self._kinds is None or kind in self._kinds):
+        elif self.enabled and (self.kinds is None or kind in self.kinds):
             flat = self._flat
             flat.extend((time_s, kind, source, None, data))
             if self._live_all or kind in self._live_kinds:
@@ -245,7 +250,7 @@ class Trace:
         kind = row[1]
         if self._plain:
             self._flat.extend(row)
-        elif self._enabled and (self._kinds is None or kind in self._kinds):
+        elif self.enabled and (self.kinds is None or kind in self.kinds):
             flat = self._flat
             flat.extend(row)
             if self._live_all or kind in self._live_kinds:
