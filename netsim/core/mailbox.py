@@ -106,8 +106,9 @@ class Mailbox:
                 "index": payload.index, "y": payload.value,
                 "sample_s": payload.sample_time_s, "sent_s": sent, "arrival_s": now,
                 "age_s": now - payload.sample_time_s, "receiver": self.source})
-        for task in self._subscribers:
-            task.release(item)
+        if self._subscribers:       # (most have none: no iterator then)
+            for task in self._subscribers:
+                task.release(item)
         return True
 
     def _keep(self, item: Any) -> None:

@@ -90,7 +90,7 @@ class EventQueue:
         """:meth:`push` at ``now + delay`` (``delay`` >= 0) snapped to the
         nanosecond grid (no earlier than now): the body of
         ``Simulation.call_in``, here so that an event costs one Python call."""
-        now = self.env._now
+        now = self.now
         try:
             t = round((now + delay) * 1e9) / 1e9
         except OverflowError:       # past 1.8e299 s: no run reaches it (_NEVER)
@@ -101,7 +101,7 @@ class EventQueue:
         """:meth:`push` at ``time`` snapped to the nanosecond grid (no earlier
         than now): ``Simulation.call_at`` without its checks, for a caller
         whose ``time`` is finite and not in the past by construction."""
-        now = self.env._now
+        now = self.now
         try:
             t = round(time * 1e9) / 1e9
         except OverflowError:
@@ -123,7 +123,7 @@ class EventQueue:
         Until then :meth:`queued` counts it as scheduled; :meth:`alone_now`
         does not look at it (by the contract, the event that will commit or
         cancel it is queued at or before its time, or running)."""
-        now = self.env._now
+        now = self.now
         try:
             t = round((now + delay) * 1e9) / 1e9
         except OverflowError:

@@ -227,16 +227,17 @@ class Network(ABC):
         post-processing delay, when :meth:`post` puts it in the mailbox.
         (``post_delayed``: that delay is over; the body of :meth:`post`, here
         so that a packet delivered with no delay costs one Python call.)"""
+        dst = packet.dst
         if not post_delayed:
-            if packet.dst == BROADCAST:
+            if dst == BROADCAST:
                 for receiver in self.broadcast_receivers(packet):
                     self.deliver(replace(packet, dst=receiver))
                 return
-            if self._any_post and (post_s := self.post_delay_s(packet.dst)) > 0:
+            if self._any_post and (post_s := self.post_delay_s(dst)) > 0:
                 self.sim.push_in(post_s, _DELIVER, self.deliver, (packet, True))
                 return
         sim = self.sim
-        node = sim.components[packet.dst]
+        node = sim.components[dst]
         if not node.alive:
             self.drop(packet, "node_stopped")
             return
@@ -247,7 +248,7 @@ class Network(ABC):
         self.delays_s.append(delay)         # (also the count of deliveries: stats)
         if sim.trace.enabled:
             sim.trace.add_row((now, "delivered", self._source, _DELIVERED, packet.seq,
-                               packet.src, packet.dst, packet.send_time_s, delay))
+                               packet.src, dst, packet.send_time_s, delay))
         box = node.mailboxes.get(packet.port)
         (box if box is not None else node.mailbox(packet.port)).post(packet)
 

@@ -192,12 +192,16 @@ class CSMACDBus(SharedMedium):
         self._collided[src] = 0
         if self._contention_pending:
             return
-        if queue and len(self._backlogged) == 1 and not self.active and self.decide_now() \
-                and self._backoff_until.get(src, _NEVER) <= (now := self.sim.now) + 1e-12 \
+        sim = self.sim
+        now = sim.now
+        if queue and self._ending and len(self._backlogged) == 1 and not self.active \
+                and (not (heap := sim.heap) or heap[0][0] > now) \
+                and self._backoff_until.get(src, _NEVER) <= now + 1e-12 \
                 and now >= self._jam_until - 1e-12:
             # its sender has more and no one else has any (one saturating sender):
-            # _contend's decision, taken now (decide_now: nothing else happens at
-            # this instant), without the two calls that would get there
+            # _contend's decision, taken now (decide_now, inline: nothing else
+            # happens at this instant), without the two calls that would get there
+            self._ending = False
             self._sending = src
             self.start_frame(queue[0])
             return

@@ -75,6 +75,9 @@ class SharedMedium(Network):
         self.active: list[Transmission] = []
         self._by_size = self.phy.by_size          # (timing per size, or None)
         self._plain_end = type(self).end_frame is SharedMedium.end_frame
+        # the frame's end event, bound once (a bound method made per frame costs
+        # an allocation and its release)
+        self._end_event = self.end_frame if self._plain_end else self._frame_done
         # a MAC that leaves the hook as it is (FDMA: each band goes on by itself)
         # is not called at every frame's end
         self._tells_free = type(self).medium_free is not SharedMedium.medium_free
@@ -144,9 +147,9 @@ class SharedMedium(Network):
         # keeps end_frame as it is gets it as the frame's end event itself
         # (one call a frame less); one that overrides it, through _frame_done
         if self._plain_end:
-            sim.push_in(duration_s, _DELIVER, self.end_frame, (packet, tx))
+            sim.push_in(duration_s, _DELIVER, self._end_event, (packet, tx))
         else:
-            sim.push_in(duration_s, _DELIVER, self._frame_done, (tx,))
+            sim.push_in(duration_s, _DELIVER, self._end_event, (tx,))
         return tx
 
     def abort_frame(self, tx: Transmission, reason: str) -> None:

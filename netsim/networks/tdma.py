@@ -113,14 +113,22 @@ class StaticSlots:
         if self._wake_s < _INF and not self._dirty:
             return              # the pending wake-up is still the next start
         self._dirty = False
-        fit = self.next_fit()
-        if fit is None or fit[0] >= self._wake_s:
-            return
-        t, q = fit
-        self._token += 1
         medium = self.medium
         sim = medium.sim
-        if t == sim.now or sim.is_now(t):     # (the first: a frame after another, no call)
+        now = sim.now
+        _, i, start, end = self._cursor
+        if start <= now < end and (q := self._queues[self.schedule[i]]) \
+                and now + q[0][1] <= end + 1e-12:
+            t = now     # (next_fit's first step, inline: a frame after another in its slot)
+        else:
+            fit = self.next_fit()
+            if fit is None:
+                return
+            t, q = fit
+        if t >= self._wake_s:
+            return
+        self._token += 1
+        if t == now or sim.is_now(t):     # (the first: a frame after another, no call)
             if medium.decide_now():
                 self._wake_s = _INF     # a pending one is stale now
                 packet, duration_s = q.popleft()       # _start(q), a call fewer a frame
