@@ -33,10 +33,12 @@ def test_pops_come_in_heapq_order():
                 fifo.push(entry)
                 heapq.heappush(heap, entry)
             assert len(fifo) == fifo.size == len(heap)
+            assert fifo.first == (heap[0] if heap else None)    # kept after every change
         while heap:
             assert fifo.pop() == heapq.heappop(heap)
+            assert fifo.first == (heap[0] if heap else None)
             pops += 1
-        assert fifo.size == 0
+        assert fifo.size == 0 and fifo.first is None
     assert late_pushes > 500 and pops > 5000      # both paths were taken, many times
 
 

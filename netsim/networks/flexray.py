@@ -133,7 +133,7 @@ class FlexRayBus(SharedMedium):
         queue = self._dynamic[packet.src]
         entry = (packet.priority, self._order, packet, minislots)
         queue.push(entry)
-        if queue.head() is entry:      # a new head: the next minislot to use may move
+        if queue.first is entry:      # a new head: the next minislot to use may move
             self._plan()
 
     def _plan(self) -> None:
@@ -168,7 +168,7 @@ class FlexRayBus(SharedMedium):
             k0 = 0 if earliest <= seg else math.ceil((earliest - seg) / minislot_s - 1e-9)
             for k in range(k0, n):
                 queue = dynamic[schedule[k]]
-                if queue.size and queue.head()[3] <= n - k:
+                if queue.size and queue.first[3] <= n - k:   # type: ignore[index]
                     return seg + k * minislot_s, k
             cycle += 1
 

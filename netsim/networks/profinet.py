@@ -169,6 +169,7 @@ class ProfinetIO(Network):
         self._order = 0
         self._cut: set[tuple[str, int]] = set()     # (node, frame) cutting through node
         self._held: set[tuple[str, int]] = set()    # (node, frame) stored in node's memory
+        self._hop_done_event = self._hop_done   # bound once: not a bound method a hop
 
     # -- topology -----------------------------------------------------------------------------
     def _routes(self) -> dict[str, dict[str, str]]:
@@ -308,7 +309,7 @@ class ProfinetIO(Network):
         now = self.sim.now
         if link.pending or not link.queue.size or link.free_s > now + _EPS_S:
             return
-        packet = link.queue.head()[2]
+        packet = link.queue.first[2]      # type: ignore[index]
         duration = self._by_size[packet.size_bits][1]
         window = self._nrt_window       # (nrt_start's first answer, inline: once a hop)
         if self._own_nrt_start and window[0] <= now and now + duration <= window[1] + _EPS_S:
@@ -326,7 +327,7 @@ class ProfinetIO(Network):
         if sim.trace.enabled:
             sim.record("tx_start", self._source, seq=packet.seq, src=node, duration_s=duration)
         # push_in: call_in without its checks, which a PHY's airtime (finite, >= 0) passes
-        sim.push_in(duration, _MEDIUM, self._hop_done, (node, hop, packet, link))
+        sim.push_in(duration, _MEDIUM, self._hop_done_event, (node, hop, packet, link))
         if hop != packet.dst and self.address_s < duration:
             # (a frame no longer than its address is whole when its address is read:
             # stored and forwarded by _hop_done, not also cut through, which handled

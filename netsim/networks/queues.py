@@ -26,24 +26,27 @@ class PriorityFifo:
     2. a push whose order is the largest of its priority so far (the usual
        case: orders count up) costs an append; an earlier one is put in
        its place by a scan from the back;
-    3. :attr:`size` (and ``len``, and truth) is the number of entries:
-       an attribute, which a MAC reads once a frame without a call.
+    3. :attr:`size` (and ``len``, and truth) is the number of entries, and
+       :attr:`first` the smallest entry (None when empty, and :meth:`head`
+       otherwise): attributes, which a MAC reads once a frame without a call.
     """
 
-    __slots__ = ("_by_priority", "_priorities", "size")
+    __slots__ = ("_by_priority", "_priorities", "size", "first")
 
     def __init__(self) -> None:
         self._by_priority: dict[Any, deque[tuple]] = {}
         self._priorities: list[Any] = []     # a heap: the priorities that have entries
         self.size = 0
+        self.first: tuple | None = None
 
     def push(self, entry: tuple) -> None:
         """Queue ``entry`` (item 2)."""
         self.size += 1
         queue = self._by_priority.get(entry[0])
         if queue and queue[-1][1] < entry[1]:     # the usual case first
-            queue.append(entry)
-        elif not queue:
+            queue.append(entry)         # (behind another: not the first)
+            return
+        if not queue:
             if queue is None:
                 queue = self._by_priority[entry[0]] = deque()
             heappush(self._priorities, entry[0])
@@ -53,18 +56,22 @@ class PriorityFifo:
             while at and queue[at - 1][1] > entry[1]:
                 at -= 1
             queue.insert(at, entry)
+        self.first = self._by_priority[self._priorities[0]][0]
 
     def head(self) -> tuple:
-        """The smallest entry (the queue is not empty)."""
-        return self._by_priority[self._priorities[0]][0]
+        """The smallest entry (the queue is not empty): :attr:`first`."""
+        return self.first      # type: ignore[return-value]
 
     def pop(self) -> tuple:
         """Remove and return the smallest entry (the queue is not empty)."""
         queue = self._by_priority[self._priorities[0]]
         entry = queue.popleft()
-        if not queue:
-            heappop(self._priorities)
         self.size -= 1
+        if queue:
+            self.first = queue[0]
+        else:
+            heappop(self._priorities)
+            self.first = self._by_priority[self._priorities[0]][0] if self._priorities else None
         return entry
 
     def __len__(self) -> int:
