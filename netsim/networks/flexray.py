@@ -96,6 +96,8 @@ class FlexRayBus(SharedMedium):
         self._token = 0
         self._planned: tuple[float, int] | None = None    # the pending minislot's (time, k)
         self._order = 0
+        self._minislot_event = self._minislot     # bound once: not a bound method a frame
+        self._own_routing = type(self).is_dynamic is FlexRayBus.is_dynamic
 
     def node_names(self) -> dict[str, Sequence[str]]:
         return {**super().node_names(), "schedule": self.schedule,
@@ -149,10 +151,13 @@ class FlexRayBus(SharedMedium):
         if found is None:
             return
         t, k = found
-        if self.sim.is_now(t):
-            self.in_medium_phase(self._minislot, self._token, k)
-        else:
-            self.sim.call_at(t, _MEDIUM, self._minislot, self._token, k)
+        sim = self.sim
+        # (a minislot 2 ns or more ahead is not in now's nanosecond, whatever the
+        # rounding: is_now's two conversions only nearer)
+        if t - sim.now < 2e-9 and sim.is_now(t):
+            self.in_medium_phase(self._minislot_event, self._token, k)
+        else:       # (finite and not before now, by _next_minislot: call_at's checks hold)
+            sim.push_at(t, _MEDIUM, self._minislot_event, (self._token, k))
 
     def _next_minislot(self) -> tuple[float, int] | None:
         if not self._dynamic_queued:
@@ -187,7 +192,10 @@ class FlexRayBus(SharedMedium):
         return packet.port in self.dynamic_ports or packet.src not in self._static_owners
 
     def transmit(self, packet: Packet) -> None:
-        if self.is_dynamic(packet):     # (a hook: a subclass may route otherwise)
+        # is_dynamic is a hook (a subclass may route otherwise); this class's own,
+        # inline: once a frame
+        if (packet.port in self.dynamic_ports or packet.src not in self._static_owners) \
+                if self._own_routing else self.is_dynamic(packet):
             self._send_dynamic(packet)
         else:
             by_size = self._by_size     # (frame_time_s's lookup, inline: once a frame)
