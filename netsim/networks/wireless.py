@@ -149,6 +149,8 @@ class RadioMedium(Network):
         self._tells_busy = mac.on_busy is not RadioMedium.on_busy
         self._tells_idle = mac.on_idle is not RadioMedium.on_idle
         self._tells_change = mac.medium_changed is not RadioMedium.medium_changed
+        # events scheduled once a frame, bound once (not a bound method a frame)
+        self._end_event = self._end
 
     def built_problems(self) -> list[tuple[tuple, str]]:
         """Positions read from a plant's state that the built setup cannot give."""
@@ -221,7 +223,7 @@ class RadioMedium(Network):
             sim.record("tx_start", self._source, seq=packet.seq, src=src,
                        duration_s=tx.end_s - now)
         # (now + airtime snapped, as call_at(tx.end_s) would; the time is valid)
-        sim.push_in(airtime, _DELIVER, self._end, (tx,))
+        sim.push_in(airtime, _DELIVER, self._end_event, (tx,))
         if was_idle:
             self.on_busy(was_idle)
         if self._tells_change:

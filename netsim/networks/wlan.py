@@ -138,6 +138,9 @@ class WLAN(RadioMedium):
         self._token = 0
         # the live _fire: (its time, when it was scheduled), or None
         self._pending: tuple[float, float] | None = None
+        # events scheduled once a frame, bound once (not a bound method a frame)
+        self._fire_event, self._begin_ack_event = self._fire, self.begin_ack
+        self._timeout_event = self._timeout
 
     def node_names(self) -> dict[str, Any]:
         return {**super().node_names(), "positions": {s: s for s in self.stations}}
@@ -226,7 +229,7 @@ class WLAN(RadioMedium):
         self._token += 1
         self._pending = None if at is None else (at, now)
         if at is not None:                  # (at >= now, finite)
-            self.sim.push_at(at, _MEDIUM, self._fire, (self._token,))
+            self.sim.push_at(at, _MEDIUM, self._fire_event, (self._token,))
 
     def _fire(self, token: int) -> None:
         if token != self._token:
@@ -319,12 +322,13 @@ class WLAN(RadioMedium):
         if packet.dst in self._st and self.received(tx, packet.dst) \
                 and not (self.loss is not None and self.is_lost(packet)):
             self.deliver_once(packet)       # (a retry after a lost ACK: not again)
-            sim.push_in(self.timing.sifs_s, _DELIVER, self.begin_ack,
+            sim.push_in(self.timing.sifs_s, _DELIVER, self._begin_ack_event,
                         (packet.dst, self.timing.ack_bits, src, st.attempt))
             if self._hold_timeouts:     # scheduled only if the ACK is late or lost
-                self.hold_timeout(src, self.ack_timeout_s, self._timeout, src, st.attempt)
+                self.hold_timeout(src, self.ack_timeout_s, self._timeout_event, src,
+                                  st.attempt)
                 return
-        sim.push_in(self.ack_timeout_s, _MEDIUM, self._timeout, (src, st.attempt))
+        sim.push_in(self.ack_timeout_s, _MEDIUM, self._timeout_event, (src, st.attempt))
 
     def _done(self, node: str) -> None:
         st = self._st[node]

@@ -70,6 +70,9 @@ class ZigBee(RadioMedium):
         # the ACK starts turnaround_s after its frame: its timeout can be held,
         # unless it comes first (RadioMedium, item 5)
         self._hold_timeouts = turnaround_s <= ack_timeout_s
+        # events scheduled once a frame, bound once (not a bound method a frame)
+        self._cca_event, self._send_ack_event = self._cca, self._send_ack
+        self._timeout_event = self._timeout
 
     def node_names(self) -> dict[str, Any]:
         return {**super().node_names(), "positions": {s: s for s in self.stations}}
@@ -96,7 +99,7 @@ class ZigBee(RadioMedium):
         if self.sim.trace.enabled:
             self.sim.record("backoff", self._source, src=node, nb=nb, be=be, slots=slots)
         self.sim.push_in(slots * self.backoff_period_s + self.cca_s, _MEDIUM,
-                         self._cca, (node, nb, be))
+                         self._cca_event, (node, nb, be))
 
     def _cca(self, node: str, nb: int, be: int) -> None:
         if self.stopped(node):
@@ -140,11 +143,12 @@ class ZigBee(RadioMedium):
         self._attempt[src] = attempt = self._attempt[src] + 1
         if got:
             self.deliver_once(packet)       # (a retry after a lost ACK: not again)
-            sim.push_in(self.turnaround_s, _DELIVER, self._send_ack, (packet.dst, src, attempt))
+            sim.push_in(self.turnaround_s, _DELIVER, self._send_ack_event,
+                        (packet.dst, src, attempt))
             if self._hold_timeouts:         # scheduled only if the ACK is late or lost
-                self.hold_timeout(src, self.ack_timeout_s, self._timeout, src, attempt)
+                self.hold_timeout(src, self.ack_timeout_s, self._timeout_event, src, attempt)
                 return
-        sim.push_in(self.ack_timeout_s, _MEDIUM, self._timeout, (src, attempt))
+        sim.push_in(self.ack_timeout_s, _MEDIUM, self._timeout_event, (src, attempt))
 
     def _send_ack(self, receiver: str, sender: str, attempt: int) -> None:
         if self.stopped(receiver):
