@@ -1,5 +1,6 @@
 """The benchmark scripts run (small sizes, no timing asserted: speed targets
 are read from their output, never asserted in tests)."""
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -29,6 +30,14 @@ def test_benchmark_script_runs(script, args, expected):
                          text=True, timeout=300, env=ENV)   # this checkout, whatever is installed
     assert out.returncode == 0, out.stderr
     assert expected in out.stdout
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="needs valgrind")
+def test_instruction_counts_run():
+    out = subprocess.run([sys.executable, str(BENCH / "instructions.py"), "--frames", "20", "can"],
+                         capture_output=True, text=True, timeout=300, env=ENV)
+    assert out.returncode == 0, out.stderr
+    assert "instructions/frame" in out.stdout and "netsim/bare" in out.stdout
 
 
 def _networks_benchmark():
