@@ -133,9 +133,9 @@ class EventQueue:
 
     def commit(self, entry: tuple) -> None:
         """Push an entry of :meth:`hold_in` (in an event that sorts before it)."""
-        if entry[0] < self.env._now:
+        if entry[0] < self.now:
             raise SchedulingError(f"a held event for {entry[0]} s committed at "
-                                  f"{self.env._now} s, after its time")
+                                  f"{self.now} s, after its time")
         self._held -= 1
         heappush(self._heap, entry)
 
@@ -153,7 +153,7 @@ class EventQueue:
         phase): what a caller does now is then what it would do in any later
         phase of this instant, since nothing can happen in between."""
         heap = self._heap
-        return not heap or heap[0][0] > self.env._now
+        return not heap or heap[0][0] > self.now
 
     def run(self, until_s: float | None) -> None:
         """Process events strictly before ``until_s`` (all if None), as
