@@ -114,6 +114,9 @@ class Trace:
         and takes effect at once.
     """
 
+    #: Whether __init__ has set every attribute (_settle may run).
+    _ready = False
+
     def __init__(self, enabled: bool = True, kinds: Iterable[str] | None = None) -> None:
         self.enabled = bool(enabled)
         self.kinds = None if kinds is None else frozenset(kinds)
@@ -131,6 +134,7 @@ class Trace:
         self._counting = False
         self._counts: dict[tuple[str, str], int] = {}
         self._settle()
+        self._ready = True
 
     def _settle(self) -> None:
         # which kinds a live listener wants at once (all of them, or these)
@@ -163,7 +167,9 @@ class Trace:
         elif name == "kinds":
             value = None if value is None else frozenset(value)
         object.__setattr__(self, name, value)
-        if (name == "enabled" or name == "kinds") and "_batched" in self.__dict__:
+        # (_ready, not a look in __dict__: reading __dict__ makes CPython keep the
+        # attributes in a real dict, and every read of them slower)
+        if (name == "enabled" or name == "kinds") and self._ready:
             self._settle()
 
     @property
