@@ -59,11 +59,14 @@ def main() -> None:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--frames", type=int, default=1000, help="frames per sender (of 4)")
-    parser.add_argument("media", nargs="*", default=list(networks.MEDIA),
-                        choices=list(networks.MEDIA))
+    # (no choices: argparse 3.11 tests an empty list of them against the choices)
+    parser.add_argument("media", nargs="*", help=f"default: all of {', '.join(networks.MEDIA)}")
     args = parser.parse_args()
+    unknown = [m for m in args.media if m not in networks.MEDIA]
+    if unknown:
+        parser.error(f"unknown media {', '.join(unknown)}; choose from {', '.join(networks.MEDIA)}")
     total = 4 * args.frames
-    for name in args.media:
+    for name in args.media or list(networks.MEDIA):
         bare, ours = (count(name, side, args.frames) / total for side in ("bare", "netsim"))
         print(f"{name:12s} bare SimPy {bare:8.0f}  netsim {ours:8.0f} instructions/frame   "
               f"netsim/bare {ours / bare:.3f}", flush=True)
