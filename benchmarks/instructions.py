@@ -7,8 +7,8 @@ ping-pong went from 87k to 194k messages/s in one session), so the time
 ratio of ``networks.py`` needs many repetitions to tell a 3 % change from
 noise. An instruction count is the same from run to run (with
 ``PYTHONHASHSEED`` fixed: string hashes change dict probes by up to 5 %),
-and its ratio follows the time ratio within about 0.1 on the wired media
-(802.11's time ratio is about 0.5 above its instruction ratio: memory,
+and its ratio follows the time ratio within about 0.15 on the wired media
+(802.11's time ratio is 0.6 to 0.7 above its instruction ratio: memory,
 which instructions do not see). Each side runs twice to warm up, then
 callgrind counts one run (``--instr-atstart=no``, switched on and off
 around it with ``callgrind_control``). Needs valgrind; about 15 s a side.
