@@ -10,6 +10,17 @@ the API and ``docs/architecture.md`` for the layers:
 This package is the public façade: it re-exports the names a model builder
 uses. No module inside netsim imports it; each imports the layer it needs.
 """
+# ruff: noqa: E402  (the imports below come after the interrupt hook on purpose)
+import sys as _sys
+
+from .errors import interrupt_hook as _interrupt_hook
+
+# Ctrl-C while the API below imports (most of a short command's first second)
+# is told in one line, not with the import's traceback; the hook is the
+# process's own again once the imports are done (netsim.cli keeps one until
+# its handler takes over)
+_sys.excepthook = _importing_hook = _interrupt_hook(_sys.excepthook)
+
 from .blocks import (PID, Actuator, Controller, ControlTask, Inputs, NetworkedLoop, Port, Sensor,
                      StaticGain, controller_registry, networked_loop)
 from .core import (FINISHED, RETURNED, Battery, Clock, ConstantTime, DeadlineMonotonic,
@@ -35,5 +46,8 @@ from .plants import (BoxCornerNoise, DiscreteLTIPlant, GaussianNoise, LTIPlant, 
                      ODEPlant, PeriodicDisturbance, Plant, noise_registry, record_states)
 
 __version__ = "0.1.0"
+
+if _sys.excepthook is _importing_hook:          # (unless something replaced it meanwhile)
+    _sys.excepthook = _importing_hook.previous  # type: ignore[attr-defined]
 
 __all__ = [name for name in dir() if not name.startswith("_")]

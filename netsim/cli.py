@@ -26,7 +26,7 @@ from typing import Any, Callable, Sequence
 
 from .errors import (EXIT_CANNOT_RUN, EXIT_INTERNAL, EXIT_INTERRUPTED, EXIT_INVALID, EXIT_OK,
                      EXIT_USAGE, LogError, NetsimError, OutputError, ReportError, SweepError,
-                     RegistryError, UsageError, ValidationError, exit_status)
+                     RegistryError, UsageError, ValidationError, exit_status, interrupt_hook)
 
 DESCRIPTION = ("Discrete-event co-simulation of networked control systems: check, design, "
                "run and replay experiment files, run Monte-Carlo sweeps and report on them "
@@ -453,6 +453,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         args = build_parser().parse_args(argv)
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE
+    except KeyboardInterrupt:
+        print("netsim: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     args.argv = argv        # for the traceback file of an internal error
     try:
         return COMMANDS[args.command](args)
@@ -461,7 +464,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def entry() -> None:
-    """Console-script entry point."""
+    """Console-script entry point. Ctrl-C before :func:`main`'s handlers (the
+    imports of ``netsim`` itself are covered by its own hook) is told in one
+    line too (:func:`netsim.errors.interrupt_hook`)."""
+    sys.excepthook = interrupt_hook(sys.excepthook)
     sys.exit(main())
 
 

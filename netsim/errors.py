@@ -41,6 +41,10 @@ This module imports nothing of netsim: every layer may import it.
 """
 from __future__ import annotations
 
+import sys
+from types import TracebackType
+from typing import Callable
+
 #: The exit codes of the ``netsim`` command (docs/cli.md, "Exit status").
 EXIT_OK = 0
 #: An input or output named on the command line cannot be used: a missing or
@@ -56,6 +60,27 @@ EXIT_CANNOT_RUN = 3
 EXIT_INTERNAL = 4
 #: Ctrl-C (128 + SIGINT, as shells report it).
 EXIT_INTERRUPTED = 130
+
+#: What ``sys.excepthook`` is: called with an uncaught exception's class, value, traceback.
+ExceptHook = Callable[[type[BaseException], BaseException, "TracebackType | None"], object]
+
+
+def interrupt_hook(previous: ExceptHook) -> ExceptHook:
+    """An excepthook that reports an uncaught ``KeyboardInterrupt`` in one
+    line (``netsim: interrupted``) and hands any other exception to
+    ``previous``. For the second or so of a command in which its modules
+    import, before the command's own handler is in place: Ctrl-C there
+    would otherwise print the traceback of the import it stopped. The
+    process still ends by SIGINT, as CPython ends on an uncaught interrupt,
+    which shells report as status 130 (:data:`EXIT_INTERRUPTED`)."""
+    def hook(kind: type[BaseException], value: BaseException,
+             tb: TracebackType | None) -> object:
+        if issubclass(kind, KeyboardInterrupt):
+            print("netsim: interrupted", file=sys.stderr)
+            return None
+        return previous(kind, value, tb)
+    hook.previous = previous  # type: ignore[attr-defined]
+    return hook
 
 
 class NetsimError(Exception):

@@ -122,6 +122,55 @@ def test_ctrl_c_stops_cleanly_with_the_log_finished(tmp_path):
     assert metrics["run"]["interrupted"] and 0 < metrics["run"]["simulated_s"] < 100000
 
 
+#: A child that raises KeyboardInterrupt where Ctrl-C would land in a short
+#: command: while ``netsim`` imports its API (when ``netsim.plants`` is
+#: first imported), as the SIGINT of a user's Ctrl-C would.
+_INTERRUPTED_IMPORT = """
+import sys
+class Interrupt:
+    def find_spec(self, name, path=None, target=None):
+        if name == "netsim.plants":
+            raise KeyboardInterrupt
+sys.meta_path.insert(0, Interrupt())
+{body}
+"""
+
+
+@pytest.mark.parametrize("body", ["import netsim", "from netsim.cli import entry; entry()"])
+def test_ctrl_c_while_netsim_imports_is_one_line_not_a_traceback(body):
+    import signal
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", _INTERRUPTED_IMPORT.format(body=body)],
+                          capture_output=True, text=True, env=ENV, timeout=120)
+    assert proc.stderr == "netsim: interrupted\n"
+    # CPython ends on an uncaught interrupt by SIGINT: a shell's status 130
+    assert proc.returncode == -signal.SIGINT
+
+
+def test_netsim_leaves_the_excepthook_as_it_found_it_once_imported():
+    import subprocess
+    import sys
+
+    child = ("import sys; before = sys.excepthook; import netsim; "
+             "print(sys.excepthook is before)")
+    proc = subprocess.run([sys.executable, "-c", child], capture_output=True, text=True,
+                          env=ENV, timeout=120)
+    assert proc.stdout == "True\n", proc.stderr
+
+
+def test_interrupt_hook_tells_an_interrupt_and_passes_the_rest_on(capsys):
+    from netsim.errors import interrupt_hook
+
+    seen = []
+    hook = interrupt_hook(lambda *exc: seen.append(exc[0]))
+    hook(KeyboardInterrupt, KeyboardInterrupt(), None)
+    hook(ValueError, ValueError("x"), None)
+    assert capsys.readouterr().err == "netsim: interrupted\n"
+    assert seen == [ValueError]
+
+
 def test_infeasible_design_is_reported_not_a_traceback(tmp_path, capsys):
     out = tmp_path / "never"
     code = main(["run", str(THESIS / "6_4_robust_dpc.yaml"), "--out", str(out), "--quiet",
