@@ -71,3 +71,45 @@ def test_matched_noise_from_disk_draws_the_same(tmp_path, monkeypatch):
     b = noise.GaussianNoise(**spec)
     ra, rb = np.random.default_rng(5), np.random.default_rng(5)
     assert np.array_equal(a.sample_many(ra, 1000), b.sample_many(rb, 1000))
+
+
+#: A child that runs 6.4 for 3 simulated s with the given BLAS threads (0: the
+#: libraries' own, two on a 2-core machine) and prints a hash of its log's messages.
+_RUN = """
+import hashlib, sys, tempfile
+from pathlib import Path
+from mcap.reader import make_reader
+from netsim.experiments.runner import run_experiment
+with tempfile.TemporaryDirectory() as out:
+    run_experiment("{file}", out, 0, {{("outputs", "figures"): False, ("duration_s",): 3.0}},
+                   progress=False, blas_threads={threads})
+    h = hashlib.sha256()
+    with open(Path(out) / "run.mcap", "rb") as fh:
+        for _, channel, msg in make_reader(fh).iter_messages(log_time_order=False):
+            h.update(channel.topic.encode() + msg.log_time.to_bytes(8, "little") + msg.data)
+    print(h.hexdigest())
+"""
+
+
+def test_a_run_logs_the_same_whoever_filled_the_cache(tmp_path):
+    """The design, Algorithm 4.1 and the matched noise are computed on one BLAS
+    thread whatever the caller's (cache.computing): an entry left by a caller
+    with more threads (two sum a product in another order: 3.6e-16 apart in
+    Algorithm 4.1's references here) must not change a later run's log. Run
+    A fills an empty cache on the libraries' own threads; run B, pinned,
+    reads it; run C computes everything afresh (the cache off). B's and C's
+    logs' messages must be the same bytes."""
+    from pathlib import Path
+    file = Path(__file__).resolve().parents[1] / "experiments/thesis/6_4_robust_dpc.yaml"
+    env = {**__import__("os").environ, "NETSIM_CACHE_DIR": str(tmp_path)}
+
+    def run(threads: int, cache_dir: str) -> str:
+        proc = subprocess.run([sys.executable, "-c", _RUN.format(file=file, threads=threads)],
+                              capture_output=True, text=True, check=True,
+                              env={**env, "NETSIM_CACHE_DIR": cache_dir})
+        return proc.stdout.strip()
+
+    run(0, str(tmp_path))       # (its own log may differ: its run has two threads)
+    assert sorted(p.name.split("-")[0] for p in tmp_path.glob("*.pkl")) == \
+        ["algorithm_4_1", "design", "matched_moments", "matched_moments"]
+    assert run(1, str(tmp_path)) == run(1, "off")

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from netsim import ConfigurationError, Controller, Fifo, Inputs, Port, controller_registry
+from netsim.core import cache
 
 from .design import Design, DistributedModel, cached_design
 from .model import AgentLayout
@@ -404,7 +405,8 @@ class TubeDPCAgent(RobustDPCAgent):
         memo = design.__dict__.setdefault("_tube_references", {})
         key = (np.asarray(x0, float).tobytes(), id(goals))
         if key not in memo:
-            memo[key] = tube_references(design, x0, cls._path(design, goals))
+            with cache.computing():     # (kept with the design: the same bits for every caller)
+                memo[key] = tube_references(design, x0, cls._path(design, goals))
         return copy.deepcopy(memo[key])
 
     @staticmethod
@@ -416,7 +418,8 @@ class TubeDPCAgent(RobustDPCAgent):
         # by identity: waypoints hold arrays (no hash); the entry keeps them alive
         memo = design.__dict__.setdefault("_goal_paths", {})
         if id(goals) not in memo:
-            memo[id(goals)] = (goals, tube_goal_path(design, goals))
+            with cache.computing():
+                memo[id(goals)] = (goals, tube_goal_path(design, goals))
         return memo[id(goals)][1]
 
     def goal_window(self, k: int, t_s: float) -> tuple[np.ndarray | None, np.ndarray | None]:

@@ -265,7 +265,8 @@ def cached_design(model: DistributedModel, settings: Any,
     if d is None:
         d = cache.load(key)
         if not isinstance(d, Design):
-            d = build(model, settings)
+            with cache.computing():     # (the same bits whatever the caller's BLAS threads)
+                d = build(model, settings)
             cache.store(key, d)
         d.__dict__["_cache_key"] = key   # Algorithm 4.1's results are cached under it
         if len(_DESIGNS) >= _DESIGNS_KEPT:
@@ -589,7 +590,8 @@ def _memo(memo: dict[bytes, Any], key: tuple, compute: Callable[[], Any]) -> Any
     k = b"|".join(np.ascontiguousarray(p, float).tobytes() if isinstance(p, np.ndarray)
                   else repr(p).encode() for p in key)
     if k not in memo:
-        memo[k] = compute()
+        with cache.computing():         # (kept with the design: the same bits for every caller)
+            memo[k] = compute()
     return memo[k]
 
 

@@ -53,7 +53,8 @@ def initial_references(design: Design, x0: np.ndarray) -> InitialReferences:
             if isinstance(found, InitialReferences):
                 memo[key] = found
         if key not in memo:
-            memo[key] = algorithm_4_1(design, x0)
+            with cache.computing():     # (the same bits whatever the caller's BLAS threads)
+                memo[key] = algorithm_4_1(design, x0)
             if disk_key is not None:
                 cache.store(disk_key, memo[key])
     return copy.deepcopy(memo[key])

@@ -10,6 +10,12 @@ upgrading a solver never serves a stale result. The folder is ``$NETSIM_CACHE_DI
 ``$XDG_CACHE_HOME/netsim`` (``~/.cache/netsim``); ``NETSIM_CACHE_DIR=off``
 turns the cache off. A missing, unreadable or foreign entry is recomputed.
 Writes are atomic (a temporary file renamed), so concurrent workers are safe.
+
+A value to cache is computed inside :func:`computing`: on one BLAS thread,
+whatever the caller's (a multi-threaded product sums in another order, so an
+entry computed by an unpinned caller, such as a script or ``netsim design``,
+would give every later run that finds it other bits than a fresh computation:
+the same experiment and seed would log differently by the cache's history).
 """
 from __future__ import annotations
 
@@ -19,8 +25,11 @@ import os
 import pickle
 import tempfile
 from importlib import metadata
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
+
+from .threads import blas_threads
 
 
 def folder() -> Path | None:
@@ -58,6 +67,15 @@ def key(kind: str, *parts: Any, code: tuple[str, ...]) -> str:
     for part in parts:
         h.update(part if isinstance(part, bytes) else repr(part).encode())
     return f"{kind}-{h.hexdigest()[:32]}"
+
+
+@contextmanager
+def computing() -> Iterator[None]:
+    """The block that computes a value this cache keeps (on disk or in a
+    process's memory): on one BLAS thread, so that the value is the same
+    bits whatever threads the caller runs with (module docstring)."""
+    with blas_threads(1):
+        yield
 
 
 def load(name: str) -> Any:

@@ -121,6 +121,14 @@ class GaussianNoise(NoiseModel):
         if hit is not None:
             self.mean, self.cov, self._sqrt = (a.copy() for a in hit)
             return
+        with cache.computing():     # (the same bits whatever the caller's BLAS threads)
+            self._iterate_moments(n, iterations)
+        _MATCHED[key] = (self.mean.copy(), self.cov.copy(), self._sqrt.copy())
+        cache.store(disk_key, _MATCHED[key])
+
+    def _iterate_moments(self, n: int, iterations: int) -> None:
+        """:meth:`_match_moments`' fixed point: sets ``mean``, ``cov`` and
+        ``_sqrt``, or raises if it diverges."""
         z = np.random.default_rng(20210901).standard_normal((n, self.dim))
         mean, cov = self.target_mean.copy(), self.target_cov.copy()
         for it in range(iterations):
@@ -152,8 +160,6 @@ class GaussianNoise(NoiseModel):
         self.cov = cov
         w, v = np.linalg.eigh(cov)
         self._sqrt = v * np.sqrt(np.clip(w, 0.0, None))
-        _MATCHED[key] = (self.mean.copy(), self.cov.copy(), self._sqrt.copy())
-        cache.store(disk_key, _MATCHED[key])
 
     def _inside(self, x: np.ndarray) -> bool:
         # (the arrays' own all(): np.all's Python wrapper costs more than the test)
