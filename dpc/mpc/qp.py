@@ -167,6 +167,10 @@ class AgentQP:
             stage[:, 2 * n + nu:] = Ubox.b
             template[s1:] = agent.X_f.b
             self._b_template = template
+            # rhs's box rows: a buffer, and the bounds as [hi, -lo]
+            self._box = np.empty((N, 2 * n))
+            self._E_box = np.concatenate([self._E_hi, -self._E_lo])
+            self._X_box = np.concatenate([self._X_hi, -self._X_lo])
         self.n_constraints = self.n_eq + self.n_ineq
         self.A_all = sparse.vstack([Aeq.tocsc(), G], format="csc")
         self._G = G
@@ -190,12 +194,15 @@ class AgentQP:
             b[:ne] = np.asarray(coupling, float).reshape(-1)
             b[ne:s0] = self._cz - self._Tz @ x
             stage = b[s0:s1].reshape(self.N, self._stage_rows)
-            hi, lo = stage[:, :n], stage[:, n:2 * n]
-            np.add(self._E_hi, x_ref, out=hi)
-            np.minimum(hi, self._X_hi, out=hi)
-            np.add(self._E_lo, x_ref, out=lo)
-            np.maximum(lo, self._X_lo, out=lo)
-            np.negative(lo, out=lo)
+            # the box rows [hi, -lo] of each stage in three operations on one
+            # buffer: hi = min(x_ref + E_hi, X_hi) and -lo = -max(x_ref + E_lo,
+            # X_lo) = min(-x_ref - E_lo, -X_lo), the same floats (negation is
+            # exact, and rounding symmetric in sign)
+            box = self._box
+            box[:, :n] = x_ref
+            np.negative(x_ref, out=box[:, n:])
+            np.add(box, self._E_box, out=box)
+            np.minimum(box, self._X_box, out=stage[:, :2 * n])
             # U's bounds are there: b_U + A_U u~ is the same sum as A_U u~ + b_U
             stage[:, 2 * n:2 * n + nu] += u_ref @ self._U_AT
             return b

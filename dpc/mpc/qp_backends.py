@@ -171,6 +171,15 @@ class DaqpQP(QPBackend):
         self._St = np.ascontiguousarray(S.T)
         self._G = qp._G.tocsr()
         self._G_times = SparseMatVec(self._G)
+        # d is zero past the states (T's input rows are zero): the products
+        # with d take its first nx entries and the state columns (the same
+        # floats: the terms dropped are products with zero), and z's input
+        # part is v's (S's input rows are [0 I])
+        self._nx, self._n = nx, n
+        self._T_x = np.ascontiguousarray(T[:nx])
+        self._SH2_x = np.ascontiguousarray(self._SH2[:, :nx])
+        self._S_x = np.ascontiguousarray(S[:nx])
+        self._G_x_times = SparseMatVec(self._G[:, :nx].tocsr())
         Hc = 2.0 * S.T @ H @ S
         Ac = np.asarray(self._G @ S)
         self._lower = np.full(qp.n_ineq, -1e30)
@@ -184,13 +193,16 @@ class DaqpQP(QPBackend):
                              "positive definite")
 
     def solve(self, b: np.ndarray, q: np.ndarray | None) -> BackendResult:
-        qp = self.qp
-        d = self._T @ b[:qp.n_eq]
-        f = self._SH2 @ d
+        ne, nx = self.qp.n_eq, self._nx
+        d_x = self._T_x @ b[:ne]
+        f = self._SH2_x @ d_x
         if q is not None:
             f += self._St @ q
-        self._model.update(f=f, bupper=b[qp.n_eq:] - self._G_times(d))
+        self._model.update(f=f, bupper=b[ne:] - self._G_x_times(d_x))
         v, _, flag, info = self._model.solve()
         status = _DAQP_STATUS.get(flag) or f"DAQP exit flag {int(flag)}"
-        z = self._S @ np.asarray(v) + d
+        v = np.asarray(v)
+        z = np.empty(self.qp.nz)
+        np.add(self._S_x @ v, d_x, out=z[:nx])
+        z[nx:] = v[self._n:]
         return BackendResult(z, flag > 0, status, int(info["iterations"]))
