@@ -5,8 +5,9 @@ threshold, interference and the error model; the MACs are
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import AbstractSet, Any, Callable, Mapping
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
@@ -25,6 +26,11 @@ _DELIVER, _MEDIUM = Phase.DELIVER, Phase.MEDIUM
 DBM_LIMIT = 1000.0
 
 
+#: A frame's interference and deaf stations while no other frame overlapped it.
+_NO_INTERFERENCE: Mapping[str, float] = MappingProxyType({})
+_NO_ONE: AbstractSet[str] = frozenset()
+
+
 @dataclass(eq=False, slots=True)
 class RadioTx:
     """A frame on the air: who sends it, its bits, the power it reaches each
@@ -40,8 +46,10 @@ class RadioTx:
     end_s: float
     power_mw: dict[str, float]
     sensed_by: list[str]
-    interference_mw: dict[str, float] = field(default_factory=dict)
-    deaf: set[str] = field(default_factory=set)
+    # (shared empty ones until a second frame overlaps: most frames are alone
+    # on the air, and two containers a frame cost more than the test)
+    interference_mw: Mapping[str, float]
+    deaf: AbstractSet[str]
     ack_for: str | None = None  # an ACK: the station it acknowledges
     ack_attempt: int = 0        # an ACK: the attempt of that station's it answers
 
@@ -197,8 +205,8 @@ class RadioMedium(Network):
         airtime = self._airtimes.get(bits)
         if airtime is None:
             airtime = self.airtime_s(bits)
-        # (the two containers given: cheaper than the fields' factories)
-        tx = RadioTx(src, packet, bits, now, now + airtime, power, sensed_by, {}, set())
+        tx = RadioTx(src, packet, bits, now, now + airtime, power, sensed_by, _NO_INTERFERENCE,
+                     _NO_ONE)
         senses = self._senses
         was_idle = None
         if self._tells_busy:
@@ -212,9 +220,11 @@ class RadioMedium(Network):
                 senses[s] += 1
         on_air = self.on_air
         if on_air:
+            tx.deaf = {other.src for other in on_air}
             for other in on_air:
-                other.deaf.add(src)
-                tx.deaf.add(other.src)
+                if other.deaf is _NO_ONE:
+                    other.deaf = set()
+                other.deaf.add(src)  # type: ignore[attr-defined]
             on_air.append(tx)
             self._update_interference()
         else:                           # alone on the air: no interference anywhere
@@ -279,7 +289,9 @@ class RadioMedium(Network):
                 noise = sum(o.power_mw.get(s, 0.0) for o in self.on_air
                             if o is not tx and o.src != s)
                 if noise > tx.interference_mw.get(s, 0.0):
-                    tx.interference_mw[s] = noise
+                    if tx.interference_mw is _NO_INTERFERENCE:
+                        tx.interference_mw = {}
+                    tx.interference_mw[s] = noise  # type: ignore[index]
 
     def _end(self, tx: RadioTx) -> None:
         # only the stations that sensed tx can turn idle (every end is an event)
