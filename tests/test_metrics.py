@@ -107,6 +107,38 @@ def test_state_history_keeps_the_truth_where_sensors_sampled_and_never_integrate
     assert len(history) == 10 + 5
 
 
+def test_state_history_derives_only_the_instants_asked_for_once_each():
+    """With ``derive``, the history keeps the plant's state at each capture
+    and derives what ``at`` answers when an instant is first asked for:
+    never for an instant nobody asks about, once for one asked twice."""
+    from netsim.plants.monitor import StateHistory
+
+    class Integrator(ns.Plant):
+        def __init__(self, sim):
+            super().__init__(sim, "i", [0.0], n_inputs=1, u0=[1.0])
+
+        def flow(self, t0, x0, u, dt):
+            return x0 + u * dt
+
+    sim = ns.Simulation(seed=0)
+    plant = Integrator(sim)
+    ns.record_states(plant, 0.1)
+    derived = []
+
+    def derive(x):
+        derived.append(float(x[0]))
+        return 2 * x
+
+    history = StateHistory(plant, derive=derive)
+    sim.run(1.0)
+    assert len(history) == 10 and derived == []         # kept at 0.0 ... 0.9, none derived
+    assert history.at(0.3) == pytest.approx([0.6], abs=1e-12)
+    assert history.at(0.3) == pytest.approx([0.6], abs=1e-12)
+    assert history.at(0.7) == pytest.approx([1.4], abs=1e-12)
+    assert history.at(0.35) is None
+    assert derived == pytest.approx([0.3, 0.7], abs=1e-12)
+
+
 def test_a_run_keeps_no_trace_record_and_its_metrics_do_not_change(tmp_path):
     """The runner keeps no record of a DPC run in memory (they stream to the
     log): its metrics equal those of the same run with every record kept."""

@@ -69,7 +69,8 @@ class AgentsRun(Run):
         self.records = RunRecords(self.robots)
         sim.trace.subscribe(self.records.on_record, RunRecords.KINDS)
         self._record_states()
-        self.truth = StateHistory(self._plant(), self._true_states)
+        # the plant's state at each sample, each robot's truth from it when asked
+        self.truth = StateHistory(self._plant(), derive=self._true_states_of)
 
     @abstractmethod
     def _record_states(self) -> None:
@@ -79,9 +80,14 @@ class AgentsRun(Run):
     def _plant(self) -> Plant:
         """The plant whose state the robots' states are."""
 
-    @abstractmethod
     def _true_states(self) -> list[np.ndarray]:
         """Each robot's true state now, as in its ``state`` records' ``x``."""
+        return self._true_states_of(self._plant().state)
+
+    @abstractmethod
+    def _true_states_of(self, state: np.ndarray) -> list[np.ndarray]:
+        """Each robot's true state, as in its ``state`` records' ``x``, in
+        the plant's state ``state``."""
 
     @abstractmethod
     def applied_inputs(self) -> list[np.ndarray]:
@@ -178,9 +184,8 @@ class CartsRun(AgentsRun):
     def _plant(self) -> Plant:
         return self.loop.plant
 
-    def _true_states(self) -> list[np.ndarray]:
-        x = self.loop.plant.state
-        return [x[self.design.model.state_slice(i)] for i in range(len(self.robots))]
+    def _true_states_of(self, state: np.ndarray) -> list[np.ndarray]:
+        return [state[self.design.model.state_slice(i)] for i in range(len(self.robots))]
 
     def equilibrium(self) -> np.ndarray | None:
         """The carts' rest positions for more than two carts (the graph's
@@ -247,10 +252,9 @@ class ReplicaRun(AgentsRun):
     def _plant(self) -> Plant:
         return self.loop.lab.robots
 
-    def _true_states(self) -> list[np.ndarray]:
+    def _true_states_of(self, state: np.ndarray) -> list[np.ndarray]:
         """As the ``state`` records' ``x``: P's deviation and true velocity."""
         robots = self.loop.lab.robots
-        state = robots.state
         p = robots.p_positions(state) - np.asarray(self.loop.lab.equilibrium, float)
         v = robots.p_velocity(state)
         return [np.array([p[i, 0], v[i, 0], p[i, 1], v[i, 1]]) for i in range(len(self.robots))]

@@ -64,14 +64,22 @@ class StateHistory:
         instant; e.g. the state split per body, or derived quantities.
     kinds : iterable of str
         The record kinds that trigger a capture.
+    derive : callable, optional
+        What :meth:`at` answers, from what was kept: ``derive(kept)``,
+        computed when an instant is first asked for, not at every capture
+        (a run keeps the truth at every sample and asks for it at the plans'
+        instants only: 299 of 600 on a 6.4 replica run).
     """
 
     def __init__(self, plant: Plant, read: Callable[[], Any] | None = None,
-                 kinds: Iterable[str] = ("sample", "state")) -> None:
+                 kinds: Iterable[str] = ("sample", "state"),
+                 derive: Callable[[Any], Any] | None = None) -> None:
         self.plant = plant
         self._read = read if read is not None else (lambda: plant.state)
         self._kinds = frozenset(kinds)
         self._by_ns: dict[int, Any] = {}
+        self._derive = derive
+        self._derived: dict[int, Any] = {}
         plant.sim.trace.subscribe(self._on_record, self._kinds)
 
     def _on_record(self, record: TraceRecord) -> None:
@@ -84,8 +92,18 @@ class StateHistory:
             self._by_ns[ns] = self._read()
 
     def at(self, time_s: float) -> Any | None:
-        """What was kept at ``time_s`` (to the nanosecond), or None."""
-        return self._by_ns.get(to_ns(time_s))
+        """What was kept at ``time_s`` (to the nanosecond), or None; with
+        ``derive``, ``derive`` of it (computed once per instant)."""
+        ns = to_ns(time_s)
+        if self._derive is None:
+            return self._by_ns.get(ns)
+        derived = self._derived.get(ns)
+        if derived is None:
+            kept = self._by_ns.get(ns)
+            if kept is None:
+                return None
+            derived = self._derived[ns] = self._derive(kept)
+        return derived
 
     def __len__(self) -> int:
         return len(self._by_ns)
