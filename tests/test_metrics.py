@@ -79,6 +79,16 @@ def test_bound_exceedance_counts_samples_beyond_and_the_largest_value():
     assert metrics.bound_exceedance(np.zeros((0, 2)), 1.0)["count"] == 0
 
 
+class _Integrator(ns.Plant):
+    """x' = u with u = 1 from x(0) = 0: x(t) = t."""
+
+    def __init__(self, sim):
+        super().__init__(sim, "i", [0.0], n_inputs=1, u0=[1.0])
+
+    def flow(self, t0, x0, u, dt):
+        return x0 + u * dt
+
+
 def test_state_history_keeps_the_truth_where_sensors_sampled_and_never_integrates():
     """dx/dt = 1 from 0: a sensor sampling every 0.1 s from 0.05 s and the state
     traced every 0.2 s; the history holds x = t at both grids, nothing
@@ -86,15 +96,8 @@ def test_state_history_keeps_the_truth_where_sensors_sampled_and_never_integrate
     sample of another plant) stores nothing rather than integrating it."""
     from netsim.plants.monitor import StateHistory
 
-    class Integrator(ns.Plant):
-        def __init__(self, sim):
-            super().__init__(sim, "i", [0.0], n_inputs=1, u0=[1.0])
-
-        def flow(self, t0, x0, u, dt):
-            return x0 + u * dt
-
     sim = ns.Simulation(seed=0)
-    plant = Integrator(sim)
+    plant = _Integrator(sim)
     node = ns.Node(sim, "n")
     ns.Sensor(node, plant, node, period_s=0.1, offset_s=0.05)
     ns.record_states(plant, 0.2)
@@ -113,15 +116,8 @@ def test_state_history_derives_only_the_instants_asked_for_once_each():
     never for an instant nobody asks about, once for one asked twice."""
     from netsim.plants.monitor import StateHistory
 
-    class Integrator(ns.Plant):
-        def __init__(self, sim):
-            super().__init__(sim, "i", [0.0], n_inputs=1, u0=[1.0])
-
-        def flow(self, t0, x0, u, dt):
-            return x0 + u * dt
-
     sim = ns.Simulation(seed=0)
-    plant = Integrator(sim)
+    plant = _Integrator(sim)
     ns.record_states(plant, 0.1)
     derived = []
 
