@@ -257,14 +257,15 @@ class DPCAgent(Controller):
         )
         # the reference trajectories move one step (4.4)
         x_new = sol.x_plan[N]
-        self.x_ref = np.vstack([self.x_ref[1:], x_new])
+        # (concatenate, not vstack: the same rows without vstack's atleast_2d calls)
+        self.x_ref = np.concatenate((self.x_ref[1:], x_new[None]))
         # the shifted plan's next input: K_aux about the goal at k + N, plus
         # the input that holds the goal there (GoalPath), 0 at the equilibrium
         goal_N = None if goal is None else (goal if goal.ndim == 1 else goal[N])
         tail = a.K @ (x_new if goal_N is None else x_new - goal_N)
         if u_goal is not None:
             tail = tail + u_goal[N]
-        self.u_ref = np.vstack([self.u_ref[1:], tail])
+        self.u_ref = np.concatenate((self.u_ref[1:], tail[None]))
         self._out = [
             (node_name, self.ref_port, {"agent": self.index, "step": k + N, "x": x_new.tolist()})
             for node_name in self.peers.values()

@@ -146,6 +146,8 @@ class NeighbourReferences:
         self.late = {j: 0 for j in self.known}
         self.stale_steps = 0
         self._guessed: dict[int, set[int]] = {j: set() for j in self.known}
+        # per neighbour, the oldest step its table may still hold (window drops older)
+        self._oldest: dict[int, int] = {}
 
     @property
     def missing(self) -> int:
@@ -178,21 +180,29 @@ class NeighbourReferences:
         out = {}
         stale = False
         for j, table in self.known.items():
-            rows = []
-            for s in range(k, k + N):
-                x = table.get(s)
-                if x is None:
-                    self.extrapolated[j] += 1
-                    self._guessed[j].add(s)
-                    stale = True
-                    prev = rows[-1] if rows else table[max(t for t in table if t < s)]
-                    x = self.design.agents[j].F_ii @ prev
-                    table[s] = x
-                elif s in self._guessed[j]:
-                    stale = True       # still the extrapolation: the update has not come
-                rows.append(x)
+            guessed = self._guessed[j]
+            try:
+                rows = [table[s] for s in range(k, k + N)]
+                missing = False
+            except KeyError:
+                rows, missing = [table.get(s) for s in range(k, k + N)], True
+            if missing or (guessed and not guessed.isdisjoint(range(k, k + N))):
+                # a step missing, or one still extrapolated: step by step
+                for h, s in enumerate(range(k, k + N)):
+                    x = rows[h]
+                    if x is None:
+                        self.extrapolated[j] += 1
+                        guessed.add(s)
+                        stale = True
+                        prev = rows[h - 1] if h else table[max(t for t in table if t < s)]
+                        x = rows[h] = table[s] = self.design.agents[j].F_ii @ prev
+                    elif s in guessed:
+                        stale = True   # still the extrapolation: the update has not come
             out[j] = np.array(rows)
-            for s in [t for t in table if t < k - 1]:
-                del table[s]
+            # steps before k - 1 are never asked again (k only grows)
+            low = self._oldest.get(j, min(table, default=k))
+            for s in range(low, k - 1):
+                table.pop(s, None)
+            self._oldest[j] = max(low, k - 1)
         self.stale_steps += stale
         return out
