@@ -334,6 +334,26 @@ def test_neighbour_references_count_late_and_lost_updates():
                                             "never_arrived": 2}}
 
 
+def test_neighbour_references_keep_only_the_steps_a_window_can_ask_for():
+    """Windows k = 0 .. 9 of horizon 2 keep steps k - 1 .. k + 1 of the
+    neighbour's references (k only grows: older ones are never asked again);
+    an update for a long past step is counted but not kept."""
+    from dpc.mpc.references import InitialReferences, NeighbourReferences
+
+    class D:
+        agents = [_Agent(), _Agent()]
+
+    refs = NeighbourReferences(D(), 0, InitialReferences(2, [np.ones((2, 1))] * 2,
+                                                         [np.zeros((2, 1))] * 2))
+    for k in range(10):
+        refs.window(k, 2)
+        assert sorted(refs.known[1]) == list(range(max(0, k - 1), k + 2))
+    refs.receive(1, 3, np.array([3.0]))          # step 3 was guessed at k = 2: late
+    assert sorted(refs.known[1]) == [8, 9, 10]
+    c = refs.counts()
+    assert (c["received"], c["extrapolated"], c["late"]) == (1, 9, 1)
+
+
 def test_lossy_links_are_counted_in_the_metrics(tmp_path):
     """chain_5_lossy_links.yaml for 4 s (20 steps per agent): every step an
     agent sends its update to each neighbour (8 links of the chain's 4

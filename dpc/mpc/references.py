@@ -160,7 +160,8 @@ class NeighbourReferences:
             if step in self._guessed[j]:
                 self.late[j] += 1
                 self._guessed[j].discard(step)
-            self.known[j][step] = np.asarray(x, float)
+            if step >= self._oldest.get(j, step):   # (older: never asked again, not kept)
+                self.known[j][step] = np.asarray(x, float)
 
     def counts(self) -> dict[str, object]:
         """The exchange's counts (class docstring), in all and by neighbour
