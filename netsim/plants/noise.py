@@ -1,6 +1,7 @@
 """Noise models for sensors and process disturbances."""
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from typing import Any, Mapping, Sequence
 
@@ -76,6 +77,12 @@ class GaussianNoise(NoiseModel):
         self.high = None if high is None else as_vector(high, self.dim, "noise box high")
         if self.low is not None and self.high is not None and np.any(self.low > self.high):
             raise ConfigurationError("noise box: low must be <= high")
+        # the box as (low, high) float pairs, -inf/inf where open: _inside's test
+        # on a draw's few floats (two comparisons and two .all() on arrays cost
+        # 3.6 us a draw, four times the draw itself)
+        self._bounds = list(zip(
+            [-math.inf] * self.dim if self.low is None else self.low.tolist(),
+            [math.inf] * self.dim if self.high is None else self.high.tolist()))
         #: The mean and covariance the draws should have.
         self.target_mean = self.mean.copy()
         self.target_cov = cov.copy()
@@ -162,9 +169,11 @@ class GaussianNoise(NoiseModel):
         self._sqrt = v * np.sqrt(np.clip(w, 0.0, None))
 
     def _inside(self, x: np.ndarray) -> bool:
-        # (the arrays' own all(): np.all's Python wrapper costs more than the test)
-        return ((self.low is None or bool((x >= self.low).all()))
-                and (self.high is None or bool((x <= self.high).all())))
+        # (a NaN is outside, as the arrays' comparisons had it)
+        for v, (lo, hi) in zip(x.tolist(), self._bounds):
+            if not lo <= v <= hi:
+                return False
+        return True
 
     def sample(self, rng: np.random.Generator) -> np.ndarray:
         for _ in range(100_000):
