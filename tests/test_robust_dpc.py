@@ -64,6 +64,31 @@ def test_delay_compensation_predicts_from_the_sample_time():
     assert dc.sample_s == 0.1       # what the state holds: the position sampled at 0.1 s
 
 
+@pytest.mark.parametrize("rule", ["trapezoid", "euler"])
+def test_delay_compensation_sums_the_velocities_as_numpy_would_bit_for_bit(rule):
+    """The displacement is summed over a few floats per step; it must give
+    the same floats as the arrays' ``out += h * (va or 0.5 * (va + vb))``
+    from zeros, step by step in grid order (the logs of earlier versions
+    stay byte-identical): 200 random velocity grids of 2 to 40 samples."""
+    from netsim import Measurement
+
+    rng = np.random.default_rng(7)
+    h = 0.02
+    for trial in range(200):
+        n = int(rng.integers(2, 41))
+        values = rng.normal(0.0, 80.0, (n, 2)) * rng.choice([1e-6, 1.0, 1e4], size=(n, 1))
+        vel = [Measurement(values[k], h * k, "t", k) for k in range(n)]
+        inputs = Inputs({"meas": (Measurement(np.array([3.0, -4.0]), 0.0, "u", 0),),
+                         "vel": tuple(vel)}, "meas")
+        dc = DelayCompensation(CART_LAYOUT, origin=[0.0, 0.0], velocity_period_s=h, rule=rule)
+        x = dc.state(h * (n - 1), inputs)
+        out = np.zeros(2)
+        for k in range(n - 1):
+            out += h * (values[k] if rule == "euler" else 0.5 * (values[k] + values[k + 1]))
+        expected = np.array([3.0, -4.0]) + out
+        assert x[list(CART_LAYOUT.positions)].tobytes() == expected.tobytes(), trial
+
+
 def test_every_step_reports_the_age_of_what_it_planned_from(tmp_path):
     """Robust DPC has no age bound, so its ``stale_steps`` is None (it was 0
     by construction, even when it planned from measurements seconds old);

@@ -217,8 +217,16 @@ class DelayCompensation(_PositionsAndVelocities):
 
     def reset(self) -> None:
         self._vel: dict[int, np.ndarray] = {}
+        # the same samples as floats: _displacement's sums, a few floats a step
+        # (numpy's per-call cost on 2-vectors was most of it), in the same order
+        self._vel_floats: dict[int, list[float]] = {}
         self._vel_low = 0   # no key of _vel is below it
         self._last_pos: Measurement | None = None
+
+    def _put_velocity(self, idx: int, value: np.ndarray) -> None:
+        """Keep the velocity sample ``value`` of grid index ``idx``."""
+        self._vel[idx] = value
+        self._vel_floats[idx] = value.tolist()
 
     def state(self, at_s: float, inputs: Inputs) -> np.ndarray | None:
         for m in inputs[self.velocity_port]:
@@ -241,13 +249,17 @@ class DelayCompensation(_PositionsAndVelocities):
         """The integral of the known velocity from t0 to t1 (both on the
         velocity grid), by the rule; None if a sample is missing."""
         h = self._vel_period
-        out = np.zeros(len(self.layout.positions))
+        vel, euler = self._vel_floats, self.rule == "euler"
+        out = [0.0] * len(self.layout.positions)
+        axes = range(len(out))
+        # (per axis, the sums of numpy's out += h * (va or 0.5 * (va + vb)): the same floats)
         for i in range(int(round(t0_s / h)), int(round(t1_s / h))):
-            va, vb = self._vel.get(i), self._vel.get(i + 1)
+            va, vb = vel.get(i), vel.get(i + 1)
             if va is None or vb is None:
                 return None
-            out += h * (va if self.rule == "euler" else 0.5 * (va + vb))
-        return out
+            for c in axes:
+                out[c] += h * (va[c] if euler else 0.5 * (va[c] + vb[c]))
+        return np.array(out)
 
     def _predicted(self, meas: Measurement, at_s: float) -> np.ndarray | None:
         """The absolute position ``meas`` predicts at ``at_s``."""
@@ -256,12 +268,12 @@ class DelayCompensation(_PositionsAndVelocities):
 
     def _store_velocity(self, m: Measurement) -> None:
         idx = int(round(m.sample_time_s / self._vel_period))
-        self._vel[idx] = np.asarray(m.value, float)
+        self._put_velocity(idx, np.asarray(m.value, float))
         self._vel_low = min(self._vel_low, idx)
         cut = idx - self._KEPT
         if cut > self._vel_low:   # (else no key is below cut: nothing to scan for)
             for old in [k for k in self._vel if k < cut]:
-                del self._vel[old]
+                del self._vel[old], self._vel_floats[old]
             self._vel_low = cut
 
 
@@ -332,7 +344,7 @@ class ObserverState(DelayCompensation):
             # x(0) known: the estimate starts there, with the velocity sample at t = 0
             pos, vel = list(self.layout.positions), list(self.layout.velocities)
             self._estimate = self.start[pos] + self.origin
-            self._vel[0] = self.start[vel].copy()
+            self._put_velocity(0, self.start[vel].copy())
         #: Control instants without a measurement young enough to use.
         self.stale_steps = 0
 
