@@ -114,21 +114,26 @@ class EpuckReplica(Plant):
         """Positions of the points P, (N, 2) mm (now, or of state ``x``)."""
         s = (self.state if x is None else x).reshape(self.n_robots, STATE_PER_ROBOT)
         eps = self.epuck.eps_mm
-        return np.column_stack([s[:, X] + eps * np.cos(s[:, TH]), s[:, Y] + eps * np.sin(s[:, TH])])
+        # (columns written in place: column_stack's per-array checks cost more on 2 robots)
+        out = np.empty((self.n_robots, 2))
+        out[:, 0] = s[:, X] + eps * np.cos(s[:, TH])
+        out[:, 1] = s[:, Y] + eps * np.sin(s[:, TH])
+        return out
 
     def p_velocity(self, x: np.ndarray | None = None) -> np.ndarray:
         """Velocity of the points P, (N, 2) mm/s, from the wheel speeds (2.2)."""
         s = (self.state if x is None else x).reshape(self.n_robots, STATE_PER_ROBOT)
         v, w = self._body_speeds(s[:, SL], s[:, SR])
         th, eps = s[:, TH], self.epuck.eps_mm
-        return np.column_stack(
-            [v * np.cos(th) - eps * w * np.sin(th), v * np.sin(th) + eps * w * np.cos(th)]
-        )
+        out = np.empty((self.n_robots, 2))
+        out[:, 0] = v * np.cos(th) - eps * w * np.sin(th)
+        out[:, 1] = v * np.sin(th) + eps * w * np.cos(th)
+        return out
 
     def commanded_velocity(self) -> np.ndarray:
         """Commanded P velocities (N, 2), mm/s."""
         s = self.state.reshape(self.n_robots, STATE_PER_ROBOT)
-        return s[:, [VPX, VPY]].copy()
+        return s[:, VPX:VPY + 1].copy()       # (VPY follows VPX: a slice, not an index list)
 
     def cart_state(self) -> np.ndarray:
         """The carts' view (3.9): per robot [x_P, vPx, y_P, vPy] (4N,)."""
