@@ -89,6 +89,30 @@ def test_delay_compensation_sums_the_velocities_as_numpy_would_bit_for_bit(rule)
         assert x[list(CART_LAYOUT.positions)].tobytes() == expected.tobytes(), trial
 
 
+def test_delay_compensation_keeps_the_last_200_velocity_samples():
+    """1000 velocity samples on a 0.01 s grid (step 500's after step 700's):
+    a position sampled 200 steps before the newest is still predicted, one
+    201 steps before is not (its velocities are dropped), and the table
+    holds those 201 samples, the late one dropped too."""
+    from netsim import Measurement
+
+    h, n = 0.01, 1000
+    order = [k for k in range(701) if k != 500] + [500] + list(range(701, n))   # 500 late
+    vel = [Measurement(np.array([1.0, 0.0]), h * k, "t", k) for k in order]
+    dc = DelayCompensation(CART_LAYOUT, origin=[0.0, 0.0], velocity_period_s=h)
+
+    def predicted(sample_k: int):
+        inputs = Inputs({"meas": (Measurement(np.array([0.0, 0.0]), h * sample_k, "u", 0),),
+                         "vel": tuple(vel)}, "meas")
+        dc.reset()
+        return dc.state(h * (n - 1), inputs)
+
+    x = predicted(n - 1 - 200)
+    assert x is not None and x[0] == pytest.approx(200 * h)
+    assert predicted(n - 1 - 201) is None
+    assert len(dc._vel) == 201 and min(dc._vel) == n - 1 - 200
+
+
 def test_every_step_reports_the_age_of_what_it_planned_from(tmp_path):
     """Robust DPC has no age bound, so its ``stale_steps`` is None (it was 0
     by construction, even when it planned from measurements seconds old);

@@ -271,9 +271,13 @@ class DelayCompensation(_PositionsAndVelocities):
         self._put_velocity(idx, np.asarray(m.value, float))
         self._vel_low = min(self._vel_low, idx)
         cut = idx - self._KEPT
-        if cut > self._vel_low:   # (else no key is below cut: nothing to scan for)
-            for old in [k for k in self._vel if k < cut]:
-                del self._vel[old], self._vel_floats[old]
+        if cut > self._vel_low:   # (else no key is below cut: nothing to drop)
+            # the keys below cut lie in [_vel_low, cut): dropped by index, not by a
+            # scan of the 200 kept (once a sample, that scan was most of a step's state)
+            vel, floats = self._vel, self._vel_floats
+            for old in range(self._vel_low, cut):
+                if vel.pop(old, None) is not None:
+                    del floats[old]
             self._vel_low = cut
 
 
