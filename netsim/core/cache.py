@@ -24,8 +24,8 @@ import hashlib
 import os
 import pickle
 import tempfile
-from importlib import metadata
 from contextlib import contextmanager
+from importlib import metadata
 from pathlib import Path
 from typing import Any, Iterator
 
