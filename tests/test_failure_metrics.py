@@ -365,3 +365,28 @@ def test_run_records_keep_every_plan_state_whatever_its_length():
     (t0, hat0, x0), (t1, hat1, x1) = rec.plans()["mpc"]
     assert t0 == 0.2 and hat0 is None and x0.tolist() == big
     assert t1 is None and hat1.tolist() == [1.0, 2.0] and x1.tolist() == [3.0]
+
+
+def test_run_records_plans_read_the_same_on_every_pass_one_plan_at_a_time():
+    """The metrics read a source's plans twice (tube, then estimate): each
+    pass gives the same plans, and a pass makes them as it goes (the plans
+    of a long run are not all held at once)."""
+    import gc
+    import weakref
+
+    from dpc.plugin.collect import RunRecords
+    from netsim.core.trace import TraceRecord
+
+    rec = RunRecords([])
+    for k in range(1000):
+        rec.on_record(TraceRecord(0.2 * k, "plan", "a1", {
+            "state_time_s": 0.2 * k, "x_hat": [float(k), 1.0], "x": [float(-k)]}))
+    rows = rec.plans()["a1"]
+    seen = [weakref.ref(x) for _, _, x in rows]      # each plan's x, once the pass is on
+    gc.collect()
+    # a pass made each plan as it went: none is held once it has moved on
+    assert sum(r() is not None for r in seen) == 0
+    assert len(rows) == 1000
+    first = [(t, h.tolist(), x.tolist()) for t, h, x in rows]
+    assert first == [(t, h.tolist(), x.tolist()) for t, h, x in rows]
+    assert first[999] == (0.2 * 999, [999.0, 1.0], [-999.0])

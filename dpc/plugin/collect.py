@@ -7,7 +7,7 @@ QP's fallback flag. With it the trace keeps no record in memory
 from __future__ import annotations
 
 from array import array
-from typing import Iterable
+from typing import Iterable, Iterator
 
 import numpy as np
 
@@ -72,20 +72,11 @@ class RunRecords:
                 if x is not None:
                     cols[at].extend(x)
 
-    def plans(self) -> dict[str, list[Plan]]:
-        """Every source's plans, in order."""
-        out = {}
-        for source, (t, x_hat, w_hat, x, w_x) in self._plans.items():
-            plans: list[Plan] = []
-            at_hat = at_x = 0
-            for ti, wh, wx in zip(t, w_hat, w_x):
-                plans.append((None if ti != ti else ti,
-                              None if not wh else np.asarray(x_hat[at_hat:at_hat + wh], float),
-                              None if not wx else np.asarray(x[at_x:at_x + wx], float)))
-                at_hat += wh
-                at_x += wx
-            out[source] = plans
-        return out
+    def plans(self) -> dict[str, "PlanRows"]:
+        """Every source's plans, in order (each a :class:`PlanRows`: made as
+        they are read, so that the metrics' passes over them hold one plan's
+        arrays at a time, not every plan's: 6.7 MB on a 600 s 6.4 run)."""
+        return {source: PlanRows(*cols) for source, cols in self._plans.items()}
 
     def actuated_inputs(self, source: str, m: int) -> np.ndarray:
         """(K, m): the inputs ``source``'s actuator applied."""
@@ -93,6 +84,27 @@ class RunRecords:
 
     def fallback_flags(self) -> dict[str, list[bool]]:
         return {s: [bool(f) for f in flags] for s, flags in self.fallbacks.items()}
+
+
+class PlanRows:
+    """One source's plans, read from :class:`RunRecords`' flat arrays: each
+    pass (``iter``) makes its :data:`Plan` tuples one by one."""
+
+    def __init__(self, t: array, x_hat: array, w_hat: array, x: array, w_x: array) -> None:
+        self._cols = (t, x_hat, w_hat, x, w_x)
+
+    def __len__(self) -> int:
+        return len(self._cols[0])
+
+    def __iter__(self) -> Iterator[Plan]:
+        t, x_hat, w_hat, x, w_x = self._cols
+        at_hat = at_x = 0
+        for ti, wh, wx in zip(t, w_hat, w_x):
+            yield (None if ti != ti else ti,
+                   None if not wh else np.asarray(x_hat[at_hat:at_hat + wh], float),
+                   None if not wx else np.asarray(x[at_x:at_x + wx], float))
+            at_hat += wh
+            at_x += wx
 
 
 def trace_plans(records: Iterable[TraceRecord]) -> dict[str, list[Plan]]:
@@ -116,4 +128,4 @@ def trace_fallbacks(records: Iterable[TraceRecord]) -> dict[str, list[bool]]:
     return out
 
 
-__all__ = ["Plan", "RunRecords", "trace_fallbacks", "trace_plans"]
+__all__ = ["Plan", "PlanRows", "RunRecords", "trace_fallbacks", "trace_plans"]

@@ -38,7 +38,7 @@ def run_metrics(sim: Simulation, series: Series,
                 settling_band_mm: float | None = None, *, claims: ClaimsTube | None = None,
                 truth: TruthAt | None = None,
                 applied: Sequence[np.ndarray] | None = None,
-                plans: Mapping[str, Sequence[Plan]] | None = None,
+                plans: Mapping[str, Iterable[Plan]] | None = None,
                 fallbacks: Mapping[str, Sequence[bool]] | None = None) -> dict[str, Any]:
     """Every metric of a run (docs/cli.md, "metrics.json").
 
@@ -223,7 +223,7 @@ def series_truth(series: Series, model: Any) -> TruthAt:
     return truth
 
 
-def tube_checks(plans: Mapping[str, Sequence[Plan]], truth: TruthAt, claims: ClaimsTube,
+def tube_checks(plans: Mapping[str, Iterable[Plan]], truth: TruthAt, claims: ClaimsTube,
                 agents: Sequence[Any], n_agents: int, layout: AgentLayout
                 ) -> list[dict[str, Any]]:
     """The true state against the tube its controller's design claims, at
@@ -251,7 +251,7 @@ def tube_checks(plans: Mapping[str, Sequence[Plan]], truth: TruthAt, claims: Cla
             for i in range(n_agents)]
 
 
-def estimate_checks(plans: Mapping[str, Sequence[Plan]], truth: TruthAt, claims: ClaimsTube,
+def estimate_checks(plans: Mapping[str, Iterable[Plan]], truth: TruthAt, claims: ClaimsTube,
                     agents: Sequence[Any], n_agents: int, layout: AgentLayout
                     ) -> list[dict[str, Any]]:
     """The error of the position estimate each plan started from, against
@@ -271,7 +271,7 @@ def estimate_checks(plans: Mapping[str, Sequence[Plan]], truth: TruthAt, claims:
             for i in range(n_agents)]
 
 
-def _errors(plans: Mapping[str, Sequence[Plan]], truth: TruthAt, agents: Sequence[Any], i: int,
+def _errors(plans: Mapping[str, Iterable[Plan]], truth: TruthAt, agents: Sequence[Any], i: int,
             field: int, axes: list[int] | None) -> Iterator[np.ndarray | None]:
     """x_true(t) - (the plan's ``field``: 1 x̂, 2 x) on ``axes`` (None: all)
     at every plan of agent i's controller; None for a plan without that
