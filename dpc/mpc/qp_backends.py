@@ -170,7 +170,6 @@ class DaqpQP(QPBackend):
         self._SH2 = 2.0 * S.T @ H
         self._St = np.ascontiguousarray(S.T)
         self._G = qp._G.tocsr()
-        self._G_times = SparseMatVec(self._G)
         # d is zero past the states (T's input rows are zero): the products
         # with d take its first nx entries and the state columns (the same
         # floats: the terms dropped are products with zero), and z's input

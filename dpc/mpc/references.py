@@ -147,7 +147,7 @@ class NeighbourReferences:
         self.stale_steps = 0
         self._guessed: dict[int, set[int]] = {j: set() for j in self.known}
         # per neighbour, the oldest step its table may still hold (window drops older)
-        self._oldest: dict[int, int] = {}
+        self._oldest = {j: 0 for j in self.known}
 
     @property
     def missing(self) -> int:
@@ -160,7 +160,7 @@ class NeighbourReferences:
             if step in self._guessed[j]:
                 self.late[j] += 1
                 self._guessed[j].discard(step)
-            if step >= self._oldest.get(j, step):   # (older: never asked again, not kept)
+            if step >= self._oldest[j]:   # (older: never asked again, not kept)
                 self.known[j][step] = np.asarray(x, float)
 
     def counts(self) -> dict[str, object]:
@@ -201,7 +201,7 @@ class NeighbourReferences:
                         stale = True   # still the extrapolation: the update has not come
             out[j] = np.array(rows)
             # steps before k - 1 are never asked again (k only grows)
-            low = self._oldest.get(j, min(table, default=k))
+            low = self._oldest[j]
             for s in range(low, k - 1):
                 table.pop(s, None)
             self._oldest[j] = max(low, k - 1)

@@ -216,17 +216,11 @@ class DelayCompensation(_PositionsAndVelocities):
         super().__init__(layout, origin, position_port, velocity_port)
 
     def reset(self) -> None:
-        self._vel: dict[int, np.ndarray] = {}
-        # the same samples as floats: _displacement's sums, a few floats a step
-        # (numpy's per-call cost on 2-vectors was most of it), in the same order
-        self._vel_floats: dict[int, list[float]] = {}
+        # the velocity samples by grid index, as floats: _displacement sums a few
+        # floats a step (numpy's per-call cost on 2-vectors was most of it)
+        self._vel: dict[int, list[float]] = {}
         self._vel_low = 0   # no key of _vel is below it
         self._last_pos: Measurement | None = None
-
-    def _put_velocity(self, idx: int, value: np.ndarray) -> None:
-        """Keep the velocity sample ``value`` of grid index ``idx``."""
-        self._vel[idx] = value
-        self._vel_floats[idx] = value.tolist()
 
     def state(self, at_s: float, inputs: Inputs) -> np.ndarray | None:
         for m in inputs[self.velocity_port]:
@@ -243,13 +237,14 @@ class DelayCompensation(_PositionsAndVelocities):
         return self.layout.assemble(p - self.origin, v_now)
 
     def _velocity_at(self, t_s: float) -> np.ndarray | None:
-        return self._vel.get(int(round(t_s / self._vel_period)))
+        v = self._vel.get(int(round(t_s / self._vel_period)))
+        return None if v is None else np.array(v)
 
     def _displacement(self, t0_s: float, t1_s: float) -> np.ndarray | None:
         """The integral of the known velocity from t0 to t1 (both on the
         velocity grid), by the rule; None if a sample is missing."""
         h = self._vel_period
-        vel, euler = self._vel_floats, self.rule == "euler"
+        vel, euler = self._vel, self.rule == "euler"
         out = [0.0] * len(self.layout.positions)
         axes = range(len(out))
         # (per axis, the sums of numpy's out += h * (va or 0.5 * (va + vb)): the same floats)
@@ -268,16 +263,15 @@ class DelayCompensation(_PositionsAndVelocities):
 
     def _store_velocity(self, m: Measurement) -> None:
         idx = int(round(m.sample_time_s / self._vel_period))
-        self._put_velocity(idx, np.asarray(m.value, float))
+        self._vel[idx] = np.asarray(m.value, float).tolist()
         self._vel_low = min(self._vel_low, idx)
         cut = idx - self._KEPT
         if cut > self._vel_low:   # (else no key is below cut: nothing to drop)
             # the keys below cut lie in [_vel_low, cut): dropped by index, not by a
             # scan of the 200 kept (once a sample, that scan was most of a step's state)
-            vel, floats = self._vel, self._vel_floats
+            vel = self._vel
             for old in range(self._vel_low, cut):
-                if vel.pop(old, None) is not None:
-                    del floats[old]
+                vel.pop(old, None)
             self._vel_low = cut
 
 
@@ -348,7 +342,7 @@ class ObserverState(DelayCompensation):
             # x(0) known: the estimate starts there, with the velocity sample at t = 0
             pos, vel = list(self.layout.positions), list(self.layout.velocities)
             self._estimate = self.start[pos] + self.origin
-            self._put_velocity(0, self.start[vel].copy())
+            self._vel[0] = self.start[vel].tolist()
         #: Control instants without a measurement young enough to use.
         self.stale_steps = 0
 
