@@ -590,8 +590,7 @@ def _memo(memo: dict[bytes, Any], key: tuple, compute: Callable[[], Any]) -> Any
     k = b"|".join(np.ascontiguousarray(p, float).tobytes() if isinstance(p, np.ndarray)
                   else repr(p).encode() for p in key)
     if k not in memo:
-        with cache.computing():         # (kept with the design: the same bits for every caller)
-            memo[k] = compute()
+        memo[k] = compute()
     return memo[k]
 
 
