@@ -2,6 +2,8 @@
 ``cancel``) and ``push_at``: a held entry committed later runs exactly where
 the same entry pushed at once would have run, among netsim's calls and
 SimPy's own events, at equal times and phases."""
+import math
+
 import pytest
 
 import netsim as ns
@@ -118,3 +120,47 @@ def test_a_delay_past_the_grid_is_never_due_not_an_overflow():
         ns.ConstantDelayNetwork(sim, "slow", 1e300)
     with pytest.raises(ns.ConfigurationError, match="at most 4194304 s"):
         ns.IdealNetwork(sim, "late", post_delay_s=1e300)
+
+
+def grid_cases() -> list[float]:
+    """Times in seconds for the grid's rounding: random ones over the whole
+    run range, exact ties (k + 0.5 ns) and their neighbours, and both sides
+    of 2**51 ns, where the rounding without a call stops being exact."""
+    import numpy as np
+    rng = np.random.default_rng(7)
+    from netsim.core.kernel import LONGEST_RUN_S
+    times = (rng.random(20_000) * LONGEST_RUN_S).tolist()
+    times += (rng.random(20_000) * 10.0).tolist()
+    for k in rng.integers(0, 2 ** 52, 5_000).tolist():
+        for ns_ in (k + 0.5, k - 0.5, float(k), math.nextafter(k + 0.5, 0),
+                    math.nextafter(k + 0.5, math.inf)):
+            times.append(ns_ / 1e9)
+    edge = 2.0 ** 51
+    for ns_ in (edge, math.nextafter(edge, 0), edge - 0.5, edge - 1.5, edge + 1, 0.5, 1.5, 0.0):
+        times.append(ns_ / 1e9)
+    return times
+
+
+def test_the_grid_snaps_as_round_at_every_entry_point():
+    """push_in, push_at, hold_in, call_at and on_ns_grid put a time on the
+    nanosecond grid without calling round below 2**51 ns
+    (``NS_ROUNDER``); each must give ``round(t * 1e9) / 1e9`` bit for bit.
+    A bound of 2**52 ns fails this (the sum then passes 2**53, where doubles
+    step by 2), as does rounding half up instead of to even."""
+    from netsim.core.trace import on_ns_grid
+    times = grid_cases()
+    checked = 0
+    for t in times:
+        want = round(t * 1e9) / 1e9
+        assert on_ns_grid(t) == want, t
+        checked += 1
+    for t in times[:40_000]:
+        want = round(t * 1e9) / 1e9
+        sim = ns.Simulation(seed=0, trace=False)    # now = 0: a delay is its time
+        sim.push_at(t, ns.Phase.MEDIUM, print, ())
+        sim.push_in(t, ns.Phase.MEDIUM, print, ())
+        sim.call_at(t, ns.Phase.MEDIUM, print)
+        held = sim.hold_in(t, ns.Phase.MEDIUM, print, ())
+        assert [e[0] for e in sim.heap] + [held[0]] == [want] * 4, t
+        checked += 1
+    assert checked == len(times) + 40_000 == 20_000 + 20_000 + 25_000 + 8 + 40_000

@@ -44,7 +44,7 @@ import numpy as np
 
 from ..errors import ConfigurationError, SchedulingError
 from .seeding import SeedBank
-from .simpy_adapter import EventQueue
+from .simpy_adapter import NS_EXACT_BELOW, NS_ROUNDER, EventQueue
 from .trace import Trace, to_ns
 
 
@@ -119,11 +119,15 @@ class Simulation(EventQueue):
         now = self.now
         if time_s < now - 1e-9:
             raise SchedulingError(f"cannot schedule at {time_s} s: it is already {now} s")
-        try:
-            t = round(time_s * 1e9) / 1e9
-        except (OverflowError, ValueError):     # inf, NaN: no nanosecond is that time
-            raise SchedulingError(f"cannot schedule at {time_s} s: not a time the "
-                                  "simulation can represent") from None
+        v = time_s * 1e9
+        if v < NS_EXACT_BELOW:                  # (round(v) / 1e9: NS_ROUNDER; v >= -1 here)
+            t = ((v + NS_ROUNDER) - NS_ROUNDER) / 1e9
+        else:
+            try:
+                t = round(v) / 1e9
+            except (OverflowError, ValueError):     # inf, NaN: no nanosecond is that time
+                raise SchedulingError(f"cannot schedule at {time_s} s: not a time the "
+                                      "simulation can represent") from None
         # every event of a run passes here or in call_in, at a time on the grid
         self.push(t if t > now else now, phase, fn, args)
 

@@ -44,13 +44,33 @@ from simpy.events import URGENT, Event
 
 from ..errors import SchedulingError
 
-__all__ = ["EventQueue"]
+__all__ = ["NS_EXACT_BELOW", "NS_ROUNDER", "EventQueue"]
 
 
 #: Where an event goes whose time is too late for the nanosecond grid
 #: (``time * 1e9`` is infinite: past 1.8e299 s): after every event of any run
 #: (the longest is ``LONGEST_RUN_S``, 2**22 s), where a delay that long belongs.
 _NEVER = math.inf
+
+#: The nanosecond grid's rounding without a call (``round(v) / 1e9`` costs a
+#: builtin call and an int, twice the time of two float additions): for
+#: ``0 <= v < NS_EXACT_BELOW`` (2**51 ns, 26 days), ``(v + NS_ROUNDER) -
+#: NS_ROUNDER`` is ``round(v)`` exactly, ties to even as ``round``: the sum
+#: lies where doubles are the integers (2**52 to 2**53), so adding rounds v
+#: to an integer as IEEE rounding does, and subtracting is exact. Past it
+#: (and for NaN, which fails the test) the code calls ``round`` as before.
+NS_ROUNDER = 6755399441055744.0         # 1.5 * 2**52
+NS_EXACT_BELOW = 2251799813685248.0     # 2**51
+
+
+def _far_on_grid(v: float) -> float:
+    """``round(v) / 1e9`` for ``v`` ns at or past :data:`NS_EXACT_BELOW` (or
+    NaN, which raises ValueError as ``round`` does); past 1.8e299 s, where
+    ``round`` overflows, :data:`_NEVER`: no run reaches it."""
+    try:
+        return round(v) / 1e9
+    except OverflowError:
+        return _NEVER
 
 
 class EventQueue:
@@ -91,10 +111,8 @@ class EventQueue:
         nanosecond grid (no earlier than now): the body of
         ``Simulation.call_in``, here so that an event costs one Python call."""
         now = self.now
-        try:
-            t = round((now + delay) * 1e9) / 1e9
-        except OverflowError:       # past 1.8e299 s: no run reaches it (_NEVER)
-            t = _NEVER
+        v = (now + delay) * 1e9     # (round(v) / 1e9, by NS_ROUNDER where it is exact)
+        t = ((v + NS_ROUNDER) - NS_ROUNDER) / 1e9 if v < NS_EXACT_BELOW else _far_on_grid(v)
         heappush(self._heap, (t if t > now else now, priority, next(self._eids), fn, args))
 
     def push_at(self, time: float, priority: int, fn: Callable[..., Any], args: tuple) -> None:
@@ -102,10 +120,8 @@ class EventQueue:
         than now): ``Simulation.call_at`` without its checks, for a caller
         whose ``time`` is finite and not in the past by construction."""
         now = self.now
-        try:
-            t = round(time * 1e9) / 1e9
-        except OverflowError:
-            t = _NEVER
+        v = time * 1e9              # (as push_in)
+        t = ((v + NS_ROUNDER) - NS_ROUNDER) / 1e9 if v < NS_EXACT_BELOW else _far_on_grid(v)
         heappush(self._heap, (t if t > now else now, priority, next(self._eids), fn, args))
 
     def hold_in(self, delay: float, priority: int, fn: Callable[..., Any],
@@ -124,10 +140,8 @@ class EventQueue:
         does not look at it (by the contract, the event that will commit or
         cancel it is queued at or before its time, or running)."""
         now = self.now
-        try:
-            t = round((now + delay) * 1e9) / 1e9
-        except OverflowError:
-            t = _NEVER
+        v = (now + delay) * 1e9     # (as push_in)
+        t = ((v + NS_ROUNDER) - NS_ROUNDER) / 1e9 if v < NS_EXACT_BELOW else _far_on_grid(v)
         self._held += 1
         return (t if t > now else now, priority, next(self._eids), fn, args)
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 import gc
 from typing import Any, Iterable, Iterator, Mapping, NamedTuple
 
+from .simpy_adapter import NS_EXACT_BELOW, NS_ROUNDER
+
 
 class TraceRecord(NamedTuple):
     """One thing that happened.
@@ -58,7 +60,10 @@ FINISH_FIELDS = ("job", "response_s", "release_latency_s", "start_latency_s", "e
 def on_ns_grid(time_s: float) -> float:
     """``time_s`` rounded to the nanosecond grid of event times (infinite
     stays infinite): instants computed in different ways compare equal."""
-    return round(time_s * 1e9) / 1e9 if time_s != _INF else time_s
+    v = time_s * 1e9
+    if -NS_EXACT_BELOW < v < NS_EXACT_BELOW:    # (round(v) / 1e9 without a call: NS_ROUNDER)
+        return ((v + NS_ROUNDER) - NS_ROUNDER) / 1e9
+    return round(v) / 1e9 if time_s != _INF else time_s
 
 
 #: Items (a row's fields and values) staged before a drain is forced: a

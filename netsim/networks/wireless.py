@@ -150,8 +150,9 @@ class RadioMedium(Network):
         self._radios: dict[str, Node] = {}
         # per station awaiting an ACK, its held ACK timeout (item 5)
         self._held: dict[str, tuple] = {}
-        # the unicast frames delivered so far, by number (deliver_once, give_up)
-        self._delivered_seqs: set[int] = set()
+        # per sender, the number of its last unicast frame delivered (deliver_once,
+        # give_up): the one frame a retry can repeat, so memory stays flat
+        self._last_delivered: dict[str, int] = {}
         # the hooks a MAC leaves as they are are not called per frame
         mac = type(self)
         self._tells_busy = mac.on_busy is not RadioMedium.on_busy
@@ -329,9 +330,16 @@ class RadioMedium(Network):
 
     def deliver_once(self, packet: Packet) -> None:
         """Deliver a unicast frame that its receiver decoded, unless an earlier
-        try of it was delivered (a retry after a lost ACK)."""
-        if packet.seq not in self._delivered_seqs:
-            self._delivered_seqs.add(packet.seq)
+        try of it was delivered (a retry after a lost ACK).
+
+        A MAC that calls this has one unicast frame in flight per sender and
+        retries only that one (802.11's and 802.15.4's stop-and-wait): so the
+        sender's last frame delivered is the only one a try can repeat, and
+        only its number is kept (not every number delivered, which grew
+        with the run)."""
+        last = self._last_delivered
+        if last.get(packet.src) != packet.seq:
+            last[packet.src] = packet.seq
             self.deliver(packet)
 
     def give_up(self, packet: Packet, reason: str) -> None:
@@ -340,7 +348,7 @@ class RadioMedium(Network):
         unless its receiver has it already (only the ACKs were lost), which
         is traced ``unacknowledged`` and not counted as dropped, so that every
         packet is counted once, delivered or dropped."""
-        if packet.seq in self._delivered_seqs:
+        if self._last_delivered.get(packet.src) == packet.seq:     # (deliver_once)
             self.sim.record("unacknowledged", self._source, seq=packet.seq, src=packet.src,
                             dst=packet.dst, reason=reason)
         else:
