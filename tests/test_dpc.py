@@ -12,7 +12,7 @@ from dpc.casestudy.designs import THESIS_SETTINGS
 from dpc.casestudy.model import carts_model
 from dpc.casestudy.params import THESIS_X0_DEVIATION
 from dpc.mpc import centralized, design, qp, references, stacked
-from dpc.mpc.report import report
+from dpc.mpc.report import kept_report, report
 from dpc.plugin import carts_loop
 
 STEPS = 300
@@ -134,6 +134,8 @@ def test_infeasible_design_is_reported_and_refused():
     assert not d.feasible                                     # (the thesis's bounds)
     text = report(d)
     assert "INFEASIBLE" in text and "Xhat is empty" in text
+    # kept on the design for every later run: the same text, made once
+    assert kept_report(d) == text and kept_report(d) is kept_report(d)
     with pytest.raises(design.DesignError, match="Xhat is empty"):
         references.algorithm_4_1(d, THESIS_X0_DEVIATION)
 

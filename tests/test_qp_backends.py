@@ -192,3 +192,43 @@ def test_sparse_matvec_is_scipys_product_bit_for_bit():
             assert np.array_equal(SparseMatVec(M)(v), M @ v)
     with pytest.raises(ValueError):
         SparseMatVec(sparse.random(3, 3, format="coo"))
+
+
+@pytest.mark.parametrize("N,terminal,free", [(35, True, False), (5, False, True), (1, True, True)])
+def test_the_qp_matrices_are_canonical_csc_and_the_dynamics_rows_are_the_model(N, terminal, free):
+    """AgentQP builds its matrices from their nonzeros by one conversion each
+    (``_Triplets``, 5-8x faster than filling ``lil_matrix`` blocks and stacking
+    them, which 658 QPs of nine experiment files matched array for array):
+    each must be the canonical CSC matrix of its values (sorted row indices,
+    no stored zeros, what ``csc_matrix`` of the dense matrix gives), since a
+    product sums a column in stored order and the runs' logs depend on it;
+    and the equality rows must be the model's x_{h+1} - A x_h - B u_h,
+    written out here from the agent's own A and B."""
+    from scipy import sparse
+
+    from dpc.casestudy.designs import THESIS_SETTINGS
+    from dpc.casestudy.model import carts_model
+    from dpc.mpc.design import cached_design
+
+    d = cached_design(carts_model(), THESIS_SETTINGS)
+    checked = 0
+    for a in d.agents:
+        problem = qp.AgentQP(a, N, terminal, free_first_input=free)
+        for name in ("_Aeq", "_G", "A_all"):       # (H, a block_diag, keeps its zeros)
+            M = getattr(problem, name)
+            ref = sparse.csc_matrix(M.toarray())
+            assert M.format == "csc" and M.shape == ref.shape, name
+            for part in ("indptr", "indices", "data"):
+                assert np.array_equal(getattr(M, part), getattr(ref, part)), (name, part)
+            checked += 1
+        n, m = a.n, a.m
+        nx = n * (N + 1)
+        eq = np.zeros((n * N, problem.nz))
+        for h in range(N):
+            eq[n * h:n * (h + 1), n * (h + 1):n * (h + 2)] = np.eye(n)
+            eq[n * h:n * (h + 1), n * h:n * (h + 1)] = -a.A_ii
+            eq[n * h:n * (h + 1), nx + m * h:nx + m * (h + 1)] = -a.B_ii
+        assert np.array_equal(problem._Aeq.toarray(), eq)
+        assert np.array_equal(problem.A_all.toarray()[:n * N], eq)
+        assert np.array_equal(problem.A_all.toarray()[n * N:], problem._G.toarray())
+    assert checked == 3 * len(d.agents) == 6

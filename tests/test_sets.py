@@ -101,3 +101,28 @@ def test_template_polytope_is_proven_rpi_and_contains_Z(rpi_case):
     # an outer box of Z is not RPI in general (finding of case-study.md)
     box = sets.box_hull(res.Z).as_hpolytope()
     assert tubes.rpi_violation_exact(box, F, W) > 0
+
+
+def test_axis_extents_and_polygons_are_kept_on_the_set_and_handed_out_as_copies(monkeypatch):
+    """A set's axis extents and projection polygons are computed once (the
+    report, the arena and the view's panels ask for them at every run) and
+    each caller gets its own copy: the second ask makes no support LP, and
+    writing into an answer changes no later one. The answers are the
+    polytope's: a square's extents are its half-widths, its polygon in its
+    own facet directions its four corners."""
+    square = sets.HPolytope(np.vstack([np.eye(2), -np.eye(2)]), np.array([1.0, 2.0, 1.0, 2.0]))
+    calls = []
+    support = sets.HPolytope.support
+    monkeypatch.setattr(sets.HPolytope, "support",
+                        lambda self, d: calls.append(np.shape(d)) or support(self, d))
+    first = square.axis_extents()
+    assert np.array_equal(first, [[-1.0, -2.0], [1.0, 2.0]])
+    first[:] = 99.0
+    assert np.array_equal(square.axis_extents(), [[-1.0, -2.0], [1.0, 2.0]])
+    corners = square.projection_polygon(0, 1, 4)
+    assert np.allclose(corners, [[1, 2], [-1, 2], [-1, -2], [1, -2]], atol=1e-12)
+    corners[:] = 0.0
+    assert np.allclose(square.projection_polygon(0, 1, 4), [[1, 2], [-1, 2], [-1, -2], [1, -2]],
+                       atol=1e-12)
+    assert len(square.projection_polygon(0, 1, 8)) == 8       # another question: asked
+    assert calls == [(2, 2), (2, 2), (4, 2), (8, 2)]

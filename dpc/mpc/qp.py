@@ -55,6 +55,37 @@ class Relaxation(NamedTuple):
     row: int        #: its index among the inequality rows (b after the equalities)
 
 
+class _Triplets:
+    """A sparse matrix's nonzeros gathered block by block (each block's rows
+    and columns offset), made into a CSC matrix by one conversion. The QP's
+    blocks never overlap, so this gives the matrix that setting each block
+    in a ``lil_matrix`` and stacking them gave, with the same arrays
+    (``test_qp_backends``), several times faster: an agent's QP is built
+    for every run, and for every agent of it."""
+
+    def __init__(self) -> None:
+        self.rows: list[np.ndarray] = []
+        self.cols: list[np.ndarray] = []
+        self.vals: list[np.ndarray] = []
+        #: Rows given so far (what :meth:`block` adds with ``height``).
+        self.n_rows = 0
+
+    def block(self, row: int, col: int, block: np.ndarray, height: int = 0) -> None:
+        """Put ``block``'s nonzeros at ``(row, col)``; ``height`` rows more in all."""
+        r, c = np.nonzero(block)
+        self.rows.append(r + row)
+        self.cols.append(c + col)
+        self.vals.append(block[r, c])
+        self.n_rows += height
+
+    def csc(self, shape: tuple[int, int]) -> sparse.csc_matrix:
+        if not self.vals:
+            return sparse.csc_matrix(shape)
+        return sparse.csc_matrix((np.concatenate(self.vals), (np.concatenate(self.rows),
+                                                             np.concatenate(self.cols))),
+                                 shape=shape)
+
+
 class AgentQP:
     """The i-DPC problem of one agent with horizon N.
 
@@ -101,13 +132,13 @@ class AgentQP:
         self.H = H
         self._H_times = SparseMatVec(H)
         # equalities (ZeroCone): xhat_{h+1} - A xhat_h - B uhat_h = c_h
-        Aeq = sparse.lil_matrix((n * N, nz))
+        Aeq = _Triplets()
         for h in range(N):
-            Aeq[n * h:n * (h + 1), xs(h + 1)] = np.eye(n)
-            Aeq[n * h:n * (h + 1), xs(h)] = -A
-            Aeq[n * h:n * (h + 1), us(h)] = -B
+            Aeq.block(n * h, n * (h + 1), np.eye(n))
+            Aeq.block(n * h, n * h, -A)
+            Aeq.block(n * h, nx + m * h, -B)
         # inequalities: rows acting on one stage, rhs = const + linear in data
-        rows: list[sparse.spmatrix] = []
+        rows = _Triplets()
         self._rhs_parts: list[tuple[str, int, np.ndarray, np.ndarray]] = []
 
         # (equation, stage, rows) of every block of inequality rows, in order:
@@ -116,9 +147,7 @@ class AgentQP:
 
         def add(block: np.ndarray, where: slice, const: np.ndarray, kind: str = "", h: int = 0,
                 gain: np.ndarray | None = None, eq: str = "") -> None:
-            M = sparse.lil_matrix((block.shape[0], nz))
-            M[:, where] = block
-            rows.append(M)
+            rows.block(rows.n_rows, where.start, block, block.shape[0])
             self._rhs_parts.append((kind, h, const, gain if gain is not None else np.zeros(0)))
             self._blocks.append((eq, h, block.shape[0]))
 
@@ -151,7 +180,7 @@ class AgentQP:
         self._Uh_b = Ubox.b
         self._stage_rows = 2 * n + len(Upoly.b) + len(Ubox.b)
         self._cf = agent.X_f.b
-        G = sparse.vstack(rows, format="csc")
+        G = rows.csc((rows.n_rows, nz))
         self.n_eq = n * N
         self.n_ineq = G.shape[0]
         if self._fast:
@@ -172,9 +201,9 @@ class AgentQP:
             self._E_box = np.concatenate([self._E_hi, -self._E_lo])
             self._X_box = np.concatenate([self._X_hi, -self._X_lo])
         self.n_constraints = self.n_eq + self.n_ineq
-        self.A_all = sparse.vstack([Aeq.tocsc(), G], format="csc")
         self._G = G
-        self._Aeq = Aeq.tocsc()
+        self._Aeq = Aeq.csc((n * N, nz))
+        self.A_all = sparse.vstack([self._Aeq, G], format="csc")
         cls = qp_backend_registry.resolve(backend)
         #: The backend's registry name (its class name if it has none).
         self.backend_name: str = getattr(cls, "registry_name", cls.__qualname__)

@@ -149,3 +149,14 @@ def _tube_report(d: TubeDesign) -> str:
         lines.append(f"  position-estimation error e in [{_row(t.e_low)}] .. [{_row(t.e_high)}]"
                      f" {lay.position_unit}")
     return "\n".join(lines)
+
+
+def kept_report(d: Design) -> str:
+    """:func:`report`, made once per design and kept on it: a design never
+    changes after it is built, and every run of it attaches its report to
+    the log (about 25 support LPs and 30 ms a run of 6.4, most of a warm
+    run's set-up before this)."""
+    text = d.__dict__.get("_report")
+    if text is None:
+        text = d.__dict__["_report"] = report(d)
+    return text

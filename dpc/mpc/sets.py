@@ -103,16 +103,39 @@ class ConvexSet(ABC):
         return self.linear_map(factor * np.eye(self.dim))
 
     def axis_extents(self) -> np.ndarray:
-        """(lower, upper) support along each axis, shape (2, n): [-h(-e_i), h(e_i)]."""
-        eye = np.eye(self.dim)
-        return np.vstack([-np.asarray(self.support(-eye)), np.asarray(self.support(eye))])
+        """(lower, upper) support along each axis, shape (2, n): [-h(-e_i), h(e_i)].
+
+        Kept on the set (a copy returned), as :meth:`projection_polygon`'s
+        answers are: a set never changes, and the report, the arena and the
+        view's panels ask for the same ones at every run of a design (2 n
+        support LPs each on a polytope)."""
+        memo = self._memo()
+        out = memo.get("axis_extents")
+        if out is None:
+            eye = np.eye(self.dim)
+            out = memo["axis_extents"] = np.vstack([-np.asarray(self.support(-eye)),
+                                                    np.asarray(self.support(eye))])
+        return out.copy()
+
+    def _memo(self) -> dict:
+        """This set's kept answers (a frozen dataclass's own dict, set once)."""
+        memo = self.__dict__.get("_answers")
+        if memo is None:
+            memo = {}
+            object.__setattr__(self, "_answers", memo)
+        return memo
 
     def projection_polygon(self, i: int, j: int, n_directions: int = 64) -> np.ndarray:
         """Outer polygon of the projection on axes (i, j): the intersection of
         the supporting half-planes in ``n_directions`` evenly spaced directions,
         as its vertices (n_directions, 2), counter-clockwise. Exact for a
         polytope whose facet normals are among the directions; otherwise
-        within a factor 1/cos(pi/n_directions) of the projection."""
+        within a factor 1/cos(pi/n_directions) of the projection. (Kept on
+        the set: :meth:`axis_extents`.)"""
+        memo = self._memo()
+        kept = memo.get(("projection_polygon", i, j, n_directions))
+        if kept is not None:
+            return kept.copy()
         theta = 2 * np.pi * np.arange(n_directions) / n_directions
         d2 = np.column_stack([np.cos(theta), np.sin(theta)])
         d = np.zeros((n_directions, self.dim))
@@ -123,7 +146,8 @@ class ConvexSet(ABC):
         out = np.empty((n_directions, 2))
         for k, m in enumerate(nxt):
             out[k] = np.linalg.solve(np.vstack([d2[k], d2[m]]), [h[k], h[m]])
-        return out
+        memo[("projection_polygon", i, j, n_directions)] = out
+        return out.copy()
 
     def is_subset_of(self, poly: "HPolytope", tol: float = 1e-9) -> bool:
         """Exact test S subset of {A x <= b} by support functions."""

@@ -23,7 +23,7 @@ from ..mpc.centralized import CentralizedMPC
 from ..mpc.claims import ClaimsTube, NoTube
 from ..mpc.design import Design
 from ..mpc.paths import Waypoints
-from ..mpc.report import report
+from ..mpc.report import kept_report
 from .arena import arena
 from .carts_loop import CartsLoop
 from .collect import RunRecords
@@ -113,7 +113,7 @@ class AgentsRun(Run):
     def attachments(self) -> dict[str, bytes]:
         """The design report, and the arena and the panels of the view for
         ``netsim replay`` and ``--live``."""
-        return {"design_report.txt": report(self.design).encode(),
+        return {"design_report.txt": kept_report(self.design).encode(),
                 ARENA_ATTACHMENT: json.dumps(self.arena()).encode(),
                 PANELS_ATTACHMENT: self.panels().to_json().encode()}
 

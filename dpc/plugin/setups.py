@@ -19,7 +19,7 @@ from ..casestudy.params import CaseStudy
 from ..casestudy.uwb import UWB_NETWORK
 from ..mpc.design import Design
 from ..mpc.paths import Waypoints
-from ..mpc.report import report
+from ..mpc.report import kept_report
 from .carts_loop import PEER_NETWORK, SAMPLE_PERIOD_S, carts_loop
 from .params import CartsParams, ReplicaParams
 from .replica_loop import replica_dpc
@@ -49,7 +49,7 @@ class CartsSetup(Setup):
                       ) -> DesignReport:
         """The report of :meth:`design`, feasible when no set is empty."""
         d = self.design(params)
-        return DesignReport(report(d), d.feasible)
+        return DesignReport(kept_report(d), d.feasible)
 
     def unread(self, params: CartsParams, given: Mapping[str, Any],  # type: ignore[override]
                networks: Mapping[str, Network]) -> Unread:

@@ -3,6 +3,7 @@ figures. The setup plug-in builds the loop and knows its metrics and figures;
 the runner owns seeds, logging, progress and a clean stop on Ctrl-C."""
 from __future__ import annotations
 
+import functools
 import json
 import subprocess
 import sys
@@ -28,7 +29,15 @@ PACKAGES = ("netsim", "numpy", "scipy", "simpy", "clarabel", "daqp", "mcap", "py
 
 
 def versions() -> dict[str, str]:
-    """Installed versions of the packages a run depends on."""
+    """Installed versions of the packages a run depends on, read once per
+    process (the modules it has imported cannot change under it; each read
+    of package metadata costs about 2 ms, and a sweep's worker logs them at
+    every run); a copy for each caller."""
+    return dict(_versions())
+
+
+@functools.cache
+def _versions() -> dict[str, str]:
     out = {}
     for name in PACKAGES:
         try:
@@ -38,8 +47,12 @@ def versions() -> dict[str, str]:
     return out
 
 
+@functools.cache
 def git_revision() -> str:
-    """The source tree's git revision (with ``-dirty`` if modified), or ``unknown``."""
+    """The source tree's git revision (with ``-dirty`` if modified), or
+    ``unknown``: asked once per process (two ``git`` commands, about 9 ms),
+    as the code the process runs was imported once; a later commit or edit
+    does not change that code."""
     here = Path(__file__).resolve().parent
     try:
         rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
