@@ -39,7 +39,9 @@ One-sender media carry 4 x ``--frames`` frames, so every medium delivers the
 same number. Timing: ``--repeat`` interleaved repetitions (bare, netsim,
 bare, ...), CPU time (``time.process_time``) of building, sending and
 running, medians; the bare models run under the GC setting netsim's run uses.
-Prints frames/s of both and the ratio bare/netsim per medium, after bare
+Prints frames/s of both and the ratio bare/netsim per medium (of the
+medians), with the range of the repetitions' own ratios (each bare run and
+the netsim run after it: how far the machine's load moved it), after bare
 SimPy's ping-pong rate from the same run (the machine's yardstick,
 ``benchmarks/kernel.py``). Target: netsim at most 2x the bare model's time.
 """
@@ -461,8 +463,12 @@ def main() -> None:
             ours_s.append(cpu_s(netsim_run, medium, args.frames))
         b = total / max(statistics.median(bare_s), 1e-9)
         o = total / max(statistics.median(ours_s), 1e-9)
+        # each repetition's own ratio (its bare run and the netsim run right after
+        # it): their spread shows how far the machine's load moved the figure
+        pairs = [n / max(bs, 1e-9) for bs, n in zip(bare_s, ours_s)]
         print(f"{name:12s} bare SimPy {b:10.0f} frames/s   netsim {o:10.0f} frames/s   "
-              f"overhead bare/netsim {b / o:4.2f}x (target <= 2x)")
+              f"overhead bare/netsim {b / o:4.2f}x (target <= 2x; repetitions "
+              f"{min(pairs):.2f}-{max(pairs):.2f}x)")
 
 
 if __name__ == "__main__":
