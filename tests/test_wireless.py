@@ -311,3 +311,38 @@ def test_an_ack_later_than_its_timeout_answers_nothing(make):
         ["retry_limit"] * 5
     assert not sim.trace.of_kind("dropped")
     assert (net.stats.sent, net.stats.delivered, net.stats.dropped) == (5, 5, 0)
+
+
+@pytest.mark.parametrize("make", [
+    lambda sim, pos: ns.networks.ZigBee(sim, "z", pos),
+    lambda sim, pos: WLAN(sim, "w", pos),
+], ids=["zigbee", "wlan"])
+def test_a_radio_keeps_no_memory_per_frame_delivered(make):
+    """What a radio keeps to deliver a retried frame once (``deliver_once``)
+    does not grow with the frames delivered: after 4,000 frames the
+    allocations still held by ``wireless.py`` are within 2 kB of those after
+    200. (A set of every number delivered, as before, holds about 130 kB
+    more: the test failed then.)"""
+    import tracemalloc
+
+    from netsim.networks import wireless
+
+    def held(frames: int) -> int:
+        sim = ns.Simulation(seed=0, trace=False)
+        net = make(sim, {"a": (0.0, 0.0), "b": (1.0, 0.0)})
+        a, b = ns.Node(sim, "a"), ns.Node(sim, "b")
+        box = b.mailbox("in", ns.Fifo, capacity=frames)
+        tracemalloc.start()
+        try:
+            for k in range(frames):
+                net.send(a, b, "in", k, 100)
+            sim.run()
+            snapshot = tracemalloc.take_snapshot()
+        finally:
+            tracemalloc.stop()
+        assert len(box) == frames and net.stats.delivered == frames
+        mine = snapshot.filter_traces([tracemalloc.Filter(True, wireless.__file__)])
+        return sum(stat.size for stat in mine.statistics("filename"))
+
+    small, large = held(200), held(4000)
+    assert large - small < 2000, (small, large)
