@@ -123,7 +123,8 @@ class Cvxpy:
 
 class RawDaqp:
     """DAQP's update and solve alone, on the condensed problem of the daqp
-    backend (its data computed in ``prepare``, untimed)."""
+    backend (its data computed in ``prepare``, untimed), and the plan z made
+    from DAQP's answer by the backend's own products."""
 
     def __init__(self) -> None:
         self.models: dict[int, tuple] = {}
@@ -147,7 +148,13 @@ class RawDaqp:
         m, f, bupper, B, d = prepared
         m.update(f=f, bupper=bupper)
         v, _, _, _ = m.solve()
-        return B._S @ v + d   # untimed in spirit: 0.01 ms; kept so all return z
+        # z as the backend makes it (the same products: the state rows of S and
+        # d, the inputs v's own), so that both sides time the same work
+        v, nx = np.asarray(v), B._nx
+        z = np.empty(B._S.shape[0])
+        np.add(B._S_x @ v, d[:nx], out=z[:nx])
+        z[nx:] = v[B._n:]
+        return z
 
 
 def main() -> None:

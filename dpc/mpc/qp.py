@@ -67,16 +67,16 @@ class _Triplets:
         self.rows: list[np.ndarray] = []
         self.cols: list[np.ndarray] = []
         self.vals: list[np.ndarray] = []
-        #: Rows given so far (what :meth:`block` adds with ``height``).
+        #: The rows the blocks so far span (where the next block below them starts).
         self.n_rows = 0
 
-    def block(self, row: int, col: int, block: np.ndarray, height: int = 0) -> None:
-        """Put ``block``'s nonzeros at ``(row, col)``; ``height`` rows more in all."""
+    def block(self, row: int, col: int, block: np.ndarray) -> None:
+        """Put ``block``'s nonzeros at ``(row, col)``."""
         r, c = np.nonzero(block)
         self.rows.append(r + row)
         self.cols.append(c + col)
         self.vals.append(block[r, c])
-        self.n_rows += height
+        self.n_rows = max(self.n_rows, row + block.shape[0])
 
     def csc(self, shape: tuple[int, int]) -> sparse.csc_matrix:
         if not self.vals:
@@ -147,7 +147,7 @@ class AgentQP:
 
         def add(block: np.ndarray, where: slice, const: np.ndarray, kind: str = "", h: int = 0,
                 gain: np.ndarray | None = None, eq: str = "") -> None:
-            rows.block(rows.n_rows, where.start, block, block.shape[0])
+            rows.block(rows.n_rows, where.start, block)     # (below the rows so far)
             self._rhs_parts.append((kind, h, const, gain if gain is not None else np.zeros(0)))
             self._blocks.append((eq, h, block.shape[0]))
 

@@ -118,12 +118,8 @@ class ConvexSet(ABC):
         return out.copy()
 
     def _memo(self) -> dict:
-        """This set's kept answers (a frozen dataclass's own dict, set once)."""
-        memo = self.__dict__.get("_answers")
-        if memo is None:
-            memo = {}
-            object.__setattr__(self, "_answers", memo)
-        return memo
+        """This set's kept answers (in the frozen dataclass's own dict)."""
+        return self.__dict__.setdefault("_answers", {})
 
     def projection_polygon(self, i: int, j: int, n_directions: int = 64) -> np.ndarray:
         """Outer polygon of the projection on axes (i, j): the intersection of
