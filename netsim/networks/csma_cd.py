@@ -5,6 +5,7 @@ import math
 from collections import deque
 from typing import Any, Mapping
 
+from ..core.draws import UniformIntegers
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..core.trace import on_ns_grid
@@ -76,7 +77,8 @@ class CSMACDBus(SharedMedium):
         self.max_backoff_exponent = max_backoff_exponent
         self.retry_limit = retry_limit
         self.collisions = 0
-        self._rng = sim.rng(f"net/{name}/backoff")
+        # (the stream is its own: UniformIntegers takes it over)
+        self._backoff_draws = UniformIntegers(sim.rng(f"net/{name}/backoff"))
         self._queues: dict[str, deque[Packet]] = {}
         # the nodes whose queue is not empty (any order: only its size and, when it
         # is one, its node are read), so that one saturating sender is not a scan
@@ -164,7 +166,7 @@ class CSMACDBus(SharedMedium):
                 wait_s = self.jam_s
             else:
                 self._collided[node] = k
-                r = int(self._rng.integers(0, 2 ** min(k, self.max_backoff_exponent)))
+                r = self._backoff_draws.below(2 ** min(k, self.max_backoff_exponent))
                 wait_s = self.jam_s + max(r * unit_s, 2 * self.collision_window_s)
                 if self.sim.trace.enabled:
                     self.sim.record("backoff", self._source, src=node, seq=packet.seq,

@@ -7,6 +7,7 @@ from collections import deque
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal, Mapping
 
+from ..core.draws import UniformIntegers
 from ..core.kernel import Simulation
 from ..core.messages import Packet
 from ..errors import ConfigurationError, NetworkError
@@ -134,7 +135,8 @@ class WLAN(RadioMedium):
         # be due (_track keeps it after every change of a queue or of sending)
         self._contending: dict[str, _Station] = {}
         self._order = {s: i for i, s in enumerate(self.stations)}
-        self._backoff_rng = sim.rng(f"net/{name}/backoff")
+        # (the stream is its own: UniformIntegers takes it over)
+        self._backoff_draws = UniformIntegers(sim.rng(f"net/{name}/backoff"))
         self._token = 0
         # the live _fire: (its time, when it was scheduled), or None
         self._pending: tuple[float, float] | None = None
@@ -159,7 +161,7 @@ class WLAN(RadioMedium):
             self._contending.pop(node, None)
 
     def _draw(self, st: _Station) -> None:
-        st.counter = int(self._backoff_rng.integers(0, st.cw + 1))
+        st.counter = self._backoff_draws.below(st.cw + 1)
 
     # -- access -----------------------------------------------------------------------------
     def transmit(self, packet: Packet) -> None:
@@ -340,7 +342,7 @@ class WLAN(RadioMedium):
             self._contending.pop(node, None)
         st.attempt += 1                 # the pending timeout is stale
         self.stale_timeout(node)        # (if held: never scheduled)
-        st.counter = int(self._backoff_rng.integers(0, st.cw + 1))     # (_draw)
+        st.counter = self._backoff_draws.below(st.cw + 1)      # (_draw)
         # no _schedule: _done runs in on_air_end, and RadioMedium._end calls
         # medium_changed after it, in the same event
 

@@ -6,6 +6,7 @@ from collections import deque
 from dataclasses import replace
 from typing import Any, Mapping
 
+from ..core.draws import UniformIntegers
 from ..core.kernel import Simulation
 from ..core.messages import Packet
 from ..errors import ConfigurationError, NetworkError
@@ -62,7 +63,8 @@ class ZigBee(RadioMedium):
         self.backoff_period_s, self.cca_s = backoff_period_s, cca_s
         self._queues: dict[str, deque[Packet]] = {s: deque() for s in self.stations}
         self._busy: set[str] = set()            # in CSMA/CA or sending
-        self._rng = sim.rng(f"net/{name}/backoff")
+        # (the stream is its own: UniformIntegers takes it over)
+        self._backoff_draws = UniformIntegers(sim.rng(f"net/{name}/backoff"))
         self.ack, self.ack_bits, self.turnaround_s = ack, ack_bits, turnaround_s
         self.ack_timeout_s, self.retry_limit = ack_timeout_s, retry_limit
         self._retries: dict[str, int] = {s: 0 for s in self.stations}
@@ -95,7 +97,7 @@ class ZigBee(RadioMedium):
             self._backoff(node, 0, self.min_be)
 
     def _backoff(self, node: str, nb: int, be: int) -> None:
-        slots = int(self._rng.integers(0, 2 ** be))
+        slots = self._backoff_draws.below(2 ** be)
         if self.sim.trace.enabled:
             self.sim.record("backoff", self._source, src=node, nb=nb, be=be, slots=slots)
         self.sim.push_in(slots * self.backoff_period_s + self.cca_s, _MEDIUM,
