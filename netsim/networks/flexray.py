@@ -143,7 +143,27 @@ class FlexRayBus(SharedMedium):
         (or the end of the dynamic frame on the medium), and schedule it: in
         this instant's ``MEDIUM`` phase if it is now. A plan that is already
         pending stays."""
-        found = self._next_minislot()
+        sim = self.sim
+        now = sim.now
+        found = None
+        if self._dynamic_queued:
+            # the search (inline: once a dynamic frame): the first minislot, from the
+            # earliest start, whose owner's most urgent frame ends within the segment
+            dynamic, schedule = self._dynamic, self.dynamic_schedule
+            free_s = self._dynamic_free_s
+            earliest = free_s if free_s > now else now
+            n = len(schedule)
+            cycle_s, minislot_s = self.cycle_s, self.minislot_s
+            cycle = math.floor(earliest / cycle_s)
+            while found is None:
+                seg = cycle * cycle_s + self.static_s
+                k0 = 0 if earliest <= seg else math.ceil((earliest - seg) / minislot_s - 1e-9)
+                for k in range(k0, n):
+                    queue = dynamic[schedule[k]]
+                    if queue.size and queue.first[3] <= n - k:   # type: ignore[index]
+                        found = seg + k * minislot_s, k
+                        break
+                cycle += 1
         if found == self._planned:
             return
         self._token += 1
@@ -151,31 +171,12 @@ class FlexRayBus(SharedMedium):
         if found is None:
             return
         t, k = found
-        sim = self.sim
         # (a minislot 2 ns or more ahead is not in now's nanosecond, whatever the
         # rounding: is_now's two conversions only nearer)
-        if t - sim.now < 2e-9 and sim.is_now(t):
+        if t == now or (t - now < 2e-9 and sim.is_now(t)):
             self.in_medium_phase(self._minislot_event, self._token, k)
-        else:       # (finite and not before now, by _next_minislot: call_at's checks hold)
+        else:       # (finite and not before now, by the search: call_at's checks hold)
             sim.push_at(t, _MEDIUM, self._minislot_event, (self._token, k))
-
-    def _next_minislot(self) -> tuple[float, int] | None:
-        if not self._dynamic_queued:
-            return None
-        dynamic, schedule = self._dynamic, self.dynamic_schedule
-        now, free_s = self.sim.now, self._dynamic_free_s
-        earliest = free_s if free_s > now else now
-        n = len(schedule)
-        cycle_s, minislot_s = self.cycle_s, self.minislot_s
-        cycle = math.floor(earliest / cycle_s)
-        while True:
-            seg = cycle * cycle_s + self.static_s
-            k0 = 0 if earliest <= seg else math.ceil((earliest - seg) / minislot_s - 1e-9)
-            for k in range(k0, n):
-                queue = dynamic[schedule[k]]
-                if queue.size and queue.first[3] <= n - k:   # type: ignore[index]
-                    return seg + k * minislot_s, k
-            cycle += 1
 
     def _minislot(self, token: int, k: int) -> None:
         if token != self._token:
