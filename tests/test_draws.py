@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 
 from netsim.core.draws import UniformIntegers
+from netsim.core.kernel import Simulation
+from netsim.core.seeding import spawn_key
 from netsim.errors import ConfigurationError
 
 #: Bounds where the paths change, and where Lemire's rejection is likeliest
@@ -84,3 +86,21 @@ def test_bounds_outside_the_range_are_refused():
             draws.below(n)
     with pytest.raises(ConfigurationError, match="PCG64"):
         UniformIntegers(np.random.Generator(np.random.MT19937(0)))
+
+
+def test_a_stream_of_uniform_integers_has_one_owner():
+    """The draws run ahead of the generator's state: the simulation hands
+    the stream out once, and refuses it to anyone else before or after."""
+    sim = Simulation(seed=3)
+    draws = sim.uniform_integers("net/a/backoff")
+    want = np.random.Generator(np.random.PCG64(np.random.SeedSequence(
+        entropy=3, spawn_key=spawn_key("net/a/backoff"))))
+    assert [draws.below(32) for _ in range(50)] == [int(want.integers(0, 32)) for _ in range(50)]
+    assert "net/a/backoff" in sim.seeds.keys            # recorded with the run's streams
+    with pytest.raises(ConfigurationError, match="drawn by a UniformIntegers"):
+        sim.rng("net/a/backoff")
+    with pytest.raises(ConfigurationError, match="handed out already"):
+        sim.uniform_integers("net/a/backoff")
+    sim.rng("net/b/backoff")
+    with pytest.raises(ConfigurationError, match="handed out already"):
+        sim.uniform_integers("net/b/backoff")

@@ -83,9 +83,10 @@ class UniformIntegers:
     changes the algorithm fails there, not in a run.
 
     Contract: the class takes the generator over. Its bit generator runs up
-    to a block ahead of the draws made, so nothing else may draw from it
-    (a network's backoff stream, ``sim.rng("net/<name>/backoff")``, is its
-    own).
+    to a block ahead of the draws made, so nothing else may draw from it:
+    ``Simulation.uniform_integers(key)`` hands a stream out this way once
+    and refuses the key to ``rng`` ever after (a network's backoff stream,
+    ``"net/<name>/backoff"``).
     """
 
     __slots__ = ("_bits", "_pending")

@@ -43,6 +43,7 @@ from typing import Any, Callable, Iterable
 import numpy as np
 
 from ..errors import ConfigurationError, SchedulingError
+from .draws import UniformIntegers
 from .seeding import SeedBank
 from .simpy_adapter import NS_EXACT_BELOW, NS_ROUNDER, EventQueue
 from .trace import Trace, to_ns
@@ -166,6 +167,12 @@ class Simulation(EventQueue):
     def rng(self, key: str) -> np.random.Generator:
         """The random stream of component ``key`` (see :mod:`netsim.seeding`)."""
         return self.seeds.stream(key)
+
+    def uniform_integers(self, key: str) -> UniformIntegers:
+        """The random stream of ``key``, for its one owner, as cheap draws of
+        ``Generator.integers(0, n)`` (:meth:`SeedBank.uniform_integers
+        <netsim.core.seeding.SeedBank.uniform_integers>`)."""
+        return self.seeds.uniform_integers(key)
 
     def add(self, name: str, component: Any) -> Any:
         """Register a named component (a node, network, plant)."""

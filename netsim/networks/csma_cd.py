@@ -5,7 +5,6 @@ import math
 from collections import deque
 from typing import Any, Mapping
 
-from ..core.draws import UniformIntegers
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..core.trace import on_ns_grid
@@ -77,8 +76,7 @@ class CSMACDBus(SharedMedium):
         self.max_backoff_exponent = max_backoff_exponent
         self.retry_limit = retry_limit
         self.collisions = 0
-        # (the stream is its own: UniformIntegers takes it over)
-        self._backoff_draws = UniformIntegers(sim.rng(f"net/{name}/backoff"))
+        self._backoff_draws = sim.uniform_integers(f"net/{name}/backoff")
         self._queues: dict[str, deque[Packet]] = {}
         # the nodes whose queue is not empty (any order: only its size and, when it
         # is one, its node are read), so that one saturating sender is not a scan

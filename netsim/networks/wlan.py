@@ -7,7 +7,6 @@ from collections import deque
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal, Mapping
 
-from ..core.draws import UniformIntegers
 from ..core.kernel import Simulation
 from ..core.messages import Packet
 from ..errors import ConfigurationError, NetworkError
@@ -135,8 +134,7 @@ class WLAN(RadioMedium):
         # be due (_track keeps it after every change of a queue or of sending)
         self._contending: dict[str, _Station] = {}
         self._order = {s: i for i, s in enumerate(self.stations)}
-        # (the stream is its own: UniformIntegers takes it over)
-        self._backoff_draws = UniformIntegers(sim.rng(f"net/{name}/backoff"))
+        self._backoff_draws = sim.uniform_integers(f"net/{name}/backoff")
         self._token = 0
         # the live _fire: (its time, when it was scheduled), or None
         self._pending: tuple[float, float] | None = None

@@ -6,7 +6,6 @@ from collections import deque
 from dataclasses import replace
 from typing import Any, Mapping
 
-from ..core.draws import UniformIntegers
 from ..core.kernel import Simulation
 from ..core.messages import Packet
 from ..errors import ConfigurationError, NetworkError
@@ -63,8 +62,7 @@ class ZigBee(RadioMedium):
         self.backoff_period_s, self.cca_s = backoff_period_s, cca_s
         self._queues: dict[str, deque[Packet]] = {s: deque() for s in self.stations}
         self._busy: set[str] = set()            # in CSMA/CA or sending
-        # (the stream is its own: UniformIntegers takes it over)
-        self._backoff_draws = UniformIntegers(sim.rng(f"net/{name}/backoff"))
+        self._backoff_draws = sim.uniform_integers(f"net/{name}/backoff")
         self.ack, self.ack_bits, self.turnaround_s = ack, ack_bits, turnaround_s
         self.ack_timeout_s, self.retry_limit = ack_timeout_s, retry_limit
         self._retries: dict[str, int] = {s: 0 for s in self.stations}
