@@ -60,11 +60,12 @@ _BLOCK = 256
 
 class UniformIntegers:
     """The draws ``int(generator.integers(0, n))`` of a PCG64 ``generator``,
-    the same numbers in the same order, about ten times cheaper.
+    the same numbers in the same order, six to twelve times cheaper.
 
-    ``Generator.integers`` costs about 3.5 us a scalar draw here (its
-    argument checks and the NumPy scalar it returns), which is most of a
-    MAC's backoff (802.11, 802.15.4, CSMA/CD draw one a frame). This class
+    ``int(Generator.integers(0, n))`` cost 1.8 to 3.6 us a scalar draw here
+    (its argument checks and the NumPy scalar it returns), this class's
+    :meth:`below` 0.29 us; a MAC draws a backoff a frame (802.11, 802.15.4),
+    or one a collision (CSMA/CD). This class
     takes the bit generator's raw 64-bit outputs a block at a time and
     repeats NumPy's algorithm for a scalar ``integers(0, n)`` of the default
     ``int64`` dtype in Python (numpy/random/src/distributions/distributions.c,
