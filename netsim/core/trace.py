@@ -57,6 +57,14 @@ JOB_CPU_FIELDS = ("job", "cpu")
 FINISH_FIELDS = ("job", "response_s", "release_latency_s", "start_latency_s", "exec_s")
 
 
+#: Half the grid (and a float's error on it): an event meant for time ``t``
+#: runs within this of ``t``, so a protocol instant (a slot's start, a
+#: frame's exact end) this close to ``now`` is now, and a medium times what
+#: follows from that instant, not from ``now``: at a rate whose bit time is
+#: not whole nanoseconds, timing from ``now`` drifts off the protocol's clock.
+HALF_NS_S = 0.5e-9 + 1e-12
+
+
 def on_ns_grid(time_s: float) -> float:
     """``time_s`` rounded to the nanosecond grid of event times (infinite
     stays infinite): instants computed in different ways compare equal."""

@@ -9,6 +9,7 @@ from typing import Any, Mapping, Sequence
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..core.node import Node
+from ..core.trace import HALF_NS_S
 from ..errors import ConfigurationError, NetworkError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
@@ -151,13 +152,17 @@ class FlexRayBus(SharedMedium):
             # earliest start, whose owner's most urgent frame ends within the segment
             dynamic, schedule = self._dynamic, self.dynamic_schedule
             free_s = self._dynamic_free_s
-            earliest = free_s if free_s > now else now
+            # (the exact end of the last dynamic frame's minislots if that is now or
+            # later: the minislots' clock, not the grid's)
+            earliest = free_s if free_s > now - HALF_NS_S else now
             n = len(schedule)
             cycle_s, minislot_s = self.cycle_s, self.minislot_s
             cycle = math.floor(earliest / cycle_s)
             while found is None:
                 seg = cycle * cycle_s + self.static_s
-                k0 = 0 if earliest <= seg else math.ceil((earliest - seg) / minislot_s - 1e-9)
+                # (a minislot that began within half a ns of earliest begins then: the grid)
+                k0 = 0 if earliest <= seg else \
+                    math.ceil((earliest - seg - HALF_NS_S) / minislot_s)
                 for k in range(k0, n):
                     queue = dynamic[schedule[k]]
                     if queue.size and queue.first[3] <= n - k:   # type: ignore[index]
@@ -173,19 +178,20 @@ class FlexRayBus(SharedMedium):
         t, k = found
         # (a minislot 2 ns or more ahead is not in now's nanosecond, whatever the
         # rounding: is_now's two conversions only nearer)
-        if t == now or (t - now < 2e-9 and sim.is_now(t)):
-            self.in_medium_phase(self._minislot_event, self._token, k)
+        if t <= now or (t - now < 2e-9 and sim.is_now(t)):
+            self.in_medium_phase(self._minislot_event, self._token, k, t)
         else:       # (finite and not before now, by the search: call_at's checks hold)
-            sim.push_at(t, _MEDIUM, self._minislot_event, (self._token, k))
+            sim.push_at(t, _MEDIUM, self._minislot_event, (self._token, k, t))
 
-    def _minislot(self, token: int, k: int) -> None:
+    def _minislot(self, token: int, k: int, t: float) -> None:
+        # (t: the minislot's start on the cycle's clock, within half a ns of now)
         if token != self._token:
             return
         self._planned = None
         _, _, packet, minislots = self._dynamic[self.dynamic_schedule[k]].pop()
         self._dynamic_queued -= 1
-        self._dynamic_free_s = self.sim.now + minislots * self.minislot_s
-        self.start_frame(packet)
+        self._dynamic_free_s = t + minislots * self.minislot_s
+        self.start_frame(packet, None, t)
 
     # -- the MAC ------------------------------------------------------------------------------
     def is_dynamic(self, packet: Packet) -> bool:

@@ -12,6 +12,7 @@ from typing import Any, Mapping, Sequence
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..core.node import Node
+from ..core.trace import HALF_NS_S
 from ..errors import ConfigurationError, NetworkError
 from .base import BROADCAST, Network, NodeDelays, network_registry
 from .loss import LossModel
@@ -81,8 +82,9 @@ class _Link:
     """A node's output port towards a neighbour: a queue and when it is free."""
 
     queue: PriorityFifo = field(default_factory=PriorityFifo)   # (priority, arrival, packet)
-    free_s: float = 0.0
+    free_s: float = 0.0         # its last frame's exact end (on the cycle's clock)
     pending: bool = False       # a try is scheduled
+    retry_s: float = 0.0        # and when, exactly (the grid runs it within half a ns)
     hop: str = ""               # the neighbour it leads to
 
 
@@ -241,9 +243,9 @@ class ProfinetIO(Network):
                    == (packet.src, packet.dst, packet.port))
         offset = self.sync_s + row.start_s
         cycle = math.ceil((self.sim.now - offset) / self.cycle_s - 1e-9)
-        self.sim.call_at(cycle * self.cycle_s + offset, _MEDIUM, self._irt_send, row)
+        self.sim.call_at(cycle * self.cycle_s + offset, _MEDIUM, self._irt_send, row, cycle)
 
-    def _irt_send(self, row: IrtSlot) -> None:
+    def _irt_send(self, row: IrtSlot, cycle: int) -> None:
         state = self._irt_rows[(row.src, row.dst, row.port)]
         if state.fresh:
             state.last = state.fresh.popleft()
@@ -251,9 +253,13 @@ class ProfinetIO(Network):
         if self.sim.trace.enabled:
             self.sim.record("tx_start", self._source, seq=packet.seq, src=row.src,
                             duration_s=row.transmission_s)
+        # times from the row's place in cycle ``cycle`` (the cycle's clock), not
+        # from now: cycles off the nanosecond grid would add its rounding every cycle
+        at = cycle * self.cycle_s + self.sync_s + row.start_s
         # a copy each cycle: a mailbox may keep the frames it was handed
-        self.sim.call_in(row.transmission_s, _DELIVER, self._arrive, replace(packet))
-        self.sim.call_in(self.cycle_s, _MEDIUM, self._irt_send, row)
+        self.sim.call_at(max(at + row.transmission_s, self.sim.now), _DELIVER, self._arrive,
+                         replace(packet))
+        self.sim.call_at(at + self.cycle_s, _MEDIUM, self._irt_send, row, cycle + 1)
 
     # -- NRT ----------------------------------------------------------------------------------
     def _link(self, node: str, dst: str) -> _Link:
@@ -284,7 +290,7 @@ class ProfinetIO(Network):
         link.queue.push((packet.priority, self._order, packet))
         # (_try's first test, here: a link that is sending or waits takes the
         # frame at its next try, and a saturating sender's frames find it so)
-        if not link.pending and link.free_s <= self.sim.now + _EPS_S:
+        if not link.pending and link.free_s <= self.sim.now + HALF_NS_S:
             self._try(node, link)
 
     def nrt_start(self, earliest_s: float, duration_s: float) -> float:
@@ -305,43 +311,54 @@ class ProfinetIO(Network):
                 return start
             cycle += 1
 
-    def _try(self, node: str, link: _Link) -> None:
+    def _try(self, node: str, link: _Link, earliest: float | None = None) -> None:
+        # Times on the cycle's clock: a frame follows the link's last one from its
+        # exact end, and a retry starts at its exact time, when the grid runs them
+        # within half a ns (HALF_NS_S). Timed from the grid's now instead, frames
+        # drifted off the NRT interval (one that fills it was pushed to the next
+        # cycle), and a retry the grid ran just before its time scheduled itself
+        # at that same instant again, for ever.
         now = self.sim.now
-        if link.pending or not link.queue.size or link.free_s > now + _EPS_S:
+        free_s = link.free_s
+        if link.pending or not link.queue.size or free_s > now + HALF_NS_S:
             return
+        if earliest is None:
+            earliest = free_s if free_s > now - HALF_NS_S else now
         packet = link.queue.first[2]      # type: ignore[index]
         duration = self._by_size[packet.size_bits][1]
         window = self._nrt_window       # (nrt_start's first answer, inline: once a hop)
-        if self._own_nrt_start and window[0] <= now and now + duration <= window[1] + _EPS_S:
-            start = now
+        if self._own_nrt_start and window[0] <= earliest and \
+                earliest + duration <= window[1] + _EPS_S:
+            start = earliest
         else:
-            start = self.nrt_start(now, duration)
+            start = self.nrt_start(earliest, duration)
         sim = self.sim
-        if start > now + _EPS_S:
-            link.pending = True
+        if start > now + HALF_NS_S:     # a later instant (after this one on the grid)
+            link.pending, link.retry_s = True, start
             sim.call_at(start, _MEDIUM, self._retry, node, link)
             return
         link.queue.pop()
-        link.free_s = now + duration
+        link.free_s = start + duration
         hop = link.hop
         if sim.trace.enabled:
             sim.record("tx_start", self._source, seq=packet.seq, src=node, duration_s=duration)
-        # push_in: call_in without its checks, which a PHY's airtime (finite, >= 0) passes
-        sim.push_in(duration, _MEDIUM, self._hop_done_event, (node, hop, packet, link))
+        # push_at: call_at without its checks, which an end within half a ns of now
+        # plus a PHY's airtime (finite, >= 0) passes
+        sim.push_at(start + duration, _MEDIUM, self._hop_done_event, (node, hop, packet, link))
         if hop != packet.dst and self.address_s < duration:
             # (a frame no longer than its address is whole when its address is read:
             # stored and forwarded by _hop_done, not also cut through, which handled
             # it twice: dropped for want of memory, then delivered)
-            sim.push_in(self.address_s, _MEDIUM, self._address, (hop, packet))
+            sim.push_at(start + self.address_s, _MEDIUM, self._address, (hop, packet))
 
     def _retry(self, node: str, link: _Link) -> None:
         link.pending = False
-        self._try(node, link)
+        self._try(node, link, link.retry_s)
 
     def _address(self, node: str, packet: Packet) -> None:
         """The destination bits have reached ``node``: cut through if it is free."""
         link = self._link(node, packet.dst)
-        if not link.queue.size and link.free_s <= self.sim.now + _EPS_S and not link.pending:
+        if not link.queue.size and link.free_s <= self.sim.now + HALF_NS_S and not link.pending:
             self._cut.add((node, id(packet)))
             self._enqueue(node, packet)
 

@@ -129,16 +129,25 @@ class SharedMedium(Network):
         return (by_size[packet.size_bits] if by_size is not None
                 else self.phy.timing(packet))[1]
 
-    def start_frame(self, packet: Packet, duration_s: float | None = None) -> Transmission:
+    def start_frame(self, packet: Packet, duration_s: float | None = None,
+                    start_s: float | None = None) -> Transmission:
         """Put ``packet``'s frame on the medium now for ``duration_s`` (by
         default the PHY's airtime, :meth:`frame_time_s`'s: a MAC that times
-        frames otherwise, FDMA's bands, passes its own)."""
+        frames otherwise, FDMA's bands, passes its own).
+
+        ``start_s``: the frame's start on the MAC's own clock (a slot's
+        start, the exact end of the frame before it), within
+        :data:`~netsim.core.trace.HALF_NS_S` of now; the frame then ends at
+        ``start_s + duration_s`` on the grid, not ``duration_s`` after now,
+        so that frames timed by a protocol's clock stay on it."""
         sim = self.sim
         if duration_s is None:      # (frame_time_s's lookup, inline: once a frame)
             by_size = self._by_size
             duration_s = (by_size[packet.size_bits] if by_size is not None
                           else self.phy.timing(packet))[1]
-        tx = _new_tx(Transmission, (packet, sim.now, duration_s))
+        if start_s is None:
+            start_s = sim.now
+        tx = _new_tx(Transmission, (packet, start_s, duration_s))
         self.active.append(tx)
         if sim.trace.enabled:      # a record's fields cost a dict even when not kept
             sim.record("tx_start", self._source, seq=packet.seq, src=packet.src,
@@ -146,10 +155,11 @@ class SharedMedium(Network):
         # (the PHY's airtime: >= 0 and finite, so no call_in check). A MAC that
         # keeps end_frame as it is gets it as the frame's end event itself
         # (one call a frame less); one that overrides it, through _frame_done
-        if self._plain_end:
-            sim.push_in(duration_s, _DELIVER, self._end_event, (packet, tx))
-        else:
-            sim.push_in(duration_s, _DELIVER, self._end_event, (tx,))
+        args = (packet, tx) if self._plain_end else (tx,)
+        if start_s == sim.now:
+            sim.push_in(duration_s, _DELIVER, self._end_event, args)
+        else:       # (on the MAC's clock: within half a ns of now, so never before it)
+            sim.push_at(start_s + duration_s, _DELIVER, self._end_event, args)
         return tx
 
     def abort_frame(self, tx: Transmission, reason: str) -> None:

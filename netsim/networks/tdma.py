@@ -7,6 +7,7 @@ from typing import Any, Mapping, Sequence
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
+from ..core.trace import HALF_NS_S
 from ..errors import ConfigurationError, NetworkError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
@@ -57,6 +58,8 @@ class StaticSlots:
         # (cycle, slot, its start and end) of the last answer of next_fit: a scan
         # from now may start there while now is in that slot
         self._cursor: tuple[int, int, float, float] = (0, 0, math.inf, -math.inf)
+        # the exact end of the last frame started (on the slots' clock, not the grid)
+        self._free_s = -math.inf
 
     def queue(self, packet: Packet, duration_s: float) -> None:
         """Queue ``packet``, a frame of ``duration_s``; it is checked to fit a slot."""
@@ -74,12 +77,20 @@ class StaticSlots:
         if not medium.active and self._wake_s > medium.sim.now:
             self.plan()         # else a frame's end or a wake-up due now plans
 
+    def _from_s(self, now: float) -> float:
+        """Where the scan starts: the exact end of the last frame started if
+        that is now on the grid (its end event), else now (the grid's
+        instant: a slot that starts within half a ns of it starts now)."""
+        free_s = self._free_s
+        return free_s if -HALF_NS_S <= free_s - now <= HALF_NS_S else now
+
     def next_fit(self) -> tuple[float, deque[tuple[Packet, float]]] | None:
-        """The earliest start from now of a queued frame, and its sender's
+        """The earliest start from now of a queued frame, on the slots' clock
+        (within :data:`HALF_NS_S` of now if it is now), and its sender's
         queue (None if nothing is queued)."""
         if not self._queued:
             return None
-        now = self.medium.sim.now
+        now = self._from_s(self.medium.sim.now)
         cycle, i, start, end = self._cursor
         schedule, queues = self.schedule, self._queues
         in_cursor = start <= now < end
@@ -100,7 +111,8 @@ class StaticSlots:
             q = queues[schedule[i]]
             if q:
                 start = cycle * cycle_s + i * slot_s
-                t = start if start > now else now
+                # (a slot that began within half a ns of now begins now: the grid)
+                t = start if start > now - HALF_NS_S else now
                 if t + q[0][1] <= start + slot_s + 1e-12:
                     self._cursor = (cycle, i, start, start + slot_s)
                     return t, q
@@ -117,9 +129,10 @@ class StaticSlots:
         sim = medium.sim
         now = sim.now
         _, i, start, end = self._cursor
-        if start <= now < end and (q := self._queues[self.schedule[i]]) \
-                and now + q[0][1] <= end + 1e-12:
-            t = now     # (next_fit's first step, inline: a frame after another in its slot)
+        at = self._from_s(now)
+        if start <= at < end and (q := self._queues[self.schedule[i]]) \
+                and at + q[0][1] <= end + 1e-12:
+            t = at      # (next_fit's first step, inline: a frame after another in its slot)
         else:
             fit = self.next_fit()
             if fit is None:
@@ -128,12 +141,13 @@ class StaticSlots:
         if t >= self._wake_s:
             return
         self._token += 1
-        if t == now or sim.is_now(t):     # (the first: a frame after another, no call)
+        if t <= now or sim.is_now(t):     # (the first: a frame after another, no call)
             if medium.decide_now():
                 self._wake_s = _INF     # a pending one is stale now
-                packet, duration_s = q.popleft()       # _start(q), a call fewer a frame
+                packet, duration_s = q.popleft()       # _start(q, t), a call fewer a frame
                 self._queued -= 1
-                medium.start_frame(packet, duration_s)
+                self._free_s = t + duration_s
+                medium.start_frame(packet, duration_s, t)
                 return
             self._wake_s = sim.now
             sim.push(sim.now, _MEDIUM, self._wake, (self._token,))
@@ -151,15 +165,17 @@ class StaticSlots:
         t, q = fit
         if self.medium.active:          # another segment's frame: planned at its end
             return
-        if not self.medium.sim.is_now(t):
+        sim = self.medium.sim
+        if t > sim.now and not sim.is_now(t):
             self.plan()
             return
-        self._start(q)
+        self._start(q, t)
 
-    def _start(self, q: deque[tuple[Packet, float]]) -> None:
+    def _start(self, q: deque[tuple[Packet, float]], t: float) -> None:
         packet, duration_s = q.popleft()
         self._queued -= 1
-        self.medium.start_frame(packet, duration_s)
+        self._free_s = t + duration_s
+        self.medium.start_frame(packet, duration_s, t)
 
 
 @network_registry.register("tdma")

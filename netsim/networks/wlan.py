@@ -9,17 +9,13 @@ from typing import Any, Literal, Mapping
 
 from ..core.kernel import Simulation
 from ..core.messages import Packet
+from ..core.trace import HALF_NS_S
 from ..errors import ConfigurationError, NetworkError
 from .base import BROADCAST, NodeDelays, network_registry
 from .loss import LossModel
 from .phy import MAX_BACKOFF_EXPONENT, check_nonnegative, check_positive
 from .radio import PathLoss, Position
 from .wireless import _DELIVER, _MEDIUM, RadioMedium, RadioTx
-
-
-#: Half the kernel's time grid (and a float's error on it): how far a time
-#: the grid rounds to an instant may lie from it.
-_HALF_NS_S = 0.5e-9 + 1e-12
 
 
 @dataclass(frozen=True)
@@ -238,7 +234,7 @@ class WLAN(RadioMedium):
         # a due time that push_at's nanosecond grid put at now is due (it is within
         # half a nanosecond): a stricter test would find no starter, schedule the
         # same instant again and loop there (sub-nanosecond slots did)
-        limit = self.sim.now + _HALF_NS_S
+        limit = self.sim.now + HALF_NS_S
         senses, slot_s = self._senses, self.timing.slot_s
         starters = []
         for s, st in self._contending.items():
