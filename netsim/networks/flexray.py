@@ -177,8 +177,9 @@ class FlexRayBus(SharedMedium):
             return
         t, k = found
         # (a minislot 2 ns or more ahead is not in now's nanosecond, whatever the
-        # rounding: is_now's two conversions only nearer)
-        if t <= now or (t - now < 2e-9 and sim.is_now(t)):
+        # rounding, and one less than 0.4 ns ahead is, now being on the grid:
+        # is_now's two conversions only between)
+        if t <= now + 4e-10 or (t - now < 2e-9 and sim.is_now(t)):
             self.in_medium_phase(self._minislot_event, self._token, k, t)
         else:       # (finite and not before now, by the search: call_at's checks hold)
             sim.push_at(t, _MEDIUM, self._minislot_event, (self._token, k, t))

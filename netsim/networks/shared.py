@@ -155,11 +155,10 @@ class SharedMedium(Network):
         # (the PHY's airtime: >= 0 and finite, so no call_in check). A MAC that
         # keeps end_frame as it is gets it as the frame's end event itself
         # (one call a frame less); one that overrides it, through _frame_done
-        args = (packet, tx) if self._plain_end else (tx,)
-        if start_s == sim.now:
-            sim.push_in(duration_s, _DELIVER, self._end_event, args)
-        else:       # (on the MAC's clock: within half a ns of now, so never before it)
-            sim.push_at(start_s + duration_s, _DELIVER, self._end_event, args)
+        # (push_at of start_s + duration_s: push_in of duration_s when start_s is now,
+        # the same arithmetic; a MAC's start_s lies within half a ns of now)
+        sim.push_at(start_s + duration_s, _DELIVER, self._end_event,
+                    (packet, tx) if self._plain_end else (tx,))
         return tx
 
     def abort_frame(self, tx: Transmission, reason: str) -> None:

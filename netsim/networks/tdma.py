@@ -78,19 +78,20 @@ class StaticSlots:
             self.plan()         # else a frame's end or a wake-up due now plans
 
     def _from_s(self, now: float) -> float:
-        """Where the scan starts: the exact end of the last frame started if
-        that is now on the grid (its end event), else now (the grid's
-        instant: a slot that starts within half a ns of it starts now)."""
+        """Where a scan from ``now`` starts on the slots' clock: the exact end
+        of the last frame started if that is now on the grid (its end event),
+        else now (a slot that starts within half a ns of it starts now)."""
         free_s = self._free_s
         return free_s if -HALF_NS_S <= free_s - now <= HALF_NS_S else now
 
-    def next_fit(self) -> tuple[float, deque[tuple[Packet, float]]] | None:
-        """The earliest start from now of a queued frame, on the slots' clock
-        (within :data:`HALF_NS_S` of now if it is now), and its sender's
-        queue (None if nothing is queued)."""
+    def next_fit(self, at: float | None = None
+                 ) -> tuple[float, deque[tuple[Packet, float]]] | None:
+        """The earliest start from ``at`` (by default from now, :meth:`_from_s`)
+        of a queued frame, on the slots' clock (within :data:`HALF_NS_S` of
+        now if it is now), and its sender's queue (None if nothing is queued)."""
         if not self._queued:
             return None
-        now = self._from_s(self.medium.sim.now)
+        now = self._from_s(self.medium.sim.now) if at is None else at
         cycle, i, start, end = self._cursor
         schedule, queues = self.schedule, self._queues
         in_cursor = start <= now < end
@@ -129,19 +130,22 @@ class StaticSlots:
         sim = medium.sim
         now = sim.now
         _, i, start, end = self._cursor
-        at = self._from_s(now)
+        free_s = self._free_s       # (_from_s, inline: once a frame)
+        at = free_s if -HALF_NS_S <= free_s - now <= HALF_NS_S else now
         if start <= at < end and (q := self._queues[self.schedule[i]]) \
                 and at + q[0][1] <= end + 1e-12:
             t = at      # (next_fit's first step, inline: a frame after another in its slot)
         else:
-            fit = self.next_fit()
+            fit = self.next_fit(at)
             if fit is None:
                 return
             t, q = fit
         if t >= self._wake_s:
             return
         self._token += 1
-        if t <= now or sim.is_now(t):     # (the first: a frame after another, no call)
+        # (now is on the grid: a time less than 0.4 ns after it rounds to it, and a
+        # frame after another is that close, so no call for it)
+        if t <= now + 4e-10 or sim.is_now(t):
             if medium.decide_now():
                 self._wake_s = _INF     # a pending one is stale now
                 packet, duration_s = q.popleft()       # _start(q, t), a call fewer a frame
@@ -166,7 +170,7 @@ class StaticSlots:
         if self.medium.active:          # another segment's frame: planned at its end
             return
         sim = self.medium.sim
-        if t > sim.now and not sim.is_now(t):
+        if t > sim.now + 4e-10 and not sim.is_now(t):
             self.plan()
             return
         self._start(q, t)
