@@ -63,6 +63,10 @@ FINISH_FIELDS = ("job", "response_s", "release_latency_s", "start_latency_s", "e
 #: follows from that instant, not from ``now``: at a rate whose bit time is
 #: not whole nanoseconds, timing from ``now`` drifts off the protocol's clock.
 HALF_NS_S = 0.5e-9 + 1e-12
+#: A time less than this after an instant on the grid rounds to that instant
+#: (its nanosecond): a test that costs no conversion, for the usual case of a
+#: protocol instant that float error alone puts off ``now``.
+SAME_NS_S = 0.4e-9
 
 
 def on_ns_grid(time_s: float) -> float:

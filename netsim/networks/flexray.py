@@ -9,7 +9,7 @@ from typing import Any, Mapping, Sequence
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
 from ..core.node import Node
-from ..core.trace import HALF_NS_S
+from ..core.trace import HALF_NS_S, SAME_NS_S
 from ..errors import ConfigurationError, NetworkError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
@@ -177,9 +177,8 @@ class FlexRayBus(SharedMedium):
             return
         t, k = found
         # (a minislot 2 ns or more ahead is not in now's nanosecond, whatever the
-        # rounding, and one less than 0.4 ns ahead is, now being on the grid:
-        # is_now's two conversions only between)
-        if t <= now + 4e-10 or (t - now < 2e-9 and sim.is_now(t)):
+        # rounding, and one within SAME_NS_S is: is_now's two conversions only between)
+        if t <= now + SAME_NS_S or (t - now < 2e-9 and sim.is_now(t)):
             self.in_medium_phase(self._minislot_event, self._token, k, t)
         else:       # (finite and not before now, by the search: call_at's checks hold)
             sim.push_at(t, _MEDIUM, self._minislot_event, (self._token, k, t))

@@ -7,7 +7,7 @@ from typing import Any, Mapping, Sequence
 
 from ..core.kernel import Phase, Simulation
 from ..core.messages import Packet
-from ..core.trace import HALF_NS_S
+from ..core.trace import HALF_NS_S, SAME_NS_S
 from ..errors import ConfigurationError, NetworkError
 from .base import NodeDelays, network_registry
 from .loss import LossModel
@@ -143,9 +143,8 @@ class StaticSlots:
         if t >= self._wake_s:
             return
         self._token += 1
-        # (now is on the grid: a time less than 0.4 ns after it rounds to it, and a
-        # frame after another is that close, so no call for it)
-        if t <= now + 4e-10 or sim.is_now(t):
+        # (a frame after another is within SAME_NS_S of now: no call for it)
+        if t <= now + SAME_NS_S or sim.is_now(t):
             if medium.decide_now():
                 self._wake_s = _INF     # a pending one is stale now
                 packet, duration_s = q.popleft()       # _start(q, t), a call fewer a frame
@@ -170,7 +169,7 @@ class StaticSlots:
         if self.medium.active:          # another segment's frame: planned at its end
             return
         sim = self.medium.sim
-        if t > sim.now + 4e-10 and not sim.is_now(t):
+        if t > sim.now + SAME_NS_S and not sim.is_now(t):
             self.plan()
             return
         self._start(q, t)
