@@ -79,10 +79,11 @@ class StaticSlots:
 
     def _from_s(self, now: float) -> float:
         """Where a scan from ``now`` starts on the slots' clock: the exact end
-        of the last frame started if that is now on the grid (its end event),
-        else now (a slot that starts within half a ns of it starts now)."""
+        of the last frame started if that is now on the grid or later, else
+        now (a slot that starts within half a ns of it starts now); the rule
+        of FlexRay's minislots and PROFINET's links too."""
         free_s = self._free_s
-        return free_s if -HALF_NS_S <= free_s - now <= HALF_NS_S else now
+        return free_s if free_s > now - HALF_NS_S else now
 
     def next_fit(self, at: float | None = None
                  ) -> tuple[float, deque[tuple[Packet, float]]] | None:
@@ -131,7 +132,7 @@ class StaticSlots:
         now = sim.now
         _, i, start, end = self._cursor
         free_s = self._free_s       # (_from_s, inline: once a frame)
-        at = free_s if -HALF_NS_S <= free_s - now <= HALF_NS_S else now
+        at = free_s if free_s > now - HALF_NS_S else now
         if start <= at < end and (q := self._queues[self.schedule[i]]) \
                 and at + q[0][1] <= end + 1e-12:
             t = at      # (next_fit's first step, inline: a frame after another in its slot)
